@@ -1,0 +1,315 @@
+"""The object library (names -> meshes) and user meshes.
+
+Every object is a closed triangle mesh in its own frame O, whose origin is the centre of
+the object's footprint on the table (the mesh sits on z = 0 and rises along +z). The
+library meshes are generated here with trimesh and committed in ``models/objects/``
+together with SDF files that give them rigid-hydroelastic proximity properties::
+
+    python -m drake_tactile.objects --write models/objects
+
+Sizes (about 0.1-0.16 m) fit between the gripper's fingertips and the arm's reach, as in
+the paper's Fig. 9.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+TRAINING_OBJECTS: tuple[str, ...] = ("box", "ball", "cylinder", "bell", "cone")
+NOVEL_OBJECTS: tuple[str, ...] = ("screw", "tetrahedron", "diamond")
+LIBRARY_OBJECTS: tuple[str, ...] = TRAINING_OBJECTS + NOVEL_OBJECTS
+
+MESH_SUFFIXES: tuple[str, ...] = (".obj", ".stl", ".ply", ".off")
+
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+OBJECTS_DIR = MODELS_DIR / "objects"
+
+# Density used for the inertia written into the SDF files. The object is held fixed
+# (its joint is locked), so mass only matters for numerics, not for motion.
+OBJECT_DENSITY = 500.0  # kg/m^3
+
+
+class UnknownObjectError(ValueError):
+    """An object name that is neither a library object nor a mesh path."""
+
+
+def check_object_name(name: str) -> str:
+    """Returns ``name`` if it names a library object; raises a clear error otherwise."""
+    if name not in LIBRARY_OBJECTS:
+        raise UnknownObjectError(
+            f"unknown object {name!r}; valid library objects are "
+            f"{', '.join(LIBRARY_OBJECTS)} (or give a mesh path ending in "
+            f"{', '.join(MESH_SUFFIXES)})"
+        )
+    return name
+
+
+def _revolve(profile_rz: np.ndarray, sections: int = 48) -> trimesh.Trimesh:
+    """A closed solid of revolution about +z from an (r, z) profile that starts and ends
+    on the axis (r = 0)."""
+    mesh = trimesh.creation.revolve(profile_rz, sections=sections)
+    mesh.merge_vertices()
+    mesh.fix_normals()
+    return mesh
+
+
+def _box() -> trimesh.Trimesh:
+    mesh = trimesh.creation.box(extents=(0.12, 0.08, 0.10))
+    mesh.apply_translation((0, 0, 0.05))
+    return mesh
+
+
+def _ball() -> trimesh.Trimesh:
+    mesh = trimesh.creation.icosphere(subdivisions=3, radius=0.06)
+    mesh.apply_translation((0, 0, 0.06))
+    return mesh
+
+
+def _cylinder() -> trimesh.Trimesh:
+    mesh = trimesh.creation.cylinder(radius=0.045, height=0.14, sections=48)
+    mesh.apply_translation((0, 0, 0.07))
+    return mesh
+
+
+def _bell() -> trimesh.Trimesh:
+    # A church bell: flared lip at the bottom, a waist, a rounded crown.
+    z = np.linspace(0.0, 0.12, 25)
+    r = 0.032 + 0.030 * np.exp(-z / 0.025) + 0.004 * np.sin(np.pi * z / 0.12)
+    crown_t = np.linspace(0, np.pi / 2, 8)[1:]
+    crown = np.column_stack([r[-1] * np.cos(crown_t), 0.12 + 0.025 * np.sin(crown_t)])
+    profile = np.vstack([[0.0, 0.0], np.column_stack([r, z]), crown, [0.0, 0.145]])
+    return _revolve(profile)
+
+
+def _cone() -> trimesh.Trimesh:
+    return _revolve(np.array([[0.0, 0.0], [0.06, 0.0], [0.0, 0.13]]))
+
+
+def _screw() -> trimesh.Trimesh:
+    """A threaded shaft with a round head; the thread is a radial triangle wave that
+    advances one pitch per turn, so it is a true helix and plainly visible."""
+    pitch, depth = 0.016, 0.006
+    r_core, r_head = 0.022, 0.038
+    h_shaft, h_head = 0.10, 0.025
+    n_theta, n_z = 64, 140
+    theta = np.linspace(0, 2 * np.pi, n_theta, endpoint=False)
+    zs = np.linspace(0.0, h_shaft + h_head, n_z)
+    T, Z = np.meshgrid(theta, zs)  # rows: z, cols: theta
+    phase = (Z - pitch * T / (2 * np.pi)) / pitch
+    tri = 1.0 - 2.0 * np.abs(phase - np.floor(phase) - 0.5)  # 0..1 triangle wave
+    R = r_core + depth * tri
+    R[Z > h_shaft] = r_head
+    verts = np.column_stack([(R * np.cos(T)).ravel(), (R * np.sin(T)).ravel(), Z.ravel()])
+    faces = []
+    idx = lambda i, j: i * n_theta + (j % n_theta)  # noqa: E731
+    for i in range(n_z - 1):
+        for j in range(n_theta):
+            a, b, c, d = idx(i, j), idx(i, j + 1), idx(i + 1, j + 1), idx(i + 1, j)
+            faces += [(a, b, c), (a, c, d)]
+    bottom = len(verts)
+    top = bottom + 1
+    verts = np.vstack([verts, [0, 0, 0], [0, 0, h_shaft + h_head]])
+    for j in range(n_theta):
+        faces.append((bottom, idx(0, j + 1), idx(0, j)))
+        faces.append((top, idx(n_z - 1, j), idx(n_z - 1, j + 1)))
+    mesh = trimesh.Trimesh(verts, np.array(faces), process=True)
+    mesh.fix_normals()
+    return mesh
+
+
+def _tetrahedron() -> trimesh.Trimesh:
+    a = 0.16  # edge length
+    h = a * math.sqrt(2.0 / 3.0)
+    rc = a / math.sqrt(3.0)  # circumradius of the base triangle
+    base = [(rc * math.cos(t), rc * math.sin(t), 0.0) for t in (0, 2 * math.pi / 3, 4 * math.pi / 3)]
+    verts = np.array(base + [(0.0, 0.0, h)])
+    mesh = trimesh.Trimesh(verts, [(0, 2, 1), (0, 1, 3), (1, 2, 3), (2, 0, 3)])
+    mesh.fix_normals()
+    return mesh
+
+
+def _diamond() -> trimesh.Trimesh:
+    # A faceted gem standing on its culet: pavilion, girdle, crown and table.
+    profile = np.array([[0.0, 0.0], [0.065, 0.075], [0.065, 0.085], [0.038, 0.12], [0.0, 0.12]])
+    return _revolve(profile, sections=8)
+
+
+_GENERATORS = {
+    "box": _box,
+    "ball": _ball,
+    "cylinder": _cylinder,
+    "bell": _bell,
+    "cone": _cone,
+    "screw": _screw,
+    "tetrahedron": _tetrahedron,
+    "diamond": _diamond,
+}
+
+
+def make_object_mesh(name: str) -> trimesh.Trimesh:
+    """Generates the library mesh ``name`` (in frame O, base on z = 0)."""
+    return _GENERATORS[check_object_name(name)]()
+
+
+def library_mesh_path(name: str) -> Path:
+    """The committed OBJ file of library object ``name``."""
+    return OBJECTS_DIR / f"{check_object_name(name)}.obj"
+
+
+def load_object_mesh(name_or_path: str | Path) -> trimesh.Trimesh:
+    """Loads a library object by name (from ``models/objects``) or any mesh file."""
+    if isinstance(name_or_path, str) and name_or_path in LIBRARY_OBJECTS:
+        return load_mesh_file(library_mesh_path(name_or_path))
+    return load_mesh_file(name_or_path)
+
+
+def load_mesh_file(path: str | Path) -> trimesh.Trimesh:
+    """Loads a user mesh (OBJ, STL, PLY or OFF) as one triangle mesh, with clear errors."""
+    path = Path(path)
+    if path.suffix.lower() not in MESH_SUFFIXES:
+        raise ValueError(
+            f"mesh file {str(path)!r} has suffix {path.suffix!r}; valid suffixes are "
+            f"{', '.join(MESH_SUFFIXES)}"
+        )
+    if not path.is_file():
+        raise FileNotFoundError(f"mesh file {str(path)!r} does not exist")
+    try:
+        loaded = trimesh.load(path, force="mesh")
+    except Exception as e:  # trimesh raises many types for unreadable files
+        raise ValueError(f"mesh file {str(path)!r} could not be read: {e}") from e
+    if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
+        raise ValueError(f"mesh file {str(path)!r} holds no triangles")
+    if not np.all(np.isfinite(loaded.vertices)):
+        raise ValueError(f"mesh file {str(path)!r} has non-finite vertices")
+    return loaded
+
+
+def fit_user_mesh(
+    mesh: trimesh.Trimesh, scale: float | None = None, target_size: float | None = None
+) -> trimesh.Trimesh:
+    """Puts a user mesh in frame O: footprint centred on the origin, base on z = 0, and
+    scaled by ``scale`` or so that its largest extent equals ``target_size`` (m)."""
+    if scale is not None and target_size is not None:
+        raise ValueError("give either a scale or a target size for a user mesh, not both")
+    mesh = mesh.copy()
+    lo, hi = mesh.bounds
+    mesh.apply_translation((-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]))
+    extent = float(np.max(hi - lo))
+    if extent <= 0:
+        raise ValueError("user mesh is degenerate (zero extent)")
+    if target_size is not None:
+        if not target_size > 0:
+            raise ValueError(f"target size {target_size!r} must be > 0 (m)")
+        mesh.apply_scale(target_size / extent)
+    elif scale is not None:
+        if not scale > 0:
+            raise ValueError(f"mesh scale {scale!r} must be > 0")
+        mesh.apply_scale(scale)
+    return mesh
+
+
+@dataclass(frozen=True)
+class MassProperties:
+    mass: float
+    p_OScm: np.ndarray
+    I_SScm_O: np.ndarray  # rotational inertia about the centre of mass, in O
+
+
+def mass_properties(mesh: trimesh.Trimesh, density: float = OBJECT_DENSITY) -> MassProperties:
+    """Mass, centre of mass and inertia of a closed mesh (bounding-box fallback when the
+    mesh is not a closed volume, as user meshes may be)."""
+    if mesh.is_volume:
+        m = mesh.copy()
+        m.density = density
+        return MassProperties(float(m.mass), np.array(m.center_mass), np.array(m.moment_inertia))
+    ext = mesh.extents
+    mass = density * float(np.prod(np.maximum(ext, 1e-3)))
+    I = mass / 12.0 * np.diag([ext[1] ** 2 + ext[2] ** 2, ext[0] ** 2 + ext[2] ** 2, ext[0] ** 2 + ext[1] ** 2])
+    return MassProperties(mass, np.array(mesh.bounds.mean(axis=0)), I)
+
+
+SDF_TEMPLATE = """<?xml version="1.0"?>
+<!-- Generated by `python -m drake_tactile.objects --write`; do not edit by hand. -->
+<sdf version="1.9" xmlns:drake="http://drake.mit.edu">
+  <model name="{name}">
+    <link name="{name}">
+      <inertial>
+        <pose>{cx:.6f} {cy:.6f} {cz:.6f} 0 0 0</pose>
+        <mass>{mass:.6f}</mass>
+        <inertia>
+          <ixx>{ixx:.9f}</ixx><ixy>{ixy:.9f}</ixy><ixz>{ixz:.9f}</ixz>
+          <iyy>{iyy:.9f}</iyy><iyz>{iyz:.9f}</iyz><izz>{izz:.9f}</izz>
+        </inertia>
+      </inertial>
+      <visual name="visual">
+        <geometry><mesh><uri>{mesh_file}</uri></mesh></geometry>
+        <material><diffuse>{rgba}</diffuse></material>
+      </visual>
+      <collision name="collision">
+        <geometry><mesh><uri>{mesh_file}</uri></mesh></geometry>
+        <drake:proximity_properties>
+          <!-- Rigid: the fingertip pads are the compliant side of every contact. -->
+          <drake:rigid_hydroelastic/>
+          <drake:mu_dynamic>0.5</drake:mu_dynamic>
+          <drake:mu_static>0.6</drake:mu_static>
+        </drake:proximity_properties>
+      </collision>
+    </link>
+  </model>
+</sdf>
+"""
+
+OBJECT_COLORS = {
+    "box": "0.85 0.45 0.20 1",
+    "ball": "0.20 0.55 0.85 1",
+    "cylinder": "0.30 0.70 0.35 1",
+    "bell": "0.85 0.70 0.20 1",
+    "cone": "0.70 0.30 0.70 1",
+    "screw": "0.60 0.60 0.65 1",
+    "tetrahedron": "0.85 0.30 0.35 1",
+    "diamond": "0.55 0.85 0.90 1",
+}
+USER_OBJECT_COLOR = "0.75 0.75 0.75 1"
+
+
+def object_sdf(name: str, mesh: trimesh.Trimesh, mesh_file: str, rgba: str) -> str:
+    """The SDF text of one object model whose link ``name`` carries ``mesh_file``."""
+    mp = mass_properties(mesh)
+    I = mp.I_SScm_O
+    return SDF_TEMPLATE.format(
+        name=name, mesh_file=mesh_file, rgba=rgba, mass=mp.mass,
+        cx=mp.p_OScm[0], cy=mp.p_OScm[1], cz=mp.p_OScm[2],
+        ixx=I[0, 0], ixy=I[0, 1], ixz=I[0, 2], iyy=I[1, 1], iyz=I[1, 2], izz=I[2, 2],
+    )  # fmt: skip
+
+
+def write_library(out_dir: Path) -> list[Path]:
+    """Writes ``NAME.obj`` and ``NAME.sdf`` for every library object into ``out_dir``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name in LIBRARY_OBJECTS:
+        mesh = make_object_mesh(name)
+        obj = out_dir / f"{name}.obj"
+        mesh.export(obj, include_normals=False)
+        sdf = out_dir / f"{name}.sdf"
+        sdf.write_text(object_sdf(name, mesh, obj.name, OBJECT_COLORS[name]))
+        written += [obj, sdf]
+    return written
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--write", type=Path, required=True, help="output folder (models/objects)")
+    args = parser.parse_args(argv)
+    for path in write_library(args.write):
+        print(path)
+
+
+if __name__ == "__main__":
+    main()
