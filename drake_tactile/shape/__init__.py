@@ -1,0 +1,1 @@
+"""Shape-Belief Encoder, Hopfield memory, data, metrics and baselines (PyTorch)."""
