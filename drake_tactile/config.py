@@ -1,0 +1,269 @@
+"""Dataclass configs, loadable from YAML with ``pydrake.common.yaml``.
+
+Every field has a docstring; ``validate()`` checks ranges and is called by the loaders
+and by the builders, so a bad value is reported by name before Drake sees it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
+
+from drake_tactile.objects import LIBRARY_OBJECTS, MESH_SUFFIXES, check_object_name
+
+ARM_JOINTS: tuple[str, ...] = (
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
+
+
+class ConfigError(ValueError):
+    """A config value out of range, named together with what would be valid."""
+
+
+def _default_plant_config() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(
+        time_step=0.01,
+        discrete_contact_approximation="sap",
+        contact_model="hydroelastic_with_fallback",
+    )
+
+
+@dataclass
+class PadConfig:
+    """The compliant-hydroelastic fingertip pads.
+
+    The defaults give a light touch (about 1 N) a contact patch of a few millimetres
+    that stays stable at a 10 ms time step: a 10 mm thick pad of modulus 2e5 Pa
+    (a soft silicone) penetrates about 0.5 mm per newton, which SAP resolves without
+    chatter, and a dissipation of 5 s/m damps the impact of a 0.1 m/s approach.
+    """
+
+    hydroelastic_modulus: float = 2.0e5
+    """Hydroelastic modulus of the pad (Pa); softer pads give larger patches."""
+
+    hunt_crossley_dissipation: float = 5.0
+    """Hunt-Crossley dissipation of the pad (s/m)."""
+
+    mesh_resolution_hint: float = 0.005
+    """Edge length of the pad's pressure-field tet mesh (m)."""
+
+    friction: float = 0.5
+    """Coulomb friction coefficient of pad contacts (static and dynamic)."""
+
+    def validate(self) -> None:
+        _positive("pad.hydroelastic_modulus", self.hydroelastic_modulus)
+        _nonnegative("pad.hunt_crossley_dissipation", self.hunt_crossley_dissipation)
+        _positive("pad.mesh_resolution_hint", self.mesh_resolution_hint)
+        _nonnegative("pad.friction", self.friction)
+
+
+@dataclass
+class StationConfig:
+    """The simulated world: a UR5e with the tactile gripper, a table and the objects."""
+
+    object: str = "box"
+    """The object at the workspace centre at start: a library name (one of
+    ``drake_tactile.objects.LIBRARY_OBJECTS``) or ``"user"`` for ``user_mesh``."""
+
+    objects: list[str] = field(default_factory=lambda: list(LIBRARY_OBJECTS))
+    """Library objects loaded into the plant (parked away from the workspace until
+    chosen); an episode can switch between them at reset without a rebuild."""
+
+    user_mesh: Optional[str] = None
+    """Path of a user mesh (OBJ, STL, PLY or OFF) loaded as the extra object "user"."""
+
+    user_mesh_scale: Optional[float] = None
+    """Uniform scale applied to ``user_mesh`` (exclusive with ``user_mesh_size``)."""
+
+    user_mesh_size: Optional[float] = None
+    """Scale ``user_mesh`` so that its largest extent is this many metres."""
+
+    object_position: list[float] = field(default_factory=lambda: [0.45, 0.0, 0.0])
+    """p_WO: where the object frame (footprint centre, on the table) sits, in m."""
+
+    table: bool = True
+    """Model a table whose top is the plane z = 0 (the arm's base stands on it)."""
+
+    plant: MultibodyPlantConfig = field(default_factory=_default_plant_config)
+    """The MultibodyPlant's config: discrete time step, contact model and approximation.
+    0.01 s with SAP runs well above 30x real time with stable pad contacts."""
+
+    action_period: float = 1.0
+    """Duration of one action step (s): the joint targets change once per period."""
+
+    max_joint_step: float = 0.1
+    """Joint increment (rad) of a full action (|a_i| = 1) in one action step."""
+
+    q_start: list[float] = field(
+        default_factory=lambda: [-0.3007, -1.6955, 1.9129, -1.7881, -1.5708, 0.0]
+    )
+    """Start pose of the six arm joints (rad): the hand points down, about 0.12 m
+    above the top of the tallest object at ``object_position`` (found by IK:
+    the palm at (0.45, 0, 0.40) m, its z axis along -z_W)."""
+
+    joint_range: list[float] = field(default_factory=lambda: [1.2, 1.0, 1.2, 1.5, 1.5, 3.1])
+    """Half-width (rad) of each arm joint's allowed range around ``q_start``; the
+    targets are clipped to this range intersected with the UR5e's joint limits."""
+
+    arm_kp: list[float] = field(default_factory=lambda: [600.0, 600.0, 400.0, 100.0, 100.0, 50.0])
+    """Proportional gains of the arm's joint PD actuators (N m / rad)."""
+
+    arm_kd: list[float] = field(default_factory=lambda: [60.0, 60.0, 40.0, 8.0, 8.0, 4.0])
+    """Derivative gains of the arm's joint PD actuators (N m s / rad)."""
+
+    gripper_open_width: float = 0.04
+    """Travel of each finger (m) when the gripper is open; 0 is closed."""
+
+    gripper_kp: float = 400.0
+    """Proportional gain of the finger actuators (N / m): a pneumatic, stiff stroke."""
+
+    gripper_kd: float = 20.0
+    """Derivative gain of the finger actuators (N s / m)."""
+
+    gripper_start_open: bool = False
+    """Whether the gripper starts open."""
+
+    pad: PadConfig = field(default_factory=PadConfig)
+    """The fingertip pads' contact properties."""
+
+    def validate(self) -> "StationConfig":
+        """Checks every field; raises ConfigError naming the bad value. Returns self."""
+        if self.object != "user":
+            try:
+                check_object_name(self.object)
+            except ValueError as e:
+                raise ConfigError(f"StationConfig.object: {e}") from None
+            if self.object not in self.objects:
+                raise ConfigError(
+                    f"StationConfig.object {self.object!r} is not among StationConfig.objects {self.objects}"
+                )
+        elif self.user_mesh is None:
+            raise ConfigError('StationConfig.object is "user" but no user_mesh is given')
+        if not self.objects and self.user_mesh is None:
+            raise ConfigError("StationConfig.objects is empty and there is no user_mesh: nothing to explore")
+        for name in self.objects:
+            try:
+                check_object_name(name)
+            except ValueError as e:
+                raise ConfigError(f"StationConfig.objects: {e}") from None
+        if len(set(self.objects)) != len(self.objects):
+            raise ConfigError(f"StationConfig.objects has duplicates: {self.objects}")
+        if self.user_mesh is not None:
+            path = Path(self.user_mesh)
+            if path.suffix.lower() not in MESH_SUFFIXES:
+                raise ConfigError(
+                    f"StationConfig.user_mesh {self.user_mesh!r}: suffix must be one of {', '.join(MESH_SUFFIXES)}"
+                )
+            if not path.is_file():
+                raise ConfigError(f"StationConfig.user_mesh {self.user_mesh!r} does not exist")
+        if self.user_mesh_scale is not None:
+            _positive("user_mesh_scale", self.user_mesh_scale)
+        if self.user_mesh_size is not None:
+            _positive("user_mesh_size", self.user_mesh_size)
+        if self.user_mesh_scale is not None and self.user_mesh_size is not None:
+            raise ConfigError("give user_mesh_scale or user_mesh_size, not both")
+        _vector("object_position", self.object_position, 3)
+        _positive("plant.time_step", self.plant.time_step)
+        if self.plant.discrete_contact_approximation not in ("sap", "similar", "lagged"):
+            raise ConfigError(
+                f"plant.discrete_contact_approximation {self.plant.discrete_contact_approximation!r}: "
+                "valid are 'sap', 'similar', 'lagged' (the SAP family, which the PD actuators need)"
+            )
+        _positive("action_period", self.action_period)
+        if self.action_period < self.plant.time_step:
+            raise ConfigError(
+                f"action_period {self.action_period} is shorter than plant.time_step {self.plant.time_step}"
+            )
+        _positive("max_joint_step", self.max_joint_step)
+        _vector("q_start", self.q_start, 6)
+        _vector("joint_range", self.joint_range, 6)
+        for i, r in enumerate(self.joint_range):
+            _positive(f"joint_range[{i}]", r)
+        _vector("arm_kp", self.arm_kp, 6)
+        _vector("arm_kd", self.arm_kd, 6)
+        for i in range(6):
+            _positive(f"arm_kp[{i}]", self.arm_kp[i])
+            _nonnegative(f"arm_kd[{i}]", self.arm_kd[i])
+        _positive("gripper_open_width", self.gripper_open_width)
+        if self.gripper_open_width > 0.04:
+            raise ConfigError(f"gripper_open_width {self.gripper_open_width} m exceeds the finger travel 0.04 m")
+        _positive("gripper_kp", self.gripper_kp)
+        _nonnegative("gripper_kd", self.gripper_kd)
+        self.pad.validate()
+        return self
+
+    @property
+    def object_names(self) -> list[str]:
+        """Names of all objects in the plant, in plant order (``"user"`` last)."""
+        return list(self.objects) + (["user"] if self.user_mesh is not None else [])
+
+
+def _finite(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} = {value!r} is not a number") from None
+    if not math.isfinite(v):
+        raise ConfigError(f"{name} = {value!r} must be finite")
+    return v
+
+
+def _positive(name: str, value) -> None:
+    if not _finite(name, value) > 0:
+        raise ConfigError(f"{name} = {value!r} must be > 0")
+
+
+def _nonnegative(name: str, value) -> None:
+    if not _finite(name, value) >= 0:
+        raise ConfigError(f"{name} = {value!r} must be >= 0")
+
+
+def _vector(name: str, value, n: int) -> None:
+    if len(value) != n:
+        raise ConfigError(f"{name} has {len(value)} values; it needs {n}")
+    for i, v in enumerate(value):
+        _finite(f"{name}[{i}]", v)
+
+
+def load_config(path_or_text: str | Path, schema=StationConfig, *, from_string: bool = False):
+    """Loads a config dataclass from a YAML file (or a YAML string) and validates it.
+
+    Unknown fields are errors (pydrake's typed YAML loader rejects them).
+    """
+    try:
+        if from_string:
+            cfg = yaml_load_typed(schema=schema, data=str(path_or_text))
+        else:
+            path = Path(path_or_text)
+            if not path.is_file():
+                raise ConfigError(f"config file {str(path)!r} does not exist")
+            cfg = yaml_load_typed(schema=schema, filename=str(path))
+    except RuntimeError as e:
+        raise ConfigError(f"invalid config: {e}") from None
+    if hasattr(cfg, "validate"):
+        cfg.validate()
+    return cfg
+
+
+def dump_config(cfg) -> str:
+    """The YAML text of a config dataclass (what a run records next to its outputs)."""
+    return yaml_dump_typed(cfg)
+
+
+def replace(cfg, **changes):
+    """``dataclasses.replace`` that validates the result."""
+    new = dataclasses.replace(cfg, **changes)
+    if hasattr(new, "validate"):
+        new.validate()
+    return new

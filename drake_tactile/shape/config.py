@@ -1,0 +1,184 @@
+"""Configuration of the Shape-Belief Encoder (a dataclass, saved as JSON next to weights)."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+
+@dataclass
+class EncoderConfig:
+    """Everything that defines a Shape-Belief Encoder model, its memory and its training.
+
+    Point clouds are given in the object/workspace frame (metres). The workspace cube
+    ``[centre - half_extent, centre + half_extent]^3`` is mapped to ``[-1, 1]^3``; the
+    local projection, the GMM and the Hopfield memory all live in those normalised
+    coordinates. The cube is fixed (it does not follow the partial cloud's bounding box,
+    which moves as touches arrive).
+    """
+
+    # --- workspace normalisation ---
+    workspace_center: tuple[float, float, float] = (0.0, 0.0, 0.08)
+    """Centre of the workspace cube in the object frame (m)."""
+    workspace_half_extent: float = 0.1
+    """Half of the cube's edge (m); points outside the cube are dropped and counted."""
+
+    # --- local projection (Fig. 3) ---
+    cells_per_axis: int = 2
+    """The cube is split into cells_per_axis^3 cells (2 -> 8 cells, as in the paper)."""
+    resolution: int = 16
+    """Each cell gives 3 orthogonal binary projections (xy, yz, xz) of resolution^2 pixels."""
+
+    # --- encoder (Fig. 4 left) ---
+    receptor_channels: tuple[int, ...] = (8, 16, 16)
+    """Channels of each independent receptor's stride-2 3x3 convolutions."""
+    encoder_hidden: int = 256
+    """Width of the MLP from the concatenated receptor outputs to (mu_z, log sigma_z^2)."""
+    latent_dim: int = 32
+    """Size of the latent code z."""
+
+    # --- decoder (Fig. 4 right) ---
+    decoder_hidden: int = 256
+    """Width of the mixture density network's two hidden layers."""
+    n_components: int = 32
+    """Number K of GMM components."""
+    eig_floor: float = 1e-4
+    """Lower bound of every covariance eigenvalue (normalised units^2; 1e-4 = 1 mm std
+    for the default 0.1 m half-extent)."""
+    eig_init: float = 0.01
+    """Eigenvalue (normalised units^2) that the decoder starts near."""
+
+    # --- ELBO (Eq. 4) ---
+    kl_weight: float = 1e-3
+    """Weight of the KL term relative to the mean per-point GMM log-likelihood."""
+    kl_warmup_steps: int = 300
+    """The KL weight rises linearly from 0 to kl_weight over these steps (0: no warm-up)."""
+
+    # --- Hopfield memory (Eq. 1, 9) ---
+    hopfield_beta: float = 8.0
+    """Inverse temperature beta of softmax(beta z Z^T); see ``hopfield.py`` for the default."""
+    hopfield_similarity: str = "cosine"
+    """'dot' (the paper's z Z^T on raw codes) or 'cosine' (codes and patterns scaled to
+    unit length before the dot product)."""
+    hopfield_max_iter: int = 20
+    """Step limit of the Hopfield iteration."""
+    hopfield_tol: float = 1e-5
+    """The iteration stops when ||z_{t+1} - z_t|| / ||z_t|| falls below this."""
+    memory_objects: tuple[str, ...] = ("box", "ball", "cylinder", "bell", "cone")
+    """Names of the reference objects whose codes form the memory Z (stored with the weights)."""
+
+    # --- training ---
+    train_objects: tuple[str, ...] = ("box", "ball", "cylinder", "bell", "cone")
+    """Library objects (or mesh paths) trained on."""
+    procedural_shapes: int = 0
+    """Extra procedurally generated shapes (random families) added to the training set."""
+    pool_points: int = 4096
+    """Surface samples drawn per training shape (inputs are subsets of this pool)."""
+    points_per_cloud: int = 512
+    """Points per training cloud (before the random subset)."""
+    min_fraction: float = 0.125
+    """Training inputs are random subsets keeping a fraction in [min_fraction, 1] of the
+    cloud, and patch-like partial clouds (see patch_probability)."""
+    patch_probability: float = 0.0
+    """Probability that a training input is a connected surface patch instead of a subset."""
+    batch_size: int = 16
+    steps: int = 1500
+    """Optimiser steps."""
+    lr: float = 2e-3
+    lr_final_factor: float = 0.1
+    """Cosine decay of the learning rate to lr * lr_final_factor."""
+    weight_decay: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        self.workspace_center = tuple(float(v) for v in self.workspace_center)  # type: ignore[assignment]
+        self.receptor_channels = tuple(int(v) for v in self.receptor_channels)
+        self.memory_objects = tuple(self.memory_objects)
+        self.train_objects = tuple(self.train_objects)
+        self.validate()
+
+    # ------------------------------------------------------------------
+    def validate(self) -> None:
+        """Raises ValueError naming the first bad field."""
+        if len(self.workspace_center) != 3 or not all(math.isfinite(v) for v in self.workspace_center):
+            raise ValueError(f"workspace_center {self.workspace_center!r} must be 3 finite numbers (m)")
+        if not (self.workspace_half_extent > 0 and math.isfinite(self.workspace_half_extent)):
+            raise ValueError(f"workspace_half_extent {self.workspace_half_extent!r} must be > 0 (m)")
+        for name in ("cells_per_axis", "resolution", "latent_dim", "n_components", "encoder_hidden",
+                     "decoder_hidden", "batch_size", "points_per_cloud", "pool_points"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} {v!r} must be a positive integer")
+        if self.resolution < 2 ** len(self.receptor_channels):
+            raise ValueError(
+                f"resolution {self.resolution} is too small for {len(self.receptor_channels)} stride-2 "
+                f"convolutions (receptor_channels={self.receptor_channels}); use >= {2 ** len(self.receptor_channels)}"
+            )
+        if not self.receptor_channels or min(self.receptor_channels) < 1:
+            raise ValueError(f"receptor_channels {self.receptor_channels!r} must be positive integers")
+        if not self.eig_floor > 0 or not self.eig_init > self.eig_floor:
+            raise ValueError(f"need 0 < eig_floor ({self.eig_floor!r}) < eig_init ({self.eig_init!r})")
+        if self.kl_weight < 0 or self.kl_warmup_steps < 0:
+            raise ValueError(f"kl_weight {self.kl_weight!r} and kl_warmup_steps {self.kl_warmup_steps!r} must be >= 0")
+        if not self.hopfield_beta > 0:
+            raise ValueError(f"hopfield_beta {self.hopfield_beta!r} must be > 0")
+        if self.hopfield_similarity not in ("dot", "cosine"):
+            raise ValueError(f"hopfield_similarity {self.hopfield_similarity!r} must be 'dot' or 'cosine'")
+        if self.hopfield_max_iter < 1:
+            raise ValueError(f"hopfield_max_iter {self.hopfield_max_iter!r} must be >= 1")
+        if not 0 < self.min_fraction <= 1:
+            raise ValueError(f"min_fraction {self.min_fraction!r} must be in (0, 1]")
+        if not 0 <= self.patch_probability <= 1:
+            raise ValueError(f"patch_probability {self.patch_probability!r} must be in [0, 1]")
+        if self.steps < 0 or self.procedural_shapes < 0:
+            raise ValueError(f"steps {self.steps!r} and procedural_shapes {self.procedural_shapes!r} must be >= 0")
+        if not self.lr > 0:
+            raise ValueError(f"lr {self.lr!r} must be > 0")
+
+    @property
+    def n_maps(self) -> int:
+        """Number of binary feature maps: cells x 3 planes."""
+        return self.cells_per_axis**3 * 3
+
+    # ------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        for k, v in d.items():
+            if isinstance(v, tuple):
+                d[k] = list(v)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "EncoderConfig":
+        """Builds a config from a dict; unknown keys are an error that names them."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown encoder config keys {unknown}; valid keys are {sorted(known)}")
+        return cls(**d)
+
+    def save_json(self, path: str | Path) -> None:
+        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+
+    @classmethod
+    def load(cls, path: str | Path) -> "EncoderConfig":
+        """Loads a JSON or YAML config file."""
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"encoder config {str(path)!r} does not exist")
+        text = path.read_text()
+        if path.suffix.lower() in (".yaml", ".yml"):
+            import yaml
+
+            d = yaml.safe_load(text) or {}
+        else:
+            d = json.loads(text)
+        if not isinstance(d, dict):
+            raise ValueError(f"encoder config {str(path)!r} must hold a mapping, not {type(d).__name__}")
+        return cls.from_dict(d)
+
+
+__all__ = ["EncoderConfig", "field"]

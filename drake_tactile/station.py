@@ -1,0 +1,367 @@
+"""The MultibodyPlant scene and the station Diagram.
+
+The station is a UR5e (from airo-models) standing on a table at the world origin, our
+pneumatic tactile gripper welded to its ``tool0``, and the object library. Every
+library object (and a user mesh, if configured) is in the plant at once, each on a
+prismatic joint along world z that is locked: the chosen object sits at
+``object_position`` (joint value 0) and the others are parked below the floor. So an
+episode switches objects at reset by setting and re-locking joints, without a rebuild.
+
+Diagram::
+
+    action ─► JointDeltaCommander ─► arm / gripper desired_state ─► MultibodyPlant ◄─► SceneGraph
+              (joint_targets)                                        │ state, contact_results, body_poses
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import (
+    Box,
+    CollisionFilterDeclaration,
+    GeometrySet,
+    Meshcat,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    ProximityProperties,
+    Role,
+    RoleAssign,
+)
+from pydrake.geometry import AddContactMaterial, AddCompliantHydroelasticProperties, AddRigidHydroelasticProperties
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction
+from pydrake.multibody.tree import PdControllerGains, PrismaticJoint
+from pydrake.systems.framework import Diagram, DiagramBuilder
+
+import airo_models
+
+from drake_tactile.config import ARM_JOINTS, StationConfig
+from drake_tactile.objects import (
+    OBJECTS_DIR,
+    USER_OBJECT_COLOR,
+    fit_user_mesh,
+    load_mesh_file,
+    object_sdf,
+)
+from drake_tactile.systems.joint_delta_commander import JointDeltaCommander, check_action
+
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+GRIPPER_SDF = MODELS_DIR / "gripper" / "tactile_gripper.sdf"
+
+PAD_NAMES: tuple[str, ...] = ("left", "right")
+PAD_SIZE = np.array([0.02, 0.015, 0.01])
+"""Pad box size (m), in the finger frame; the pad's outer face is at z = 0.09."""
+X_FP = RigidTransform([0.0, 0.0, 0.085])
+"""Pose of the pad geometry frame P in its finger body frame F."""
+PARK_DEPTH = 2.0
+"""Parked objects sit this far (m) below the floor, each one further down."""
+
+
+class TactileStation(Diagram):
+    """The station Diagram built from a StationConfig (optionally with Meshcat).
+
+    Input ports:
+      action (7): six arm joint increments and a gripper command, each in [-1, 1].
+    Output ports:
+      state: the plant's full state [q, v].
+      contact_results: ContactResults (hydroelastic surfaces for the pads).
+      body_poses: X_WB of every body, indexed by BodyIndex.
+      query_object: SceneGraph's QueryObject (for geometry queries by sensors).
+      joint_targets (7): the commander's [theta, gripper_open].
+
+    Use ``reset(context, object_name)`` on a context before simulating: it sets the
+    start pose and places and locks the objects (joint locks live in the Context's
+    parameters, which ``SetDefaultContext`` clears).
+    """
+
+    def __init__(self, config: StationConfig | None = None, meshcat: Meshcat | None = None):
+        Diagram.__init__(self)
+        self.config = config = (config or StationConfig()).validate()
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlant(config.plant, builder)
+        self._plant, self._scene_graph = plant, scene_graph
+        parser = Parser(plant)
+
+        # The arm, on the table at the world origin.
+        (self._arm,) = parser.AddModels(airo_models.get_urdf_path("ur5e"))
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", self._arm))
+        (self._gripper,) = parser.AddModels(str(GRIPPER_SDF))
+        plant.WeldFrames(
+            plant.GetFrameByName("tool0", self._arm), plant.GetFrameByName("palm", self._gripper)
+        )
+        if config.table:
+            self._add_table()
+
+        # The objects, each on a locked prismatic joint (see the module docstring).
+        self._object_joints: dict[str, PrismaticJoint] = {}
+        self._object_bodies = {}
+        X_WCentre = RigidTransform(np.asarray(config.object_position, dtype=float))
+        for name in config.object_names:
+            if name == "user":
+                model = self._add_user_object(parser, config)
+            else:
+                (model,) = parser.AddModels(str(OBJECTS_DIR / f"{name}.sdf"))
+            body = plant.GetBodyByName(name, model)
+            joint = plant.AddJoint(
+                PrismaticJoint(
+                    f"{name}_placement",
+                    plant.AddFrame(_fixed_frame(f"{name}_centre", plant.world_frame(), X_WCentre)),
+                    body.body_frame(),
+                    [0.0, 0.0, 1.0],
+                    -1e3,
+                    1e3,
+                )
+            )
+            plant.set_gravity_enabled(model, False)
+            self._object_joints[name] = joint
+            self._object_bodies[name] = body
+
+        # The real arm's controller compensates gravity; here the arm and gripper are
+        # simply weightless, so the PD actuators track without steady-state error.
+        plant.set_gravity_enabled(self._arm, False)
+        plant.set_gravity_enabled(self._gripper, False)
+        for i, joint_name in enumerate(ARM_JOINTS):
+            actuator = plant.GetJointActuatorByName(joint_name.replace("_joint", "_motor"), self._arm)
+            actuator.set_controller_gains(PdControllerGains(p=config.arm_kp[i], d=config.arm_kd[i]))
+        for joint_name in ("left_finger_slide", "right_finger_slide"):
+            actuator = plant.GetJointActuatorByName(joint_name, self._gripper)
+            actuator.set_controller_gains(PdControllerGains(p=config.gripper_kp, d=config.gripper_kd))
+        plant.Finalize()
+
+        self._arm_joints = [plant.GetJointByName(n, self._arm) for n in ARM_JOINTS]
+        q_lower_urdf = np.array([j.position_lower_limits()[0] for j in self._arm_joints])
+        q_upper_urdf = np.array([j.position_upper_limits()[0] for j in self._arm_joints])
+        q_start = np.asarray(config.q_start, dtype=float)
+        half = np.asarray(config.joint_range, dtype=float)
+        q_lower = np.maximum(q_lower_urdf, q_start - half)
+        q_upper = np.minimum(q_upper_urdf, q_start + half)
+        plant.SetDefaultPositions(self._arm, np.clip(q_start, q_lower, q_upper))
+        self._park_default_objects(config.object)
+
+        self._finger_bodies = {
+            side: plant.GetBodyByName(f"{side}_finger", self._gripper) for side in PAD_NAMES
+        }
+        self._pad_ids = {}
+        for side, body in self._finger_bodies.items():
+            (gid,) = [
+                g
+                for g in plant.GetCollisionGeometriesForBody(body)
+                if scene_graph.model_inspector().GetName(g).endswith(f"{side}_pad")
+            ]
+            self._pad_ids[side] = gid
+        self._set_pad_properties()
+        self._filter_collisions()
+
+        commander = builder.AddNamedSystem(
+            "joint_delta_commander",
+            JointDeltaCommander(
+                q_start,
+                q_lower,
+                q_upper,
+                config.max_joint_step,
+                config.action_period,
+                config.gripper_open_width,
+                config.gripper_start_open,
+            ),
+        )
+        self._commander = commander
+        builder.Connect(commander.GetOutputPort("arm_desired_state"), plant.get_desired_state_input_port(self._arm))
+        builder.Connect(
+            commander.GetOutputPort("gripper_desired_state"), plant.get_desired_state_input_port(self._gripper)
+        )
+        builder.ExportInput(commander.GetInputPort("action"), "action")
+        builder.ExportOutput(plant.get_state_output_port(), "state")
+        builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+        builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+        builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+        builder.ExportOutput(commander.GetOutputPort("joint_targets"), "joint_targets")
+
+        self.meshcat = meshcat
+        self.visualizer = None
+        if meshcat is not None:
+            self.visualizer = MeshcatVisualizer.AddToBuilder(
+                builder, scene_graph, meshcat, MeshcatVisualizerParams(role=Role.kIllustration, prefix="station")
+            )
+        self._builder_systems = builder.GetSystems()
+        builder.BuildInto(self)
+        self.set_name("tactile_station")
+
+    # ---- construction helpers -------------------------------------------------------
+
+    def _add_table(self) -> None:
+        plant = self._plant
+        X_WT = RigidTransform([0.25, 0.0, -0.025])
+        table = Box(1.3, 1.2, 0.05)
+        props = ProximityProperties()
+        AddRigidHydroelasticProperties(0.05, props)
+        AddContactMaterial(friction=CoulombFriction(0.5, 0.5), properties=props)
+        plant.RegisterCollisionGeometry(plant.world_body(), X_WT, table, "table_collision", props)
+        plant.RegisterVisualGeometry(plant.world_body(), X_WT, table, "table_visual", [0.55, 0.42, 0.3, 1.0])
+
+    def _add_user_object(self, parser: Parser, config: StationConfig):
+        mesh = fit_user_mesh(
+            load_mesh_file(config.user_mesh), scale=config.user_mesh_scale, target_size=config.user_mesh_size
+        )
+        # Drake's rigid hydroelastic meshes are OBJ files: convert whatever we were given.
+        cache = Path(tempfile.mkdtemp(prefix="drake_tactile_user_mesh_"))
+        obj = cache / "user.obj"
+        mesh.export(obj, include_normals=False)
+        self.user_mesh = mesh
+        (model,) = parser.AddModelsFromString(
+            object_sdf("user", mesh, obj.resolve().as_uri(), USER_OBJECT_COLOR), "sdf"
+        )
+        return model
+
+    def _set_pad_properties(self) -> None:
+        pad = self.config.pad
+        inspector = self._scene_graph.model_inspector()
+        for gid in self._pad_ids.values():
+            props = ProximityProperties()
+            AddCompliantHydroelasticProperties(pad.mesh_resolution_hint, pad.hydroelastic_modulus, props)
+            AddContactMaterial(
+                dissipation=pad.hunt_crossley_dissipation,
+                friction=CoulombFriction(pad.friction, pad.friction),
+                properties=props,
+            )
+            assert inspector.GetProximityProperties(gid) is not None
+            self._scene_graph.AssignRole(self._plant.get_source_id(), gid, props, RoleAssign.kReplace)
+
+    def _filter_collisions(self) -> None:
+        plant = self._plant
+        robot = plant.CollectRegisteredGeometries(
+            [plant.get_body(b) for m in (self._arm, self._gripper) for b in plant.GetBodyIndices(m)]
+        )
+        objects = plant.CollectRegisteredGeometries(list(self._object_bodies.values()))
+        world = plant.CollectRegisteredGeometries([plant.world_body()])
+        base = plant.CollectRegisteredGeometries(
+            [plant.GetBodyByName(n, self._arm) for n in ("base_link_inertia", "shoulder_link")]
+        )
+        manager = self._scene_graph.collision_filter_manager()
+        decl = CollisionFilterDeclaration()
+        decl.ExcludeWithin(robot)  # no self-collision inside the arm and gripper
+        decl.ExcludeWithin(objects)  # parked objects never touch each other
+        decl.ExcludeBetween(objects, world)  # objects rest on the table without contact cost
+        decl.ExcludeBetween(base, world)  # the base stands on the table
+        manager.Apply(decl)
+
+    def _park_default_objects(self, chosen: str) -> None:
+        for i, (name, joint) in enumerate(self._object_joints.items()):
+            joint.set_default_translation(0.0 if name == chosen else -(PARK_DEPTH + i))
+
+    # ---- accessors ------------------------------------------------------------------
+
+    def plant(self):
+        """The MultibodyPlant."""
+        return self._plant
+
+    def scene_graph(self):
+        """The SceneGraph."""
+        return self._scene_graph
+
+    def commander(self) -> JointDeltaCommander:
+        """The JointDeltaCommander that holds the joint targets."""
+        return self._commander
+
+    @property
+    def arm(self):
+        """ModelInstanceIndex of the UR5e."""
+        return self._arm
+
+    @property
+    def gripper(self):
+        """ModelInstanceIndex of the gripper."""
+        return self._gripper
+
+    @property
+    def object_names(self) -> list[str]:
+        """Names of the objects in the plant ("user" for a user mesh)."""
+        return list(self._object_joints)
+
+    def object_body(self, name: str):
+        """The body of object ``name``."""
+        return self._object_bodies[self._check_object(name)]
+
+    def pad_geometry_ids(self) -> dict:
+        """GeometryId of each fingertip pad, keyed "left" and "right"."""
+        return dict(self._pad_ids)
+
+    def finger_bodies(self) -> dict:
+        """The finger body carrying each pad, keyed "left" and "right"."""
+        return dict(self._finger_bodies)
+
+    @property
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q_lower, q_upper) the joint targets are clipped to."""
+        return self._commander.q_lower, self._commander.q_upper
+
+    # ---- context helpers ------------------------------------------------------------
+
+    def _check_object(self, name: str) -> str:
+        if name not in self._object_joints:
+            raise ValueError(f"unknown object {name!r}; this station holds {', '.join(self._object_joints)}")
+        return name
+
+    def set_object(self, context, name: str) -> None:
+        """Moves object ``name`` to the workspace centre, parks the others, locks all."""
+        self._check_object(name)
+        plant_context = self._plant.GetMyMutableContextFromRoot(context)
+        for i, (other, joint) in enumerate(self._object_joints.items()):
+            joint.Unlock(plant_context)
+            joint.set_translation(plant_context, 0.0 if other == name else -(PARK_DEPTH + i))
+            joint.set_translation_rate(plant_context, 0.0)
+            joint.Lock(plant_context)
+
+    def current_object(self, context) -> str:
+        """Name of the object at the workspace centre."""
+        plant_context = self._plant.GetMyContextFromRoot(context)
+        for name, joint in self._object_joints.items():
+            if abs(joint.get_translation(plant_context)) < 1e-9:
+                return name
+        raise RuntimeError("no object is at the workspace centre")
+
+    def set_arm_positions(self, context, q: np.ndarray, gripper_open: bool | None = None) -> None:
+        """Puts the arm at ``q`` at rest, with the joint targets there too."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (6,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"arm positions {q!r} must be 6 finite values (rad)")
+        plant_context = self._plant.GetMyMutableContextFromRoot(context)
+        self._plant.SetPositions(plant_context, self._arm, q)
+        self._plant.SetVelocities(plant_context, self._arm, np.zeros(6))
+        self._commander.set_targets(self._commander.GetMyMutableContextFromRoot(context), q, gripper_open)
+        if gripper_open is not None:
+            w = self.config.gripper_open_width if gripper_open else 0.0
+            self._plant.SetPositions(plant_context, self._gripper, [w, w])
+
+    def reset(self, context, object_name: str | None = None) -> None:
+        """Start pose, targets at the start pose, ``object_name`` (default: the
+        configured one) at the centre and every object locked."""
+        self.SetDefaultContext(context)
+        self.set_object(context, object_name or self.config.object)
+
+    def set_action(self, context, action) -> None:
+        """Fixes the ``action`` input to a checked action (see ``check_action``)."""
+        self.GetInputPort("action").FixValue(context, check_action(action))
+
+    def arm_positions(self, context) -> np.ndarray:
+        """The arm's joint angles (rad)."""
+        return self._plant.GetPositions(self._plant.GetMyContextFromRoot(context), self._arm)
+
+    def X_WPad(self, context, side: str) -> RigidTransform:
+        """Pose of pad ``side``'s geometry frame in the world."""
+        plant_context = self._plant.GetMyContextFromRoot(context)
+        return self._plant.EvalBodyPoseInWorld(plant_context, self._finger_bodies[side]) @ X_FP
+
+
+def _fixed_frame(name, parent, X_PF):
+    from pydrake.multibody.tree import FixedOffsetFrame
+
+    return FixedOffsetFrame(name, parent, X_PF)
+
+
+def build_station(config: StationConfig | None = None, meshcat: Meshcat | None = None) -> TactileStation:
+    """Builds the station Diagram from ``config`` (defaults if None)."""
+    return TactileStation(config, meshcat)
