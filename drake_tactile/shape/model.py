@@ -1,0 +1,234 @@
+"""``ShapeBeliefModel``: the inference API of the Shape-Belief Encoder (for the Drake wrapper).
+
+Input convention: points are an (N, 3) array in metres in the object/workspace frame (the
+frame of ``drake_tactile.objects``: object footprint centred on the origin, base on z = 0).
+The model maps the configured workspace cube (default centre (0, 0, 0.08), half-extent
+0.1 m) to [-1, 1]^3; points outside it are dropped and counted. N may be 0.
+
+    model = ShapeBeliefModel.from_pretrained("models/encoder/station")
+    out = model.encode(points)          # BeliefOutput
+    out.z, out.z_completed, out.belief  # (D,), (D,), (P,) numpy arrays
+    model.memory_names                  # names of the P reference objects
+
+Weights are ``model.safetensors`` (the VAE's tensors and the Hopfield patterns) plus
+``config.json`` (the EncoderConfig, the memory names and metadata). Nothing is unpickled.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+from safetensors.torch import load_file, save_file
+
+from drake_tactile.shape.config import EncoderConfig
+from drake_tactile.shape.encoder import ShapeVAE
+from drake_tactile.shape.hopfield import HopfieldMemory
+from drake_tactile.shape.projection import denormalize_points, prepare_cloud
+from drake_tactile.shape.data import pad_clouds
+
+FORMAT = "drake-tactile-shape-belief/1"
+WEIGHTS_FILE = "model.safetensors"
+CONFIG_FILE = "config.json"
+
+
+class WeightsMismatchError(ValueError):
+    """A weights file whose tensors do not match the model its config describes."""
+
+
+@dataclass
+class BeliefOutput:
+    """What the encoder says about one cloud.
+
+    Attributes:
+        z: (D,) latent code mu_z of the cloud (the explored area).
+        z_completed: (D,) code after the Hopfield iteration (predicted complete shape).
+        belief: (P,) softmax(beta s(z, Z)) over the reference objects (Eq. 9, on z).
+        belief_completed: (P,) the same on z_completed (sharper; used for recognition).
+        n_points: points used (inside the workspace).
+        n_dropped: points dropped for lying outside the workspace cube.
+        hopfield_steps: Hopfield iterations taken (0 for an empty cloud).
+    """
+
+    z: np.ndarray
+    z_completed: np.ndarray
+    belief: np.ndarray
+    belief_completed: np.ndarray
+    n_points: int
+    n_dropped: int
+    hopfield_steps: int
+
+
+class ShapeBeliefModel:
+    """A trained Shape-Belief Encoder with its Hopfield memory of reference objects.
+
+    Args:
+        cfg: the model's config.
+        vae: the encoder/decoder.
+        memory: Hopfield memory of reference codes (may be None before it is built).
+    """
+
+    def __init__(self, cfg: EncoderConfig, vae: ShapeVAE, memory: HopfieldMemory | None = None,
+                 meta: dict[str, Any] | None = None):
+        self.cfg = cfg
+        self.vae = vae.eval()
+        self.memory = memory
+        self.meta = dict(meta or {})
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_config(cls, cfg: EncoderConfig) -> "ShapeBeliefModel":
+        """An untrained model."""
+        torch.manual_seed(cfg.seed)
+        return cls(cfg, ShapeVAE.from_config(cfg))
+
+    @property
+    def memory_names(self) -> list[str]:
+        """Names of the stored reference objects (the belief's order)."""
+        return [] if self.memory is None else list(self.memory.names)
+
+    def _make_memory(self, patterns: torch.Tensor, names: Sequence[str]) -> HopfieldMemory:
+        c = self.cfg
+        return HopfieldMemory(patterns, beta=c.hopfield_beta, similarity=c.hopfield_similarity,
+                              max_iter=c.hopfield_max_iter, tol=c.hopfield_tol, names=list(names))
+
+    def build_memory(self, clouds: Sequence[np.ndarray], names: Sequence[str]) -> None:
+        """Stores the codes of the reference objects' full clouds (workspace frame, m)."""
+        if len(clouds) != len(names) or not clouds:
+            raise ValueError(f"need one cloud per memory name (got {len(clouds)} clouds, {len(names)} names)")
+        z = self.encode_codes(clouds)
+        self.memory = self._make_memory(torch.as_tensor(z), names)
+
+    # ------------------------------------------------------------------ inference
+    def _normalised(self, clouds: Sequence[np.ndarray]) -> tuple[list[np.ndarray], list[int]]:
+        prepared = [prepare_cloud(c, self.cfg) for c in clouds]
+        return [p.points for p in prepared], [p.n_dropped for p in prepared]
+
+    @torch.inference_mode()
+    def encode_codes(self, clouds: Sequence[np.ndarray]) -> np.ndarray:
+        """mu_z of several clouds (workspace frame, m) -> (B, D)."""
+        pts, _ = self._normalised(clouds)
+        p, m = pad_clouds(pts)
+        mu, _ = self.vae.encode(p, m)
+        return mu.numpy()
+
+    @torch.inference_mode()
+    def encode(self, points: np.ndarray | torch.Tensor) -> BeliefOutput:
+        """Projection + encoder + Hopfield for one cloud (N, 3) in the workspace frame (m).
+
+        An empty cloud (N = 0, or every point outside the workspace) gets the code of the
+        all-zero projection, an exactly uniform belief (there is no evidence, as at t = 0
+        in the paper's Fig. 11) and z_completed = the mean of the stored patterns (one
+        step of Eq. 1 with that uniform belief); iterating further from there would pick
+        a pattern by numerical accident rather than by evidence.
+
+        Raises:
+            BadPointCloudError: wrong shape, NaN or infinite points.
+            RuntimeError: the model has no Hopfield memory.
+        """
+        if self.memory is None:
+            raise RuntimeError("this ShapeBeliefModel has no Hopfield memory; call build_memory() first")
+        prep = prepare_cloud(points, self.cfg)
+        p = torch.from_numpy(prep.points)[None]
+        mu, _ = self.vae.encode(p, None)
+        mem = self.memory
+        P = mem.n_patterns
+        if prep.points.shape[0] == 0:
+            uniform = np.full(P, 1.0 / P)
+            zc = mem.patterns.mean(0)
+            return BeliefOutput(mu[0].numpy(), zc.numpy(), uniform, uniform.copy(), 0, prep.n_dropped, 0)
+        belief = mem.belief(mu)
+        zc, steps = mem.retrieve(mu)
+        belief_c = mem.belief(zc)
+        return BeliefOutput(mu[0].numpy(), zc[0].numpy(), belief[0].double().numpy(), belief_c[0].double().numpy(),
+                            int(prep.points.shape[0]), prep.n_dropped, steps)
+
+    def belief(self, points: np.ndarray | torch.Tensor) -> np.ndarray:
+        """The belief over ``memory_names`` (Eq. 9) of one cloud (workspace frame, m)."""
+        return self.encode(points).belief
+
+    @torch.inference_mode()
+    def reconstruct(self, points: np.ndarray, n: int = 2048, complete: bool = False, seed: int = 0) -> np.ndarray:
+        """Samples ``n`` points (workspace frame, m) from the GMM decoded from the cloud's
+        code (``complete=False``) or from its Hopfield-completed code."""
+        if complete:
+            z = torch.as_tensor(self.encode(points).z_completed)[None]
+        else:
+            z = torch.as_tensor(self.encode_codes([points]))
+        return self.sample_from_codes(z.numpy(), n, seed)[0]
+
+    @torch.inference_mode()
+    def sample_from_codes(self, z: np.ndarray, n: int = 2048, seed: int = 0) -> np.ndarray:
+        """Samples n points per code (B, D) -> (B, n, 3) in the workspace frame (m)."""
+        g = torch.Generator().manual_seed(seed)
+        gmm = self.vae.decode(torch.as_tensor(np.asarray(z, dtype=np.float32)))
+        x = gmm.sample(n, generator=g).numpy()
+        return denormalize_points(x, self.cfg)
+
+    # ------------------------------------------------------------------ files
+    def save_pretrained(self, directory: str | Path) -> Path:
+        """Writes ``model.safetensors`` and ``config.json`` into ``directory``."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        tensors = {f"vae.{k}": v.detach().contiguous() for k, v in self.vae.state_dict().items()}
+        if self.memory is not None:
+            tensors["memory.patterns"] = self.memory.patterns.contiguous()
+        save_file(tensors, str(d / WEIGHTS_FILE), metadata={"format": FORMAT})
+        doc = {"format": FORMAT, "encoder_config": self.cfg.to_dict(), "memory_names": self.memory_names,
+               "meta": self.meta}
+        (d / CONFIG_FILE).write_text(json.dumps(doc, indent=2) + "\n")
+        return d
+
+    @classmethod
+    def from_pretrained(cls, directory: str | Path) -> "ShapeBeliefModel":
+        """Loads a model written by ``save_pretrained`` (a folder, or its safetensors file).
+
+        Raises:
+            FileNotFoundError: missing files.
+            WeightsMismatchError: tensors missing, unexpected or of the wrong shape for
+                the model that ``config.json`` describes.
+        """
+        d = Path(directory)
+        if d.is_file():
+            d = d.parent
+        wpath, cpath = d / WEIGHTS_FILE, d / CONFIG_FILE
+        for p in (wpath, cpath):
+            if not p.is_file():
+                raise FileNotFoundError(f"encoder weights folder {str(d)!r} lacks {p.name}")
+        doc = json.loads(cpath.read_text())
+        if doc.get("format") != FORMAT:
+            raise WeightsMismatchError(f"{str(cpath)!r} has format {doc.get('format')!r}, expected {FORMAT!r}")
+        cfg = EncoderConfig.from_dict(doc["encoder_config"])
+        vae = ShapeVAE.from_config(cfg)
+        tensors = load_file(str(wpath))
+        expected = {f"vae.{k}": tuple(v.shape) for k, v in vae.state_dict().items()}
+        got = {k: tuple(v.shape) for k, v in tensors.items() if k.startswith("vae.")}
+        missing = sorted(set(expected) - set(got))
+        unexpected = sorted(set(got) - set(expected))
+        wrong = sorted(f"{k}: file {got[k]} vs config {expected[k]}" for k in set(got) & set(expected)
+                       if got[k] != expected[k])
+        if missing or unexpected or wrong:
+            raise WeightsMismatchError(
+                f"weights {str(wpath)!r} do not match {str(cpath)!r}: "
+                + "; ".join(s for s in [
+                    f"missing {missing[:5]}" if missing else "",
+                    f"unexpected {unexpected[:5]}" if unexpected else "",
+                    f"wrong shapes {wrong[:5]}" if wrong else "",
+                ] if s)
+            )
+        vae.load_state_dict({k[4:]: v for k, v in tensors.items() if k.startswith("vae.")})
+        model = cls(cfg, vae, meta=doc.get("meta"))
+        names = doc.get("memory_names") or []
+        if "memory.patterns" in tensors:
+            pat = tensors["memory.patterns"]
+            if pat.ndim != 2 or pat.shape[1] != cfg.latent_dim or pat.shape[0] != len(names):
+                raise WeightsMismatchError(
+                    f"memory.patterns in {str(wpath)!r} has shape {tuple(pat.shape)}, expected "
+                    f"({len(names)}, {cfg.latent_dim}) for memory_names {names}"
+                )
+            model.memory = model._make_memory(pat, names)
+        return model
