@@ -4,7 +4,6 @@ Every field has a docstring; ``validate()`` checks ranges and is called by the l
 and by the builders, so a bad value is reported by name before Drake sees it.
 """
 
-from __future__ import annotations
 
 import dataclasses
 import math

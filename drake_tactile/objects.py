@@ -164,8 +164,8 @@ def library_mesh_path(name: str) -> Path:
 
 def load_object_mesh(name_or_path: str | Path) -> trimesh.Trimesh:
     """Loads a library object by name (from ``models/objects``) or any mesh file."""
-    if isinstance(name_or_path, str) and name_or_path in LIBRARY_OBJECTS:
-        return load_mesh_file(library_mesh_path(name_or_path))
+    if isinstance(name_or_path, str) and Path(name_or_path).suffix.lower() not in MESH_SUFFIXES:
+        return load_mesh_file(library_mesh_path(name_or_path))  # raises for unknown names
     return load_mesh_file(name_or_path)
 
 

@@ -96,23 +96,29 @@ def surface_heights(mesh: trimesh.Trimesh, xy_O: np.ndarray) -> np.ndarray:
     directions = np.tile([0.0, 0.0, -1.0], (len(xy_O), 1))
     locations, index_ray, _ = mesh.ray.intersects_location(origins, directions, multiple_hits=False)
     z = np.full(len(xy_O), np.nan)
-    z[index_ray] = locations[:, 2]
+    if len(index_ray):
+        z[index_ray] = np.asarray(locations).reshape(-1, 3)[:, 2]
     return z
 
 
 def poke_grid(mesh: trimesh.Trimesh, p_WO: np.ndarray, n: int = 3, margin: float = 0.015) -> list[Touch]:
-    """Touches on an n x n grid over the top of ``mesh`` (placed at p_WO), alternating
-    pads; grid points whose ray misses the mesh are left out."""
+    """About n x n touches spread over the top of ``mesh`` (placed at p_WO), alternating
+    pads: a denser grid over the footprint is cast down onto the mesh, and n * n of the
+    hits are taken evenly (footprints that are not rectangles lose their corners)."""
+    if n < 1:
+        raise ValueError(f"poke grid size n = {n!r} must be >= 1")
     lo, hi = mesh.bounds
-    xs = np.linspace(lo[0] + margin, hi[0] - margin, n)
-    ys = np.linspace(lo[1] + margin, hi[1] - margin, n)
+    m = 2 * n + 1
+    xs = np.linspace(lo[0] + margin, hi[0] - margin, m)
+    ys = np.linspace(lo[1] + margin, hi[1] - margin, m)
     xy = np.array([(x, y) for x in xs for y in ys])
     z = surface_heights(mesh, xy)
-    touches = []
-    for k, ((x, y), h) in enumerate(zip(xy, z)):
-        if np.isfinite(h):
-            touches.append(Touch(PAD_NAMES[k % 2], np.asarray(p_WO) + [x, y, h]))
-    return touches
+    hit = np.flatnonzero(np.isfinite(z))
+    chosen = hit[np.unique(np.linspace(0, len(hit) - 1, min(n * n, len(hit))).round().astype(int))] if len(hit) else []
+    return [
+        Touch(PAD_NAMES[k % 2], np.asarray(p_WO, dtype=float) + [xy[i, 0], xy[i, 1], z[i]])
+        for k, i in enumerate(chosen)
+    ]
 
 
 def touch_waypoints(

@@ -1,9 +1,91 @@
-"""Subcommands of ``drake-tactile`` for the Shape-Belief Encoder."""
+"""Subcommands of ``drake-tactile`` for the Shape-Belief Encoder.
+
+    drake-tactile train-encoder [--config C.yaml] [--seed S] [--steps N] [--out DIR]
+    drake-tactile eval-encoder --weights DIR [--meshes DIR] [--json]
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+from pathlib import Path
+
+DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "encoder" / "station"
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Adds the encoder subcommands (train-encoder, eval-encoder) to the CLI."""
+    p = subparsers.add_parser("train-encoder", help="train the Shape-Belief Encoder (safetensors + JSON config)")
+    p.add_argument("--config", type=Path, help="EncoderConfig as JSON or YAML (fields of drake_tactile.shape.config)")
+    p.add_argument("--seed", type=int, help="random seed (overrides the config)")
+    p.add_argument("--steps", type=int, help="optimiser steps (overrides the config)")
+    p.add_argument("--procedural", type=int, help="extra procedural shapes to train on (overrides the config)")
+    p.add_argument("--meshes", type=Path, help="train on every mesh in this folder instead of the station objects")
+    p.add_argument("--out", type=Path, default=DEFAULT_WEIGHTS, help=f"output folder (default {DEFAULT_WEIGHTS})")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_train)
+
+    q = subparsers.add_parser("eval-encoder", help="reconstruction and recognition metrics of trained weights")
+    q.add_argument("--weights", type=Path, default=DEFAULT_WEIGHTS, help="weights folder (or its model.safetensors)")
+    q.add_argument("--meshes", type=Path, help="evaluate on every mesh in this folder (default: the 8 station objects)")
+    q.add_argument("--objects", nargs="+", help="library objects to evaluate (default: all 8)")
+    q.add_argument("--trials", type=int, default=10, help="random partial clouds per shape and fraction")
+    q.add_argument("--points", type=int, default=2048, help="ground-truth / reconstruction points")
+    q.add_argument("--partial", choices=("subset", "patch"), default="subset", help="kind of partial cloud")
+    q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--threads", type=int, default=1)
+    q.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    q.set_defaults(func=cmd_eval)
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    """``train-encoder``: trains, saves weights + config, prints a JSON summary line."""
+    import torch
+
+    from drake_tactile.shape.config import EncoderConfig
+    from drake_tactile.shape.data import mesh_folder_shapes
+    from drake_tactile.shape.train import train_encoder
+
+    torch.set_num_threads(args.threads)
+    cfg = EncoderConfig.load(args.config) if args.config else EncoderConfig()
+    over = {k: v for k, v in (("seed", args.seed), ("steps", args.steps), ("procedural_shapes", args.procedural))
+            if v is not None}
+    if over:
+        cfg = EncoderConfig.from_dict({**cfg.to_dict(), **over})
+    shapes = mesh_folder_shapes(args.meshes) if args.meshes else None
+    res = train_encoder(cfg, shapes=shapes, progress=not args.no_progress)
+    res.model.meta["command"] = "drake-tactile " + " ".join(sys.argv[2:] if sys.argv[1:2] == ["train-encoder"]
+                                                            else sys.argv[1:])
+    out = res.model.save_pretrained(args.out)
+    (out / "history.json").write_text(json.dumps(res.history) + "\n")
+    print(json.dumps({"out": str(out), "train_seconds": round(res.train_seconds, 2),
+                      "loop_seconds": round(res.loop_seconds, 2), "final_nll": res.history[-1]["nll"],
+                      "hopfield_beta": res.model.cfg.hopfield_beta, "memory": res.model.memory_names}))
+    return 0
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    """``eval-encoder``: prints reconstruction (CD, F-score) and recognition metrics."""
+    import torch
+
+    from drake_tactile.objects import LIBRARY_OBJECTS
+    from drake_tactile.shape.data import mesh_folder_shapes, station_shapes
+    from drake_tactile.shape.evaluate import evaluate_model, format_table
+    from drake_tactile.shape.model import ShapeBeliefModel
+
+    torch.set_num_threads(args.threads)
+    if args.trials < 1 or args.points < 1:
+        raise ValueError(f"--trials {args.trials} and --points {args.points} must be >= 1")
+    model = ShapeBeliefModel.from_pretrained(args.weights)
+    shapes = mesh_folder_shapes(args.meshes) if args.meshes else station_shapes(args.objects or LIBRARY_OBJECTS)
+    res = evaluate_model(model, shapes, n_points=args.points, trials=args.trials, seed=args.seed,
+                         kind=args.partial, progress=not args.json)
+    res["weights"] = str(args.weights)
+    res["memory"] = model.memory_names
+    if args.json:
+        print(json.dumps(res))
+    else:
+        print(format_table(res))
+    return 0

@@ -45,8 +45,8 @@ class EncoderConfig:
     """Width of the mixture density network's two hidden layers."""
     n_components: int = 32
     """Number K of GMM components."""
-    eig_floor: float = 1e-4
-    """Lower bound of every covariance eigenvalue (normalised units^2; 1e-4 = 1 mm std
+    eig_floor: float = 1e-6
+    """Lower bound of every covariance eigenvalue (normalised units^2; 1e-6 = 0.1 mm std
     for the default 0.1 m half-extent)."""
     eig_init: float = 0.01
     """Eigenvalue (normalised units^2) that the decoder starts near."""
@@ -58,8 +58,14 @@ class EncoderConfig:
     """The KL weight rises linearly from 0 to kl_weight over these steps (0: no warm-up)."""
 
     # --- Hopfield memory (Eq. 1, 9) ---
-    hopfield_beta: float = 8.0
-    """Inverse temperature beta of softmax(beta z Z^T); see ``hopfield.py`` for the default."""
+    hopfield_beta: float = 0.0
+    """Inverse temperature beta of softmax(beta z Z^T); 0 = automatic: when the memory is
+    built, beta = ln((P - 1) / eps) / Delta with Delta the smallest separation of a stored
+    pattern from the others and eps = hopfield_retrieval_error (see ``hopfield.py``); the
+    value chosen is written back here and saved with the weights."""
+    hopfield_retrieval_error: float = 0.01
+    """eps of the automatic beta: the weight a stored pattern leaves to the others when it
+    is itself the query."""
     hopfield_similarity: str = "cosine"
     """'dot' (the paper's z Z^T on raw codes) or 'cosine' (codes and patterns scaled to
     unit length before the dot product)."""
@@ -123,8 +129,10 @@ class EncoderConfig:
             raise ValueError(f"need 0 < eig_floor ({self.eig_floor!r}) < eig_init ({self.eig_init!r})")
         if self.kl_weight < 0 or self.kl_warmup_steps < 0:
             raise ValueError(f"kl_weight {self.kl_weight!r} and kl_warmup_steps {self.kl_warmup_steps!r} must be >= 0")
-        if not self.hopfield_beta > 0:
-            raise ValueError(f"hopfield_beta {self.hopfield_beta!r} must be > 0")
+        if not self.hopfield_beta >= 0:
+            raise ValueError(f"hopfield_beta {self.hopfield_beta!r} must be > 0 (or 0 for automatic)")
+        if not 0 < self.hopfield_retrieval_error < 1:
+            raise ValueError(f"hopfield_retrieval_error {self.hopfield_retrieval_error!r} must be in (0, 1)")
         if self.hopfield_similarity not in ("dot", "cosine"):
             raise ValueError(f"hopfield_similarity {self.hopfield_similarity!r} must be 'dot' or 'cosine'")
         if self.hopfield_max_iter < 1:

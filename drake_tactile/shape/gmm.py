@@ -45,9 +45,12 @@ class GMM:
         Computed in each component's principal frame (y = R^T (x - mu)), with log-sum-exp
         over components, so it is stable for small eigenvalues and far points.
         """
-        d = x[:, :, None, :] - self.mu[:, None, :, :]  # (B, N, K, 3)
-        y = torch.einsum("bnkj,bkji->bnki", d, self.rot)  # R^T d
-        maha = (y * y / self.eig[:, None]).sum(-1)  # (B, N, K)
+        B, K, _ = self.mu.shape
+        rt = self.rot.transpose(-1, -2)  # (B, K, 3, 3): rows of R^T
+        w = rt.reshape(B, K * 3, 3)  # stacked R_k^T
+        y = x @ w.transpose(1, 2) - torch.einsum("bkij,bkj->bki", rt, self.mu).reshape(B, 1, K * 3)
+        y = y * self.eig.rsqrt().reshape(B, 1, K * 3)
+        maha = (y * y).view(B, x.shape[1], K, 3).sum(-1)  # (B, N, K)
         log_det = self.eig.log().sum(-1)  # (B, K)
         log_n = -0.5 * (maha + log_det[:, None] + 3 * LOG_2PI)
         return torch.logsumexp(self.log_pi[:, None] + log_n, dim=-1)

@@ -8,22 +8,48 @@ reference objects' full clouds. A query ``z`` is updated by
 until it stops moving or a step limit, where ``s`` is the paper's dot product
 ``z Z^T`` ('dot') or the dot product of unit vectors ('cosine').
 
-Default beta (cosine similarity, beta = 8): cosine similarities lie in [-1, 1], so beta
-sets the largest possible log-odds between two patterns (2 beta). With beta = 8 a query
-that is 0.3 closer (in cosine) to one pattern than to the next gives it e^{2.4} ~ 11x the
-weight in one step, and the iteration then converges to that pattern in a few steps,
-while a query that sits between two patterns keeps a mixed belief (as in the paper's
-Fig. 11, which rises gradually to ~90%). Much larger beta makes the belief a hard argmax
-after the first touches; much smaller beta keeps it near uniform and makes z' the mean
-of the memory. ``scripts/encoder_beta_sweep.py`` measures recognition over beta.
-With raw dot products the scale depends on the code norms, which is why the paper's
-'dot' mode is kept only as an option.
+Default beta (automatic, ``auto_beta``): a stored pattern Z_i should be a fixed point of
+Eq. 1, i.e. as a query it should keep at least 1 - eps of the softmax weight. With
+separation Delta_i = s(Z_i, Z_i) - max_{j != i} s(Z_i, Z_j), the other P - 1 patterns get at
+most (P - 1) exp(-beta Delta_i) of it, so beta >= ln((P - 1) / eps) / min_i Delta_i
+(eps = 0.01 by default) makes every stored shape retrievable (the separation condition
+of Ramsauer et al. 2021, "Hopfield Networks is All You Need"). A smaller beta makes the
+iteration fall into a metastable state near the mean of the memory (so a partial box can
+end at the ball, the most "central" shape); a much larger beta turns the belief of Eq. 9
+into a hard argmax after the first touch. With 'cosine' similarity (the default) the
+scale of beta does not depend on the code norms; the paper's raw dot product ('dot')
+is kept as an option. ``scripts/encoder_beta_sweep.py`` measures recognition over beta.
 """
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch.nn import functional as F
+
+
+def similarity_matrix(patterns: torch.Tensor, similarity: str) -> torch.Tensor:
+    """s(Z_i, Z_j) for all pairs of stored patterns (P, P)."""
+    k = F.normalize(patterns, dim=-1) if similarity == "cosine" else patterns
+    return k @ k.T
+
+
+def auto_beta(patterns: torch.Tensor, similarity: str = "cosine", eps: float = 0.01) -> float:
+    """beta = ln((P - 1) / eps) / min_i Delta_i (see the module docstring); 1.0 for P = 1."""
+    P = patterns.shape[0]
+    if P < 2:
+        return 1.0
+    s = similarity_matrix(patterns.float(), similarity)
+    off = s.clone()
+    off.fill_diagonal_(-float("inf"))
+    delta = (s.diagonal() - off.max(dim=1).values).min().item()
+    if not delta > 1e-6:
+        raise ValueError(
+            f"stored Hopfield patterns are not separable (min separation {delta:.3g}); two reference "
+            "objects have (nearly) the same code, give an explicit hopfield_beta or other references"
+        )
+    return float(math.log((P - 1) / eps) / delta)
 
 
 class HopfieldMemory:

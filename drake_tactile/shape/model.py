@@ -27,7 +27,7 @@ from safetensors.torch import load_file, save_file
 
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.encoder import ShapeVAE
-from drake_tactile.shape.hopfield import HopfieldMemory
+from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
 from drake_tactile.shape.projection import denormalize_points, prepare_cloud
 from drake_tactile.shape.data import pad_clouds
 
@@ -74,10 +74,11 @@ class ShapeBeliefModel:
 
     def __init__(self, cfg: EncoderConfig, vae: ShapeVAE, memory: HopfieldMemory | None = None,
                  meta: dict[str, Any] | None = None):
-        self.cfg = cfg
+        self.cfg = EncoderConfig.from_dict(cfg.to_dict())  # own copy: build_memory may set beta
         self.vae = vae.eval()
         self.memory = memory
         self.meta = dict(meta or {})
+        self._auto_beta = cfg.hopfield_beta == 0
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -93,6 +94,8 @@ class ShapeBeliefModel:
 
     def _make_memory(self, patterns: torch.Tensor, names: Sequence[str]) -> HopfieldMemory:
         c = self.cfg
+        if c.hopfield_beta == 0:
+            raise ValueError("hopfield_beta is 0 (automatic) but no memory was built to choose it from")
         return HopfieldMemory(patterns, beta=c.hopfield_beta, similarity=c.hopfield_similarity,
                               max_iter=c.hopfield_max_iter, tol=c.hopfield_tol, names=list(names))
 
@@ -100,8 +103,12 @@ class ShapeBeliefModel:
         """Stores the codes of the reference objects' full clouds (workspace frame, m)."""
         if len(clouds) != len(names) or not clouds:
             raise ValueError(f"need one cloud per memory name (got {len(clouds)} clouds, {len(names)} names)")
-        z = self.encode_codes(clouds)
-        self.memory = self._make_memory(torch.as_tensor(z), names)
+        z = torch.as_tensor(self.encode_codes(clouds))
+        if self.cfg.hopfield_beta == 0 or self._auto_beta:
+            self._auto_beta = True
+            self.cfg.hopfield_beta = auto_beta(z, self.cfg.hopfield_similarity, self.cfg.hopfield_retrieval_error)
+            self.meta["hopfield_beta_auto"] = True
+        self.memory = self._make_memory(z, names)
 
     # ------------------------------------------------------------------ inference
     def _normalised(self, clouds: Sequence[np.ndarray]) -> tuple[list[np.ndarray], list[int]]:

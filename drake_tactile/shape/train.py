@@ -79,7 +79,7 @@ def fit_vae(vae: ShapeVAE, cfg: EncoderConfig, sampler: CloudSampler, progress: 
         torch.nn.utils.clip_grad_norm_(vae.parameters(), 10.0)
         opt.step()
         if step % log_every == 0 or step == steps - 1:
-            rec = {"step": step, "loss": float(terms.loss), "nll": float(terms.nll), "kl": float(terms.kl),
+            rec = {"step": step, "loss": terms.loss.item(), "nll": terms.nll.item(), "kl": terms.kl.item(),
                    "seconds": time.perf_counter() - t0}
             history.append(rec)
             bar.set_postfix(nll=f"{rec['nll']:.3f}", kl=f"{rec['kl']:.1f}")

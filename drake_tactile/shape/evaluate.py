@@ -1,0 +1,90 @@
+"""Evaluation of a Shape-Belief Encoder: reconstruction (Chamfer, F-score) from full and
+partial clouds, with and without Hopfield completion, and recognition by the belief."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from drake_tactile.shape.data import Shape, make_partial, sample_surface
+from drake_tactile.shape.metrics import chamfer_and_fscore
+from drake_tactile.shape.model import ShapeBeliefModel
+
+FRACTIONS = {"full": 1.0, "half": 0.5, "eighth": 0.125}
+EVAL_POINTS = 2048  # ground-truth and reconstructed points (both)
+
+
+@torch.inference_mode()
+def complete_codes(model: ShapeBeliefModel, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Hopfield completion of a batch of codes -> (belief on z, z', belief on z')."""
+    if model.memory is None:
+        raise RuntimeError("model has no Hopfield memory")
+    zt = torch.as_tensor(z, dtype=torch.float32)
+    b = model.memory.belief(zt)
+    zc, _ = model.memory.retrieve(zt)
+    return b.numpy(), zc.numpy(), model.memory.belief(zc).numpy()
+
+
+def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int = EVAL_POINTS, trials: int = 10,
+                   seed: int = 0, kind: str = "subset", progress: bool = True) -> dict:
+    """Per-shape and mean metrics.
+
+    For every shape: ``n_points`` surface samples are the ground truth; partial inputs
+    keep 1, 1/2 and 1/8 of them (``kind`` 'subset' or 'patch'; ``trials`` draws each);
+    every input is reconstructed with ``n_points`` GMM samples from z (no completion)
+    and from the Hopfield-completed z', and compared with the full ground truth.
+    Recognition counts top-1 of the belief (Eq. 9 on z, and on z') for shapes whose
+    name is in the memory.
+
+    Returns a dict with ``rows`` (one per shape) and ``summary``.
+    """
+    rng = np.random.default_rng(seed)
+    names = model.memory_names
+    rows = []
+    for i, s in enumerate(tqdm(shapes, desc="eval-encoder", disable=not progress)):
+        gt = sample_surface(s.mesh, n_points, seed=10_000 + seed * 100 + i)
+        row: dict = {"name": s.name, "category": s.category, "in_memory": s.name in names}
+        for label, frac in FRACTIONS.items():
+            n_trials = 1 if frac == 1.0 else trials
+            clouds = [make_partial(gt, "full" if frac == 1.0 else kind, frac, rng) for _ in range(n_trials)]
+            z = model.encode_codes(clouds)
+            recs = {"": model.sample_from_codes(z, n_points, seed=seed)}
+            if model.memory is not None:
+                b, zc, bc = complete_codes(model, z)
+                recs["_hopfield"] = model.sample_from_codes(zc, n_points, seed=seed)
+                top = [names[k] for k in b.argmax(1)]
+                top_c = [names[k] for k in bc.argmax(1)]
+                row[f"top1_{label}"] = top_c[0] if n_trials == 1 else max(set(top_c), key=top_c.count)
+                if row["in_memory"]:
+                    row[f"recog_{label}"] = float(np.mean([t == s.name for t in top]))
+                    row[f"recog_{label}_hopfield"] = float(np.mean([t == s.name for t in top_c]))
+            for suffix, rec in recs.items():
+                m = [chamfer_and_fscore(r, gt) for r in rec]
+                row[f"cd_{label}{suffix}"] = float(np.mean([a for a, _ in m]))
+                row[f"f_{label}{suffix}"] = float(np.mean([b for _, b in m]))
+        rows.append(row)
+    summary: dict = {"n_shapes": len(rows), "n_points": n_points, "trials": trials, "partial_kind": kind}
+    keys = sorted({k for r in rows for k in r if k.startswith(("cd_", "f_", "recog_"))})
+    for k in keys:
+        vals = [r[k] for r in rows if k in r]
+        summary[k] = float(np.mean(vals)) if vals else None
+    return {"rows": rows, "summary": summary}
+
+
+def format_table(result: dict) -> str:
+    """A plain-text table of an ``evaluate_model`` result."""
+    cols = ["cd_full", "f_full", "cd_eighth", "cd_eighth_hopfield", "recog_eighth", "recog_eighth_hopfield",
+            "top1_eighth"]
+    lines = [f"{'shape':24s} " + " ".join(f"{c:>22s}" for c in cols)]
+    for r in result["rows"]:
+        cells = []
+        for c in cols:
+            v = r.get(c, "")
+            cells.append(f"{v:22.4f}" if isinstance(v, float) else f"{str(v):>22s}")
+        lines.append(f"{r['name'][:24]:24s} " + " ".join(cells))
+    s = result["summary"]
+    lines.append("mean: " + ", ".join(f"{k}={v:.4f}" for k, v in s.items() if isinstance(v, float)))
+    lines.append(f"(Chamfer: squared-L2 x1000, F-score@0.01, unit-sphere normalised by the ground truth, "
+                 f"{s['n_points']} vs {s['n_points']} points)")
+    return "\n".join(lines)
