@@ -151,3 +151,29 @@ def track(simulator, station: TactileStation, waypoints: list[np.ndarray], dt: f
         simulator.AdvanceTo(context.get_time() + dt)
         if callback is not None:
             callback(context)
+
+
+def sweep_waypoints(
+    station: TactileStation,
+    side: str,
+    p_W_from: np.ndarray,
+    p_W_to: np.ndarray,
+    q_start: np.ndarray,
+    press: float = 0.004,
+    n_points: int = 20,
+    max_step: float = 0.005,
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """A sweep of pad ``side`` along a surface line from p_W_from to p_W_to, pressed
+    ``press`` m in. Returns (approach waypoints, in-contact sweep waypoints)."""
+    p_from, p_to = np.asarray(p_W_from, float), np.asarray(p_W_to, float)
+    approach = touch_waypoints(station, [Touch(side, p_from, press=press, dwell=10)], q_start)
+    # Drop the retreat of the approach touch: the sweep starts pressed in.
+    q = solve_pad_ik(station, side, p_from - [0, 0, press], np.asarray(q_start, float))
+    n_keep = len(approach) - len(interpolate(q, solve_pad_ik(station, side, p_from + [0, 0, 0.03], q), max_step=0.01))
+    approach = approach[:n_keep]
+    sweep = []
+    for s in np.linspace(0.0, 1.0, n_points)[1:]:
+        goal = solve_pad_ik(station, side, (1 - s) * p_from + s * p_to - [0, 0, press], q)
+        sweep += interpolate(q, goal, max_step)
+        q = goal
+    return approach, sweep

@@ -1,0 +1,94 @@
+"""Real-time factor of the station (simulated seconds per wall second, one core).
+
+  rtf_free:    a 120 s episode of uniformly random actions (1 s action steps).
+  rtf_contact: a fingertip pad pressed onto the box's top face and swept across it.
+
+Usage: python benchmarks/bench_station.py [--json] [--object box]
+With --json the last line printed is one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from drake_tactile import scripted
+from drake_tactile.config import StationConfig
+from drake_tactile.station import TactileStation
+
+
+def pad_in_contact(station, context) -> bool:
+    ids = set(station.pad_geometry_ids().values())
+    results = station.GetOutputPort("contact_results").Eval(context)
+    for i in range(results.num_hydroelastic_contacts()):
+        s = results.hydroelastic_contact_info(i).contact_surface()
+        if s.id_M() in ids or s.id_N() in ids:
+            return True
+    return False
+
+
+def bench_free(station, seconds: float = 120.0, seed: int = 0) -> float:
+    context = station.CreateDefaultContext()
+    station.reset(context, "box")
+    simulator = Simulator(station, context)
+    simulator.Initialize()
+    rng = np.random.default_rng(seed)
+    start = time.perf_counter()
+    while context.get_time() < seconds - 1e-9:
+        station.set_action(context, rng.uniform(-1, 1, 7))
+        simulator.AdvanceTo(context.get_time() + station.config.action_period)
+    return seconds / (time.perf_counter() - start)
+
+
+def bench_contact(station, object_name: str = "box") -> tuple[float, float, float]:
+    """Returns (rtf, simulated seconds, fraction of sweep samples with a pad contact)."""
+    context = station.CreateDefaultContext()
+    station.reset(context, object_name)
+    simulator = Simulator(station, context)
+    simulator.Initialize()
+    top = 0.10  # the box's top face
+    x0 = np.asarray(station.config.object_position)
+    approach, sweep = scripted.sweep_waypoints(
+        station, "left", x0 + [-0.04, 0.0, top], x0 + [0.04, 0.0, top], station.arm_positions(context)
+    )
+    sweep = (sweep + sweep[::-1]) * 2  # there and back, twice: about 10 s in contact
+    dt = 0.05
+    scripted.track(simulator, station, approach, dt)
+    touching = []
+    start = time.perf_counter()
+    scripted.track(simulator, station, sweep, dt, lambda c: touching.append(pad_in_contact(station, c)))
+    wall = time.perf_counter() - start
+    sim_seconds = len(sweep) * dt
+    return sim_seconds / wall, sim_seconds, float(np.mean(touching))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    args = parser.parse_args()
+    station = TactileStation(StationConfig())
+    rtf_free = bench_free(station)
+    rtf_contact, contact_seconds, contact_fraction = bench_contact(station)
+    result = {
+        "rtf_free": round(rtf_free, 1),
+        "rtf_contact": round(rtf_contact, 1),
+        "contact_sweep_sim_seconds": round(contact_seconds, 2),
+        "contact_fraction": round(contact_fraction, 3),
+        "time_step": station.config.plant.time_step,
+        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {platform.python_version()}",
+    }
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for k, v in result.items():
+            print(f"{k:>28}: {v}")
+
+
+if __name__ == "__main__":
+    main()
