@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "encoder" / "station"
@@ -32,12 +31,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     q.add_argument("--meshes", type=Path, help="evaluate on every mesh in this folder (default: the 8 station objects)")
     q.add_argument("--objects", nargs="+", help="library objects to evaluate (default: all 8)")
     q.add_argument("--trials", type=int, default=10, help="random partial clouds per shape and fraction")
-    q.add_argument("--points", type=int, default=2048, help="ground-truth / reconstruction points")
+    q.add_argument("--points", type=int, default=2048, help="points per input cloud and per reconstruction")
+    q.add_argument("--gt-points", type=int, default=16384, help="ground-truth points compared with")
     q.add_argument("--partial", choices=("subset", "patch"), default="subset", help="kind of partial cloud")
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--threads", type=int, default=1)
     q.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     q.set_defaults(func=cmd_eval)
+
+
+def _train_command(args: argparse.Namespace) -> str:
+    """The canonical command line that reproduces a training run."""
+    parts = ["drake-tactile", "train-encoder"]
+    for flag in ("config", "seed", "steps", "procedural", "meshes", "out"):
+        v = getattr(args, flag)
+        if v is not None:
+            if isinstance(v, Path) and v.is_absolute():
+                try:
+                    v = v.relative_to(Path.cwd())
+                except ValueError:
+                    pass
+            parts += [f"--{flag}", str(v)]
+    return " ".join(parts)
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -56,8 +71,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         cfg = EncoderConfig.from_dict({**cfg.to_dict(), **over})
     shapes = mesh_folder_shapes(args.meshes) if args.meshes else None
     res = train_encoder(cfg, shapes=shapes, progress=not args.no_progress)
-    res.model.meta["command"] = "drake-tactile " + " ".join(sys.argv[2:] if sys.argv[1:2] == ["train-encoder"]
-                                                            else sys.argv[1:])
+    res.model.meta["command"] = _train_command(args)
     out = res.model.save_pretrained(args.out)
     (out / "history.json").write_text(json.dumps(res.history) + "\n")
     print(json.dumps({"out": str(out), "train_seconds": round(res.train_seconds, 2),
@@ -81,7 +95,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     model = ShapeBeliefModel.from_pretrained(args.weights)
     shapes = mesh_folder_shapes(args.meshes) if args.meshes else station_shapes(args.objects or LIBRARY_OBJECTS)
     res = evaluate_model(model, shapes, n_points=args.points, trials=args.trials, seed=args.seed,
-                         kind=args.partial, progress=not args.json)
+                         kind=args.partial, progress=not args.json, gt_points=args.gt_points)
     res["weights"] = str(args.weights)
     res["memory"] = model.memory_names
     if args.json:

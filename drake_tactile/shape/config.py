@@ -83,7 +83,7 @@ class EncoderConfig:
     """Extra procedurally generated shapes (random families) added to the training set."""
     pool_points: int = 4096
     """Surface samples drawn per training shape (inputs are subsets of this pool)."""
-    points_per_cloud: int = 512
+    points_per_cloud: int = 384
     """Points per training cloud (before the random subset)."""
     min_fraction: float = 0.125
     """Training inputs are random subsets keeping a fraction in [min_fraction, 1] of the

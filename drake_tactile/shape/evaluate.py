@@ -12,7 +12,8 @@ from drake_tactile.shape.metrics import chamfer_and_fscore
 from drake_tactile.shape.model import ShapeBeliefModel
 
 FRACTIONS = {"full": 1.0, "half": 0.5, "eighth": 0.125}
-EVAL_POINTS = 2048  # ground-truth and reconstructed points (both)
+EVAL_POINTS = 2048  # points of every input cloud and of every reconstruction
+GT_POINTS = 16384  # points of the ground truth that reconstructions are compared with
 
 
 @torch.inference_mode()
@@ -27,13 +28,15 @@ def complete_codes(model: ShapeBeliefModel, z: np.ndarray) -> tuple[np.ndarray, 
 
 
 def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int = EVAL_POINTS, trials: int = 10,
-                   seed: int = 0, kind: str = "subset", progress: bool = True) -> dict:
+                   seed: int = 0, kind: str = "subset", progress: bool = True, gt_points: int = GT_POINTS) -> dict:
     """Per-shape and mean metrics.
 
-    For every shape: ``n_points`` surface samples are the ground truth; partial inputs
-    keep 1, 1/2 and 1/8 of them (``kind`` 'subset' or 'patch'; ``trials`` draws each);
-    every input is reconstructed with ``n_points`` GMM samples from z (no completion)
-    and from the Hopfield-completed z', and compared with the full ground truth.
+    For every shape: the input cloud is ``n_points`` surface samples; partial inputs keep
+    1, 1/2 and 1/8 of them (``kind`` 'subset' or 'patch'; ``trials`` draws each); every
+    input is reconstructed with ``n_points`` GMM samples from z (no completion) and from
+    the Hopfield-completed z', and compared with a ground truth of ``gt_points`` other
+    surface samples. ``cd_oracle`` / ``f_oracle`` compare an independent true surface
+    sample of ``n_points`` with the same ground truth: the floor that sampling sets.
     Recognition counts top-1 of the belief (Eq. 9 on z, and on z') for shapes whose
     name is in the memory.
 
@@ -43,11 +46,14 @@ def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int =
     names = model.memory_names
     rows = []
     for i, s in enumerate(tqdm(shapes, desc="eval-encoder", disable=not progress)):
-        gt = sample_surface(s.mesh, n_points, seed=10_000 + seed * 100 + i)
+        inp = sample_surface(s.mesh, n_points, seed=10_000 + seed * 100 + i)
+        gt = sample_surface(s.mesh, gt_points, seed=20_000 + seed * 100 + i)
+        oracle = sample_surface(s.mesh, n_points, seed=30_000 + seed * 100 + i)
         row: dict = {"name": s.name, "category": s.category, "in_memory": s.name in names}
+        row["cd_oracle"], row["f_oracle"] = chamfer_and_fscore(oracle, gt)
         for label, frac in FRACTIONS.items():
             n_trials = 1 if frac == 1.0 else trials
-            clouds = [make_partial(gt, "full" if frac == 1.0 else kind, frac, rng) for _ in range(n_trials)]
+            clouds = [make_partial(inp, "full" if frac == 1.0 else kind, frac, rng) for _ in range(n_trials)]
             z = model.encode_codes(clouds)
             recs = {"": model.sample_from_codes(z, n_points, seed=seed)}
             if model.memory is not None:
@@ -64,7 +70,8 @@ def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int =
                 row[f"cd_{label}{suffix}"] = float(np.mean([a for a, _ in m]))
                 row[f"f_{label}{suffix}"] = float(np.mean([b for _, b in m]))
         rows.append(row)
-    summary: dict = {"n_shapes": len(rows), "n_points": n_points, "trials": trials, "partial_kind": kind}
+    summary: dict = {"n_shapes": len(rows), "n_points": n_points, "gt_points": gt_points, "trials": trials,
+                     "partial_kind": kind}
     keys = sorted({k for r in rows for k in r if k.startswith(("cd_", "f_", "recog_"))})
     for k in keys:
         vals = [r[k] for r in rows if k in r]
@@ -74,7 +81,7 @@ def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int =
 
 def format_table(result: dict) -> str:
     """A plain-text table of an ``evaluate_model`` result."""
-    cols = ["cd_full", "f_full", "cd_eighth", "cd_eighth_hopfield", "recog_eighth", "recog_eighth_hopfield",
+    cols = ["cd_oracle", "cd_full", "f_full", "cd_eighth", "cd_eighth_hopfield", "recog_eighth", "recog_eighth_hopfield",
             "top1_eighth"]
     lines = [f"{'shape':24s} " + " ".join(f"{c:>22s}" for c in cols)]
     for r in result["rows"]:
@@ -86,5 +93,5 @@ def format_table(result: dict) -> str:
     s = result["summary"]
     lines.append("mean: " + ", ".join(f"{k}={v:.4f}" for k, v in s.items() if isinstance(v, float)))
     lines.append(f"(Chamfer: squared-L2 x1000, F-score@0.01, unit-sphere normalised by the ground truth, "
-                 f"{s['n_points']} vs {s['n_points']} points)")
+                 f"{s['n_points']} reconstructed vs {s['gt_points']} ground-truth points)")
     return "\n".join(lines)
