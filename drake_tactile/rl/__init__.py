@@ -1,0 +1,1 @@
+"""Gymnasium env, SAC training, policies and evaluation."""

@@ -1,0 +1,103 @@
+"""Trained policies as safetensors weights plus a JSON config (nothing unpickled on load).
+
+A policy directory holds ``policy.safetensors`` (the SAC actor's parameters) and
+``policy.json`` (observation and action sizes, network architecture, and how it was
+trained). ``load_policy`` rebuilds the actor with stable-baselines3's own classes and
+loads the weights, so a committed policy never goes through pickle.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+POLICY_WEIGHTS = "policy.safetensors"
+POLICY_CONFIG = "policy.json"
+
+
+def save_policy(model, directory: str | Path, **metadata) -> Path:
+    """Writes the actor of SB3 ``model`` (a SAC) to ``directory`` with ``metadata``."""
+    from safetensors.torch import save_file
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    actor = model.policy.actor
+    state = {k: v.detach().cpu().contiguous() for k, v in actor.state_dict().items()}
+    save_file(state, str(directory / POLICY_WEIGHTS))
+    config = {
+        "observation_size": int(model.observation_space.shape[0]),
+        "action_size": int(model.action_space.shape[0]),
+        "net_arch": list(actor.net_arch),
+        "observation_low": np.asarray(model.observation_space.low, dtype=float).tolist(),
+        "observation_high": np.asarray(model.observation_space.high, dtype=float).tolist(),
+        **metadata,
+    }
+    (directory / POLICY_CONFIG).write_text(json.dumps(config, indent=2))
+    return directory
+
+
+class SavedPolicy:
+    """A deterministic SAC actor loaded from a policy directory.
+
+    ``policy(observation) -> action`` (numpy in, numpy out, action in [-1, 1]).
+    """
+
+    def __init__(self, directory: str | Path):
+        import gymnasium as gym
+        import torch
+        from safetensors.torch import load_file
+        from stable_baselines3.sac.policies import SACPolicy
+
+        directory = Path(directory)
+        config_path, weights_path = directory / POLICY_CONFIG, directory / POLICY_WEIGHTS
+        for p in (config_path, weights_path):
+            if not p.is_file():
+                raise FileNotFoundError(f"policy file {str(p)!r} does not exist (a policy directory holds "
+                                        f"{POLICY_CONFIG} and {POLICY_WEIGHTS})")  # fmt: skip
+        self.config = json.loads(config_path.read_text())
+        n_obs, n_act = self.config["observation_size"], self.config["action_size"]
+        obs_space = gym.spaces.Box(
+            np.asarray(self.config["observation_low"], np.float32),
+            np.asarray(self.config["observation_high"], np.float32),
+        )
+        act_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
+        policy = SACPolicy(obs_space, act_space, lambda _: 0.0, net_arch=self.config["net_arch"])
+        state = load_file(str(weights_path))
+        try:
+            policy.actor.load_state_dict(state)
+        except RuntimeError as e:
+            raise ValueError(
+                f"weights {str(weights_path)!r} do not match {str(config_path)!r} "
+                f"(observation_size={n_obs}, action_size={n_act}, net_arch={self.config['net_arch']}): {e}"
+            ) from None
+        policy.set_training_mode(False)
+        self._actor = policy.actor
+        self._torch = torch
+        self.observation_size = n_obs
+        self.action_size = n_act
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        obs = np.asarray(observation, dtype=np.float32).reshape(1, -1)
+        if obs.shape[1] != self.observation_size:
+            raise ValueError(f"observation has {obs.shape[1]} values; this policy takes {self.observation_size}")
+        with self._torch.no_grad():
+            action = self._actor(self._torch.as_tensor(obs), deterministic=True)
+        return action.numpy().reshape(-1).astype(float)
+
+
+class RandomPolicy:
+    """The paper's random baseline: uniform actions in joint space, seeded."""
+
+    def __init__(self, action_size: int = 7, seed: int | None = None):
+        self._rng = np.random.default_rng(seed)
+        self.action_size = action_size
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        return self._rng.uniform(-1.0, 1.0, self.action_size)
+
+
+def load_policy(directory: str | Path) -> SavedPolicy:
+    """Loads a policy directory written by ``save_policy``."""
+    return SavedPolicy(directory)
