@@ -1,0 +1,384 @@
+"""VoxelEntropyMap: the paper's voxel occupancy counters and the information-gain reward.
+
+Section IV-C of the paper: the workspace is voxelised; each cell c holds two counters,
+N_o (the sensors touched the object in c) and N_f (a sensor was in c and felt nothing).
+Its occupancy estimate is p_c = N_o / (N_o + N_f) (Eq. 5; p_c = 0.5 for a cell never
+observed), its entropy H(c) = -p_c log p_c - (1 - p_c) log(1 - p_c) (Eq. 6, natural log,
+0 log 0 = 0), and the reward over one action step is the information gain
+I_t = sum_c H_{t-1}(c) - H_t(c) (Eq. 7).
+
+Which cells a sample marks (per pad, at every sample of the sensing rate):
+
+* pad not touching (touch flag 0): every cell whose volume overlaps the pad's volume
+  (the oriented box ``pad_size`` at X_WP; an exact separating-axis test of the box
+  against each cell's axis-aligned box; cells that only share a face, edge or corner
+  with the pad are not marked) gets N_f += 1;
+* pad touching (touch flag 1): only the cell that contains the contact point p_WC gets
+  N_o += 1, and nothing is marked free by that pad in that sample.
+
+Cells outside the grid are ignored (a pad or contact outside it marks nothing).
+
+Storage and cost. The counters are large (two int32 per cell) and live in the Context
+as an abstract *parameter* (a ``VoxelCounters``), while the small summary (sample count,
+entropy, entropy at the start of the action step, explored and observed cell counts)
+is discrete state. The periodic discrete update writes the summary and increments the
+counters of the marked cells in place. This keeps a sample's cost independent of the
+grid size: Drake deep-copies abstract *state* twice per event, which for a 64^3 grid
+would cost more than the update itself, whereas parameters are not copied by events.
+``SetDefaultContext`` (which DrakeGymEnv calls at every reset) restores both to the
+empty map; a context whose state was reset to defaults without its parameters is
+detected at its next sample (the summary's sample count is 0 while the counters'
+is not) and its counters are cleared then. Cloned contexts own independent counters.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+
+LN2 = math.log(2.0)
+
+# Indices into the discrete summary state.
+_SAMPLES, _ENTROPY, _ENTROPY_STEP_START, _EXPLORED, _OBSERVED = range(5)
+_SUMMARY_SIZE = 5
+
+# e_x x u = (0, -u_z, u_y), e_y x u = (u_z, 0, -u_x), e_z x u = (-u_y, u_x, 0).
+_CROSS_X_PERM, _CROSS_X_SIGN = [0, 2, 1], np.array([0.0, -1.0, 1.0])
+_CROSS_Y_PERM, _CROSS_Y_SIGN = [2, 1, 0], np.array([1.0, 0.0, -1.0])
+_CROSS_Z_PERM, _CROSS_Z_SIGN = [1, 0, 2], np.array([-1.0, 1.0, 0.0])
+
+
+def cell_entropy(n_o, n_f) -> np.ndarray:
+    """H(c) of Eq. 6 (nats) for counters ``n_o``, ``n_f`` (arrays or scalars).
+
+    p = n_o / (n_o + n_f), with p = 0.5 where both are 0; 0 log 0 = 0.
+    """
+    n_o = np.asarray(n_o, dtype=float)
+    n_f = np.asarray(n_f, dtype=float)
+    total = n_o + n_f
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p = np.where(total > 0, n_o / np.where(total > 0, total, 1.0), 0.5)
+        q = 1.0 - p
+        h = -np.where(p > 0, p * np.log(np.where(p > 0, p, 1.0)), 0.0) - np.where(
+            q > 0, q * np.log(np.where(q > 0, q, 1.0)), 0.0
+        )
+    return h
+
+
+class VoxelGrid:
+    """An axis-aligned grid of cubic cells: geometry and index arithmetic.
+
+    The grid has ``n_k = ceil(extent_k / resolution)`` cells along each world axis k,
+    centred at ``centre`` (so it spans ``n_k * resolution``, at least ``extent_k``).
+    Cells are numbered flat in C order: ``flat = (i * n_y + j) * n_z + k``.
+    """
+
+    def __init__(self, centre, extent, resolution: float):
+        centre = np.asarray(centre, dtype=float).reshape(-1)
+        extent = np.asarray(extent, dtype=float).reshape(-1)
+        if extent.size == 1:
+            extent = np.repeat(extent, 3)
+        if centre.shape != (3,) or not np.all(np.isfinite(centre)):
+            raise ValueError(f"voxel grid centre {centre.tolist()} must be 3 finite values (m)")
+        if extent.shape != (3,) or not np.all(np.isfinite(extent)) or np.any(extent <= 0):
+            raise ValueError(f"voxel grid extent {extent.tolist()} must be 3 finite values > 0 (m)")
+        resolution = float(resolution)
+        if not math.isfinite(resolution) or resolution <= 0:
+            raise ValueError(f"voxel grid resolution {resolution!r} must be a finite cell size > 0 (m)")
+        n = np.ceil(extent / resolution - 1e-9).astype(np.int64)
+        if np.prod(n) > 2**28:
+            raise ValueError(
+                f"voxel grid of {n.tolist()} cells (extent {extent.tolist()} m at resolution {resolution} m) "
+                "is too large; use at most 2^28 cells"
+            )
+        self.centre = centre
+        self.resolution = resolution
+        self.shape = tuple(int(v) for v in n)
+        self.num_cells = int(np.prod(n))
+        self.lower = centre - 0.5 * resolution * n
+        """World position of the grid's lower corner (m)."""
+        self.upper = centre + 0.5 * resolution * n
+        self._strides = np.array([self.shape[1] * self.shape[2], self.shape[2], 1], dtype=np.int64)
+        self._n = np.array(self.shape, dtype=np.int64)
+
+    def cell_of(self, p_W) -> int:
+        """Flat index of the cell that contains world point ``p_W``, or -1 outside."""
+        ijk = np.floor((np.asarray(p_W, dtype=float) - self.lower) / self.resolution)
+        if not np.all(np.isfinite(ijk)) or np.any(ijk < 0) or np.any(ijk >= self._n):
+            return -1
+        return int(ijk.astype(np.int64) @ self._strides)
+
+    def unflatten(self, flat) -> np.ndarray:
+        """(M, 3) integer cell coordinates of flat indices."""
+        return np.stack(np.unravel_index(np.asarray(flat, dtype=np.int64), self.shape), axis=-1)
+
+    def cell_centres(self, flat) -> np.ndarray:
+        """(M, 3) world positions of the centres of cells ``flat``."""
+        return self.lower + (self.unflatten(flat) + 0.5) * self.resolution
+
+    def cells_overlapping_box(self, X_WB: RigidTransform, size) -> np.ndarray:
+        """Sorted flat indices of the cells whose volume overlaps the box of edge
+        lengths ``size`` centred at frame B (pose X_WB), by the separating-axis test.
+
+        Cost is proportional to the number of cells near the box, not the grid size.
+        """
+        R = X_WB.rotation().matrix()
+        c = X_WB.translation()
+        h = 0.5 * np.asarray(size, dtype=float)
+        r_W = np.abs(R) @ h  # half extents of the box's world-aligned bounding box
+        s = self.resolution
+        # Cells i along an axis overlap the bounding box strictly iff
+        # lower + i s < c + r and lower + (i + 1) s > c - r.
+        lo = np.maximum(np.floor((c - r_W - self.lower) / s + 1e-9).astype(np.int64), 0)
+        hi = np.minimum(np.ceil((c + r_W - self.lower) / s - 1e-9).astype(np.int64), self._n)
+        dims = hi - lo
+        if np.any(dims <= 0):
+            return np.empty(0, dtype=np.int64)
+        ijk = np.indices(dims).reshape(3, -1).T + lo
+        D = (ijk + 0.5) * s + (self.lower - c)  # cell centres relative to the box centre
+        # Separating axes beyond the world axes: the box's three axes and the nine
+        # cross products e_k x u_i of a world axis with a box axis.
+        U = R.T  # rows: the box axes in world
+        A = np.empty((12, 3))
+        A[:3] = U
+        A[3:6] = U[:, _CROSS_X_PERM] * _CROSS_X_SIGN
+        A[6:9] = U[:, _CROSS_Y_PERM] * _CROSS_Y_SIGN
+        A[9:12] = U[:, _CROSS_Z_PERM] * _CROSS_Z_SIGN
+        norms = np.sqrt(np.einsum("ij,ij->i", A, A))
+        useful = norms > 1e-9  # a box axis parallel to a world axis gives no test
+        A = A[useful] / norms[useful, None]
+        radius = (0.5 * s) * np.abs(A).sum(axis=1) + np.abs(A @ R) @ h - 1e-9
+        # Strict overlap (1e-9 m tolerance): cells that only touch the box are not marked.
+        keep = (np.abs(D @ A.T) < radius).all(axis=1)
+        return ijk[keep] @ self._strides
+
+
+class VoxelCounters:
+    """The per-cell counters N_o and N_f (flat int32 arrays) and the number of samples
+    they have absorbed (to detect a state reset that left them behind)."""
+
+    def __init__(self, num_cells: int):
+        self.n_o = np.zeros(num_cells, dtype=np.int32)
+        self.n_f = np.zeros(num_cells, dtype=np.int32)
+        self.samples = 0
+
+    def clear(self) -> None:
+        """Back to a map that observed nothing."""
+        self.n_o[:] = 0
+        self.n_f[:] = 0
+        self.samples = 0
+
+    def __deepcopy__(self, memo):
+        other = VoxelCounters.__new__(VoxelCounters)
+        other.n_o = self.n_o.copy()
+        other.n_f = self.n_f.copy()
+        other.samples = self.samples
+        return other
+
+
+class VoxelSnapshot:
+    """The observed cells of a map at one time, for visualisation.
+
+    Attributes: ``flat`` (M,) cell indices, ``p_W`` (M, 3) cell centres (m), ``p``
+    (M,) occupancy estimates (Eq. 5), ``n_o`` and ``n_f`` (M,) counters, and
+    ``resolution`` (the cell edge, m).
+    """
+
+    def __init__(self, flat=None, p_W=None, p=None, n_o=None, n_f=None, resolution: float = 0.0):
+        self.flat = np.empty(0, np.int64) if flat is None else flat
+        self.p_W = np.empty((0, 3)) if p_W is None else p_W
+        self.p = np.empty(0) if p is None else p
+        self.n_o = np.empty(0, np.int32) if n_o is None else n_o
+        self.n_f = np.empty(0, np.int32) if n_f is None else n_f
+        self.resolution = resolution
+
+
+class VoxelEntropyMap(LeafSystem):
+    """Voxel counters N_o / N_f over the workspace and the entropy reward (Eqs. 5-7).
+
+    Samples its inputs periodically (``sample_period``, starting at t = 0) and marks the
+    cells documented in this module's docstring. The action step is
+    ``samples_per_step`` samples long: the sample that starts a step (sample count a
+    multiple of ``samples_per_step``) first latches the total entropy as the step's
+    start value. So after ``AdvanceTo(k * T)`` with T the action period,
+    ``information_gain`` is the gain of the samples at k T - T, ..., k T - dt: the gain
+    of the step just simulated (DrakeGymEnv's reward), and the step gains of an episode
+    sum to ``cumulative_gain``.
+
+    Input ports:
+      touch (2): per pad (left, right), 1 for a touch, 0 for none.
+      p_WC (6): per pad, the contact point in the world (m).
+      X_WP (abstract list of 2 RigidTransform): per pad, the pad's box pose.
+    Output ports:
+      information_gain (1): I_t of Eq. 7 over the current action step (nats).
+      cumulative_gain (1): entropy drop since the episode start (nats).
+      entropy (1): total entropy sum_c H(c) (nats); n ln 2 for a fresh grid.
+      explored_cells (1): number of distinct cells with N_o > 0.
+      observed_cells (1): number of distinct cells with N_o + N_f > 0.
+      voxel_cells (abstract VoxelSnapshot): the observed cells and their p.
+    """
+
+    def __init__(
+        self,
+        grid: VoxelGrid,
+        sample_period: float,
+        samples_per_step: int,
+        pad_size=(0.02, 0.015, 0.01),
+        num_pads: int = 2,
+    ):
+        super().__init__()
+        sample_period = float(sample_period)
+        if not math.isfinite(sample_period) or sample_period <= 0:
+            raise ValueError(f"sample_period {sample_period!r} must be a finite time > 0 (s)")
+        if int(samples_per_step) != samples_per_step or samples_per_step < 1:
+            raise ValueError(f"samples_per_step {samples_per_step!r} must be an integer >= 1")
+        pad_size = np.asarray(pad_size, dtype=float)
+        if pad_size.shape != (3,) or not np.all(np.isfinite(pad_size)) or np.any(pad_size <= 0):
+            raise ValueError(f"pad_size {pad_size.tolist()} must be 3 finite lengths > 0 (m)")
+        self.grid = grid
+        self.sample_period = sample_period
+        self.samples_per_step = int(samples_per_step)
+        self.pad_size = pad_size
+        self.num_pads = int(num_pads)
+        self.initial_entropy = grid.num_cells * LN2
+        """Entropy of a fresh grid, n ln 2 (nats)."""
+
+        self._touch = self.DeclareVectorInputPort("touch", self.num_pads)
+        self._p_WC = self.DeclareVectorInputPort("p_WC", 3 * self.num_pads)
+        self._X_WP = self.DeclareAbstractInputPort("X_WP", AbstractValue.Make([RigidTransform()] * self.num_pads))
+        summary0 = np.zeros(_SUMMARY_SIZE)
+        summary0[_ENTROPY] = summary0[_ENTROPY_STEP_START] = self.initial_entropy
+        self._summary = self.DeclareDiscreteState(summary0)
+        self._counters_model = VoxelCounters(grid.num_cells)
+        self._counters = self.DeclareAbstractParameter(AbstractValue.Make(self._counters_model))
+        self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._sample)
+
+        summary = {self.discrete_state_ticket(self._summary)}
+        self.DeclareVectorOutputPort("information_gain", 1, self._calc_gain, summary)
+        self.DeclareVectorOutputPort("cumulative_gain", 1, self._calc_cumulative, summary)
+        self.DeclareVectorOutputPort("entropy", 1, self._calc_entropy, summary)
+        self.DeclareVectorOutputPort("explored_cells", 1, self._calc_explored, summary)
+        self.DeclareVectorOutputPort("observed_cells", 1, self._calc_observed, summary)
+        self.DeclareAbstractOutputPort(
+            "voxel_cells",
+            lambda: AbstractValue.Make(VoxelSnapshot(resolution=grid.resolution)),
+            self._calc_snapshot,
+            summary | {self.all_parameters_ticket()},
+        )
+
+    # ---- the update -----------------------------------------------------------------
+
+    def _counters_in(self, context) -> VoxelCounters:
+        return context.get_abstract_parameter(self._counters).get_value()
+
+    def _sample(self, context, discrete_state) -> EventStatus:
+        x = context.get_discrete_state(self._summary).get_value()
+        counters = self._counters_in(context)
+        samples = int(x[_SAMPLES])
+        if counters.samples != samples:
+            if samples == 0:
+                counters.clear()  # the state was reset to defaults without the parameters
+            else:
+                raise RuntimeError(
+                    f"VoxelEntropyMap: the context's counters have absorbed {counters.samples} samples but its "
+                    f"state says {samples}; reset state and parameters together (SetDefaultContext)"
+                )
+        touch, p_WC, X_WP = self._read_inputs(context)
+        entropy, explored, observed = x[_ENTROPY], x[_EXPLORED], x[_OBSERVED]
+        step_start = entropy if samples % self.samples_per_step == 0 else x[_ENTROPY_STEP_START]
+        n_o, n_f = counters.n_o, counters.n_f
+        for pad in range(self.num_pads):
+            if touch[pad]:
+                c = self.grid.cell_of(p_WC[pad])
+                if c < 0:
+                    continue
+                cells = np.array([c])
+                if n_o[c] == 0:
+                    explored += 1
+                target = n_o
+            else:
+                cells = self.grid.cells_overlapping_box(X_WP[pad], self.pad_size)
+                if cells.size == 0:
+                    continue
+                target = n_f
+            o, f = n_o[cells], n_f[cells]
+            observed += np.count_nonzero((o + f) == 0)
+            h_before = cell_entropy(o, f)
+            target[cells] += 1
+            entropy += float(np.sum(cell_entropy(n_o[cells], n_f[cells]) - h_before))
+        counters.samples = samples + 1
+        summary = np.empty(_SUMMARY_SIZE)
+        summary[_SAMPLES] = samples + 1
+        summary[_ENTROPY] = entropy
+        summary[_ENTROPY_STEP_START] = step_start
+        summary[_EXPLORED] = explored
+        summary[_OBSERVED] = observed
+        discrete_state.set_value(self._summary, summary)
+        return EventStatus.Succeeded()
+
+    def _read_inputs(self, context):
+        touch = np.asarray(self._touch.Eval(context), dtype=float)
+        p_WC = np.asarray(self._p_WC.Eval(context), dtype=float).reshape(self.num_pads, 3)
+        X_WP = self._X_WP.Eval(context)
+        if not np.all(np.isfinite(touch)):
+            raise ValueError(f"VoxelEntropyMap input touch = {touch.tolist()} is not finite; valid are 0 and 1")
+        flags = touch > 0.5
+        for pad in range(self.num_pads):
+            if flags[pad] and not np.all(np.isfinite(p_WC[pad])):
+                raise ValueError(
+                    f"VoxelEntropyMap input p_WC of pad {pad} = {p_WC[pad].tolist()} is not finite while it touches"
+                )
+        if len(X_WP) != self.num_pads:
+            raise ValueError(f"VoxelEntropyMap input X_WP has {len(X_WP)} poses; it needs {self.num_pads}")
+        for pad in range(self.num_pads):
+            if not flags[pad] and not np.all(np.isfinite(X_WP[pad].GetAsMatrix34())):
+                raise ValueError(f"VoxelEntropyMap input X_WP of pad {pad} is not finite: {X_WP[pad]}")
+        return flags, p_WC, X_WP
+
+    # ---- outputs --------------------------------------------------------------------
+
+    def _x(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._summary).get_value()
+
+    def _calc_gain(self, context, output: BasicVector) -> None:
+        x = self._x(context)
+        output.SetAtIndex(0, x[_ENTROPY_STEP_START] - x[_ENTROPY])
+
+    def _calc_cumulative(self, context, output: BasicVector) -> None:
+        output.SetAtIndex(0, self.initial_entropy - self._x(context)[_ENTROPY])
+
+    def _calc_entropy(self, context, output: BasicVector) -> None:
+        output.SetAtIndex(0, self._x(context)[_ENTROPY])
+
+    def _calc_explored(self, context, output: BasicVector) -> None:
+        output.SetAtIndex(0, self._x(context)[_EXPLORED])
+
+    def _calc_observed(self, context, output: BasicVector) -> None:
+        output.SetAtIndex(0, self._x(context)[_OBSERVED])
+
+    def _calc_snapshot(self, context, output) -> None:
+        output.set_value(self.snapshot(context))
+
+    # ---- accessors ------------------------------------------------------------------
+
+    def counters(self, context) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of (N_o, N_f), shaped like the grid (``context``: the root context)."""
+        c = self._counters_in(self.GetMyContextFromRoot(context))
+        return c.n_o.reshape(self.grid.shape).copy(), c.n_f.reshape(self.grid.shape).copy()
+
+    def probability_grid(self, context) -> np.ndarray:
+        """p_c of every cell (Eq. 5; 0.5 where unobserved), shaped like the grid."""
+        n_o, n_f = self.counters(context)
+        total = n_o + n_f
+        return np.where(total > 0, n_o / np.maximum(total, 1), 0.5)
+
+    def snapshot(self, context) -> VoxelSnapshot:
+        """The observed cells (N_o + N_f > 0) with their centres and p."""
+        c = self._counters_in(self.GetMyContextFromRoot(context))
+        flat = np.flatnonzero((c.n_o + c.n_f) > 0)
+        o, f = c.n_o[flat].copy(), c.n_f[flat].copy()
+        return VoxelSnapshot(flat, self.grid.cell_centres(flat), o / (o + f), o, f, self.grid.resolution)
