@@ -17,8 +17,6 @@ Diagram::
                                                                       observed_cells, voxel_cells
 """
 
-from __future__ import annotations
-
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple

@@ -165,7 +165,12 @@ class FingertipTactileSensor(LeafSystem):
         n = len(self.pad_names)
         body_poses = self._body_poses.Eval(context)
         for i in range(n):
-            r.X_WP[i] = body_poses[self._body_indices[i]] @ self._X_FP
+            X_WP = body_poses[self._body_indices[i]] @ self._X_FP
+            if not np.all(np.isfinite(X_WP.GetAsMatrix34())):
+                raise ValueError(
+                    f"FingertipTactileSensor: the pose of pad {self.pad_names[i]!r} is not finite:\n{X_WP.GetAsMatrix4()}"
+                )
+            r.X_WP[i] = X_WP
         contacts = [[] for _ in range(n)]  # per pad: (p_WC, unit normal, normal force)
         results = self._contact_results.Eval(context)
         pads = self._pad_of_geometry
