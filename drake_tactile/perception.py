@@ -357,9 +357,11 @@ class PerceptionStation(Diagram):
     # ---- context helpers ------------------------------------------------------------
 
     def reset(self, context, object_name: str | None = None, seed: int | None = None) -> None:
-        """Resets the root ``context`` to its defaults (start pose, empty point cloud,
-        fresh voxel map), puts ``object_name`` (default: the configured one) at the
-        centre, and sets the sensor-noise seed if ``seed`` is given."""
+        """Resets the root ``context`` to its defaults (time 0, start pose, empty point
+        cloud, fresh voxel map), puts ``object_name`` (default: the configured one) at
+        the centre, and sets the sensor-noise seed if ``seed`` is given. (Make a new
+        Simulator, or call its Initialize(), after a reset.)"""
+        context.SetTime(0.0)
         self.SetDefaultContext(context)
         self._station.set_object(context, object_name or self.config.object)
         if seed is not None:

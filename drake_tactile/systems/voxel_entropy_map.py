@@ -200,10 +200,11 @@ class VoxelSnapshot:
 class VoxelEntropyMap(LeafSystem):
     """Voxel counters N_o / N_f over the workspace and the entropy reward (Eqs. 5-7).
 
-    Samples its inputs periodically (``sample_period``, starting at t = 0) and marks the
-    cells documented in this module's docstring. The action step is
-    ``samples_per_step`` samples long: the sample that starts a step (sample count a
-    multiple of ``samples_per_step``) first latches the total entropy as the step's
+    Samples its inputs periodically (``sample_period``, at t = 0, dt, 2 dt, ...) and
+    marks the cells documented in this module's docstring. The action step is
+    ``samples_per_step`` samples long: the sample that starts a step (at a time that
+    is a multiple of ``samples_per_step * sample_period``, the action period, where the
+    station's commander also steps) first latches the total entropy as the step's
     start value. So after ``AdvanceTo(k * T)`` with T the action period,
     ``information_gain`` is the gain of the samples at k T - T, ..., k T - dt: the gain
     of the step just simulated (DrakeGymEnv's reward), and the step gains of an episode
@@ -289,7 +290,8 @@ class VoxelEntropyMap(LeafSystem):
                 )
         touch, p_WC, X_WP = self._read_inputs(context)
         entropy, explored, observed = x[_ENTROPY], x[_EXPLORED], x[_OBSERVED]
-        step_start = entropy if samples % self.samples_per_step == 0 else x[_ENTROPY_STEP_START]
+        index = int(round(context.get_time() / self.sample_period))
+        step_start = entropy if index % self.samples_per_step == 0 else x[_ENTROPY_STEP_START]
         n_o, n_f = counters.n_o, counters.n_f
         for pad in range(self.num_pads):
             if touch[pad]:

@@ -1,0 +1,128 @@
+"""Perception in the station: scripted touches of the box, free-space motion, no touch."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from drake_tactile import scripted
+from drake_tactile.objects import load_object_mesh
+from drake_tactile.perception import CLOUD_PORTS, SENSOR_PORTS, STATION_PORTS, VOXEL_PORTS, PerceptionStation
+from drake_tactile.systems.voxel_entropy_map import LN2
+
+BOX_TOP = 0.10  # the box (0.12 x 0.08 x 0.10 m) stands at (0.45, 0, 0)
+
+
+@pytest.fixture(scope="module")
+def rig():
+    ps = PerceptionStation()
+    context = ps.CreateDefaultContext()
+    ps.reset(context, "box")
+    mesh = load_object_mesh("box")
+    touches = scripted.poke_grid(mesh, ps.config.object_position, n=2)[:2]
+    waypoints = scripted.touch_waypoints(ps, touches, ps.arm_positions(context))
+    return ps, context, mesh, touches, waypoints
+
+
+def fresh(ps, context):
+    ps.reset(context, "box")
+    return Simulator(ps, context)
+
+
+def test_ports_are_exported(rig):
+    ps = rig[0]
+    for name in STATION_PORTS + SENSOR_PORTS + CLOUD_PORTS + VOXEL_PORTS:
+        assert ps.HasOutputPort(name), name
+    assert ps.GetInputPort("action").size() == 7
+    assert ps.GetOutputPort("p_WC").size() == 6 and ps.GetOutputPort("touch").size() == 2
+    assert ps.voxel_map().grid.shape == (32, 32, 32)
+
+
+def test_no_touch_leaves_the_cloud_empty(rig):
+    ps, context = rig[0], rig[1]
+    simulator = fresh(ps, context)
+    ps.set_action(context, np.zeros(7))
+    for t in (1.0, 2.0, 3.0):
+        simulator.AdvanceTo(t)
+        assert ps.scalar(context, "num_points") == 0
+        assert list(ps.GetOutputPort("touch").Eval(context)) == [0.0, 0.0]
+    assert ps.point_cloud_points(context).shape == (0, 3)
+    assert ps.scalar(context, "explored_cells") == 0
+    assert ps.voxel_map().counters(context)[0].sum() == 0
+
+
+def test_moving_through_free_space_marks_free_cells(rig):
+    ps, context, mesh, touches, waypoints = rig
+    simulator = fresh(ps, context)
+    h0 = ps.scalar(context, "entropy")
+    # Only the approach of the first touch: down to 3 cm above the box top, no contact.
+    above = touches[0].p_W_surface + [0.0, 0.0, 0.03]
+    q_above = scripted.solve_pad_ik(ps, touches[0].side, above, ps.arm_positions(context))
+    path = scripted.interpolate(ps.arm_positions(context), q_above, 0.01) + [q_above] * 10
+    scripted.track(simulator, ps, path, 0.05)
+    assert ps.scalar(context, "num_points") == 0 and ps.scalar(context, "explored_cells") == 0
+    n_o, n_f = ps.voxel_map().counters(context)
+    assert n_o.sum() == 0 and np.count_nonzero(n_f) == ps.scalar(context, "observed_cells") > 20
+    assert ps.scalar(context, "cumulative_gain") == pytest.approx(np.count_nonzero(n_f) * LN2, rel=1e-9)
+    assert h0 - ps.scalar(context, "entropy") == pytest.approx(ps.scalar(context, "cumulative_gain"))
+    # The cells under both pads' final poses are marked free; none is below the box top.
+    grid = ps.voxel_map().grid
+    for side in ("left", "right"):
+        cells = grid.cells_overlapping_box(ps.X_WPad(context, side), ps.voxel_map().pad_size)
+        assert cells.size > 0 and np.all(n_f.reshape(-1)[cells] > 0)
+    marked = grid.cell_centres(np.flatnonzero(n_f))
+    assert marked[:, 2].min() > BOX_TOP
+
+
+def test_scripted_touch_puts_points_on_the_box_and_gains(rig):
+    ps, context, mesh, touches, waypoints = rig
+    simulator = fresh(ps, context)
+    h0 = ps.scalar(context, "entropy")
+    step_gains, touching = [], []
+
+    def on_waypoint(c):
+        t = c.get_time()
+        if t == round(t):  # an action-step boundary, as DrakeGymEnv reads the reward
+            step_gains.append((round(t), ps.scalar(c, "information_gain"), ps.scalar(c, "cumulative_gain")))
+        touch = ps.GetOutputPort("touch").Eval(c)
+        if touch.any():
+            touching.append(
+                (touch.copy(), ps.GetOutputPort("contact_force").Eval(c).copy(), ps.GetOutputPort("n_W").Eval(c).copy())
+            )
+
+    # scripted.track's times drift by rounding (t + 0.05 + ...), which moves samples
+    # across step boundaries; here the waypoint times are exact multiples of 1/20 s.
+    commander = ps.commander()
+    commander_context = commander.GetMyMutableContextFromRoot(context)
+    ps.set_action(context, np.zeros(7))
+    for k, q in enumerate(waypoints, start=1):
+        commander.set_targets(commander_context, q)
+        simulator.AdvanceTo(k / 20)
+        on_waypoint(context)
+    assert touching, "the scripted touches never touched"
+    for touch, force, n_W in touching:
+        for i in np.flatnonzero(touch):
+            assert force[i] > ps.perception_config.sensor.touch_threshold
+            assert n_W[3 * i + 2] > 0.9  # the box top's normal, +z
+    points = ps.point_cloud_points(context)
+    assert len(points) >= len(touches)
+    p_WO = np.asarray(ps.config.object_position)
+    _, distance, _ = mesh.nearest.on_surface(points - p_WO)
+    assert np.all(distance < 0.003), distance
+    assert np.all(np.abs(points[:, 2] - BOX_TOP) < 0.003)
+    # The contact cells hold the points; the map gained information.
+    n_o, n_f = ps.voxel_map().counters(context)
+    explored = ps.scalar(context, "explored_cells")
+    assert explored >= 1 and np.count_nonzero(n_o) == explored
+    assert np.all(np.abs(ps.voxel_map().grid.cell_centres(np.flatnonzero(n_o))[:, 2] - BOX_TOP) < 0.0075)
+    assert ps.scalar(context, "cumulative_gain") > 0
+    assert ps.scalar(context, "entropy") == pytest.approx(h0 - ps.scalar(context, "cumulative_gain"))
+    # Step gains read at the step boundaries sum to the entropy drop up to there.
+    last_step, _, cumulative_then = step_gains[-1]
+    assert len(step_gains) == last_step >= 3
+    assert sum(g for _, g, _ in step_gains) == pytest.approx(cumulative_then, abs=1e-8)
+    # And reset clears everything.
+    ps.reset(context, "box")
+    assert ps.scalar(context, "num_points") == 0 and ps.scalar(context, "entropy") == pytest.approx(h0)
+    assert ps.voxel_map().counters(context)[0].sum() == 0
