@@ -1,0 +1,189 @@
+"""The Gymnasium env over ``pydrake.gym.DrakeGymEnv``.
+
+``TactileExploreEnv`` steps the ExplorationDiagram one action period (1 s) per
+``step()``; the reward is the information gain of that step (Eq. 7). Episodes last
+``episode_steps`` steps (120 by default) and then report ``truncated``. At every reset
+an object is drawn from ``objects`` and placed at the centre, the robot at its start
+pose (the paper re-spawns the object).
+
+Drake 1.51's DrakeGymEnv ignores its ``info_handler`` argument, so this class fills
+``info`` itself: ``information_gain``, ``cumulative_gain``, ``explored_cells``,
+``num_points``, ``object``, ``belief`` (with a shape model) and
+``simulator_failures``. A simulator failure (a RuntimeError inside AdvanceTo, which
+DrakeGymEnv turns into a truncated step with zero reward) ends the episode, is
+counted, and never raises into the training loop.
+
+Registered as ``drake_tactile/TactileExplore-v0``::
+
+    import gymnasium as gym
+    env = gym.make("drake_tactile.rl:drake_tactile/TactileExplore-v0", objects=["box"], observation="robot")
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import gymnasium as gym
+import numpy as np
+from pydrake.gym import DrakeGymEnv
+from pydrake.systems.analysis import Simulator
+
+from drake_tactile.config import StationConfig
+from drake_tactile.exploration import OBSERVATIONS, ExplorationDiagram, load_shape_model
+from drake_tactile.objects import LIBRARY_OBJECTS, TRAINING_OBJECTS
+from drake_tactile.perception import PerceptionConfig
+from drake_tactile.systems.joint_delta_commander import ACTION_SIZE, check_action
+
+ENV_ID = "drake_tactile/TactileExplore-v0"
+
+
+class TactileExploreEnv(DrakeGymEnv):
+    """Active tactile exploration of one object per episode.
+
+    Args:
+      objects: library objects (or "user" with ``station_config.user_mesh``) drawn
+        uniformly at each reset.
+      observation: "shape" (robot state + z + z') or "robot" (robot state only).
+      episode_steps: steps per episode (each ``station_config.action_period`` long).
+      station_config, perception_config: the physical world and the sensing.
+      encoder: directory of Shape-Belief Encoder weights (default: the committed one).
+      with_belief: also compute the belief for the "robot" variant (for info/evaluation).
+      meshcat: show the episode in Meshcat.
+      render_mode: None, "human" (``render()`` publishes to Meshcat) or "ansi".
+    """
+
+    metadata = {"render_modes": ["human", "ansi"], "render_fps": 1}
+
+    def __init__(
+        self,
+        objects: Sequence[str] = TRAINING_OBJECTS,
+        observation: str = "shape",
+        episode_steps: int = 120,
+        station_config: StationConfig | None = None,
+        perception_config: PerceptionConfig | None = None,
+        encoder=None,
+        with_belief: bool = True,
+        meshcat=None,
+        render_mode: str | None = None,
+    ):
+        if render_mode not in (None, "human", "ansi"):
+            raise ValueError(f"render_mode {render_mode!r}; valid are None, 'human' (Meshcat) and 'ansi'")
+        objects = list(objects)
+        if not objects:
+            raise ValueError("objects is empty; give at least one of " + ", ".join(LIBRARY_OBJECTS))
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
+        if int(episode_steps) != episode_steps or episode_steps < 1:
+            raise ValueError(f"episode_steps = {episode_steps!r} must be an integer >= 1")
+        station_config = station_config or StationConfig()
+        import dataclasses
+
+        # Only the objects this env can draw are loaded into the plant: fewer bodies, faster steps.
+        station_config = dataclasses.replace(
+            station_config,
+            objects=[o for o in objects if o != "user"],
+            object=objects[0],
+        ).validate()
+        shape_model = None
+        if observation == "shape" or with_belief:
+            shape_model = load_shape_model(encoder)
+        self.exploration = ExplorationDiagram(
+            station_config, perception_config, observation, shape_model, meshcat, with_belief
+        )
+        self.objects = objects
+        self.episode_steps = int(episode_steps)
+        self.simulator_failures = 0
+        self._steps = 0
+        self._object = objects[0]
+        simulator = Simulator(self.exploration)
+        # DrakeGymEnv writes into self.metadata: give it an instance copy, not the class's.
+        self.metadata = dict(type(self).metadata)
+        n_obs = self.exploration.GetOutputPort("observation").size()
+        super().__init__(
+            simulator=simulator,
+            time_step=station_config.action_period,
+            action_space=gym.spaces.Box(-1.0, 1.0, (ACTION_SIZE,), np.float32),
+            observation_space=gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float64),
+            reward="reward",
+            action_port_id="action",
+            observation_port_id="observation",
+            reset_handler=self._reset_handler,
+            render_mode=render_mode or "human",
+        )
+        self.render_mode = render_mode
+        # DrakeGymEnv lists "ascii" but renders "ansi"; keep the one that works.
+        self.metadata = dict(type(self).metadata)
+
+    # DrakeGymEnv calls reset_handler(simulator, context, seed) after SetDefaultContext.
+    def _reset_handler(self, simulator, context, seed) -> None:
+        self._object = self.objects[int(self.np_random.integers(len(self.objects)))]
+        noise_seed = int(self.np_random.integers(2**31 - 1))
+        self.exploration.reset(context, self._object, seed=noise_seed)
+        simulator.Initialize()
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Gymnasium reset; ``options={"object": NAME}`` picks the object instead of drawing it."""
+        forced = (options or {}).get("object")
+        if forced is not None and forced not in self.objects:
+            raise ValueError(f"options['object'] = {forced!r}; this env draws from {', '.join(self.objects)}")
+        self._steps = 0
+        if forced is not None:
+            objects, self.objects = self.objects, [forced]
+            try:
+                observation, _ = super().reset(seed=seed)
+            finally:
+                self.objects = objects
+        else:
+            observation, _ = super().reset(seed=seed)
+        return observation, self._info(failed=False)
+
+    def step(self, action):
+        """One action step. ``action``: 7 values in [-1, 1] (ValueError for NaN or a wrong length)."""
+        action = check_action(action)
+        observation, reward, terminated, truncated, _ = super().step(action)
+        failed = bool(truncated)  # DrakeGymEnv truncates only on a simulator failure
+        if failed:
+            self.simulator_failures += 1
+        self._steps += 1
+        truncated = failed or self._steps >= self.episode_steps
+        return observation, float(reward), bool(terminated), truncated, self._info(failed)
+
+    def render(self):
+        """"human": publish to Meshcat (if the env has one); "ansi": the Context as text."""
+        if self.render_mode == "ansi":
+            return repr(self.simulator.get_context())
+        if self.render_mode == "human":
+            self.exploration.ForcedPublish(self.simulator.get_context())
+        return None
+
+    def _info(self, failed: bool) -> dict:
+        context = self.simulator.get_context()
+        e = self.exploration
+        info = {
+            "object": self._object,
+            "information_gain": e.scalar(context, "reward"),
+            "cumulative_gain": e.scalar(context, "cumulative_gain"),
+            "explored_cells": e.scalar(context, "explored_cells"),
+            "num_points": e.scalar(context, "num_points"),
+            "simulator_failure": failed,
+            "simulator_failures": self.simulator_failures,
+        }
+        if e.shape_belief is not None:
+            info["belief"] = np.asarray(e.GetOutputPort("belief").Eval(context)).copy()
+        return info
+
+    @property
+    def current_object(self) -> str:
+        """The object of the current episode."""
+        return self._object
+
+
+def make_env(**kwargs) -> TactileExploreEnv:
+    """The env factory (keyword arguments as TactileExploreEnv's)."""
+    return TactileExploreEnv(**kwargs)
+
+
+def register() -> None:
+    """Registers ENV_ID with Gymnasium (idempotent)."""
+    if ENV_ID not in gym.registry:
+        gym.register(id=ENV_ID, entry_point="drake_tactile.rl.env:TactileExploreEnv")
