@@ -1,6 +1,6 @@
 """ContactPointCloud: the explored area of an episode as a Drake PointCloud.
 
-At each sample (a periodic unrestricted update every ``sample_period``, from t = 0),
+At each sample (a periodic discrete update every ``sample_period``, from t = 0),
 every pad whose touch flag is set contributes its contact point p_WC (world frame):
 
 * a point closer than ``merge_spacing`` to a point already in the cloud is merged
@@ -11,8 +11,14 @@ every pad whose touch flag is set contributes its contact point p_WC (world fram
   keeps the first ``capacity`` distinct contacts of the episode: the cloud never
   changes under the encoder except by growing).
 
-The points live in the Context as abstract state (an (N, 3) array), whose default is
-the empty cloud: ``SetDefaultContext`` (DrakeGymEnv's reset) clears it.
+Storage: the points live in the Context, in a preallocated (capacity, 3) array held as
+an abstract *parameter* (a ``CloudStorage``) that the sample appends to in place, and
+the counts (samples, points, merged, dropped) are discrete state; the ``point_cloud``
+output is the first ``num_points`` rows. As for the VoxelEntropyMap, this avoids an
+abstract-state update, which Drake applies by deep-copying the state and which
+invalidates every state-dependent cache of the diagram (the plant's contact results
+among them) at each sample. ``SetDefaultContext`` (DrakeGymEnv's reset) restores the
+empty cloud; a state-only reset is detected and clears the points at the next sample.
 """
 
 from __future__ import annotations
@@ -24,18 +30,34 @@ from pydrake.common.value import AbstractValue
 from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+_SAMPLES, _POINTS, _MERGED, _DROPPED = range(4)
 
-class CloudState:
-    """The accumulated points (``points``, (N, 3), m, world frame) and counts of merged
-    and dropped samples."""
 
-    def __init__(self, points=None, merged: int = 0, dropped: int = 0):
-        self.points = np.empty((0, 3)) if points is None else points
-        self.merged = merged
-        self.dropped = dropped
+class CloudStorage:
+    """The cloud's point buffer: ``points`` (capacity, 3) of which the first ``count``
+    rows are the cloud (m, world frame), and the number of ``samples`` absorbed."""
+
+    def __init__(self, capacity: int):
+        self.points = np.zeros((capacity, 3))
+        self.count = 0
+        self.samples = 0
 
     def __deepcopy__(self, memo):
-        return CloudState(self.points.copy(), self.merged, self.dropped)
+        other = CloudStorage.__new__(CloudStorage)
+        other.points = self.points.copy()
+        other.count = self.count
+        other.samples = self.samples
+        return other
+
+
+class CloudState:
+    """A snapshot of the cloud: ``points`` (N, 3) (m, world frame) and the numbers of
+    ``merged`` and ``dropped`` touch points."""
+
+    def __init__(self, points, merged: int, dropped: int):
+        self.points = points
+        self.merged = merged
+        self.dropped = dropped
 
 
 class ContactPointCloud(LeafSystem):
@@ -54,7 +76,7 @@ class ContactPointCloud(LeafSystem):
         sample_period = float(sample_period)
         if not math.isfinite(sample_period) or sample_period <= 0:
             raise ValueError(f"sample_period {sample_period!r} must be a finite time > 0 (s)")
-        if int(capacity) != capacity or capacity < 1:
+        if isinstance(capacity, bool) or int(capacity) != capacity or capacity < 1:
             raise ValueError(f"point cloud capacity {capacity!r} must be an integer >= 1")
         merge_spacing = float(merge_spacing)
         if not math.isfinite(merge_spacing) or merge_spacing < 0:
@@ -65,55 +87,77 @@ class ContactPointCloud(LeafSystem):
         self.num_pads = int(num_pads)
         self._touch = self.DeclareVectorInputPort("touch", self.num_pads)
         self._p_WC = self.DeclareVectorInputPort("p_WC", 3 * self.num_pads)
-        self._cloud = self.DeclareAbstractState(AbstractValue.Make(CloudState()))
-        self.DeclarePeriodicUnrestrictedUpdateEvent(sample_period, 0.0, self._sample)
-        state = {self.abstract_state_ticket(self._cloud)}
+        self._counts = self.DeclareDiscreteState(4)
+        self._storage = self.DeclareAbstractParameter(AbstractValue.Make(CloudStorage(self.capacity)))
+        self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._sample)
+        counts = {self.discrete_state_ticket(self._counts)}
         self.DeclareAbstractOutputPort(
-            "point_cloud", lambda: AbstractValue.Make(PointCloud(0, Fields(BaseField.kXYZs))), self._calc_cloud, state
+            "point_cloud",
+            lambda: AbstractValue.Make(PointCloud(0, Fields(BaseField.kXYZs))),
+            self._calc_cloud,
+            counts | {self.all_parameters_ticket()},
         )
-        self.DeclareVectorOutputPort("num_points", 1, self._calc_num_points, state)
+        self.DeclareVectorOutputPort("num_points", 1, self._calc_num_points, counts)
 
-    def _sample(self, context, state) -> EventStatus:
+    def _sample(self, context, discrete_state) -> EventStatus:
+        x = context.get_discrete_state(self._counts).get_value()
+        storage: CloudStorage = context.get_abstract_parameter(self._storage).get_value()
+        samples = int(x[_SAMPLES])
+        if storage.samples != samples:
+            if samples == 0:
+                storage.count = storage.samples = 0  # the state was reset without the parameters
+            else:
+                raise RuntimeError(
+                    f"ContactPointCloud: the context's point buffer has absorbed {storage.samples} samples but "
+                    f"its state says {samples}; reset state and parameters together (SetDefaultContext)"
+                )
+        storage.count = int(x[_POINTS])
+        merged, dropped = x[_MERGED], x[_DROPPED]
         touch = np.asarray(self._touch.Eval(context), dtype=float)
         if not np.all(np.isfinite(touch)):
             raise ValueError(f"ContactPointCloud input touch = {touch.tolist()} is not finite; valid are 0 and 1")
-        if not np.any(touch > 0.5):
-            return EventStatus.DidNothing()
-        p_WC = np.asarray(self._p_WC.Eval(context), dtype=float).reshape(self.num_pads, 3)
-        cloud: CloudState = state.get_mutable_abstract_state(self._cloud).get_mutable_value()
-        for i in np.flatnonzero(touch > 0.5):
-            p = p_WC[i]
-            if not np.all(np.isfinite(p)):
-                raise ValueError(f"ContactPointCloud input p_WC of pad {i} = {p.tolist()} is not finite while it touches")
-            self.add_point(cloud, p)
+        if np.any(touch > 0.5):
+            p_WC = np.asarray(self._p_WC.Eval(context), dtype=float).reshape(self.num_pads, 3)
+            for i in np.flatnonzero(touch > 0.5):
+                p = p_WC[i]
+                if not np.all(np.isfinite(p)):
+                    raise ValueError(
+                        f"ContactPointCloud input p_WC of pad {i} = {p.tolist()} is not finite while it touches"
+                    )
+                outcome = self._add(storage, p)
+                merged += outcome == "merged"
+                dropped += outcome == "dropped"
+        storage.samples = samples + 1
+        discrete_state.set_value(self._counts, [samples + 1, storage.count, merged, dropped])
         return EventStatus.Succeeded()
 
-    def add_point(self, cloud: CloudState, p_W) -> str:
-        """Adds ``p_W`` to ``cloud`` by the merge and capacity policy; returns what
-        happened: "added", "merged" or "dropped"."""
-        p_W = np.asarray(p_W, dtype=float)
-        pts = cloud.points
-        if len(pts):
-            d2 = np.einsum("ij,ij->i", pts - p_W, pts - p_W)
-            if d2.min() < self.merge_spacing**2:
-                cloud.merged += 1
+    def _add(self, storage: CloudStorage, p_W: np.ndarray) -> str:
+        pts = storage.points[: storage.count]
+        if storage.count:
+            d = pts - p_W
+            if np.einsum("ij,ij->i", d, d).min() < self.merge_spacing**2:
                 return "merged"
-        if len(pts) >= self.capacity:
-            cloud.dropped += 1
+        if storage.count >= self.capacity:
             return "dropped"
-        cloud.points = np.vstack([pts, p_W[None, :]])
+        storage.points[storage.count] = p_W
+        storage.count += 1
         return "added"
 
     def cloud_state(self, context) -> CloudState:
-        """The accumulated CloudState (``context``: the root context)."""
-        return self.GetMyContextFromRoot(context).get_abstract_state(self._cloud).get_value()
+        """A copy of the cloud's points and its merge and drop counts (``context``: the
+        root context)."""
+        mine = self.GetMyContextFromRoot(context)
+        x = mine.get_discrete_state(self._counts).get_value()
+        points = mine.get_abstract_parameter(self._storage).get_value().points[: int(x[_POINTS])].copy()
+        return CloudState(points, int(x[_MERGED]), int(x[_DROPPED]))
 
     def _calc_cloud(self, context, output) -> None:
-        pts = context.get_abstract_state(self._cloud).get_value().points
-        cloud = PointCloud(len(pts), Fields(BaseField.kXYZs))
-        if len(pts):
+        n = int(context.get_discrete_state(self._counts).get_value()[_POINTS])
+        pts = context.get_abstract_parameter(self._storage).get_value().points[:n]
+        cloud = PointCloud(n, Fields(BaseField.kXYZs))
+        if n:
             cloud.mutable_xyzs()[:] = pts.T
         output.set_value(cloud)
 
     def _calc_num_points(self, context, output: BasicVector) -> None:
-        output.SetAtIndex(0, len(context.get_abstract_state(self._cloud).get_value().points))
+        output.SetAtIndex(0, context.get_discrete_state(self._counts).get_value()[_POINTS])

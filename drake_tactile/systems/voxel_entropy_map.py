@@ -46,10 +46,20 @@ LN2 = math.log(2.0)
 _SAMPLES, _ENTROPY, _ENTROPY_STEP_START, _EXPLORED, _OBSERVED = range(5)
 _SUMMARY_SIZE = 5
 
-# e_x x u = (0, -u_z, u_y), e_y x u = (u_z, 0, -u_x), e_z x u = (-u_y, u_x, 0).
-_CROSS_X_PERM, _CROSS_X_SIGN = [0, 2, 1], np.array([0.0, -1.0, 1.0])
-_CROSS_Y_PERM, _CROSS_Y_SIGN = [2, 1, 0], np.array([1.0, 0.0, -1.0])
-_CROSS_Z_PERM, _CROSS_Z_SIGN = [1, 0, 2], np.array([-1.0, 1.0, 0.0])
+
+
+def _separating_axes(R: np.ndarray) -> np.ndarray:
+    """The 12 candidate separating axes of a box of rotation R against axis-aligned
+    cells beyond the world axes: the box's axes u_i (the columns of R) and e_k x u_i."""
+    U = R.T
+    return np.vstack([U] + [np.cross(np.eye(3)[k], U) for k in range(3)])
+
+
+# The axes are linear in R: _AXES_OF_R @ R.reshape(9) gives them, flattened.
+_AXES_OF_R = np.column_stack([_separating_axes(np.eye(9)[j].reshape(3, 3)).reshape(36) for j in range(9)])
+_EYE3 = np.eye(3)
+_EMPTY = np.empty(0, dtype=np.int64)
+_EMPTY.flags.writeable = False
 
 
 def cell_entropy(n_o, n_f) -> np.ndarray:
@@ -66,6 +76,39 @@ def cell_entropy(n_o, n_f) -> np.ndarray:
         h = -np.where(p > 0, p * np.log(np.where(p > 0, p, 1.0)), 0.0) - np.where(
             q > 0, q * np.log(np.where(q > 0, q, 1.0)), 0.0
         )
+    return h
+
+
+# Tables for the entropy of integer counters: x ln x, ln t (ln 2 at t = 0, the value of
+# an unobserved cell) and 1 / t (0 at t = 0). Grown on demand.
+_TABLE = np.empty(0)
+_XLOGX = _LOG = _INV = _TABLE
+
+
+def _grow_tables(size: int) -> None:
+    global _TABLE, _XLOGX, _LOG, _INV
+    size = max(size, 2 * _TABLE.size, 1 << 12)
+    n = np.arange(size, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        _XLOGX = np.where(n > 0, n * np.log(np.maximum(n, 1.0)), 0.0)
+        _LOG = np.where(n > 0, np.log(np.maximum(n, 1.0)), LN2)
+        _INV = np.where(n > 0, 1.0 / np.maximum(n, 1.0), 0.0)
+    _TABLE = n
+
+
+_grow_tables(1 << 14)
+
+
+def _entropy_of(o: int, f: int) -> float:
+    """H(c) of Eq. 6 for one cell's integer counters (scalar, plain floats)."""
+    t = o + f
+    if t == 0:
+        return LN2
+    h = math.log(t)
+    if o:
+        h -= o * math.log(o) / t
+    if f:
+        h -= f * math.log(f) / t
     return h
 
 
@@ -103,6 +146,8 @@ class VoxelGrid:
         """World position of the grid's lower corner (m)."""
         self.upper = centre + 0.5 * resolution * n
         self._strides = np.array([self.shape[1] * self.shape[2], self.shape[2], 1], dtype=np.int64)
+        self._centre_coords = [self.lower[k] + (np.arange(self.shape[k]) + 0.5) * resolution for k in range(3)]
+        self._flat_coords = [np.arange(self.shape[k], dtype=np.int64) * self._strides[k] for k in range(3)]
         self._n = np.array(self.shape, dtype=np.int64)
 
     def cell_of(self, p_W) -> int:
@@ -128,33 +173,41 @@ class VoxelGrid:
         """
         R = X_WB.rotation().matrix()
         c = X_WB.translation()
-        h = 0.5 * np.asarray(size, dtype=float)
+        return self._cells_overlapping_box(R, c, np.asarray(size, dtype=float))
+
+    def _cells_overlapping_box(self, R: np.ndarray, c: np.ndarray, size: np.ndarray) -> np.ndarray:
+        h = 0.5 * size
         r_W = np.abs(R) @ h  # half extents of the box's world-aligned bounding box
         s = self.resolution
-        # Cells i along an axis overlap the bounding box strictly iff
-        # lower + i s < c + r and lower + (i + 1) s > c - r.
-        lo = np.maximum(np.floor((c - r_W - self.lower) / s + 1e-9).astype(np.int64), 0)
-        hi = np.minimum(np.ceil((c + r_W - self.lower) / s - 1e-9).astype(np.int64), self._n)
-        dims = hi - lo
-        if np.any(dims <= 0):
-            return np.empty(0, dtype=np.int64)
-        ijk = np.indices(dims).reshape(3, -1).T + lo
-        D = (ijk + 0.5) * s + (self.lower - c)  # cell centres relative to the box centre
-        # Separating axes beyond the world axes: the box's three axes and the nine
-        # cross products e_k x u_i of a world axis with a box axis.
-        U = R.T  # rows: the box axes in world
-        A = np.empty((12, 3))
-        A[:3] = U
-        A[3:6] = U[:, _CROSS_X_PERM] * _CROSS_X_SIGN
-        A[6:9] = U[:, _CROSS_Y_PERM] * _CROSS_Y_SIGN
-        A[9:12] = U[:, _CROSS_Z_PERM] * _CROSS_Z_SIGN
-        norms = np.sqrt(np.einsum("ij,ij->i", A, A))
-        useful = norms > 1e-9  # a box axis parallel to a world axis gives no test
-        A = A[useful] / norms[useful, None]
-        radius = (0.5 * s) * np.abs(A).sum(axis=1) + np.abs(A @ R) @ h - 1e-9
-        # Strict overlap (1e-9 m tolerance): cells that only touch the box are not marked.
-        keep = (np.abs(D @ A.T) < radius).all(axis=1)
-        return ijk[keep] @ self._strides
+        # Cells i along axis k overlap the bounding box strictly iff
+        # lower + i s < c + r and lower + (i + 1) s > c - r. (3-vectors: plain floats.)
+        lo, hi = [], []
+        for k, (c_k, r_k, l_k, n_k) in enumerate(zip(c.tolist(), r_W.tolist(), self.lower.tolist(), self.shape)):
+            lo_k = max(math.floor((c_k - r_k - l_k) / s + 1e-9), 0)
+            hi_k = min(math.ceil((c_k + r_k - l_k) / s - 1e-9), n_k)
+            if hi_k <= lo_k:
+                return _EMPTY
+            lo.append(lo_k)
+            hi.append(hi_k)
+        # Separating axes beyond the world axes: the box's axes u_i and the cross
+        # products e_k x u_i, as rows of A (linear in R). Unnormalised: the test
+        # |d . a| < r_cell(a) + r_box(a) is scale-free. An axis parallel to a world
+        # axis (a = 0) separates nothing; the strict "<" with a relative tolerance of
+        # 1e-9 leaves out cells that only touch the box.
+        A = (_AXES_OF_R @ R.reshape(9)).reshape(12, 3)
+        radius = (np.abs(A @ np.hstack((_EYE3, R))) @ np.concatenate(((0.5 * s,) * 3, h))) * (1 - 1e-9) + 1e-300
+        # Cell centres relative to the box centre, projected on every axis: a sum of
+        # per-axis terms broadcast over the candidate block.
+        x = np.multiply.outer(self._centre_coords[0][lo[0] : hi[0]] - c[0], A[:, 0])
+        y = np.multiply.outer(self._centre_coords[1][lo[1] : hi[1]] - c[1], A[:, 1])
+        z = np.multiply.outer(self._centre_coords[2][lo[2] : hi[2]] - c[2], A[:, 2])
+        inside = (np.abs(x[:, None, None, :] + y[None, :, None, :] + z[None, None, :, :]) < radius).all(axis=3)
+        flat = (
+            self._flat_coords[0][lo[0] : hi[0], None, None]
+            + self._flat_coords[1][None, lo[1] : hi[1], None]
+            + self._flat_coords[2][None, None, lo[2] : hi[2]]
+        )
+        return flat[inside]
 
 
 class VoxelCounters:
@@ -298,20 +351,29 @@ class VoxelEntropyMap(LeafSystem):
                 c = self.grid.cell_of(p_WC[pad])
                 if c < 0:
                     continue
-                cells = np.array([c])
-                if n_o[c] == 0:
+                o, f = int(n_o[c]), int(n_f[c])
+                if o == 0:
                     explored += 1
-                target = n_o
+                    if f == 0:
+                        observed += 1
+                n_o[c] = o + 1
+                entropy += _entropy_of(o + 1, f) - _entropy_of(o, f)
             else:
-                cells = self.grid.cells_overlapping_box(X_WP[pad], self.pad_size)
+                R = X_WP[pad].rotation().matrix()
+                cells = self.grid._cells_overlapping_box(R, X_WP[pad].translation(), self.pad_size)
                 if cells.size == 0:
                     continue
-                target = n_f
-            o, f = n_o[cells], n_f[cells]
-            observed += np.count_nonzero((o + f) == 0)
-            h_before = cell_entropy(o, f)
-            target[cells] += 1
-            entropy += float(np.sum(cell_entropy(n_o[cells], n_f[cells]) - h_before))
+                o, f = n_o[cells], n_f[cells]
+                t = o + f
+                observed += np.count_nonzero(t == 0)
+                if t.max() + 2 >= _TABLE.size:
+                    _grow_tables(int(t.max()) + 2)
+                # H = ln t - (o ln o + f ln f) / t, tabulated; ln 2 where t = 0.
+                xlx_o = _XLOGX[o]
+                h_before = _LOG[t] - (xlx_o + _XLOGX[f]) * _INV[t]
+                h_after = _LOG[t + 1] - (xlx_o + _XLOGX[f + 1]) * _INV[t + 1]
+                n_f[cells] = f + 1
+                entropy += float(h_after.sum() - h_before.sum())
         counters.samples = samples + 1
         summary = np.empty(_SUMMARY_SIZE)
         summary[_SAMPLES] = samples + 1

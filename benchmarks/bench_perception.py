@@ -1,0 +1,184 @@
+"""Speed of the tactile perception stack.
+
+Measures, on one core:
+
+* ``voxel_cost_ratio_64_16``: the wall time of one sensor sample of a standalone
+  VoxelEntropyMap (a Drake periodic discrete update: reading the inputs, marking the
+  cells under both pads, the entropy bookkeeping) on a 64^3 grid over that on a 16^3
+  grid of the same extent (0.24 m), over the same sequence of pad poses and touches
+  (three free samples to one touch). Target <= 1.5.
+* ``stack_overhead_ratio``: the wall time of a 120 s episode of the PerceptionStation
+  (station + sensor + point cloud + voxel map at 20 Hz) over that of the bare
+  TactileStation, the same scripted joint targets in both (poke touches on the box top,
+  repeated to fill 120 s; contact-rich, the sensor's costly case), measured in this one
+  run, each the best of ``--repeats``. Target <= 1.25.
+* ``stack_overhead_ratio_random_actions``: the same for 120 gym-style action steps of
+  1 s with random actions (mostly free space).
+
+Usage: ``python benchmarks/bench_perception.py [--json] [--repeats N] [--episode S]``;
+with ``--json`` the last line printed is one JSON object with all results.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+
+import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.systems.analysis import Simulator
+
+from drake_tactile import scripted
+from drake_tactile.config import StationConfig
+from drake_tactile.objects import load_object_mesh
+from drake_tactile.perception import PerceptionConfig, PerceptionStation
+from drake_tactile.station import PAD_SIZE, TactileStation
+from drake_tactile.systems.voxel_entropy_map import VoxelEntropyMap, VoxelGrid
+
+SAMPLE_PERIOD = 0.05
+
+
+def voxel_sample_cost(cells_per_axis: int, poses, touches, points) -> float:
+    """Mean wall time (s) of one sample of a standalone map with ``cells_per_axis``^3
+    cells over a 0.24 m cube, inputs set (untimed) before each sample."""
+    grid = VoxelGrid([0.45, 0.0, 0.09], [0.24] * 3, 0.24 / cells_per_axis)
+    vmap = VoxelEntropyMap(grid, SAMPLE_PERIOD, 20, PAD_SIZE)
+    context = vmap.CreateDefaultContext()
+    simulator = Simulator(vmap, context)
+    simulator.Initialize()
+    touch_port, p_port, X_port = (vmap.GetInputPort(n) for n in ("touch", "p_WC", "X_WP"))
+    total = 0.0
+    for i, (X, touch, p) in enumerate(zip(poses, touches, points)):
+        touch_port.FixValue(context, touch)
+        p_port.FixValue(context, p)
+        X_port.FixValue(context, X)
+        t0 = time.perf_counter()
+        simulator.AdvanceTo((i + 1) * SAMPLE_PERIOD - 1e-9)  # exactly the sample at i dt
+        total += time.perf_counter() - t0
+    assert int(vmap.GetOutputPort("observed_cells").Eval(context)[0]) > 0
+    return total / len(poses)
+
+
+def voxel_inputs(n: int, seed: int = 0):
+    """Pad poses in the grid (hand roughly down, random yaw) and every fourth sample a
+    touch of the left pad at its face."""
+    rng = np.random.default_rng(seed)
+    poses, touches, points = [], [], []
+    for i in range(n):
+        X = []
+        for _ in range(2):
+            rpy = RollPitchYaw(np.pi + rng.normal(0, 0.1), rng.normal(0, 0.1), rng.uniform(-np.pi, np.pi))
+            X.append(RigidTransform(rpy, [0.45, 0.0, 0.09] + rng.uniform(-0.1, 0.1, 3)))
+        poses.append(X)
+        touch = np.array([1.0 if i % 4 == 3 else 0.0, 0.0])
+        touches.append(touch)
+        points.append(np.r_[X[0] @ [0, 0, 0.005], X[1] @ [0, 0, 0.005]])
+    return poses, touches, points
+
+
+def scripted_episode(station_config: StationConfig, episode: float):
+    """Joint waypoints (one per 0.05 s) of poke touches on the box top, repeated to
+    fill ``episode`` seconds."""
+    station = TactileStation(station_config)
+    context = station.CreateDefaultContext()
+    station.reset(context, "box")
+    touches = scripted.poke_grid(load_object_mesh("box"), station_config.object_position, n=3)
+    one = scripted.touch_waypoints(station, touches, station.arm_positions(context))
+    n = int(round(episode / SAMPLE_PERIOD))
+    waypoints = (one * (n // len(one) + 1))[:n]
+    return waypoints
+
+
+def run_scripted(system, waypoints) -> tuple[float, object]:
+    context = system.CreateDefaultContext()
+    system.reset(context, "box")
+    simulator = Simulator(system, context)
+    simulator.Initialize()
+    commander = system.commander()
+    commander_context = commander.GetMyMutableContextFromRoot(context)
+    system.set_action(context, np.zeros(7))
+    t0 = time.perf_counter()
+    for k, q in enumerate(waypoints, start=1):
+        commander.set_targets(commander_context, q)
+        simulator.AdvanceTo(k * SAMPLE_PERIOD)
+    return time.perf_counter() - t0, context
+
+
+def run_actions(system, actions) -> tuple[float, object]:
+    context = system.CreateDefaultContext()
+    system.reset(context, "box")
+    simulator = Simulator(system, context)
+    simulator.Initialize()
+    t0 = time.perf_counter()
+    for k, a in enumerate(actions, start=1):
+        system.set_action(context, a)
+        simulator.AdvanceTo(float(k) * system.config.action_period)
+    return time.perf_counter() - t0, context
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print a JSON object as the last line")
+    parser.add_argument("--repeats", type=int, default=2, help="runs of each episode (best is kept)")
+    parser.add_argument("--episode", type=float, default=120.0, help="episode length (s)")
+    parser.add_argument("--voxel-samples", type=int, default=400, help="samples per grid size")
+    args = parser.parse_args(argv)
+    if args.repeats < 1 or args.episode <= 0 or args.voxel_samples < 4:
+        parser.error("--repeats >= 1, --episode > 0 and --voxel-samples >= 4 are required")
+
+    results: dict = {"python": platform.python_version(), "episode_s": args.episode, "repeats": args.repeats}
+
+    # ---- voxel sample cost vs grid size ---------------------------------------------
+    inputs = voxel_inputs(args.voxel_samples)
+    voxel_sample_cost(16, *[x[:20] for x in inputs])  # warm up numpy and pydrake
+    costs = {}
+    for n in (16, 32, 64):
+        costs[n] = min(voxel_sample_cost(n, *inputs) for _ in range(args.repeats))
+        results[f"voxel_sample_us_{n}"] = round(costs[n] * 1e6, 1)
+        print(f"voxel map {n}^3: {costs[n] * 1e6:.1f} us per sample", flush=True)
+    results["voxel_cost_ratio_64_16"] = round(costs[64] / costs[16], 3)
+
+    # ---- stack overhead over the bare station ---------------------------------------
+    station_config = StationConfig()
+    waypoints = scripted_episode(station_config, args.episode)
+    bare = TactileStation(station_config)
+    stack = PerceptionStation(station_config, PerceptionConfig())
+    bare_times, stack_times = [], []
+    for _ in range(args.repeats):
+        bare_times.append(run_scripted(bare, waypoints)[0])
+        wall, context = run_scripted(stack, waypoints)
+        stack_times.append(wall)
+        print(f"scripted episode: bare {bare_times[-1]:.2f} s, with perception {wall:.2f} s", flush=True)
+    results["bare_episode_wall_s"] = round(min(bare_times), 3)
+    results["stack_episode_wall_s"] = round(min(stack_times), 3)
+    results["stack_overhead_ratio"] = round(min(stack_times) / min(bare_times), 3)
+    results["episode_points"] = int(stack.scalar(context, "num_points"))
+    results["episode_explored_cells"] = int(stack.scalar(context, "explored_cells"))
+    results["episode_observed_cells"] = int(stack.scalar(context, "observed_cells"))
+    results["episode_cumulative_gain"] = round(stack.scalar(context, "cumulative_gain"), 3)
+
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-1, 1, (int(round(args.episode / station_config.action_period)), 7))
+    bare_times, stack_times = [], []
+    for _ in range(args.repeats):
+        bare_times.append(run_actions(bare, actions)[0])
+        wall, context = run_actions(stack, actions)
+        stack_times.append(wall)
+        print(f"random-action episode: bare {bare_times[-1]:.2f} s, with perception {wall:.2f} s", flush=True)
+    results["stack_overhead_ratio_random_actions"] = round(min(stack_times) / min(bare_times), 3)
+    results["random_actions_cumulative_gain"] = round(stack.scalar(context, "cumulative_gain"), 3)
+    results["targets"] = {"voxel_cost_ratio_64_16": 1.5, "stack_overhead_ratio": 1.25}
+
+    if args.json:
+        print(json.dumps(results))
+    else:
+        for key, value in results.items():
+            print(f"{key}: {value}")
+    return results
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
