@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test bench objects clean
+.PHONY: setup browser demo test bench objects clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,7 +20,19 @@ setup: $(STAMP)
 demo: setup
 	$(VENV)/bin/drake-tactile demo --html out/demo.html
 
-test: setup
+# The browser tests (tests/test_browser.py) screenshot Meshcat in Debian's headless
+# chromium; CI runs as root on a fresh machine, so install it there.
+browser:
+	@if [ -x /usr/bin/chromium ]; then :; \
+	elif command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+		apt-get update && apt-get install -y chromium; \
+	else \
+		echo "make: the browser tests need Debian's chromium at /usr/bin/chromium, and apt-get" >&2; \
+		echo "  (as root) is not available to install it here: run 'sudo apt-get install -y chromium'." >&2; \
+		exit 1; \
+	fi
+
+test: setup browser
 	$(PY) -m pytest -q
 
 bench: setup

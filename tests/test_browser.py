@@ -1,0 +1,72 @@
+"""Meshcat in a real browser: headless Chromium renders the live station and a
+standalone replay (checked from screenshots, not just from the HTML)."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import time
+
+import numpy as np
+import pytest
+
+from drake_tactile import viz
+from drake_tactile.config import StationConfig
+from drake_tactile.station import TactileStation
+
+if shutil.which("chromium") is None and not os.path.exists(viz.CHROMIUM):
+    if os.environ.get("CI"):
+        raise RuntimeError("the browser tests need Debian's chromium; `make test` installs it (make browser)")
+    pytest.skip("no chromium: run `make browser` (apt-get install -y chromium)", allow_module_level=True)
+
+MIN_SCENE_PIXELS = 2000
+"""Coloured pixels of the station at the default camera (table, object, arm): about
+8000 at 800 x 600. Meshcat's empty scene has none (checked below)."""
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with viz.HeadlessChromium(800, 600) as b:
+        yield b
+
+
+def test_empty_meshcat_has_no_coloured_pixels(browser):
+    meshcat = viz.start_meshcat()
+    browser.goto(meshcat.web_url())
+    time.sleep(2.0)
+    image = browser.screenshot()
+    assert image.std() > 1.0, "the Meshcat page did not load at all"
+    assert viz.coloured_pixels(image) < 500  # the world axes only
+
+
+def test_live_meshcat_renders_the_station(browser, tmp_path):
+    meshcat = viz.start_meshcat()
+    assert meshcat.web_url().startswith("http://localhost:")
+    station = TactileStation(StationConfig(), meshcat)
+    context = station.CreateDefaultContext()
+    station.reset(context, "box")
+    station.ForcedPublish(context)
+    browser.goto(meshcat.web_url())
+    image = viz.wait_for_render(browser, timeout=40)
+    assert meshcat.GetNumActiveConnections() >= 1
+    assert viz.coloured_pixels(image) > MIN_SCENE_PIXELS
+    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200  # shaded meshes, not flat fills
+
+
+def test_standalone_replay_renders_and_moves(browser, tmp_path):
+    html = viz.record_scripted_exploration(StationConfig(), tmp_path / "replay.html", n=1, progress=False)
+    text = html.read_text()
+    assert "<script" in text
+    assert not re.search(r"<(script|link)[^>]+(src|href)=[\"']?(https?:)?//", text), "the replay fetches from the network"
+    browser.goto(html.resolve().as_uri())
+    viz.wait_for_render(browser, timeout=40)
+    duration = viz.seek_replay(browser, 0.0)
+    assert duration > 1.0
+    start = viz.wait_for_render(browser, settle=0.5)
+    viz.seek_replay(browser, duration / 2)
+    middle = viz.wait_for_render(browser, settle=0.5)
+    assert viz.coloured_pixels(start) > MIN_SCENE_PIXELS
+    assert viz.coloured_pixels(middle) > MIN_SCENE_PIXELS
+    moved = (np.abs(start.astype(int) - middle.astype(int)).sum(axis=2) > 30).sum()
+    assert moved > 500, "the replay shows the same picture at t = 0 and halfway"
