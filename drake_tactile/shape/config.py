@@ -83,17 +83,17 @@ class EncoderConfig:
     """Extra procedurally generated shapes (random families) added to the training set."""
     pool_points: int = 4096
     """Surface samples drawn per training shape (inputs are subsets of this pool)."""
-    points_per_cloud: int = 384
+    points_per_cloud: int = 256
     """Points per training cloud (before the random subset)."""
     min_fraction: float = 0.125
     """Training inputs are random subsets keeping a fraction in [min_fraction, 1] of the
     cloud, and patch-like partial clouds (see patch_probability)."""
-    patch_probability: float = 0.0
+    patch_probability: float = 0.25
     """Probability that a training input is a connected surface patch instead of a subset."""
     batch_size: int = 16
-    steps: int = 1500
+    steps: int = 1800
     """Optimiser steps."""
-    lr: float = 2e-3
+    lr: float = 3e-3
     lr_final_factor: float = 0.1
     """Cosine decay of the learning rate to lr * lr_final_factor."""
     weight_decay: float = 0.0

@@ -88,6 +88,16 @@ class ShapeBeliefModel:
         return cls(cfg, ShapeVAE.from_config(cfg))
 
     @property
+    def latent_dim(self) -> int:
+        """Size of z and z_completed."""
+        return self.cfg.latent_dim
+
+    @property
+    def n_references(self) -> int:
+        """Size of the belief (number of stored reference objects)."""
+        return 0 if self.memory is None else self.memory.n_patterns
+
+    @property
     def memory_names(self) -> list[str]:
         """Names of the stored reference objects (the belief's order)."""
         return [] if self.memory is None else list(self.memory.names)
