@@ -279,3 +279,50 @@ def seek_replay(browser: HeadlessChromium, t: float) -> float:
         f"(() => {{ const a = viewer.animator; a.pause(); a.seek({float(t)}); a.viewer.set_dirty();"
         " return a.duration; })()"
     )
+
+
+# ---- the systems diagram as a picture ------------------------------------------------
+
+
+def graphviz_renderer() -> list[str] | None:
+    """A command that turns Graphviz text into SVG (``dot`` from Debian's graphviz, or
+    the ``graphviz-pure`` wheel's binary), or None when neither is installed."""
+    import shutil
+    import sys
+
+    for name in ("dot", "graphviz-pure"):
+        found = shutil.which(name) or shutil.which(name, path=str(Path(sys.executable).parent))
+        if found:
+            return [found, "-Tsvg"]
+    return None
+
+
+def diagram_graphviz(system, max_depth: int = 1, split_plant: bool = True) -> str:
+    """The Graphviz text of a Drake system (``GetGraphvizString``); with ``split_plant``
+    the MultibodyPlant's inputs and outputs are drawn as separate nodes (shorter)."""
+    options = {"plant/split": "I/O"} if split_plant else {}
+    return system.GetGraphvizString(max_depth=max_depth, options=options)
+
+
+def diagram_svg(system, max_depth: int = 1, split_plant: bool = True) -> str | None:
+    """The system's diagram as SVG text, or None if no Graphviz renderer is installed
+    (then show ``diagram_graphviz(system)`` instead)."""
+    import subprocess
+
+    command = graphviz_renderer()
+    if command is None:
+        return None
+    text = diagram_graphviz(system, max_depth, split_plant)
+    result = subprocess.run(command, input=text.encode(), capture_output=True, timeout=60)
+    if result.returncode != 0:
+        raise RuntimeError(f"{command[0]} failed: {result.stderr.decode(errors='replace')[-2000:]}")
+    return result.stdout.decode()
+
+
+def frame_station(meshcat: Meshcat, config: StationConfig | None = None, distance: float = 1.0) -> None:
+    """Points Meshcat's camera at the workspace (the object and the gripper above it)
+    from the front right, ``distance`` m away."""
+    config = config or StationConfig()
+    target = np.asarray(config.object_position, float) + [0.0, 0.0, 0.12]
+    direction = np.array([0.75, -0.95, 0.55])
+    meshcat.SetCameraPose(target + distance * direction / np.linalg.norm(direction), target)
