@@ -62,6 +62,48 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_train_policy(args) -> int:
+    """Trains (or resumes) one SAC exploration policy."""
+    import dataclasses
+
+    from drake_tactile.rl.train import TrainConfig, train_policy
+
+    cfg = load_config(args.config, TrainConfig) if args.config else TrainConfig()
+    changes = {"variant": args.variant, "object": args.object, "seed": args.seed}
+    if args.steps is not None:
+        changes["total_steps"] = args.steps
+    if args.n_envs is not None:
+        changes["n_envs"] = args.n_envs
+    cfg = dataclasses.replace(cfg, **changes).validate()
+    out = args.out or f"runs/{cfg.name}"
+    policy = train_policy(cfg, out, resume=not args.no_resume)
+    print(f"wrote {policy}")
+    return 0
+
+
+def cmd_evaluate(args) -> int:
+    """Runs the Table III analogue and writes CSV, Markdown and a heatmap."""
+    import json
+
+    from drake_tactile.rl import evaluate as ev
+
+    results = ev.evaluate(args.policies, args.objects, args.trials, args.seed, args.episode_steps,
+                          args.policies_dir, progress=not args.json)  # fmt: skip
+    paths = ev.write_table3(results, args.out)
+    summary = ev.summarize(results)
+    if "sdp" in args.policies and args.belief_plot and "box" in args.objects:
+        paths["belief"] = ev.belief_plot("sdp", "box", args.seed, f"{args.out}/belief_box.png", args.episode_steps,
+                                         args.policies_dir)  # fmt: skip
+    if args.json:
+        means = {m: {o: {p: round(v[0], 3) for p, v in row.items()} for o, row in t.items()} for m, t in summary.items()}
+        print(json.dumps({"information_gain": means["information_gain"], "explored_cells": means["explored_cells"],
+                          "trials": args.trials, "files": {k: str(v) for k, v in paths.items()}}))  # fmt: skip
+    else:
+        print(paths["md"].read_text())
+        print("wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="drake-tactile", description="Active tactile exploration in Drake.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -78,6 +120,34 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--html", default="out/demo.html", help="output HTML file")
     demo.add_argument("--grid", type=int, default=3, help="touches per side of the scripted poke grid")
     demo.set_defaults(func=cmd_demo)
+
+    train = sub.add_parser("train-policy", help="train an exploration policy with SAC (resumes by default)")
+    train.add_argument("--variant", choices=("sdp", "dr", "single"), default="sdp")
+    train.add_argument("--object", default=None, help="the object of a single-object policy")
+    train.add_argument("--steps", type=int, default=None, help="total env steps (default: the config's)")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--n-envs", type=int, default=None, help="parallel envs (SubprocVecEnv)")
+    train.add_argument("--config", default=None, help="TrainConfig YAML file")
+    train.add_argument("--out", default=None, help="run directory (default runs/NAME)")
+    train.add_argument("--no-resume", action="store_true", help="start over even if checkpoints exist")
+    train.set_defaults(func=cmd_train_policy)
+
+    from drake_tactile.objects import LIBRARY_OBJECTS
+    from drake_tactile.rl.evaluate import MODELS_POLICIES, POLICY_NAMES
+
+    ev = sub.add_parser("evaluate", help="the Table III analogue: policies x objects")
+    ev.add_argument("--policies", nargs="+", default=list(POLICY_NAMES),
+                    help="policy names under --policies-dir, policy directories, or 'random'")  # fmt: skip
+    ev.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS), help="library objects or mesh paths")
+    ev.add_argument("--trials", type=int, default=10)
+    ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument("--episode-steps", type=int, default=120)
+    ev.add_argument("--policies-dir", default=str(MODELS_POLICIES))
+    ev.add_argument("--out", default="out/evaluation", help="output directory")
+    ev.add_argument("--no-belief-plot", dest="belief_plot", action="store_false",
+                    help="skip the Fig. 11 belief plot (an SDP episode on the box)")  # fmt: skip
+    ev.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    ev.set_defaults(func=cmd_evaluate)
 
     from drake_tactile.shape import commands as shape_commands
 

@@ -142,7 +142,8 @@ class ExplorationDiagram(Diagram):
 
     def reset(self, context, object_name: str | None = None, seed: int | None = None) -> None:
         """Time 0, default state (start pose, empty cloud, fresh voxel map), object
-        ``object_name`` placed and locked, and the sensor-noise seed if given."""
+        ``object_name`` placed and locked, and the sensor-noise seed if given, on this
+        diagram's root ``context`` (inside a closed loop: ``reset_closed_loop``)."""
         context.SetTime(0.0)
         self.SetDefaultContext(context)
         self._station.set_object(context, object_name or self.config.object)
@@ -177,6 +178,16 @@ def build_closed_loop(policy, observation: str, station_config=None, perception_
     diagram = builder.Build()
     diagram.set_name("closed_loop_exploration")
     return diagram, exploration
+
+
+def reset_closed_loop(diagram, exploration: ExplorationDiagram, context, object_name: str | None = None,
+                      seed: int | None = None) -> None:  # fmt: skip
+    """Resets the root ``context`` of a ``build_closed_loop`` diagram for a new episode."""
+    context.SetTime(0.0)
+    diagram.SetDefaultContext(context)
+    exploration.station().set_object(context, object_name or exploration.config.object)
+    if seed is not None:
+        exploration.perception.sensor.set_seed(context, int(seed))
 
 
 def observation_size(observation: str, latent_size: int) -> int:

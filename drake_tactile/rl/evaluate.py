@@ -1,0 +1,237 @@
+"""Evaluation: the paper's Table III analogue and the Fig. 11 belief plot.
+
+Rows are objects (the 8 library objects, or mesh paths), columns are policies: the
+five single-object policies (``box`` ... ``cone``), ``dr``, ``random`` and ``sdp``.
+Each cell is the mean and standard deviation over N trials of the accumulated
+information gain (Eq. 7 summed over the episode) and of the explored area (distinct
+voxel cells holding a contact; the paper's "non-overlapping contact points"). Trial i
+of every policy uses the same seed, so the policies see the same sensor noise draws.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from drake_tactile.objects import LIBRARY_OBJECTS, MESH_SUFFIXES, TRAINING_OBJECTS
+
+MODELS_POLICIES = Path(__file__).resolve().parent.parent.parent / "models" / "policies"
+POLICY_NAMES: tuple[str, ...] = TRAINING_OBJECTS + ("dr", "random", "sdp")
+
+
+@dataclass
+class PolicySpec:
+    """A policy to evaluate: ``act(observation) -> action`` and the observation it takes."""
+
+    name: str
+    make_act: Callable[[int], Callable[[np.ndarray], np.ndarray]]  # seed -> act
+    observation: str
+    encoder: Path | None = None
+
+
+def resolve_policy(name: str, policies_dir: str | Path = MODELS_POLICIES) -> PolicySpec:
+    """The PolicySpec of ``name`` ("random", or a directory under ``policies_dir``, or a
+    path to a policy directory)."""
+    from drake_tactile.rl.policy_io import RandomPolicy, load_policy
+
+    if name == "random":
+        return PolicySpec("random", lambda seed: RandomPolicy(7, seed), "robot")
+    directory = Path(name) if Path(name).is_dir() else Path(policies_dir) / name
+    if not (directory / "policy.json").is_file():
+        available = sorted(p.name for p in Path(policies_dir).glob("*") if (p / "policy.json").is_file())
+        raise FileNotFoundError(
+            f"no policy {name!r} (looked for {directory}/policy.json); available: "
+            f"{', '.join(available + ['random']) or 'random'}"
+        )
+    policy = load_policy(directory)
+    encoder = directory / policy.config["encoder"] if policy.config.get("encoder") else None
+    return PolicySpec(policy.config.get("name", directory.name), lambda seed: policy, policy.config["observation"],
+                      encoder)  # fmt: skip
+
+
+def _object_key(obj: str) -> str:
+    return Path(obj).stem if Path(obj).suffix.lower() in MESH_SUFFIXES else obj
+
+
+def _check_objects(objects: Sequence[str]) -> None:
+    for obj in objects:
+        if Path(obj).suffix.lower() in MESH_SUFFIXES:
+            if not Path(obj).is_file():
+                raise FileNotFoundError(f"object mesh {obj!r} does not exist")
+        elif obj not in LIBRARY_OBJECTS:
+            raise ValueError(f"unknown object {obj!r}; valid are {', '.join(LIBRARY_OBJECTS)} or a mesh path")
+
+
+def run_episode(env, act, object_name: str, seed: int, record_belief: bool = False) -> dict:
+    """One episode on ``object_name``; returns gain, explored cells, failures (and the
+    belief after every step when ``record_belief``)."""
+    observation, info = env.reset(seed=seed, options={"object": object_name})
+    beliefs = [info["belief"]] if record_belief else []
+    failures = 0
+    while True:
+        observation, _, terminated, truncated, info = env.step(act(observation))
+        failures += int(info["simulator_failure"])
+        if record_belief:
+            beliefs.append(info["belief"])
+        if terminated or truncated:
+            break
+    out = {"information_gain": info["cumulative_gain"], "explored_cells": info["explored_cells"],
+           "simulator_failures": failures}  # fmt: skip
+    if record_belief:
+        out["belief"] = np.array(beliefs)
+    return out
+
+
+def evaluate(
+    policies: Sequence[str] = POLICY_NAMES,
+    objects: Sequence[str] = LIBRARY_OBJECTS,
+    trials: int = 10,
+    seed: int = 0,
+    episode_steps: int = 120,
+    policies_dir: str | Path = MODELS_POLICIES,
+    progress: bool = True,
+) -> dict:
+    """Runs every policy on every object ``trials`` times. Returns
+    ``{"information_gain": {obj: {policy: [values]}}, "explored_cells": ..., ...}``."""
+    import dataclasses
+
+    from tqdm import tqdm
+
+    from drake_tactile.config import StationConfig
+    from drake_tactile.rl.env import TactileExploreEnv
+
+    if trials < 1:
+        raise ValueError(f"trials = {trials!r} must be >= 1")
+    _check_objects(objects)
+    specs = [resolve_policy(p, policies_dir) for p in policies]  # fail before any simulation
+    library = [o for o in objects if o in LIBRARY_OBJECTS]
+    meshes = [o for o in objects if o not in LIBRARY_OBJECTS]
+    results = {k: {_object_key(o): {} for o in objects} for k in ("information_gain", "explored_cells",
+                                                                  "simulator_failures")}  # fmt: skip
+    bar = tqdm(total=len(specs) * len(objects) * trials, desc="evaluating", unit="episode", disable=not progress)
+    for spec in specs:
+        envs = []
+        if library:
+            envs.append((TactileExploreEnv(library, spec.observation, episode_steps, encoder=spec.encoder,
+                                           with_belief=False), library))  # fmt: skip
+        for mesh in meshes:
+            cfg = dataclasses.replace(StationConfig(), objects=[], object="user", user_mesh=str(mesh),
+                                      user_mesh_size=0.12)  # fmt: skip
+            envs.append((TactileExploreEnv(["user"], spec.observation, episode_steps, station_config=cfg,
+                                           encoder=spec.encoder, with_belief=False), [mesh]))  # fmt: skip
+        for env, objs in envs:
+            for obj in objs:
+                for trial in range(trials):
+                    act = spec.make_act(seed + trial)
+                    name = obj if obj in LIBRARY_OBJECTS else "user"
+                    ep = run_episode(env, act, name, seed + trial)
+                    for k in results:
+                        results[k][_object_key(obj)].setdefault(spec.name, []).append(ep[k])
+                    bar.update()
+            env.close()
+    bar.close()
+    return results
+
+
+def summarize(results: dict) -> dict:
+    """Means and standard deviations: {metric: {obj: {policy: (mean, std)}}}."""
+    return {
+        metric: {obj: {p: (float(np.mean(v)), float(np.std(v))) for p, v in row.items()} for obj, row in table.items()}
+        for metric, table in results.items()
+    }
+
+
+def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
+    """table3.csv, table3.md and table3_heatmap.png (information gain, plus the explored
+    area in the CSV and Markdown) in ``out_dir``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    summary = summarize(results)
+    objects = list(summary["information_gain"])
+    policies = list(next(iter(summary["information_gain"].values())))
+    paths = {}
+    with (out_dir / "table3.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["metric", "object"] + [f"{p}_{s}" for p in policies for s in ("mean", "std")])
+        for metric in ("information_gain", "explored_cells"):
+            for obj in objects:
+                w.writerow([metric, obj] + [f"{x:.2f}" for p in policies for x in summary[metric][obj][p]])
+    paths["csv"] = out_dir / "table3.csv"
+    lines = []
+    for metric, title in (("information_gain", "Accumulated information gain (nats)"),
+                          ("explored_cells", "Explored area (distinct voxel cells with a contact)")):  # fmt: skip
+        lines += [f"### {title}, mean ± std over {len(next(iter(results[metric].values()))[policies[0]])} trials",
+                  "", "| object | " + " | ".join(policies) + " |", "|---" * (len(policies) + 1) + "|"]  # fmt: skip
+        for obj in objects:
+            row = summary[metric][obj]
+            best = max(row[p][0] for p in policies)
+            cells = [(f"**{row[p][0]:.1f}**" if row[p][0] == best else f"{row[p][0]:.1f}") + f" ± {row[p][1]:.1f}"
+                     for p in policies]  # fmt: skip
+            lines.append(f"| {obj} | " + " | ".join(cells) + " |")
+        lines.append("")
+    (out_dir / "table3.md").write_text("\n".join(lines))
+    paths["md"] = out_dir / "table3.md"
+
+    data = np.array([[summary["information_gain"][o][p][0] for p in policies] for o in objects])
+    fig, ax = plt.subplots(figsize=(1.0 + 0.9 * len(policies), 0.8 + 0.5 * len(objects)))
+    im = ax.imshow(data, cmap="viridis", aspect="auto")
+    ax.set_xticks(range(len(policies)), policies)
+    ax.set_yticks(range(len(objects)), objects)
+    for i in range(len(objects)):
+        for j in range(len(policies)):
+            ax.text(j, i, f"{data[i, j]:.0f}", ha="center", va="center",
+                    color="white" if data[i, j] < data.max() * 0.6 else "black", fontsize=8)  # fmt: skip
+    ax.set_xlabel("policy")
+    ax.set_ylabel("test object")
+    ax.set_title("Accumulated information gain (Table III analogue)")
+    fig.colorbar(im, ax=ax)
+    fig.tight_layout()
+    fig.savefig(out_dir / "table3_heatmap.png", dpi=100)
+    plt.close(fig)
+    paths["png"] = out_dir / "table3_heatmap.png"
+    return paths
+
+
+def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, out: str | Path = "belief.png",
+                episode_steps: int = 120, policies_dir: str | Path = MODELS_POLICIES) -> Path:  # fmt: skip
+    """The Fig. 11 analogue: the belief over the reference objects after each step of
+    one episode of ``policy`` on ``object_name``, as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from drake_tactile.rl.env import TactileExploreEnv
+
+    spec = resolve_policy(policy, policies_dir)
+    env = TactileExploreEnv([object_name], spec.observation, episode_steps, encoder=spec.encoder, with_belief=True)
+    ep = run_episode(env, spec.make_act(seed), object_name, seed, record_belief=True)
+    names = env.exploration.reference_names
+    env.close()
+    t = np.arange(len(ep["belief"])) * env.exploration.config.action_period
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for k, name in enumerate(names):
+        ax.plot(t, ep["belief"][:, k], label=name, lw=2 if name == object_name else 1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("belief")
+    ax.set_ylim(0, 1)
+    ax.set_title(f"Belief during a {spec.name} episode; ground truth: {object_name}")
+    ax.legend(loc="upper left", ncol=len(names), fontsize=8)
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    (out.with_suffix(".json")).write_text(json.dumps({"object": object_name, "policy": spec.name, "names": names,
+                                                      "belief": ep["belief"].tolist()}))  # fmt: skip
+    return out

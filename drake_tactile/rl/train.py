@@ -1,0 +1,328 @@
+"""SAC training of the exploration policies (stable-baselines3).
+
+The paper's policies are variants of one recipe:
+
+* ``sdp``: all five training objects, observation with z and z' (shape-dependent).
+* ``dr``: all five training objects, robot state only (domain randomisation).
+* ``single``: one object (``--object``), robot state only (shape-independent).
+
+A run directory holds ``config.yaml`` (the TrainConfig), ``checkpoints/`` (SB3 model
+zips and replay buffers every ``checkpoint_every`` steps, for resuming), ``logs/``
+(SB3's CSV and TensorBoard logs), ``episodes.csv`` (one row per episode: object,
+information gain, explored cells, simulator failures), ``learning_curve.png``, and
+``policy/`` (the final actor as safetensors + JSON, which is what gets committed).
+"""
+
+
+import csv
+import dataclasses
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from drake_tactile.config import ConfigError, dump_config
+from drake_tactile.objects import LIBRARY_OBJECTS, TRAINING_OBJECTS
+
+VARIANTS: tuple[str, ...] = ("sdp", "dr", "single")
+
+
+@dataclass
+class TrainConfig:
+    """A SAC training run."""
+
+    variant: str = "sdp"
+    """"sdp" (shape-dependent, all training objects), "dr" (all training objects, no
+    shape input) or "single" (one object, no shape input)."""
+
+    object: Optional[str] = None
+    """The object of a "single" policy."""
+
+    total_steps: int = 20000
+    """Environment steps to train for (each is one 1 s action step)."""
+
+    seed: int = 0
+    """Seed of SAC, the env's object draws and the sensor noise."""
+
+    episode_steps: int = 120
+    """Steps per episode (the paper's 120 s episodes of 1 s steps)."""
+
+    n_envs: int = 1
+    """Parallel envs (SubprocVecEnv when > 1)."""
+
+    learning_rate: float = 3e-4
+    """Adam learning rate of actor, critics and entropy coefficient."""
+
+    buffer_size: int = 200000
+    """Replay buffer capacity (transitions)."""
+
+    batch_size: int = 256
+    """Minibatch size of each gradient step."""
+
+    learning_starts: int = 1000
+    """Random-action steps before the first gradient step."""
+
+    gamma: float = 0.98
+    """Discount factor."""
+
+    tau: float = 0.005
+    """Target network soft-update rate."""
+
+    gradient_steps: int = 1
+    """Gradient steps per env step."""
+
+    net_arch: list[int] = field(default_factory=lambda: [256, 256])
+    """Hidden layers of the actor and of each critic."""
+
+    reward_scale: float = 0.05
+    """The information gain (nats per step, up to ~100) is multiplied by this for SAC."""
+
+    checkpoint_every: int = 2000
+    """Steps between checkpoints (model + replay buffer)."""
+
+    encoder: Optional[str] = None
+    """Shape-Belief Encoder weights directory for "sdp" (default: the committed one).
+    The run copies it into ``policy/encoder`` so that the policy keeps the exact
+    encoder whose codes it was trained on."""
+
+    def validate(self) -> "TrainConfig":
+        """Checks every field; raises ConfigError naming the bad value."""
+        if self.variant not in VARIANTS:
+            raise ConfigError(f"variant {self.variant!r}; valid are {', '.join(VARIANTS)}")
+        if self.variant == "single":
+            if self.object not in LIBRARY_OBJECTS:
+                raise ConfigError(
+                    f"a single-object policy needs object in {', '.join(LIBRARY_OBJECTS)}; got {self.object!r}"
+                )
+        elif self.object is not None:
+            raise ConfigError(f"object {self.object!r} is only for variant 'single' (variant is {self.variant!r})")
+        for name in ("total_steps", "episode_steps", "n_envs", "buffer_size", "batch_size", "checkpoint_every",
+                     "gradient_steps"):  # fmt: skip
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise ConfigError(f"{name} = {value!r} must be an integer >= 1")
+        if self.learning_starts < 0:
+            raise ConfigError(f"learning_starts = {self.learning_starts!r} must be >= 0")
+        for name in ("learning_rate", "tau", "reward_scale"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"{name} = {getattr(self, name)!r} must be > 0")
+        if not 0 < self.gamma <= 1:
+            raise ConfigError(f"gamma = {self.gamma!r} must be in (0, 1]")
+        if not self.net_arch or any(int(n) != n or n < 1 for n in self.net_arch):
+            raise ConfigError(f"net_arch = {self.net_arch!r} must be a non-empty list of positive integers")
+        return self
+
+    @property
+    def name(self) -> str:
+        """The policy's name: "sdp", "dr" or the object's name."""
+        return self.object if self.variant == "single" else self.variant
+
+    def env_kwargs(self) -> dict:
+        """Keyword arguments of TactileExploreEnv for this variant."""
+        if self.variant == "sdp":
+            return dict(objects=list(TRAINING_OBJECTS), observation="shape", episode_steps=self.episode_steps,
+                        encoder=self.encoder)  # fmt: skip
+        objects = list(TRAINING_OBJECTS) if self.variant == "dr" else [self.object]
+        return dict(objects=objects, observation="robot", episode_steps=self.episode_steps, with_belief=False)
+
+
+def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int):
+    import gymnasium as gym
+    from stable_baselines3.common.monitor import Monitor
+
+    from drake_tactile.rl.env import TactileExploreEnv
+
+    env = Monitor(TactileExploreEnv(**env_kwargs), info_keywords=("object", "cumulative_gain", "explored_cells"))
+    env = gym.wrappers.TransformReward(env, lambda r: reward_scale * r)
+    env.reset(seed=seed)
+    return env
+
+
+def make_vec_env(cfg: TrainConfig):
+    """The (Dummy or Subproc) VecEnv of a run, each env seeded from cfg.seed."""
+    import functools
+
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    fns = [functools.partial(_make_monitored_env, cfg.env_kwargs(), cfg.reward_scale, cfg.seed + i)
+           for i in range(cfg.n_envs)]  # fmt: skip
+    return SubprocVecEnv(fns, start_method="spawn") if cfg.n_envs > 1 else DummyVecEnv(fns)
+
+
+def latest_checkpoint(run_dir: Path) -> "tuple[Path, Path] | None":
+    """(model zip, replay buffer) of the newest checkpoint of a run, if any."""
+    ckpt = Path(run_dir) / "checkpoints"
+    zips = sorted(ckpt.glob("sac_*_steps.zip"), key=lambda p: int(p.stem.split("_")[1]))
+    if not zips:
+        return None
+    model = zips[-1]
+    buffer = ckpt / f"sac_replay_buffer_{model.stem.split('_')[1]}_steps.pkl"
+    return model, buffer
+
+
+def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
+    from tqdm import tqdm
+
+    class ProgressAndEpisodes(BaseCallback):
+        """A tqdm bar over env steps; one row in episodes.csv per finished episode."""
+
+        def _on_training_start(self) -> None:
+            self.bar = tqdm(total=cfg.total_steps, initial=start_steps, desc=f"SAC {cfg.name}", unit="step")
+            path = run_dir / "episodes.csv"
+            new = not path.exists()
+            self.file = path.open("a", newline="")
+            self.writer = csv.writer(self.file)
+            if new:
+                self.writer.writerow(["timesteps", "object", "information_gain", "explored_cells",
+                                      "simulator_failures", "wall_seconds"])  # fmt: skip
+            self.t0 = time.monotonic()
+
+        def _on_step(self) -> bool:
+            self.bar.update(self.training_env.num_envs)
+            for done, info in zip(self.locals["dones"], self.locals["infos"]):
+                if done:
+                    self.writer.writerow([self.num_timesteps, info.get("object"), info.get("cumulative_gain"),
+                                          info.get("explored_cells"), info.get("simulator_failures"),
+                                          round(time.monotonic() - self.t0, 1)])  # fmt: skip
+                    self.file.flush()
+                    self.logger.record("episode/information_gain", info.get("cumulative_gain"))
+                    self.logger.record("episode/explored_cells", info.get("explored_cells"))
+                    self.logger.record("episode/simulator_failures", info.get("simulator_failures"))
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+            self.file.close()
+
+    checkpoints = CheckpointCallback(
+        save_freq=max(1, cfg.checkpoint_every // cfg.n_envs),
+        save_path=str(run_dir / "checkpoints"),
+        name_prefix="sac",
+        save_replay_buffer=True,
+    )
+    return [ProgressAndEpisodes(), checkpoints]
+
+
+def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
+    """Trains (or resumes) a SAC policy; returns the path of the saved ``policy/``."""
+    import torch
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.logger import configure
+
+    from drake_tactile.rl.policy_io import save_policy
+
+    cfg.validate()
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    config_path = run_dir / "config.yaml"
+    if resume and config_path.exists():
+        from drake_tactile.config import load_config
+
+        previous = load_config(config_path, TrainConfig)
+        if dataclasses.replace(previous, total_steps=cfg.total_steps) != cfg:
+            raise ConfigError(
+                f"{run_dir} holds a run with a different config ({config_path}); "
+                "use another --out directory or --no-resume"
+            )
+    config_path.write_text(dump_config(cfg))
+    torch.set_num_threads(1)
+    if cfg.variant == "sdp":
+        import shutil
+
+        from drake_tactile.exploration import DEFAULT_ENCODER
+
+        frozen = run_dir / "policy" / "encoder"
+        if not frozen.exists():
+            shutil.copytree(Path(cfg.encoder) if cfg.encoder else DEFAULT_ENCODER, frozen)
+        cfg = dataclasses.replace(cfg, encoder=str(frozen))
+    env = make_vec_env(cfg)
+    checkpoint = latest_checkpoint(run_dir) if resume else None
+    if checkpoint is not None:
+        model = SAC.load(checkpoint[0], env=env)
+        if checkpoint[1].exists():
+            model.load_replay_buffer(checkpoint[1])
+        start = model.num_timesteps
+    else:
+        model = SAC(
+            "MlpPolicy",
+            env,
+            learning_rate=cfg.learning_rate,
+            buffer_size=cfg.buffer_size,
+            batch_size=cfg.batch_size,
+            learning_starts=cfg.learning_starts,
+            gamma=cfg.gamma,
+            tau=cfg.tau,
+            gradient_steps=cfg.gradient_steps,
+            policy_kwargs=dict(net_arch=list(cfg.net_arch)),
+            seed=cfg.seed,
+            device="cpu",
+        )
+        start = 0
+    model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
+    t0 = time.monotonic()
+    if start < cfg.total_steps:
+        model.learn(
+            total_timesteps=cfg.total_steps - start,
+            callback=_callbacks(cfg, run_dir, start),
+            reset_num_timesteps=checkpoint is None,
+            log_interval=1,
+        )
+    wall = time.monotonic() - t0
+    env.close()
+    kwargs = cfg.env_kwargs()
+    policy_dir = save_policy(
+        model,
+        run_dir / "policy",
+        name=cfg.name,
+        variant=cfg.variant,
+        observation=kwargs["observation"],
+        objects=kwargs["objects"],
+        total_steps=int(model.num_timesteps),
+        seed=cfg.seed,
+        train_config=json.loads(json.dumps(dataclasses.asdict(cfg))),
+        encoder="encoder" if cfg.variant == "sdp" else None,
+    )
+    timing_path = run_dir / "timing.json"
+    timing = json.loads(timing_path.read_text()) if timing_path.exists() else {"sessions": []}
+    timing["sessions"].append({"start_steps": start, "end_steps": int(model.num_timesteps), "wall_seconds": wall})
+    timing["wall_seconds_total"] = sum(s["wall_seconds"] for s in timing["sessions"])
+    timing_path.write_text(json.dumps(timing, indent=2))
+    plot_learning_curve(run_dir)
+    return policy_dir
+
+
+def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
+    """learning_curve.png from episodes.csv: information gain per episode and its
+    running mean, against env steps."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    run_dir = Path(run_dir)
+    path = run_dir / "episodes.csv"
+    if not path.exists():
+        return None
+    rows = list(csv.DictReader(path.open()))
+    if not rows:
+        return None
+    steps = np.array([float(r["timesteps"]) for r in rows])
+    gain = np.array([float(r["information_gain"]) for r in rows])
+    k = min(10, len(gain))
+    running = np.convolve(gain, np.ones(k) / k, mode="valid")
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(steps, gain, ".", alpha=0.4, label="episode")
+    ax.plot(steps[k - 1:], running, "-", label=f"mean of {k}")
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("information gain per episode (nats)")
+    ax.set_title(f"SAC learning curve: {run_dir.name}")
+    ax.legend()
+    fig.tight_layout()
+    out = run_dir / "learning_curve.png"
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return out

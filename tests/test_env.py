@@ -1,0 +1,206 @@
+"""The Gymnasium env, the closed loop, SAC training/resume and the evaluation table."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+import drake_tactile.rl  # noqa: F401  (registers the env)
+from drake_tactile.exploration import build_closed_loop, reset_closed_loop
+from drake_tactile.rl.env import ENV_ID, TactileExploreEnv
+from drake_tactile.rl.policy_io import RandomPolicy, load_policy
+
+
+@pytest.fixture(scope="module")
+def shape_env():
+    env = TactileExploreEnv(["box", "ball"], "shape", episode_steps=4)
+    yield env
+    env.close()
+
+
+def test_gymnasium_and_sb3_env_checkers_pass(shape_env):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    check_env(shape_env, skip_render_check=True)
+    sb3_check_env(shape_env, warn=False)
+
+
+def test_registered_env_has_the_documented_spaces():
+    env = gym.make(ENV_ID, objects=["cone"], observation="robot", episode_steps=2, with_belief=False)
+    assert env.action_space.shape == (7,)
+    assert env.observation_space.shape == (40,)
+    env.close()
+
+
+def test_episode_truncates_at_the_time_limit_and_reports_info(shape_env):
+    obs, info = shape_env.reset(seed=1)
+    assert obs.shape == shape_env.observation_space.shape
+    assert info["cumulative_gain"] == 0.0 and info["num_points"] == 0
+    np.testing.assert_allclose(info["belief"], np.full(5, 0.2))  # no touch yet: uniform (Fig. 11, t = 0)
+    total = 0.0
+    lower = np.array([0, 1, 0, 0, 0, 0, 0])  # shoulder lift: the hand descends into the voxel grid
+    for k in range(4):
+        obs, reward, terminated, truncated, info = shape_env.step(lower)
+        total += reward
+        assert not terminated
+        assert truncated == (k == 3)
+    assert info["object"] in ("box", "ball")
+    assert info["cumulative_gain"] == pytest.approx(total)
+    assert total > 0  # the pads sweep the grid's free space (and may touch the object)
+    assert info["simulator_failures"] == 0
+
+
+def test_same_seed_same_episode(shape_env):
+    def episode(seed):
+        obs, info = shape_env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        rewards = []
+        for _ in range(4):
+            obs, r, *_ = shape_env.step(rng.uniform(-1, 1, 7))
+            rewards.append(r)
+        return info["object"], obs, rewards
+
+    a, b = episode(5), episode(5)
+    assert a[0] == b[0]
+    np.testing.assert_array_equal(a[1], b[1])
+    assert a[2] == b[2]
+
+
+def test_reset_option_picks_the_object(shape_env):
+    _, info = shape_env.reset(seed=0, options={"object": "ball"})
+    assert info["object"] == "ball" and shape_env.current_object == "ball"
+    with pytest.raises(ValueError, match="'cone'.*box, ball"):
+        shape_env.reset(options={"object": "cone"})
+
+
+def test_bad_actions_are_clear_errors(shape_env):
+    shape_env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action\[0\] = nan is not finite"):
+        shape_env.step(np.array([np.nan, 0, 0, 0, 0, 0, 0]))
+    with pytest.raises(ValueError, match="action has 3 values; it needs 7"):
+        shape_env.step(np.zeros(3))
+
+
+def test_bad_env_arguments():
+    with pytest.raises(ValueError, match="'sphere'"):
+        TactileExploreEnv(["sphere"], "robot")
+    with pytest.raises(ValueError, match="observation 'pixels'; valid are shape, robot"):
+        TactileExploreEnv(["box"], "pixels")
+
+
+class FailingSimulator:
+    """Forwards to a real Simulator but fails one AdvanceTo, as a solver failure would."""
+
+    def __init__(self, simulator, fail_at_call):
+        self._simulator, self._fail_at, self._calls = simulator, fail_at_call, 0
+
+    def AdvanceTo(self, t):
+        self._calls += 1
+        if self._calls == self._fail_at:
+            raise RuntimeError("SAP solver failed to converge (injected)")
+        return self._simulator.AdvanceTo(t)
+
+    def __getattr__(self, name):
+        return getattr(self._simulator, name)
+
+
+def test_simulator_failure_ends_the_episode_and_is_counted():
+    env = TactileExploreEnv(["box"], "robot", episode_steps=10, with_belief=False)
+    env.reset(seed=0)
+    env.simulator = FailingSimulator(env.simulator, fail_at_call=2)
+    env.step(np.zeros(7))
+    with pytest.warns(UserWarning):
+        _, reward, terminated, truncated, info = env.step(np.zeros(7))
+    assert truncated and not terminated and reward == 0.0
+    assert info["simulator_failure"] and info["simulator_failures"] == 1
+    env.close()
+
+
+def test_subproc_vec_env_with_two_workers():
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from drake_tactile.rl.env import make_env
+    import functools
+
+    fn = functools.partial(make_env, objects=["box"], observation="robot", episode_steps=3, with_belief=False)
+    venv = SubprocVecEnv([fn, fn], start_method="spawn")
+    obs = venv.reset()
+    assert obs.shape == (2, 40)
+    for _ in range(4):  # crosses an episode end: auto-reset
+        obs, rewards, dones, infos = venv.step(np.zeros((2, 7)))
+    assert all("cumulative_gain" in i for i in infos)
+    venv.close()
+
+
+def test_closed_loop_policy_system_matches_the_gym_env():
+    """A PolicySystem in a plain Simulator reproduces the gym env's episode."""
+
+    def policy(obs):  # deterministic and state-dependent
+        return np.tanh(np.r_[obs[:6] - np.array([-0.3, -1.7, 1.9, -1.8, -1.57, 0.0]), 1.0] * -3.0)
+
+    env = TactileExploreEnv(["box"], "robot", episode_steps=3, with_belief=False)
+    obs, _ = env.reset(seed=0)
+    for _ in range(3):
+        obs, *_ = env.step(policy(obs))
+    env.close()
+
+    diagram, exploration = build_closed_loop(policy, "robot")
+    context = diagram.CreateDefaultContext()
+    reset_closed_loop(diagram, exploration, context, "box")
+    simulator = Simulator(diagram, context)
+    simulator.Initialize()
+    simulator.AdvanceTo(3.0)
+    np.testing.assert_allclose(diagram.GetOutputPort("observation").Eval(context), obs, atol=1e-9)
+
+
+def test_train_resume_save_load_and_evaluate(tmp_path):
+    from drake_tactile.rl import evaluate as ev
+    from drake_tactile.rl.train import TrainConfig, train_policy
+
+    cfg = TrainConfig(variant="single", object="ball", total_steps=30, episode_steps=10, learning_starts=10,
+                      batch_size=8, net_arch=[16, 16], checkpoint_every=20, buffer_size=1000)  # fmt: skip
+    run = tmp_path / "run"
+    policy_dir = train_policy(cfg, run)
+    assert (policy_dir / "policy.safetensors").is_file()
+    assert len(list((run / "checkpoints").glob("sac_*_steps.zip"))) == 1
+    assert (run / "logs" / "progress.csv").is_file() and (run / "learning_curve.png").is_file()
+    cfg.total_steps = 40
+    train_policy(cfg, run)  # resumes from the 20-step checkpoint
+    policy = load_policy(policy_dir)
+    assert policy.config["total_steps"] == 40
+    timing = json.loads((run / "timing.json").read_text())
+    assert [s["start_steps"] for s in timing["sessions"]] == [0, 20]
+    action = policy(np.zeros(40))
+    assert action.shape == (7,) and np.all(np.abs(action) <= 1)
+
+    results = ev.evaluate([str(policy_dir), "random"], ["ball", "diamond"], trials=2, episode_steps=3,
+                          progress=False)  # fmt: skip
+    assert set(results["information_gain"]) == {"ball", "diamond"}
+    assert set(results["information_gain"]["ball"]) == {"ball", "random"}
+    assert len(results["information_gain"]["ball"]["random"]) == 2
+    paths = ev.write_table3(results, tmp_path / "eval")
+    assert "| ball |" in paths["md"].read_text() and paths["png"].stat().st_size > 1000
+
+
+def test_policy_weights_that_do_not_match_their_config(tmp_path):
+    from safetensors.torch import save_file
+    import torch
+
+    (tmp_path / "policy.json").write_text(json.dumps({
+        "observation_size": 40, "action_size": 7, "net_arch": [16, 16],
+        "observation_low": [-1e9] * 40, "observation_high": [1e9] * 40}))  # fmt: skip
+    save_file({"latent_pi.0.weight": torch.zeros(3, 3)}, str(tmp_path / "policy.safetensors"))
+    with pytest.raises(ValueError, match="do not match"):
+        load_policy(tmp_path)
+    with pytest.raises(FileNotFoundError, match="policy.json"):
+        load_policy(tmp_path / "nowhere")
+
+
+def test_random_policy_is_seeded():
+    a, b = RandomPolicy(seed=3), RandomPolicy(seed=3)
+    np.testing.assert_array_equal(a(None), b(None))
