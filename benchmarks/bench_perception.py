@@ -6,12 +6,15 @@ Measures, on one core:
   VoxelEntropyMap (a Drake periodic discrete update: reading the inputs, marking the
   cells under both pads, the entropy bookkeeping) on a 64^3 grid over that on a 16^3
   grid of the same extent (0.24 m), over the same sequence of pad poses and touches
-  (three free samples to one touch). Target <= 1.5.
+  (three free samples to one touch); each sample's time is its best over interleaved
+  repeats. Target <= 1.5.
 * ``stack_overhead_ratio``: the wall time of a 120 s episode of the PerceptionStation
   (station + sensor + point cloud + voxel map at 20 Hz) over that of the bare
   TactileStation, the same scripted joint targets in both (poke touches on the box top,
   repeated to fill 120 s; contact-rich, the sensor's costly case), measured in this one
-  run, each the best of ``--repeats``. Target <= 1.25.
+  run, interleaved, each the best of ``--repeats``. Target <= 1.25. The ratio of the
+  CPU times (``stack_overhead_ratio_cpu``) is reported too: on a shared machine it is
+  the steadier of the two.
 * ``stack_overhead_ratio_random_actions``: the same for 120 gym-style action steps of
   1 s with random actions (mostly free space).
 
@@ -41,8 +44,8 @@ from drake_tactile.systems.voxel_entropy_map import VoxelEntropyMap, VoxelGrid
 SAMPLE_PERIOD = 0.05
 
 
-def voxel_sample_cost(cells_per_axis: int, poses, touches, points) -> float:
-    """Mean wall time (s) of one sample of a standalone map with ``cells_per_axis``^3
+def voxel_sample_times(cells_per_axis: int, poses, touches, points) -> np.ndarray:
+    """Wall time (s) of each sample of a standalone map with ``cells_per_axis``^3
     cells over a 0.24 m cube, inputs set (untimed) before each sample."""
     grid = VoxelGrid([0.45, 0.0, 0.09], [0.24] * 3, 0.24 / cells_per_axis)
     vmap = VoxelEntropyMap(grid, SAMPLE_PERIOD, 20, PAD_SIZE)
@@ -50,16 +53,16 @@ def voxel_sample_cost(cells_per_axis: int, poses, touches, points) -> float:
     simulator = Simulator(vmap, context)
     simulator.Initialize()
     touch_port, p_port, X_port = (vmap.GetInputPort(n) for n in ("touch", "p_WC", "X_WP"))
-    total = 0.0
+    times = np.empty(len(poses))
     for i, (X, touch, p) in enumerate(zip(poses, touches, points)):
         touch_port.FixValue(context, touch)
         p_port.FixValue(context, p)
         X_port.FixValue(context, X)
         t0 = time.perf_counter()
         simulator.AdvanceTo((i + 1) * SAMPLE_PERIOD - 1e-9)  # exactly the sample at i dt
-        total += time.perf_counter() - t0
+        times[i] = time.perf_counter() - t0
     assert int(vmap.GetOutputPort("observed_cells").Eval(context)[0]) > 0
-    return total / len(poses)
+    return times
 
 
 def voxel_inputs(n: int, seed: int = 0):
@@ -92,7 +95,8 @@ def scripted_episode(station_config: StationConfig, episode: float):
     return waypoints
 
 
-def run_scripted(system, waypoints) -> tuple[float, object]:
+def run_scripted(system, waypoints) -> tuple[float, float, object]:
+    """(wall s, CPU s, context) of the scripted episode on ``system``."""
     context = system.CreateDefaultContext()
     system.reset(context, "box")
     simulator = Simulator(system, context)
@@ -100,23 +104,24 @@ def run_scripted(system, waypoints) -> tuple[float, object]:
     commander = system.commander()
     commander_context = commander.GetMyMutableContextFromRoot(context)
     system.set_action(context, np.zeros(7))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for k, q in enumerate(waypoints, start=1):
         commander.set_targets(commander_context, q)
         simulator.AdvanceTo(k * SAMPLE_PERIOD)
-    return time.perf_counter() - t0, context
+    return time.perf_counter() - t0, time.process_time() - c0, context
 
 
-def run_actions(system, actions) -> tuple[float, object]:
+def run_actions(system, actions) -> tuple[float, float, object]:
+    """(wall s, CPU s, context) of gym-style action steps on ``system``."""
     context = system.CreateDefaultContext()
     system.reset(context, "box")
     simulator = Simulator(system, context)
     simulator.Initialize()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for k, a in enumerate(actions, start=1):
         system.set_action(context, a)
         simulator.AdvanceTo(float(k) * system.config.action_period)
-    return time.perf_counter() - t0, context
+    return time.perf_counter() - t0, time.process_time() - c0, context
 
 
 def main(argv=None) -> dict:
@@ -132,29 +137,51 @@ def main(argv=None) -> dict:
     results: dict = {"python": platform.python_version(), "episode_s": args.episode, "repeats": args.repeats}
 
     # ---- voxel sample cost vs grid size ---------------------------------------------
+    # Interleaved repeats; each sample's time is its best over the repeats (robust to
+    # preemption on a shared machine), and a grid's cost is the mean over samples.
     inputs = voxel_inputs(args.voxel_samples)
-    voxel_sample_cost(16, *[x[:20] for x in inputs])  # warm up numpy and pydrake
-    costs = {}
-    for n in (16, 32, 64):
-        costs[n] = min(voxel_sample_cost(n, *inputs) for _ in range(args.repeats))
-        results[f"voxel_sample_us_{n}"] = round(costs[n] * 1e6, 1)
-        print(f"voxel map {n}^3: {costs[n] * 1e6:.1f} us per sample", flush=True)
-    results["voxel_cost_ratio_64_16"] = round(costs[64] / costs[16], 3)
+    voxel_sample_times(16, *[x[:20] for x in inputs])  # warm up numpy and pydrake
+    sizes = (16, 32, 64)
+    best = {n: np.full(args.voxel_samples, np.inf) for n in sizes}
+    for _ in range(max(args.repeats, 3)):
+        for n in sizes:
+            best[n] = np.minimum(best[n], voxel_sample_times(n, *inputs))
+    for n in sizes:
+        results[f"voxel_sample_us_{n}"] = round(float(best[n].mean()) * 1e6, 1)
+        print(f"voxel map {n}^3: {best[n].mean() * 1e6:.1f} us per sample", flush=True)
+    results["voxel_cost_ratio_64_16"] = round(float(best[64].mean() / best[16].mean()), 3)
 
     # ---- stack overhead over the bare station ---------------------------------------
     station_config = StationConfig()
     waypoints = scripted_episode(station_config, args.episode)
     bare = TactileStation(station_config)
     stack = PerceptionStation(station_config, PerceptionConfig())
-    bare_times, stack_times = [], []
-    for _ in range(args.repeats):
-        bare_times.append(run_scripted(bare, waypoints)[0])
-        wall, context = run_scripted(stack, waypoints)
-        stack_times.append(wall)
-        print(f"scripted episode: bare {bare_times[-1]:.2f} s, with perception {wall:.2f} s", flush=True)
-    results["bare_episode_wall_s"] = round(min(bare_times), 3)
-    results["stack_episode_wall_s"] = round(min(stack_times), 3)
-    results["stack_overhead_ratio"] = round(min(stack_times) / min(bare_times), 3)
+
+    def compare(label, run, workload):
+        walls = {"bare": [], "stack": []}
+        cpus = {"bare": [], "stack": []}
+        context = None
+        for _ in range(args.repeats):  # interleaved, best of the repeats
+            for name, system in (("bare", bare), ("stack", stack)):
+                wall, cpu, ctx = run(system, workload)
+                walls[name].append(wall)
+                cpus[name].append(cpu)
+                if name == "stack":
+                    context = ctx
+            print(f"{label}: bare {walls['bare'][-1]:.2f} s, with perception {walls['stack'][-1]:.2f} s (wall)", flush=True)
+        return (
+            min(walls["bare"]),
+            min(walls["stack"]),
+            min(cpus["stack"]) / min(cpus["bare"]),
+            context,
+        )
+
+    bare_wall, stack_wall, cpu_ratio, context = compare("scripted episode", run_scripted, waypoints)
+    results["bare_episode_wall_s"] = round(bare_wall, 3)
+    results["stack_episode_wall_s"] = round(stack_wall, 3)
+    results["stack_overhead_ratio"] = round(stack_wall / bare_wall, 3)
+    results["stack_overhead_ratio_cpu"] = round(cpu_ratio, 3)
+    results["episode_samples"] = int(round(args.episode / SAMPLE_PERIOD))
     results["episode_points"] = int(stack.scalar(context, "num_points"))
     results["episode_explored_cells"] = int(stack.scalar(context, "explored_cells"))
     results["episode_observed_cells"] = int(stack.scalar(context, "observed_cells"))
@@ -162,13 +189,9 @@ def main(argv=None) -> dict:
 
     rng = np.random.default_rng(1)
     actions = rng.uniform(-1, 1, (int(round(args.episode / station_config.action_period)), 7))
-    bare_times, stack_times = [], []
-    for _ in range(args.repeats):
-        bare_times.append(run_actions(bare, actions)[0])
-        wall, context = run_actions(stack, actions)
-        stack_times.append(wall)
-        print(f"random-action episode: bare {bare_times[-1]:.2f} s, with perception {wall:.2f} s", flush=True)
-    results["stack_overhead_ratio_random_actions"] = round(min(stack_times) / min(bare_times), 3)
+    bare_wall, stack_wall, cpu_ratio, context = compare("random-action episode", run_actions, actions)
+    results["stack_overhead_ratio_random_actions"] = round(stack_wall / bare_wall, 3)
+    results["stack_overhead_ratio_random_actions_cpu"] = round(cpu_ratio, 3)
     results["random_actions_cumulative_gain"] = round(stack.scalar(context, "cumulative_gain"), 3)
     results["targets"] = {"voxel_cost_ratio_64_16": 1.5, "stack_overhead_ratio": 1.25}
 

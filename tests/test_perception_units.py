@@ -322,15 +322,13 @@ def block_on_ground(contact_model: str, compliant_pad: bool, weighting: str = "a
     sensor = builder.AddSystem(
         FingertipTactileSensor(
             {"left": pad_id, "right": other_id},
-            {"left": block.index(), "right": other.index()},
-            RigidTransform(),
             PAD,
             centroid_weighting=weighting,
             **noise,
         )
     )
     builder.Connect(plant.get_contact_results_output_port(), sensor.GetInputPort("contact_results"))
-    builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
+    builder.Connect(scene_graph.get_query_output_port(), sensor.GetInputPort("query_object"))
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     Simulator(diagram, context).AdvanceTo(1.0)
@@ -380,22 +378,17 @@ def test_sensor_noise_is_seeded():
 
 def test_sensor_rejects_nan_poses_and_bad_settings():
     plant, sensor, ctx, root = block_on_ground("point", False)
-    context = sensor.CreateDefaultContext()
-    from pydrake.multibody.plant import ContactResults
-    from pydrake.common.value import AbstractValue
-
-    sensor.GetInputPort("contact_results").FixValue(context, AbstractValue.Make(ContactResults()))
-    poses = [RigidTransform()] * 3
-    poses[1] = RigidTransform([np.nan, 0.0, 0.0])
-    sensor.GetInputPort("body_poses").FixValue(context, AbstractValue.Make(poses))
-    with pytest.raises(ValueError, match="not finite"):
-        sensor.GetOutputPort("touch").Eval(context)
+    plant_context = plant.GetMyMutableContextFromRoot(root)
+    block = plant.GetBodyByName("block")
+    plant.SetFreeBodyPose(plant_context, block, RigidTransform([np.nan, 0.0, 0.0]))
+    with pytest.raises(RuntimeError, match="non-finite"):  # SceneGraph's own check
+        sensor.GetOutputPort("touch").Eval(ctx)
     with pytest.raises(ValueError, match="centroid_weighting"):
-        FingertipTactileSensor({"left": 1, "right": 2}, {"left": 1, "right": 2}, RigidTransform(), centroid_weighting="max")
+        FingertipTactileSensor({"left": 1, "right": 2}, centroid_weighting="max")
     with pytest.raises(ValueError, match="miss_probability"):
-        FingertipTactileSensor({"left": 1, "right": 2}, {"left": 1, "right": 2}, RigidTransform(), miss_probability=2.0)
+        FingertipTactileSensor({"left": 1, "right": 2}, miss_probability=2.0)
     with pytest.raises(ValueError, match="pad 'right'"):
-        FingertipTactileSensor({"left": 1}, {"left": 1}, RigidTransform())
+        FingertipTactileSensor({"left": 1})
 
 
 # ---- configs --------------------------------------------------------------------------

@@ -112,15 +112,17 @@ class ContactPointCloud(LeafSystem):
                     f"its state says {samples}; reset state and parameters together (SetDefaultContext)"
                 )
         storage.count = int(x[_POINTS])
-        merged, dropped = x[_MERGED], x[_DROPPED]
-        touch = np.asarray(self._touch.Eval(context), dtype=float)
-        if not np.all(np.isfinite(touch)):
-            raise ValueError(f"ContactPointCloud input touch = {touch.tolist()} is not finite; valid are 0 and 1")
-        if np.any(touch > 0.5):
-            p_WC = np.asarray(self._p_WC.Eval(context), dtype=float).reshape(self.num_pads, 3)
-            for i in np.flatnonzero(touch > 0.5):
-                p = p_WC[i]
-                if not np.all(np.isfinite(p)):
+        merged, dropped = int(x[_MERGED]), int(x[_DROPPED])
+        touch = self._touch.Eval(context).tolist()
+        if not all(math.isfinite(v) for v in touch):
+            raise ValueError(f"ContactPointCloud input touch = {touch} is not finite; valid are 0 and 1")
+        if any(v > 0.5 for v in touch):
+            p_WC = self._p_WC.Eval(context)
+            for i, v in enumerate(touch):
+                if v <= 0.5:
+                    continue
+                p = p_WC[3 * i : 3 * i + 3]
+                if not math.isfinite(float(p.sum())):
                     raise ValueError(
                         f"ContactPointCloud input p_WC of pad {i} = {p.tolist()} is not finite while it touches"
                     )

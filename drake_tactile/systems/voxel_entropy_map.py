@@ -99,6 +99,15 @@ def _grow_tables(size: int) -> None:
 _grow_tables(1 << 14)
 
 
+def _disjoint(ranges: list) -> bool:
+    """Whether no two of the candidate blocks (per-axis index ranges) intersect."""
+    for a in range(len(ranges)):
+        for b in range(a + 1, len(ranges)):
+            if all(lo_a < hi_b and lo_b < hi_a for (lo_a, hi_a), (lo_b, hi_b) in zip(ranges[a], ranges[b])):
+                return False
+    return True
+
+
 def _entropy_of(o: int, f: int) -> float:
     """H(c) of Eq. 6 for one cell's integer counters (scalar, plain floats)."""
     t = o + f
@@ -146,16 +155,25 @@ class VoxelGrid:
         """World position of the grid's lower corner (m)."""
         self.upper = centre + 0.5 * resolution * n
         self._strides = np.array([self.shape[1] * self.shape[2], self.shape[2], 1], dtype=np.int64)
+        self._radius_cache = {}
+        self._lower_floats = self.lower.tolist()
+        self._stride_ints = [int(v) for v in self._strides]
         self._centre_coords = [self.lower[k] + (np.arange(self.shape[k]) + 0.5) * resolution for k in range(3)]
         self._flat_coords = [np.arange(self.shape[k], dtype=np.int64) * self._strides[k] for k in range(3)]
         self._n = np.array(self.shape, dtype=np.int64)
 
     def cell_of(self, p_W) -> int:
         """Flat index of the cell that contains world point ``p_W``, or -1 outside."""
-        ijk = np.floor((np.asarray(p_W, dtype=float) - self.lower) / self.resolution)
-        if not np.all(np.isfinite(ijk)) or np.any(ijk < 0) or np.any(ijk >= self._n):
-            return -1
-        return int(ijk.astype(np.int64) @ self._strides)
+        return self._cell_of_floats([float(v) for v in np.asarray(p_W, dtype=float).reshape(3)])
+
+    def _cell_of_floats(self, p_W) -> int:
+        flat = 0
+        for v, l_k, n_k, stride in zip(p_W, self._lower_floats, self.shape, self._stride_ints):
+            i = (v - l_k) / self.resolution
+            if not (0.0 <= i < n_k):  # also False for NaN
+                return -1
+            flat += min(int(i), n_k - 1) * stride
+        return flat
 
     def unflatten(self, flat) -> np.ndarray:
         """(M, 3) integer cell coordinates of flat indices."""
@@ -173,41 +191,78 @@ class VoxelGrid:
         """
         R = X_WB.rotation().matrix()
         c = X_WB.translation()
-        return self._cells_overlapping_box(R, c, np.asarray(size, dtype=float))
+        return self._cells_overlapping_box(R, c, np.asarray(size, dtype=float))[0]
 
-    def _cells_overlapping_box(self, R: np.ndarray, c: np.ndarray, size: np.ndarray) -> np.ndarray:
+    def _radius_map(self, size: np.ndarray):
+        """(L, r0) with radius = L @ |R|.reshape(9) + r0: for each separating axis a of
+        ``_AXES_OF_R``, the sum of the projected half-widths of a cell and of the box
+        (edges ``size``, rotation R) on a, less a relative tolerance of 1e-9, plus
+        1e-300 (so that a zero axis separates nothing). Cached per box size.
+
+        With M = |R| and u_i the box axes (columns of R): on u_i the box projects h_i
+        and a cell (s/2) sum_m M[m, i]; on e_k x u_i, since (e_k x u_i) . u_j =
+        e_k . (u_i x u_j) = +-R[k, l] ({i, j, l} = {0, 1, 2}), the box projects
+        sum_{j != i} h_j M[k, l] and a cell (s/2) (sum_m M[m, i] - M[k, i]).
+        """
+        key = tuple(size.tolist())
+        cached = self._radius_cache.get(key)
+        if cached is not None:
+            return cached
+        h, s = 0.5 * np.asarray(size, dtype=float), self.resolution
+
+        def radius(M):
+            r = np.empty(12)
+            for i in range(3):
+                r[i] = h[i] + 0.5 * s * M[:, i].sum()
+            for k in range(3):
+                for i in range(3):
+                    j1, j2 = [j for j in range(3) if j != i]
+                    r[3 + 3 * k + i] = h[j1] * M[k, j2] + h[j2] * M[k, j1] + 0.5 * s * (M[:, i].sum() - M[k, i])
+            return r
+
+        r0 = radius(np.zeros((3, 3)))
+        L = np.column_stack([radius(np.eye(9)[m].reshape(3, 3)) - r0 for m in range(9)])
+        cached = (L * (1 - 1e-9), r0 * (1 - 1e-9) + 1e-300)
+        self._radius_cache[key] = cached
+        return cached
+
+    def _cells_overlapping_box(self, R: np.ndarray, c: np.ndarray, size: np.ndarray):
+        """(flat indices, candidate index ranges per axis or None) of the overlapped cells."""
         h = 0.5 * size
-        r_W = np.abs(R) @ h  # half extents of the box's world-aligned bounding box
+        M = np.abs(R)
+        r_W = M @ h  # half extents of the box's world-aligned bounding box
         s = self.resolution
         # Cells i along axis k overlap the bounding box strictly iff
         # lower + i s < c + r and lower + (i + 1) s > c - r. (3-vectors: plain floats.)
-        lo, hi = [], []
-        for k, (c_k, r_k, l_k, n_k) in enumerate(zip(c.tolist(), r_W.tolist(), self.lower.tolist(), self.shape)):
+        c_f, r_f = c.tolist(), r_W.tolist()
+        ranges = []
+        for c_k, r_k, l_k, n_k in zip(c_f, r_f, self._lower_floats, self.shape):
+            if not (math.isfinite(c_k) and math.isfinite(r_k)):
+                raise ValueError(f"box pose is not finite: position {c_f}, rotation {R.tolist()}")
             lo_k = max(math.floor((c_k - r_k - l_k) / s + 1e-9), 0)
             hi_k = min(math.ceil((c_k + r_k - l_k) / s - 1e-9), n_k)
             if hi_k <= lo_k:
-                return _EMPTY
-            lo.append(lo_k)
-            hi.append(hi_k)
+                return _EMPTY, None
+            ranges.append((lo_k, hi_k))
         # Separating axes beyond the world axes: the box's axes u_i and the cross
         # products e_k x u_i, as rows of A (linear in R). Unnormalised: the test
         # |d . a| < r_cell(a) + r_box(a) is scale-free. An axis parallel to a world
         # axis (a = 0) separates nothing; the strict "<" with a relative tolerance of
         # 1e-9 leaves out cells that only touch the box.
         A = (_AXES_OF_R @ R.reshape(9)).reshape(12, 3)
-        radius = (np.abs(A @ np.hstack((_EYE3, R))) @ np.concatenate(((0.5 * s,) * 3, h))) * (1 - 1e-9) + 1e-300
+        L, r0 = self._radius_map(size)
+        radius = L @ M.reshape(9) + r0
         # Cell centres relative to the box centre, projected on every axis: a sum of
         # per-axis terms broadcast over the candidate block.
-        x = np.multiply.outer(self._centre_coords[0][lo[0] : hi[0]] - c[0], A[:, 0])
-        y = np.multiply.outer(self._centre_coords[1][lo[1] : hi[1]] - c[1], A[:, 1])
-        z = np.multiply.outer(self._centre_coords[2][lo[2] : hi[2]] - c[2], A[:, 2])
+        (x0, x1), (y0, y1), (z0, z1) = ranges
+        cc = self._centre_coords
+        x = np.multiply.outer(cc[0][x0:x1] - c_f[0], A[:, 0])
+        y = np.multiply.outer(cc[1][y0:y1] - c_f[1], A[:, 1])
+        z = np.multiply.outer(cc[2][z0:z1] - c_f[2], A[:, 2])
         inside = (np.abs(x[:, None, None, :] + y[None, :, None, :] + z[None, None, :, :]) < radius).all(axis=3)
-        flat = (
-            self._flat_coords[0][lo[0] : hi[0], None, None]
-            + self._flat_coords[1][None, lo[1] : hi[1], None]
-            + self._flat_coords[2][None, None, lo[2] : hi[2]]
-        )
-        return flat[inside]
+        fc = self._flat_coords
+        flat = fc[0][x0:x1, None, None] + fc[1][None, y0:y1, None] + fc[2][None, None, z0:z1]
+        return flat[inside], ranges
 
 
 class VoxelCounters:
@@ -342,13 +397,14 @@ class VoxelEntropyMap(LeafSystem):
                     f"state says {samples}; reset state and parameters together (SetDefaultContext)"
                 )
         touch, p_WC, X_WP = self._read_inputs(context)
-        entropy, explored, observed = x[_ENTROPY], x[_EXPLORED], x[_OBSERVED]
+        entropy, explored, observed = float(x[_ENTROPY]), int(x[_EXPLORED]), int(x[_OBSERVED])
         index = int(round(context.get_time() / self.sample_period))
-        step_start = entropy if index % self.samples_per_step == 0 else x[_ENTROPY_STEP_START]
+        step_start = entropy if index % self.samples_per_step == 0 else float(x[_ENTROPY_STEP_START])
         n_o, n_f = counters.n_o, counters.n_f
+        free = []
         for pad in range(self.num_pads):
             if touch[pad]:
-                c = self.grid.cell_of(p_WC[pad])
+                c = self.grid._cell_of_floats(p_WC[3 * pad : 3 * pad + 3])
                 if c < 0:
                     continue
                 o, f = int(n_o[c]), int(n_f[c])
@@ -359,48 +415,56 @@ class VoxelEntropyMap(LeafSystem):
                 n_o[c] = o + 1
                 entropy += _entropy_of(o + 1, f) - _entropy_of(o, f)
             else:
-                R = X_WP[pad].rotation().matrix()
-                cells = self.grid._cells_overlapping_box(R, X_WP[pad].translation(), self.pad_size)
-                if cells.size == 0:
-                    continue
-                o, f = n_o[cells], n_f[cells]
-                t = o + f
-                observed += np.count_nonzero(t == 0)
-                if t.max() + 2 >= _TABLE.size:
-                    _grow_tables(int(t.max()) + 2)
-                # H = ln t - (o ln o + f ln f) / t, tabulated; ln 2 where t = 0.
-                xlx_o = _XLOGX[o]
-                h_before = _LOG[t] - (xlx_o + _XLOGX[f]) * _INV[t]
-                h_after = _LOG[t + 1] - (xlx_o + _XLOGX[f + 1]) * _INV[t + 1]
-                n_f[cells] = f + 1
-                entropy += float(h_after.sum() - h_before.sum())
+                X = X_WP[pad]
+                try:
+                    cells, ranges = self.grid._cells_overlapping_box(
+                        X.rotation().matrix(), X.translation(), self.pad_size
+                    )
+                except ValueError:
+                    raise ValueError(f"VoxelEntropyMap input X_WP of pad {pad} is not finite: {X}") from None
+                if cells.size:
+                    free.append((cells, ranges))
+        if free:
+            # Each free pad adds 1 to N_f of each cell it overlaps (2 where two do).
+            if len(free) == 1:
+                cells, k = free[0][0], 1
+            elif _disjoint([r for _, r in free]):
+                cells, k = np.concatenate([c for c, _ in free]), 1
+            else:
+                cells, k = np.unique(np.concatenate([c for c, _ in free]), return_counts=True)
+            o, f = n_o[cells], n_f[cells]
+            t = o + f
+            observed += int(np.count_nonzero(t == 0))
+            f1, t1 = f + k, t + k
+            if t1.max() >= _TABLE.size:
+                _grow_tables(int(t1.max()) + 1)
+            # H = ln t - (o ln o + f ln f) / t, tabulated; ln 2 where t = 0.
+            xlx_o = _XLOGX[o]
+            h_before = _LOG[t] - (xlx_o + _XLOGX[f]) * _INV[t]
+            h_after = _LOG[t1] - (xlx_o + _XLOGX[f1]) * _INV[t1]
+            n_f[cells] = f1
+            entropy += float(h_after.sum() - h_before.sum())
         counters.samples = samples + 1
-        summary = np.empty(_SUMMARY_SIZE)
-        summary[_SAMPLES] = samples + 1
-        summary[_ENTROPY] = entropy
-        summary[_ENTROPY_STEP_START] = step_start
-        summary[_EXPLORED] = explored
-        summary[_OBSERVED] = observed
-        discrete_state.set_value(self._summary, summary)
+        discrete_state.set_value(self._summary, [samples + 1, entropy, step_start, explored, observed])
         return EventStatus.Succeeded()
 
     def _read_inputs(self, context):
-        touch = np.asarray(self._touch.Eval(context), dtype=float)
-        p_WC = np.asarray(self._p_WC.Eval(context), dtype=float).reshape(self.num_pads, 3)
-        X_WP = self._X_WP.Eval(context)
-        if not np.all(np.isfinite(touch)):
-            raise ValueError(f"VoxelEntropyMap input touch = {touch.tolist()} is not finite; valid are 0 and 1")
-        flags = touch > 0.5
+        """(touch flags, p_WC as 3 n floats, X_WP), checked."""
+        touch = self._touch.Eval(context).tolist()
+        flags = []
+        for v in touch:
+            if not math.isfinite(v):
+                raise ValueError(f"VoxelEntropyMap input touch = {touch} is not finite; valid are 0 and 1")
+            flags.append(v > 0.5)
+        p_WC = self._p_WC.Eval(context).tolist()
         for pad in range(self.num_pads):
-            if flags[pad] and not np.all(np.isfinite(p_WC[pad])):
+            if flags[pad] and not all(math.isfinite(v) for v in p_WC[3 * pad : 3 * pad + 3]):
                 raise ValueError(
-                    f"VoxelEntropyMap input p_WC of pad {pad} = {p_WC[pad].tolist()} is not finite while it touches"
+                    f"VoxelEntropyMap input p_WC of pad {pad} = {p_WC[3 * pad : 3 * pad + 3]} is not finite while it touches"
                 )
+        X_WP = self._X_WP.Eval(context)
         if len(X_WP) != self.num_pads:
             raise ValueError(f"VoxelEntropyMap input X_WP has {len(X_WP)} poses; it needs {self.num_pads}")
-        for pad in range(self.num_pads):
-            if not flags[pad] and not np.all(np.isfinite(X_WP[pad].GetAsMatrix34())):
-                raise ValueError(f"VoxelEntropyMap input X_WP of pad {pad} is not finite: {X_WP[pad]}")
         return flags, p_WC, X_WP
 
     # ---- outputs --------------------------------------------------------------------
