@@ -53,12 +53,29 @@ def cmd_view(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    """Runs a scripted exploration and writes a Meshcat HTML replay."""
-    from drake_tactile.viz import record_scripted_exploration
+    """A trained policy (default: the committed SDP) explores an object; writes a
+    Meshcat HTML replay. ``--scripted`` runs the scripted poke grid instead."""
+    from pathlib import Path
+
+    from drake_tactile.demo import run_policy_demo
 
     config = _station_config(args)
-    path = record_scripted_exploration(config, args.html, n=args.grid)
-    print(f"wrote {path} (open it in a browser)")
+    if args.scripted:
+        from drake_tactile.viz import record_scripted_exploration
+
+        path = record_scripted_exploration(config, args.html, n=args.grid)
+        print(f"wrote {path} (open it in a browser)")
+        return 0
+    from drake_tactile.demo import DEFAULT_POLICY
+
+    args.policy = args.policy or str(DEFAULT_POLICY)
+    if not (Path(args.policy) / "policy.json").is_file():
+        raise FileNotFoundError(f"no policy at {args.policy!r} (policy.json missing); train one with "
+                                "`drake-tactile train-policy` or run `drake-tactile demo --scripted`")  # fmt: skip
+    summary = run_policy_demo(args.html, config.object, args.policy, args.steps, base_config=config)
+    for key, value in summary.items():
+        print(f"{key:>18}: {value}")
+    print(f"wrote {summary['html']} (open it in a browser)")
     return 0
 
 
@@ -119,6 +136,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_station_args(demo)
     demo.add_argument("--html", default="out/demo.html", help="output HTML file")
     demo.add_argument("--grid", type=int, default=3, help="touches per side of the scripted poke grid")
+    demo.add_argument("--scripted", action="store_true", help="scripted poke grid instead of a trained policy")
+    demo.add_argument("--policy", default=None, help="policy directory (default models/policies/sdp)")
+    demo.add_argument("--steps", type=int, default=120, help="action steps of the policy episode")
     demo.set_defaults(func=cmd_demo)
 
     train = sub.add_parser("train-policy", help="train an exploration policy with SAC (resumes by default)")

@@ -1,0 +1,70 @@
+"""The main job: a trained policy explores an object, recorded as a Meshcat replay."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from drake_tactile.config import StationConfig
+
+DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "models" / "policies" / "sdp"
+
+
+def run_policy_demo(
+    html_path: str | Path,
+    object_name: str = "box",
+    policy_dir: str | Path = DEFAULT_POLICY,
+    steps: int = 120,
+    base_config: StationConfig | None = None,
+    progress: bool = True,
+) -> dict:
+    """Runs ``steps`` action steps of the policy in ``policy_dir`` on ``object_name``
+    in a plain Simulator (PolicySystem closing the loop, no gym), records the episode in
+    Meshcat and writes a standalone HTML replay. Returns a summary dict."""
+    import numpy as np
+    from pydrake.systems.analysis import Simulator
+    from tqdm import tqdm
+
+    from drake_tactile.exploration import build_closed_loop, reset_closed_loop
+    from drake_tactile.rl.policy_io import load_policy
+    from drake_tactile.viz import start_meshcat
+
+    policy_dir = Path(policy_dir)
+    policy = load_policy(policy_dir)
+    encoder = policy_dir / policy.config["encoder"] if policy.config.get("encoder") else None
+    config = base_config or StationConfig()
+    if object_name == "user":
+        config = dataclasses.replace(config, objects=[], object="user")
+    else:
+        config = dataclasses.replace(config, objects=[object_name], object=object_name)
+    config.validate()
+    meshcat = start_meshcat()
+    diagram, exploration = build_closed_loop(policy, policy.config["observation"], config, shape_model=encoder,
+                                             meshcat=meshcat)  # fmt: skip
+    context = diagram.CreateDefaultContext()
+    reset_closed_loop(diagram, exploration, context, object_name)
+    simulator = Simulator(diagram, context)
+    visualizer = exploration.station().visualizer
+    visualizer.StartRecording(False)
+    simulator.Initialize()
+    period = config.action_period
+    for k in tqdm(range(steps), desc=f"{policy.config.get('name', 'policy')} exploring {object_name}", unit="step",
+                  disable=not progress):  # fmt: skip
+        simulator.AdvanceTo((k + 1) * period)
+    visualizer.StopRecording()
+    visualizer.PublishRecording()
+    html_path = Path(html_path)
+    html_path.parent.mkdir(parents=True, exist_ok=True)
+    html_path.write_text(meshcat.StaticHtml())
+    summary = {
+        "html": str(html_path),
+        "policy": policy.config.get("name", policy_dir.name),
+        "object": object_name,
+        "information_gain": float(diagram.GetOutputPort("cumulative_gain").Eval(context)[0]),
+        "explored_cells": int(diagram.GetOutputPort("explored_cells").Eval(context)[0]),
+        "contact_points": int(diagram.GetOutputPort("num_points").Eval(context)[0]),
+    }
+    if exploration.shape_belief is not None:
+        belief = np.asarray(diagram.GetOutputPort("belief").Eval(context))
+        summary["belief"] = dict(zip(exploration.reference_names, np.round(belief, 3).tolist()))
+    return summary
