@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import sys
@@ -43,7 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
 
-    out: dict = {"cpu": platform.processor() or platform.machine(), "torch": torch.__version__, "threads": 1}
+    out: dict = {"cpu": platform.processor() or platform.machine(), "torch": torch.__version__, "threads": 1,
+                 "load_avg_1min_at_start": round(os.getloadavg()[0], 2), "cpu_count": os.cpu_count()}
     if args.weights:
         model = ShapeBeliefModel.from_pretrained(args.weights)
         out["train_seconds"] = None
@@ -90,6 +92,7 @@ def main(argv: list[str] | None = None) -> int:
                chamfer_x1000_eighth_hopfield=round(ev["cd_eighth_hopfield"], 3),
                metric_points="2048 reconstructed vs 16384 ground truth, unit sphere, CD = squared L2 x1000, F@0.01")
     out["hopfield_beta"] = round(model.cfg.hopfield_beta, 3)
+    out["load_avg_1min_at_end"] = round(os.getloadavg()[0], 2)
     if args.json:
         print(json.dumps(out))
     else:

@@ -46,12 +46,23 @@ def main() -> None:
     Z = model.memory.patterns
     rows = []
     for sim in ("cosine", "dot"):
-        auto = auto_beta(Z, sim, model.cfg.hopfield_retrieval_error)
-        betas = sorted(set([float(b) for b in np.geomspace(auto / 30, auto * 30, 13)] + [auto]))
+        try:
+            auto = auto_beta(Z, sim, model.cfg.hopfield_retrieval_error)
+            centre = auto
+        except ValueError as e:
+            # Raw dot products: a pattern with a small norm is out-scored by a larger one
+            # even as its own query, so no beta makes every pattern a fixed point.
+            print(f"{sim}: {e}")
+            auto = None
+            centre = auto_beta(Z, "cosine", model.cfg.hopfield_retrieval_error) / float((Z * Z).sum(1).mean())
+        betas = sorted(set([float(b) for b in np.geomspace(centre / 30, centre * 30, 13)] + [centre]))
         for beta in betas:
             mem = HopfieldMemory(Z, beta=beta, similarity=sim, max_iter=model.cfg.hopfield_max_iter,
                                  tol=model.cfg.hopfield_tol)
-            row = {"similarity": sim, "beta": beta, "is_auto": beta == auto, "beta_over_auto": beta / auto}
+            row = {"similarity": sim, "beta": beta, "is_auto": beta == auto, "beta_over_centre": beta / centre,
+                   # a stored pattern as the query: is the retrieved code nearest (L2) to itself?
+                   "stored_retrieved": float(torch.cdist(mem.retrieve(Z)[0], Z).argmin(1)
+                                             .eq(torch.arange(len(Z))).float().mean())}
             for kind, (z, lab) in queries.items():
                 b = mem.belief(z)
                 zc, steps = mem.retrieve(z)
@@ -75,7 +86,9 @@ def main() -> None:
         for key, style in (("subset_recog_hopfield", "-o"), ("patch_recog_hopfield", "-s"),
                            ("subset_true_belief_z", "--"), ("patch_true_belief_z", ":")):
             ax.plot(x, [r[key] for r in sel], style, ms=3, label=key)
-        ax.axvline(next(r["beta"] for r in sel if r["is_auto"]), color="k", lw=0.8)
+        if any(r["is_auto"] for r in sel):
+            ax.axvline(next(r["beta"] for r in sel if r["is_auto"]), color="k", lw=0.8)
+        ax.plot(x, [r["stored_retrieved"] for r in sel], "-.", label="stored patterns retrieved")
         ax.set_xscale("log")
         ax.set_xlabel(f"beta ({sim}); vertical line: automatic")
         ax.set_ylim(0, 1.02)

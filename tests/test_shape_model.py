@@ -121,6 +121,28 @@ def test_cli_train_and_eval(tmp_path, capsys):
     assert "lacks" in capsys.readouterr().err
 
 
+def test_cli_on_a_mesh_folder(tmp_path, capsys):
+    import trimesh
+
+    meshes = tmp_path / "meshes"
+    for cat, mesh in (("boxes", trimesh.creation.box(extents=(1, 2, 1))), ("balls", trimesh.creation.icosphere())):
+        (meshes / cat).mkdir(parents=True)
+        mesh.export(meshes / cat / "a.stl")
+        mesh.apply_scale((1.0, 0.8, 1.2))
+        mesh.export(meshes / cat / "b.off")
+    cfg = tmp_path / "tiny.json"
+    cfg.write_text(json.dumps({**TINY, "steps": 5}))
+    out = tmp_path / "w"
+    assert cli_main(["train-encoder", "--config", str(cfg), "--meshes", str(meshes), "--out", str(out),
+                     "--no-progress"]) == 0
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["memory"] == ["balls", "boxes"]
+    assert cli_main(["eval-encoder", "--weights", str(out), "--meshes", str(meshes), "--trials", "1",
+                     "--points", "64", "--gt-points", "128", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert [r["category"] for r in res["rows"]] == ["balls", "balls", "boxes", "boxes"]
+    assert all(r["in_memory"] and 0.0 <= r["recog_full_hopfield"] <= 1.0 for r in res["rows"])
+
+
 @pytest.mark.skipif(not (STATION_WEIGHTS / "model.safetensors").is_file(), reason="station weights not trained")
 def test_committed_station_weights_recognise_eighth_clouds():
     m = ShapeBeliefModel.from_pretrained(STATION_WEIGHTS)

@@ -20,7 +20,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, help="random seed (overrides the config)")
     p.add_argument("--steps", type=int, help="optimiser steps (overrides the config)")
     p.add_argument("--procedural", type=int, help="extra procedural shapes to train on (overrides the config)")
-    p.add_argument("--meshes", type=Path, help="train on every mesh in this folder instead of the station objects")
+    p.add_argument("--meshes", type=Path, help="train on every mesh (OBJ/STL/PLY/OFF) in this folder instead of the "
+                   "station objects; the memory then holds the first mesh of each category (sub-folder)")
     p.add_argument("--out", type=Path, default=DEFAULT_WEIGHTS, help=f"output folder (default {DEFAULT_WEIGHTS})")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -60,7 +61,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     import torch
 
     from drake_tactile.shape.config import EncoderConfig
-    from drake_tactile.shape.data import mesh_folder_shapes
+    from drake_tactile.shape.data import Shape, mesh_folder_shapes
     from drake_tactile.shape.train import train_encoder
 
     torch.set_num_threads(args.threads)
@@ -69,8 +70,16 @@ def cmd_train(args: argparse.Namespace) -> int:
             if v is not None}
     if over:
         cfg = EncoderConfig.from_dict({**cfg.to_dict(), **over})
-    shapes = mesh_folder_shapes(args.meshes) if args.meshes else None
-    res = train_encoder(cfg, shapes=shapes, progress=not args.no_progress)
+    shapes = memory = None
+    if args.meshes:
+        # A user mesh folder: the memory holds the first mesh of every category, named
+        # by its category (so that recognition is by category).
+        shapes = mesh_folder_shapes(args.meshes)
+        firsts = {}
+        for s in shapes:
+            firsts.setdefault(s.category, s)
+        memory = [Shape(c, c, s.mesh) for c, s in firsts.items()]
+    res = train_encoder(cfg, shapes=shapes, progress=not args.no_progress, memory_shapes=memory)
     res.model.meta["command"] = _train_command(args)
     out = res.model.save_pretrained(args.out)
     (out / "history.json").write_text(json.dumps(res.history) + "\n")

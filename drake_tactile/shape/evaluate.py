@@ -38,7 +38,7 @@ def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int =
     surface samples. ``cd_oracle`` / ``f_oracle`` compare an independent true surface
     sample of ``n_points`` with the same ground truth: the floor that sampling sets.
     Recognition counts top-1 of the belief (Eq. 9 on z, and on z') for shapes whose
-    name is in the memory.
+    name (or, failing that, category) is in the memory.
 
     Returns a dict with ``rows`` (one per shape) and ``summary``.
     """
@@ -49,7 +49,8 @@ def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int =
         inp = sample_surface(s.mesh, n_points, seed=10_000 + seed * 100 + i)
         gt = sample_surface(s.mesh, gt_points, seed=20_000 + seed * 100 + i)
         oracle = sample_surface(s.mesh, n_points, seed=30_000 + seed * 100 + i)
-        row: dict = {"name": s.name, "category": s.category, "in_memory": s.name in names}
+        label_name = s.name if s.name in names else s.category  # by name, else by category
+        row: dict = {"name": s.name, "category": s.category, "in_memory": label_name in names}
         row["cd_oracle"], row["f_oracle"] = chamfer_and_fscore(oracle, gt)
         for label, frac in FRACTIONS.items():
             n_trials = 1 if frac == 1.0 else trials
@@ -63,8 +64,8 @@ def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int =
                 top_c = [names[k] for k in bc.argmax(1)]
                 row[f"top1_{label}"] = top_c[0] if n_trials == 1 else max(set(top_c), key=top_c.count)
                 if row["in_memory"]:
-                    row[f"recog_{label}"] = float(np.mean([t == s.name for t in top]))
-                    row[f"recog_{label}_hopfield"] = float(np.mean([t == s.name for t in top_c]))
+                    row[f"recog_{label}"] = float(np.mean([t == label_name for t in top]))
+                    row[f"recog_{label}_hopfield"] = float(np.mean([t == label_name for t in top_c]))
             for suffix, rec in recs.items():
                 m = [chamfer_and_fscore(r, gt) for r in rec]
                 row[f"cd_{label}{suffix}"] = float(np.mean([a for a, _ in m]))

@@ -116,6 +116,7 @@ def train_encoder(cfg: EncoderConfig, shapes: list[Shape] | None = None, progres
     if memory_shapes:
         clouds = [sample_surface(s.mesh, MEMORY_POINTS, seed=777 + i) for i, s in enumerate(memory_shapes)]
         model.build_memory(clouds, [s.name for s in memory_shapes])
+        model.cfg.memory_objects = tuple(s.name for s in memory_shapes)
     train_s = time.perf_counter() - t0
     model.meta.update({"train_seconds": round(train_s, 2), "loop_seconds": round(loop_s, 2),
                        "steps_done": history[-1]["step"] + 1 if history else 0,
