@@ -1,0 +1,45 @@
+"""The drake-tactile command line: view, demo and their errors."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from drake_tactile.cli import main
+
+
+def run_cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "drake_tactile.cli", *args], capture_output=True, text=True,
+                          timeout=timeout)  # fmt: skip
+
+
+def test_view_prints_a_localhost_meshcat_url():
+    result = run_cli("view", "--object", "tetrahedron", "--duration", "0.2")
+    assert result.returncode == 0, result.stderr
+    assert "Meshcat: http://localhost:" in result.stdout
+
+
+def test_view_html_writes_a_standalone_replay(tmp_path):
+    out = tmp_path / "ball.html"
+    result = run_cli("view", "--object", "ball", "--html", str(out))
+    assert result.returncode == 0, result.stderr
+    html = out.read_text()
+    assert html.startswith("<!DOCTYPE html>") or "<html" in html[:200]
+    assert "animation" in html.lower()  # the recorded motion is in the page
+    assert "ws://" not in html.split("<script")[0]  # nothing to connect to: standalone
+
+
+def test_unknown_object_is_a_clear_error(capsys):
+    assert main(["view", "--object", "sphere"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown object 'sphere'" in err and "box, ball, cylinder" in err
+
+
+def test_missing_mesh_is_a_clear_error(capsys, tmp_path):
+    assert main(["view", "--object", str(tmp_path / "part.stl")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_demo_without_a_policy_says_what_to_do(capsys, tmp_path):
+    assert main(["demo", "--policy", str(tmp_path), "--html", str(tmp_path / "d.html")]) == 2
+    assert "train-policy" in capsys.readouterr().err
