@@ -3,7 +3,7 @@
 # The committed policies under models/policies/ were made by exactly this script.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-STEPS=${STEPS:-6000}
+STEPS=${STEPS:-3000}
 DT=.venv/bin/drake-tactile
 $DT train-policy --variant sdp --steps "$STEPS" --seed 0 --out runs/sdp
 $DT train-policy --variant dr --steps "$STEPS" --seed 0 --out runs/dr
