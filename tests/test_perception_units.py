@@ -139,6 +139,25 @@ def test_one_free_observation_of_k_cells_gains_k_ln2():
     assert rig.map.counters(rig.context)[1].sum() == 2 * k
 
 
+def test_two_pads_on_the_same_cells_count_twice():
+    rig = MapRig()
+    X = RigidTransform(RollPitchYaw(0.1, 0.2, 0.3), [0.02, -0.01, 0.03])
+    k = len(rig.grid.cells_overlapping_box(X, PAD))
+    rig.set_inputs([0, 0], np.zeros(6), [X, X])
+    rig.advance(0.01)
+    n_o, n_f = rig.map.counters(rig.context)
+    assert n_f.sum() == 2 * k and n_f.max() == 2 and np.count_nonzero(n_f) == k
+    assert rig.out("information_gain") == pytest.approx(k * LN2, rel=1e-12)
+    # Two pads side by side, partly sharing cells: the union, shared cells twice.
+    Y = RigidTransform(RollPitchYaw(0.1, 0.2, 0.3), [0.035, -0.01, 0.03])
+    a, b = (set(rig.grid.cells_overlapping_box(T, PAD).tolist()) for T in (X, Y))
+    cells, counts = rig.grid.cells_overlapping_boxes(
+        np.array([X.rotation().matrix(), Y.rotation().matrix()]), np.array([X.translation(), Y.translation()]), PAD
+    )
+    assert set(cells.tolist()) == a | b and a & b
+    assert {int(c) for c, n in zip(cells, counts) if n == 2} == a & b
+
+
 def test_touch_marks_only_the_contact_cell_and_equal_counts_give_ln2():
     rig = MapRig()
     X = RigidTransform([0.0, 0.0025, 0.0])

@@ -99,15 +99,6 @@ def _grow_tables(size: int) -> None:
 _grow_tables(1 << 14)
 
 
-def _disjoint(ranges: list) -> bool:
-    """Whether no two of the candidate blocks (per-axis index ranges) intersect."""
-    for a in range(len(ranges)):
-        for b in range(a + 1, len(ranges)):
-            if all(lo_a < hi_b and lo_b < hi_a for (lo_a, hi_a), (lo_b, hi_b) in zip(ranges[a], ranges[b])):
-                return False
-    return True
-
-
 def _entropy_of(o: int, f: int) -> float:
     """H(c) of Eq. 6 for one cell's integer counters (scalar, plain floats)."""
     t = o + f
@@ -119,6 +110,15 @@ def _entropy_of(o: int, f: int) -> float:
     if f:
         h -= f * math.log(f) / t
     return h
+
+
+class NonFiniteBoxError(ValueError):
+    """A box given to VoxelGrid.cells_overlapping_boxes has a non-finite pose."""
+
+    def __init__(self, box: int, message: str):
+        super().__init__(message)
+        self.box = box
+        """Index of the offending box."""
 
 
 class VoxelGrid:
@@ -191,7 +191,7 @@ class VoxelGrid:
         """
         R = X_WB.rotation().matrix()
         c = X_WB.translation()
-        return self._cells_overlapping_box(R, c, np.asarray(size, dtype=float))[0]
+        return self.cells_overlapping_boxes(R[None], c[None], size)[0]
 
     def _radius_map(self, size: np.ndarray):
         """(L, r0) with radius = L @ |R|.reshape(9) + r0: for each separating axis a of
@@ -226,43 +226,66 @@ class VoxelGrid:
         self._radius_cache[key] = cached
         return cached
 
-    def _cells_overlapping_box(self, R: np.ndarray, c: np.ndarray, size: np.ndarray):
-        """(flat indices, candidate index ranges per axis or None) of the overlapped cells."""
+    def cells_overlapping_boxes(self, R_WB: np.ndarray, p_WB: np.ndarray, size):
+        """The cells overlapped by any of n boxes of edge lengths ``size``, rotations
+        ``R_WB`` (n, 3, 3) and centres ``p_WB`` (n, 3): (sorted flat indices, the number
+        of boxes overlapping each). Raises NonFiniteBoxError (a ValueError) naming the
+        first non-finite box.
+
+        One vectorised separating-axis test over the block of cells that holds all
+        the boxes' bounding boxes: cost grows with that block, not with the grid.
+        """
+        R_WB = np.asarray(R_WB, dtype=float).reshape(-1, 3, 3)
+        p_WB = np.asarray(p_WB, dtype=float).reshape(-1, 3)
+        size = np.asarray(size, dtype=float)
         h = 0.5 * size
-        M = np.abs(R)
-        r_W = M @ h  # half extents of the box's world-aligned bounding box
+        M = np.abs(R_WB)
+        r_W = M @ h  # (n, 3) half extents of each box's world-aligned bounding box
         s = self.resolution
-        # Cells i along axis k overlap the bounding box strictly iff
+        # Cells i along axis k overlap a bounding box strictly iff
         # lower + i s < c + r and lower + (i + 1) s > c - r. (3-vectors: plain floats.)
-        c_f, r_f = c.tolist(), r_W.tolist()
-        ranges = []
-        for c_k, r_k, l_k, n_k in zip(c_f, r_f, self._lower_floats, self.shape):
-            if not (math.isfinite(c_k) and math.isfinite(r_k)):
-                raise ValueError(f"box pose is not finite: position {c_f}, rotation {R.tolist()}")
-            lo_k = max(math.floor((c_k - r_k - l_k) / s + 1e-9), 0)
-            hi_k = min(math.ceil((c_k + r_k - l_k) / s - 1e-9), n_k)
-            if hi_k <= lo_k:
-                return _EMPTY, None
-            ranges.append((lo_k, hi_k))
+        c_f, r_f = p_WB.tolist(), r_W.tolist()
+        boxes, lo, hi = [], [math.inf] * 3, [-math.inf] * 3
+        for b in range(len(c_f)):
+            box_lo, box_hi = [], []
+            for c_k, r_k, l_k, n_k in zip(c_f[b], r_f[b], self._lower_floats, self.shape):
+                if not (math.isfinite(c_k) and math.isfinite(r_k)):
+                    raise NonFiniteBoxError(b, f"box {b}: pose is not finite: position {c_f[b]}, rotation {R_WB[b].tolist()}")
+                box_lo.append(max(math.floor((c_k - r_k - l_k) / s + 1e-9), 0))
+                box_hi.append(min(math.ceil((c_k + r_k - l_k) / s - 1e-9), n_k))
+            if all(a < z for a, z in zip(box_lo, box_hi)):
+                boxes.append(b)
+                lo = [min(a, z) for a, z in zip(lo, box_lo)]
+                hi = [max(a, z) for a, z in zip(hi, box_hi)]
+        if not boxes:
+            return _EMPTY, _EMPTY
+        n = len(boxes)
+        if n < len(c_f):
+            R_WB, p_WB, M = R_WB[boxes], p_WB[boxes], M[boxes]
         # Separating axes beyond the world axes: the box's axes u_i and the cross
-        # products e_k x u_i, as rows of A (linear in R). Unnormalised: the test
-        # |d . a| < r_cell(a) + r_box(a) is scale-free. An axis parallel to a world
-        # axis (a = 0) separates nothing; the strict "<" with a relative tolerance of
-        # 1e-9 leaves out cells that only touch the box.
-        A = (_AXES_OF_R @ R.reshape(9)).reshape(12, 3)
+        # products e_k x u_i, as rows of A (linear in R); the projected half-widths
+        # are linear in |R| (see _radius_map). The strict "<" with a relative
+        # tolerance leaves out cells that only touch a box.
+        A = (R_WB.reshape(n, 9) @ _AXES_OF_R.T).reshape(n, 12, 3)
         L, r0 = self._radius_map(size)
-        radius = L @ M.reshape(9) + r0
-        # Cell centres relative to the box centre, projected on every axis: a sum of
+        radius = M.reshape(n, 9) @ L.T + r0  # (n, 12)
+        # Cell centres relative to each box centre, projected on its axes: a sum of
         # per-axis terms broadcast over the candidate block.
-        (x0, x1), (y0, y1), (z0, z1) = ranges
+        (x0, y0, z0), (x1, y1, z1) = lo, hi
         cc = self._centre_coords
-        x = np.multiply.outer(cc[0][x0:x1] - c_f[0], A[:, 0])
-        y = np.multiply.outer(cc[1][y0:y1] - c_f[1], A[:, 1])
-        z = np.multiply.outer(cc[2][z0:z1] - c_f[2], A[:, 2])
-        inside = (np.abs(x[:, None, None, :] + y[None, :, None, :] + z[None, None, :, :]) < radius).all(axis=3)
+        x = (cc[0][None, x0:x1] - p_WB[:, 0:1])[:, :, None] * A[:, None, :, 0]
+        y = (cc[1][None, y0:y1] - p_WB[:, 1:2])[:, :, None] * A[:, None, :, 1]
+        z = (cc[2][None, z0:z1] - p_WB[:, 2:3])[:, :, None] * A[:, None, :, 2]
+        d = x[:, :, None, None, :] + y[:, None, :, None, :] + z[:, None, None, :, :]
+        inside = (np.abs(d) < radius[:, None, None, None, :]).all(axis=4)  # (n, nx, ny, nz)
         fc = self._flat_coords
         flat = fc[0][x0:x1, None, None] + fc[1][None, y0:y1, None] + fc[2][None, None, z0:z1]
-        return flat[inside], ranges
+        if n == 1:
+            cells = flat[inside[0]]
+            return cells, np.ones(cells.size, dtype=np.int64)
+        counts = inside.sum(axis=0)
+        hit = counts > 0
+        return flat[hit], counts[hit]
 
 
 class VoxelCounters:
@@ -415,23 +438,17 @@ class VoxelEntropyMap(LeafSystem):
                 n_o[c] = o + 1
                 entropy += _entropy_of(o + 1, f) - _entropy_of(o, f)
             else:
-                X = X_WP[pad]
-                try:
-                    cells, ranges = self.grid._cells_overlapping_box(
-                        X.rotation().matrix(), X.translation(), self.pad_size
-                    )
-                except ValueError:
-                    raise ValueError(f"VoxelEntropyMap input X_WP of pad {pad} is not finite: {X}") from None
-                if cells.size:
-                    free.append((cells, ranges))
+                free.append(pad)
         if free:
             # Each free pad adds 1 to N_f of each cell it overlaps (2 where two do).
-            if len(free) == 1:
-                cells, k = free[0][0], 1
-            elif _disjoint([r for _, r in free]):
-                cells, k = np.concatenate([c for c, _ in free]), 1
-            else:
-                cells, k = np.unique(np.concatenate([c for c, _ in free]), return_counts=True)
+            R = np.array([X_WP[pad].rotation().matrix() for pad in free])
+            p = np.array([X_WP[pad].translation() for pad in free])
+            try:
+                cells, k = self.grid.cells_overlapping_boxes(R, p, self.pad_size)
+            except NonFiniteBoxError as e:
+                pad = free[e.box]
+                raise ValueError(f"VoxelEntropyMap input X_WP of pad {pad} is not finite: {X_WP[pad]}") from None
+        if free and cells.size:
             o, f = n_o[cells], n_f[cells]
             t = o + f
             observed += int(np.count_nonzero(t == 0))
