@@ -99,6 +99,15 @@ def _grow_tables(size: int) -> None:
 _grow_tables(1 << 14)
 
 
+def _disjoint(blocks: list) -> bool:
+    """Whether no two candidate blocks (per-axis index ranges) intersect."""
+    for a in range(len(blocks)):
+        for b in range(a + 1, len(blocks)):
+            if all(lo_a < hi_b and lo_b < hi_a for (lo_a, hi_a), (lo_b, hi_b) in zip(blocks[a], blocks[b])):
+                return False
+    return True
+
+
 def _entropy_of(o: int, f: int) -> float:
     """H(c) of Eq. 6 for one cell's integer counters (scalar, plain floats)."""
     t = o + f
@@ -231,61 +240,80 @@ class VoxelGrid:
         ``R_WB`` (n, 3, 3) and centres ``p_WB`` (n, 3): (sorted flat indices, the number
         of boxes overlapping each). Raises NonFiniteBoxError (a ValueError) naming the
         first non-finite box.
-
-        One vectorised separating-axis test over the block of cells that holds all
-        the boxes' bounding boxes: cost grows with that block, not with the grid.
         """
         R_WB = np.asarray(R_WB, dtype=float).reshape(-1, 3, 3)
         p_WB = np.asarray(p_WB, dtype=float).reshape(-1, 3)
         size = np.asarray(size, dtype=float)
-        h = 0.5 * size
-        M = np.abs(R_WB)
-        r_W = M @ h  # (n, 3) half extents of each box's world-aligned bounding box
-        s = self.resolution
-        # Cells i along axis k overlap a bounding box strictly iff
-        # lower + i s < c + r and lower + (i + 1) s > c - r. (3-vectors: plain floats.)
-        c_f, r_f = p_WB.tolist(), r_W.tolist()
-        boxes, lo, hi = [], [math.inf] * 3, [-math.inf] * 3
-        for b in range(len(c_f)):
-            box_lo, box_hi = [], []
-            for c_k, r_k, l_k, n_k in zip(c_f[b], r_f[b], self._lower_floats, self.shape):
-                if not (math.isfinite(c_k) and math.isfinite(r_k)):
-                    raise NonFiniteBoxError(b, f"box {b}: pose is not finite: position {c_f[b]}, rotation {R_WB[b].tolist()}")
-                box_lo.append(max(math.floor((c_k - r_k - l_k) / s + 1e-9), 0))
-                box_hi.append(min(math.ceil((c_k + r_k - l_k) / s - 1e-9), n_k))
-            if all(a < z for a, z in zip(box_lo, box_hi)):
-                boxes.append(b)
-                lo = [min(a, z) for a, z in zip(lo, box_lo)]
-                hi = [max(a, z) for a, z in zip(hi, box_hi)]
-        if not boxes:
+        parts, blocks = [], []
+        for b in range(len(p_WB)):
+            try:
+                cells, block = self._box_cells(R_WB[b], p_WB[b], size)
+            except ValueError as e:
+                raise NonFiniteBoxError(b, f"box {b}: {e}") from None
+            if cells.size:
+                parts.append(cells)
+                blocks.append(block)
+        if not parts:
             return _EMPTY, _EMPTY
-        n = len(boxes)
-        if n < len(c_f):
-            R_WB, p_WB, M = R_WB[boxes], p_WB[boxes], M[boxes]
-        # Separating axes beyond the world axes: the box's axes u_i and the cross
-        # products e_k x u_i, as rows of A (linear in R); the projected half-widths
-        # are linear in |R| (see _radius_map). The strict "<" with a relative
-        # tolerance leaves out cells that only touch a box.
-        A = (R_WB.reshape(n, 9) @ _AXES_OF_R.T).reshape(n, 12, 3)
-        L, r0 = self._radius_map(size)
-        radius = M.reshape(n, 9) @ L.T + r0  # (n, 12)
-        # Cell centres relative to each box centre, projected on its axes: a sum of
-        # per-axis terms broadcast over the candidate block.
-        (x0, y0, z0), (x1, y1, z1) = lo, hi
+        if len(parts) == 1:
+            return parts[0], np.ones(parts[0].size, dtype=np.int64)
+        if _disjoint(blocks):
+            cells = np.concatenate(parts)
+            order = np.argsort(cells, kind="stable")
+            return cells[order], np.ones(cells.size, dtype=np.int64)
+        return np.unique(np.concatenate(parts), return_counts=True)
+
+    def _box_cells(self, R: np.ndarray, c: np.ndarray, size: np.ndarray):
+        """(sorted flat indices of the cells overlapping one box, its candidate block
+        as per-axis index ranges).
+
+        The separating-axis test of the box against each cell: a cell overlaps the
+        box unless the two separate along one of the 15 axes (3 world axes, 3 box axes,
+        9 cross products of a world and a box axis). The world axes give the candidate
+        block; the box axes are tested on the block (in the box frame); the cross
+        products only on the cells left, and only when no box axis is a world axis
+        (otherwise they are parallel to face axes and separate nothing new).
+        Strict inequalities with a relative tolerance of 1e-9: cells that only touch
+        the box are not marked.
+        """
+        h = 0.5 * size
+        M = np.abs(R)
+        r_W = M @ h  # half extents of the box's world-aligned bounding box
+        s = self.resolution
+        # Cells i along axis k overlap the bounding box strictly iff
+        # lower + i s < c + r and lower + (i + 1) s > c - r. (3-vectors: plain floats.)
+        c_f, r_f = c.tolist(), r_W.tolist()
+        block = []
+        for c_k, r_k, l_k, n_k in zip(c_f, r_f, self._lower_floats, self.shape):
+            if not (math.isfinite(c_k) and math.isfinite(r_k)):
+                raise ValueError(f"pose is not finite: position {c_f}, rotation {R.tolist()}")
+            lo_k = max(math.floor((c_k - r_k - l_k) / s + 1e-9), 0)
+            hi_k = min(math.ceil((c_k + r_k - l_k) / s - 1e-9), n_k)
+            if hi_k <= lo_k:
+                return _EMPTY, None
+            block.append((lo_k, hi_k))
+        (x0, x1), (y0, y1), (z0, z1) = block
+        # Cell centres in the box frame, d_P = R^T (p_cell - c), as a sum of per-axis
+        # terms broadcast over the block; on box axis u_j a cell projects a half-width
+        # (s/2) sum_k |R[k, j]|.
         cc = self._centre_coords
-        x = (cc[0][None, x0:x1] - p_WB[:, 0:1])[:, :, None] * A[:, None, :, 0]
-        y = (cc[1][None, y0:y1] - p_WB[:, 1:2])[:, :, None] * A[:, None, :, 1]
-        z = (cc[2][None, z0:z1] - p_WB[:, 2:3])[:, :, None] * A[:, None, :, 2]
-        d = x[:, :, None, None, :] + y[:, None, :, None, :] + z[:, None, None, :, :]
-        inside = (np.abs(d) < radius[:, None, None, None, :]).all(axis=4)  # (n, nx, ny, nz)
+        x = np.multiply.outer(cc[0][x0:x1] - c_f[0], R[0])
+        y = np.multiply.outer(cc[1][y0:y1] - c_f[1], R[1])
+        z = np.multiply.outer(cc[2][z0:z1] - c_f[2], R[2])
+        limit = (h + (0.5 * s) * M.sum(axis=0)) * (1 - 1e-9)
+        inside = (np.abs(x[:, None, None, :] + y[None, :, None, :] + z[None, None, :, :]) < limit).all(axis=3)
         fc = self._flat_coords
         flat = fc[0][x0:x1, None, None] + fc[1][None, y0:y1, None] + fc[2][None, None, z0:z1]
-        if n == 1:
-            cells = flat[inside[0]]
-            return cells, np.ones(cells.size, dtype=np.int64)
-        counts = inside.sum(axis=0)
-        hit = counts > 0
-        return flat[hit], counts[hit]
+        cells = flat[inside]
+        if cells.size and M.max() < 1 - 1e-12:
+            # The cross-product axes e_k x u_i, on the cells that are left.
+            i, j, k = np.nonzero(inside)
+            D = np.column_stack((cc[0][x0 + i] - c_f[0], cc[1][y0 + j] - c_f[1], cc[2][z0 + k] - c_f[2]))
+            A = (_AXES_OF_R[9:] @ R.reshape(9)).reshape(9, 3)
+            L, r0 = self._radius_map(size)
+            radius = L[3:] @ M.reshape(9) + r0[3:]
+            cells = cells[(np.abs(D @ A.T) < radius).all(axis=1)]
+        return cells, block
 
 
 class VoxelCounters:
@@ -450,17 +478,26 @@ class VoxelEntropyMap(LeafSystem):
                 raise ValueError(f"VoxelEntropyMap input X_WP of pad {pad} is not finite: {X_WP[pad]}") from None
         if free and cells.size:
             o, f = n_o[cells], n_f[cells]
-            t = o + f
-            observed += int(np.count_nonzero(t == 0))
-            f1, t1 = f + k, t + k
-            if t1.max() >= _TABLE.size:
-                _grow_tables(int(t1.max()) + 1)
-            # H = ln t - (o ln o + f ln f) / t, tabulated; ln 2 where t = 0.
-            xlx_o = _XLOGX[o]
-            h_before = _LOG[t] - (xlx_o + _XLOGX[f]) * _INV[t]
-            h_after = _LOG[t1] - (xlx_o + _XLOGX[f1]) * _INV[t1]
-            n_f[cells] = f1
-            entropy += float(h_after.sum() - h_before.sum())
+            n_f[cells] = f + k
+            # A cell with N_o = 0 has H = ln 2 if never observed, else 0, and 0 after
+            # this free observation: the gain is ln 2 per new cell. Only cells that
+            # also hold object counts need Eq. 6 evaluated (few: near surfaces).
+            new = int(np.count_nonzero((o + f) == 0))
+            observed += new
+            entropy -= new * LN2
+            mixed = o > 0
+            if mixed.any():
+                o, f = o[mixed], f[mixed]
+                k = k[mixed] if isinstance(k, np.ndarray) else k
+                t, f1 = o + f, f + k
+                t1 = t + k
+                if t1.max() >= _TABLE.size:
+                    _grow_tables(int(t1.max()) + 1)
+                # H = ln t - (o ln o + f ln f) / t, tabulated (t > 0 here).
+                xlx_o = _XLOGX[o]
+                h_before = _LOG[t] - (xlx_o + _XLOGX[f]) * _INV[t]
+                h_after = _LOG[t1] - (xlx_o + _XLOGX[f1]) * _INV[t1]
+                entropy += float(h_after.sum() - h_before.sum())
         counters.samples = samples + 1
         discrete_state.set_value(self._summary, [samples + 1, entropy, step_start, explored, observed])
         return EventStatus.Succeeded()
