@@ -126,3 +126,30 @@ def test_scripted_touch_puts_points_on_the_box_and_gains(rig):
     ps.reset(context, "box")
     assert ps.scalar(context, "num_points") == 0 and ps.scalar(context, "entropy") == pytest.approx(h0)
     assert ps.voxel_map().counters(context)[0].sum() == 0
+
+
+def test_drake_gym_env_rewards_sum_to_the_cumulative_gain(rig):
+    gym = pytest.importorskip("gymnasium")
+    from pydrake.gym import DrakeGymEnv
+
+    ps, context = rig[0], rig[1]
+    simulator = Simulator(ps, context)
+    env = DrakeGymEnv(
+        simulator,
+        time_step=ps.config.action_period,
+        action_space=gym.spaces.Box(-1.0, 1.0, (7,)),
+        observation_space=gym.spaces.Box(-np.inf, np.inf, (ps.GetOutputPort("state").size(),)),
+        reward="information_gain",
+        action_port_id="action",
+        observation_port_id="state",
+        reset_handler=lambda sim, ctx, seed: ps.reset(ctx, "box"),
+    )
+    # Shoulder lift and elbow forward: the hand descends through the grid onto the box.
+    action = np.array([0.0, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0])
+    for episode in range(2):
+        env.reset(seed=episode)
+        assert ps.scalar(context, "cumulative_gain") == 0.0 and ps.scalar(context, "num_points") == 0
+        rewards = [env.step(action)[1] for _ in range(6)]
+        assert sum(rewards) == pytest.approx(ps.scalar(context, "cumulative_gain"), abs=1e-8)
+        assert sum(rewards) > 0, rewards
+        assert ps.scalar(context, "num_points") > 0  # it touched the box
