@@ -323,6 +323,117 @@ def frame_station(meshcat: Meshcat, config: StationConfig | None = None, distanc
     """Points Meshcat's camera at the workspace (the object and the gripper above it)
     from the front right, ``distance`` m away."""
     config = config or StationConfig()
-    target = np.asarray(config.object_position, float) + [0.0, 0.0, 0.12]
+    target = np.asarray(config.object_position, float) + [0.0, 0.0, 0.08 + 0.06 * distance]
     direction = np.array([0.75, -0.95, 0.55])
     meshcat.SetCameraPose(target + distance * direction / np.linalg.norm(direction), target)
+
+
+# ---- an exploration with the perception and belief layers ------------------------------
+
+
+def build_layered_exploration(config: StationConfig, meshcat: Meshcat, record: bool = False, period: float = 0.1,
+                              shape_model="default", perception_config=None, layers=None):  # fmt: skip
+    """A Diagram of the ExplorationDiagram (station, perception and, with a shape model,
+    the ShapeBelief) and the Meshcat layers of ``drake_tactile.meshcat_layers``.
+
+    ``shape_model``: "default" (the committed station encoder, if its weights are
+    there), None (no belief and shape layers), a directory, or a ShapeBeliefModel.
+    Returns (diagram, exploration, layers) where ``layers`` maps names to systems.
+    The diagram exports the exploration's ports and its ``action`` input.
+    """
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_tactile.meshcat_layers import add_meshcat_layers  # (first: see _fix_voxel_snapshot_port)
+    from drake_tactile.exploration import DEFAULT_ENCODER, ExplorationDiagram, load_shape_model
+
+    if isinstance(shape_model, str) and shape_model == "default":
+        shape_model = load_shape_model() if (DEFAULT_ENCODER / "model.safetensors").exists() else None
+    elif shape_model is not None and not hasattr(shape_model, "encode"):
+        shape_model = load_shape_model(shape_model)
+    builder = DiagramBuilder()
+    exploration = builder.AddNamedSystem(
+        "exploration",
+        ExplorationDiagram(config, perception_config, observation="robot", shape_model=shape_model, meshcat=meshcat),
+    )
+    added = add_meshcat_layers(builder, exploration, meshcat, record=record, period=period, shape_model=shape_model,
+                               layers=layers)  # fmt: skip
+    builder.ExportInput(exploration.GetInputPort("action"), "action")
+    for i in range(exploration.num_output_ports()):
+        port = exploration.get_output_port(i)
+        builder.ExportOutput(port, port.get_name())
+    diagram = builder.Build()
+    diagram.set_name("layered_exploration")
+    return diagram, exploration, added
+
+
+def track_waypoints(simulator, diagram, station: TactileStation, waypoints, dt: float, callback=None) -> None:
+    """``scripted.track`` for a diagram that holds the station: holds the diagram's
+    ``action`` input at zero and steps the commander's joint targets through
+    ``waypoints``, ``dt`` s each; ``callback(context)`` after each."""
+    context = simulator.get_mutable_context()
+    diagram.GetInputPort("action").FixValue(context, np.zeros(7))
+    commander = station.commander()
+    commander_context = commander.GetMyMutableContextFromRoot(context)
+    for q in waypoints:
+        commander.set_targets(commander_context, q)
+        simulator.AdvanceTo(context.get_time() + dt)
+        if callback is not None:
+            callback(context)
+
+
+def record_layered_exploration(config: StationConfig, html_path: str | Path, n: int = 3, dt: float = 0.05,
+                               period: float = 0.1, shape_model="default", progress: bool = True,
+                               meshcat: Meshcat | None = None, camera_distance: float = 0.6) -> Path:  # fmt: skip
+    """Runs the scripted n x n poke grid over ``config.object`` with the Meshcat layers
+    (contact points by finger, voxel map by p_c, predicted shape and belief when the
+    encoder is there), records it, and writes a standalone replay (``StaticHtml``) to
+    ``html_path``: the layers change over time in the replay too."""
+    from tqdm import tqdm
+
+    html_path = Path(html_path)
+    html_path.parent.mkdir(parents=True, exist_ok=True)
+    meshcat = meshcat or start_meshcat()
+    diagram, exploration, _ = build_layered_exploration(config, meshcat, record=True, period=period,
+                                                        shape_model=shape_model)  # fmt: skip
+    station = exploration.station()
+    context = diagram.CreateDefaultContext()
+    from drake_tactile.exploration import reset_closed_loop
+
+    reset_closed_loop(diagram, exploration, context, config.object)
+    waypoints = scripted_touch_waypoints(station, config.object, n=n)
+    frame_station(meshcat, config, distance=camera_distance)
+    simulator = Simulator(diagram, context)
+    station.visualizer.StartRecording(False)
+    simulator.Initialize()
+    bar = tqdm(total=len(waypoints), desc=f"exploring {config.object}", unit="wp", disable=not progress)
+    track_waypoints(simulator, diagram, station, waypoints, dt, callback=lambda _c: bar.update())
+    bar.close()
+    station.visualizer.StopRecording()
+    station.visualizer.PublishRecording()
+    html_path.write_text(meshcat.StaticHtml())
+    return html_path
+
+
+def meshcat_visibility(browser: HeadlessChromium, path: str):
+    """In a Meshcat page: whether the object at ``path`` ("/a/b") and all its parents
+    are visible (three.js ``visible``), or None if the page has no such path."""
+    import json
+
+    parts = [p for p in path.split("/") if p]
+    return browser.evaluate(
+        "(() => { let n = viewer.scene_tree, shown = n.object.visible;"
+        f" for (const p of {json.dumps(parts)}) {{ if (!(p in n.children)) return null;"
+        " n = n.children[p]; shown = shown && n.object.visible; } return shown; })()"
+    )
+
+
+def meshcat_children(browser: HeadlessChromium, path: str) -> list[str] | None:
+    """In a Meshcat page: the names of the children of ``path``, or None if absent."""
+    import json
+
+    parts = [p for p in path.split("/") if p]
+    return browser.evaluate(
+        "(() => { let n = viewer.scene_tree;"
+        f" for (const p of {json.dumps(parts)}) {{ if (!(p in n.children)) return null; n = n.children[p]; }}"
+        " return Object.keys(n.children); })()"
+    )

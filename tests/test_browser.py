@@ -70,3 +70,28 @@ def test_standalone_replay_renders_and_moves(browser, tmp_path):
     assert viz.coloured_pixels(middle) > MIN_SCENE_PIXELS
     moved = (np.abs(start.astype(int) - middle.astype(int)).sum(axis=2) > 30).sum()
     assert moved > 500, "the replay shows the same picture at t = 0 and halfway"
+
+
+def test_layered_replay_grows_the_contact_points_and_voxels(browser, tmp_path):
+    html = viz.record_layered_exploration(StationConfig(), tmp_path / "layers.html", n=1, progress=False,
+                                          camera_distance=0.3)  # fmt: skip
+    browser.goto(html.resolve().as_uri())
+    viz.wait_for_render(browser, timeout=40)
+    chunks = {side: viz.meshcat_children(browser, f"/contact_points/{side}") or [] for side in ("left", "right")}
+    assert chunks["left"] and chunks["right"], f"no contact-point chunks of both fingers in the replay: {chunks}"
+    snapshots = viz.meshcat_children(browser, "/voxels/cells")
+    assert snapshots and len(snapshots) >= 2
+    duration = viz.seek_replay(browser, 0.0)
+    start = viz.wait_for_render(browser, settle=0.5)
+    shown_at_start = [viz.meshcat_visibility(browser, f"/contact_points/{s}/{k}") for s in chunks for k in chunks[s]]
+    voxels_at_start = [viz.meshcat_visibility(browser, f"/voxels/cells/{k}") for k in snapshots]
+    viz.seek_replay(browser, duration)
+    end = viz.wait_for_render(browser, settle=0.5)
+    shown_at_end = [viz.meshcat_visibility(browser, f"/contact_points/{s}/{k}") for s in chunks for k in chunks[s]]
+    voxels_at_end = [viz.meshcat_visibility(browser, f"/voxels/cells/{k}") for k in snapshots]
+    assert not any(shown_at_start), "contact points are shown before any touch"
+    assert all(shown_at_end), "the replay's end does not show every contact point"
+    assert sum(voxels_at_start) <= 1 and voxels_at_end[-1] and sum(voxels_at_end) == 1, (voxels_at_start, voxels_at_end)
+    assert viz.coloured_pixels(end) > MIN_SCENE_PIXELS
+    changed = (np.abs(start.astype(int) - end.astype(int)).sum(axis=2) > 30).sum()
+    assert changed > 500
