@@ -52,9 +52,9 @@ def scatter_grid(path: Path, grid: list[list[np.ndarray | None]], row_labels: li
                 ax.set_title(col_labels[j], fontsize=7)
             if j == 0:
                 ax.text2D(-0.1, 0.5, row_labels[i], transform=ax.transAxes, rotation=90, va="center", fontsize=7)
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.35 / (1.9 * nr)))
     if title:
-        fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+        fig.suptitle(title, fontsize=9, y=0.998)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
