@@ -10,13 +10,16 @@ I_t = sum_c H_{t-1}(c) - H_t(c) (Eq. 7).
 Which cells a sample marks (per pad, at every sample of the sensing rate):
 
 * pad not touching (touch flag 0): every cell whose volume overlaps the pad's volume
-  (the oriented box ``pad_size`` at X_WP; an exact separating-axis test of the box
-  against each cell's axis-aligned box; cells that only share a face, edge or corner
-  with the pad are not marked) gets N_f += 1;
+  (the oriented box ``pad_size`` centred at the pad frame P, pose X_WP; an exact
+  separating-axis test of the box against each cell's axis-aligned box; cells that
+  only share a face, edge or corner with the pad are not marked) gets N_f += 1 (a
+  cell that both non-touching pads overlap gets 2);
 * pad touching (touch flag 1): only the cell that contains the contact point p_WC gets
   N_o += 1, and nothing is marked free by that pad in that sample.
 
 Cells outside the grid are ignored (a pad or contact outside it marks nothing).
+A sample costs in proportion to the cells near the pads, never the grid size: the
+running total entropy is updated by the changes of the marked cells only.
 
 Storage and cost. The counters are large (two int32 per cell) and live in the Context
 as an abstract *parameter* (a ``VoxelCounters``), while the small summary (sample count,
@@ -28,7 +31,11 @@ would cost more than the update itself, whereas parameters are not copied by eve
 ``SetDefaultContext`` (which DrakeGymEnv calls at every reset) restores both to the
 empty map; a context whose state was reset to defaults without its parameters is
 detected at its next sample (the summary's sample count is 0 while the counters'
-is not) and its counters are cleared then. Cloned contexts own independent counters.
+is not) and its counters are cleared then; the opposite (parameters reset, state not)
+raises RuntimeError at the next sample. Cloned contexts own independent counters. As
+the counters change during the update's calculation, a simulator step aborted by an
+exception after this update ran leaves them one sample ahead, which the next sample
+reports (RuntimeError); reset the context after such a failure (DrakeGymEnv does).
 """
 
 from __future__ import annotations
@@ -47,7 +54,6 @@ _SAMPLES, _ENTROPY, _ENTROPY_STEP_START, _EXPLORED, _OBSERVED = range(5)
 _SUMMARY_SIZE = 5
 
 
-
 def _separating_axes(R: np.ndarray) -> np.ndarray:
     """The 12 candidate separating axes of a box of rotation R against axis-aligned
     cells beyond the world axes: the box's axes u_i (the columns of R) and e_k x u_i."""
@@ -57,7 +63,6 @@ def _separating_axes(R: np.ndarray) -> np.ndarray:
 
 # The axes are linear in R: _AXES_OF_R @ R.reshape(9) gives them, flattened.
 _AXES_OF_R = np.column_stack([_separating_axes(np.eye(9)[j].reshape(3, 3)).reshape(36) for j in range(9)])
-_EYE3 = np.eye(3)
 _EMPTY = np.empty(0, dtype=np.int64)
 _EMPTY.flags.writeable = False
 
