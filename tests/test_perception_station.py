@@ -153,3 +153,29 @@ def test_drake_gym_env_rewards_sum_to_the_cumulative_gain(rig):
         assert sum(rewards) == pytest.approx(ps.scalar(context, "cumulative_gain"), abs=1e-8)
         assert sum(rewards) > 0, rewards
         assert ps.scalar(context, "num_points") > 0  # it touched the box
+
+
+def test_sensor_noise_false_touches_are_seeded_per_episode():
+    from drake_tactile.perception import PerceptionConfig, SensorConfig, SensorNoiseConfig
+
+    config = PerceptionConfig(
+        sensor=SensorConfig(noise=SensorNoiseConfig(position_std=0.002, false_touch_probability=0.1, seed=4))
+    )
+    ps = PerceptionStation(perception_config=config)
+    context = ps.CreateDefaultContext()
+
+    def episode(seed):
+        ps.reset(context, "box", seed=seed)
+        simulator = Simulator(ps, context)
+        ps.set_action(context, np.zeros(7))
+        simulator.AdvanceTo(2.0)  # at the start pose, above the box: no real contact
+        assert np.all(ps.GetOutputPort("contact_force").Eval(context) == 0)
+        return ps.point_cloud_points(context)
+
+    a, b, c = episode(4), episode(4), episode(5)
+    assert 2 <= len(a) <= 30  # about 0.1 x 40 samples x 2 pads false touches
+    assert np.array_equal(a, b) and not (len(a) == len(c) and np.allclose(a, c))
+    # False touches are reported at the pads' face centres (plus the position noise).
+    faces = [ps.X_WPad(context, side) @ np.array([0.0, 0.0, 0.005]) for side in ("left", "right")]
+    distance = np.min([np.linalg.norm(a - f, axis=1) for f in faces], axis=0)
+    assert np.all(distance < 0.012)

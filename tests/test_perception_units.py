@@ -434,3 +434,26 @@ def test_perception_config_defaults_yaml_and_errors():
         VoxelGridConfig(centre=[0.0, 0.0]).validate()
     with pytest.raises(ConfigError):
         load_config("voxels: {resolution: -1.0}", PerceptionConfig, from_string=True)
+
+
+def test_cloud_resets_with_the_context_and_clones_are_independent():
+    cloud, context, sim = cloud_rig(capacity=10)
+    cloud.GetInputPort("touch").FixValue(context, [1.0, 0.0])
+    cloud.GetInputPort("p_WC").FixValue(context, [0.1, 0.0, 0.0, 0.0, 0.0, 0.0])
+    sim.AdvanceTo(0.01)
+    clone = context.Clone()
+    sim_clone = Simulator(cloud, clone)
+    cloud.GetInputPort("p_WC").FixValue(clone, [0.2, 0.0, 0.0, 0.0, 0.0, 0.0])
+    sim_clone.AdvanceTo(0.06)
+    assert len(cloud.cloud_state(context).points) == 1 and len(cloud.cloud_state(clone).points) == 2
+    # A state-only reset clears the points at the next sample; parameters-only raises.
+    default = cloud.CreateDefaultContext().get_discrete_state_vector().CopyToVector()
+    clone.get_mutable_discrete_state_vector().SetFromVector(default)
+    clone.SetTime(0.0)
+    Simulator(cloud, clone).AdvanceTo(0.01)
+    assert np.allclose(cloud.cloud_state(clone).points, [[0.2, 0.0, 0.0]])
+    from drake_tactile.systems.contact_point_cloud import CloudStorage
+
+    clone.get_mutable_abstract_parameter(0).set_value(CloudStorage(10))
+    with pytest.raises(RuntimeError, match="SetDefaultContext"):
+        Simulator(cloud, clone).AdvanceTo(0.06)
