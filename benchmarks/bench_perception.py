@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -134,7 +135,13 @@ def main(argv=None) -> dict:
     if args.repeats < 1 or args.episode <= 0 or args.voxel_samples < 4:
         parser.error("--repeats >= 1, --episode > 0 and --voxel-samples >= 4 are required")
 
-    results: dict = {"python": platform.python_version(), "episode_s": args.episode, "repeats": args.repeats}
+    results: dict = {
+        "python": platform.python_version(),
+        "cpus": os.cpu_count(),
+        "load_average_start": [round(v, 2) for v in os.getloadavg()],
+        "episode_s": args.episode,
+        "repeats": args.repeats,
+    }
 
     # ---- voxel sample cost vs grid size ---------------------------------------------
     # Interleaved repeats; each sample's time is its best over the repeats (robust to
@@ -181,7 +188,8 @@ def main(argv=None) -> dict:
     results["stack_episode_wall_s"] = round(stack_wall, 3)
     results["stack_overhead_ratio"] = round(stack_wall / bare_wall, 3)
     results["stack_overhead_ratio_cpu"] = round(cpu_ratio, 3)
-    results["episode_samples"] = int(round(args.episode / SAMPLE_PERIOD))
+    results["episode_samples"] = samples = int(round(args.episode / SAMPLE_PERIOD))
+    results["stack_overhead_us_per_sample"] = round((stack_wall - bare_wall) / samples * 1e6, 1)
     results["episode_points"] = int(stack.scalar(context, "num_points"))
     results["episode_explored_cells"] = int(stack.scalar(context, "explored_cells"))
     results["episode_observed_cells"] = int(stack.scalar(context, "observed_cells"))
@@ -193,6 +201,7 @@ def main(argv=None) -> dict:
     results["stack_overhead_ratio_random_actions"] = round(stack_wall / bare_wall, 3)
     results["stack_overhead_ratio_random_actions_cpu"] = round(cpu_ratio, 3)
     results["random_actions_cumulative_gain"] = round(stack.scalar(context, "cumulative_gain"), 3)
+    results["load_average_end"] = [round(v, 2) for v in os.getloadavg()]
     results["targets"] = {"voxel_cost_ratio_64_16": 1.5, "stack_overhead_ratio": 1.25}
 
     if args.json:

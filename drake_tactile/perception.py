@@ -57,8 +57,8 @@ class SensorNoiseConfig:
             _nonnegative(f"sensor.noise.{name}", value)
             if value > 1:
                 raise ConfigError(f"sensor.noise.{name} = {value!r} must be a probability in [0, 1]")
-        if int(self.seed) != self.seed or self.seed < 0:
-            raise ConfigError(f"sensor.noise.seed = {self.seed!r} must be an integer >= 0")
+        if isinstance(self.seed, bool) or int(self.seed) != self.seed or not 0 <= self.seed < 2**53:
+            raise ConfigError(f"sensor.noise.seed = {self.seed!r} must be an integer in [0, 2^53)")
 
 
 @dataclass

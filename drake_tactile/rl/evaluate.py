@@ -95,12 +95,32 @@ def evaluate(
     episode_steps: int = 120,
     policies_dir: str | Path = MODELS_POLICIES,
     progress: bool = True,
+    workers: int = 1,
 ) -> dict:
-    """Runs every policy on every object ``trials`` times. Returns
+    """Runs every policy on every object ``trials`` times (policies spread over
+    ``workers`` processes). Returns
     ``{"information_gain": {obj: {policy: [values]}}, "explored_cells": ..., ...}``."""
     import dataclasses
 
     from tqdm import tqdm
+
+    if workers > 1 and len(policies) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        _check_objects(objects)
+        for p in policies:
+            resolve_policy(p, policies_dir)  # fail before any simulation
+        args = [([p], objects, trials, seed, episode_steps, policies_dir, False, 1) for p in policies]
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            parts = list(tqdm(pool.map(_evaluate_star, args), total=len(args), desc="policies",
+                              disable=not progress))  # fmt: skip
+        merged = parts[0]
+        for part in parts[1:]:
+            for metric, table in part.items():
+                for obj, row in table.items():
+                    merged[metric][obj].update(row)
+        return merged
 
     from drake_tactile.config import StationConfig
     from drake_tactile.rl.env import TactileExploreEnv
@@ -138,6 +158,10 @@ def evaluate(
     return results
 
 
+def _evaluate_star(args):
+    return evaluate(*args)
+
+
 def summarize(results: dict) -> dict:
     """Means and standard deviations: {metric: {obj: {policy: (mean, std)}}}."""
     return {
@@ -159,7 +183,8 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
     summary = summarize(results)
     objects = list(summary["information_gain"])
     policies = list(next(iter(summary["information_gain"].values())))
-    paths = {}
+    paths = {"json": out_dir / "results.json"}
+    paths["json"].write_text(json.dumps(results, indent=1))
     with (out_dir / "table3.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["metric", "object"] + [f"{p}_{s}" for p in policies for s in ("mean", "std")])

@@ -33,7 +33,9 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import QueryObject
 from pydrake.math import RigidTransform
+from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 CENTROID_WEIGHTINGS = ("area", "pressure")
@@ -120,12 +122,7 @@ class FingertipTactileSensor(LeafSystem):
         self._noisy = self.position_noise > 0 or self.miss_probability > 0 or self.false_touch_probability > 0
         n = len(self.pad_names)
 
-        # The ContactResults type is only known at runtime; connect to the plant's port.
-        from pydrake.multibody.plant import ContactResults
-
         self._contact_results = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
-        from pydrake.geometry import QueryObject
-
         self._query_object = self.DeclareAbstractInputPort("query_object", AbstractValue.Make(QueryObject()))
         self._seed = self.DeclareNumericParameter(BasicVector([float(seed)]))
         prerequisites = {self.all_input_ports_ticket(), self.all_parameters_ticket()}
@@ -147,9 +144,9 @@ class FingertipTactileSensor(LeafSystem):
     # ---- the reading ----------------------------------------------------------------
 
     def set_seed(self, context, seed: int) -> None:
-        """Sets the noise seed in ``context`` (this system's or the root context)."""
-        if int(seed) != seed or seed < 0:
-            raise ValueError(f"seed {seed!r} must be an integer >= 0")
+        """Sets the noise seed in the root ``context`` (an integer in [0, 2^53))."""
+        if int(seed) != seed or not 0 <= seed < 2**53:
+            raise ValueError(f"seed {seed!r} must be an integer in [0, 2^53)")
         mine = self.GetMyMutableContextFromRoot(context)
         mine.get_mutable_numeric_parameter(self._seed).SetAtIndex(0, float(seed))
 
