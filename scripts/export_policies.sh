@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Copies the trained runs' final policies (safetensors + JSON, and SDP's frozen encoder)
+# with their config, learning curve, episode log and timing into models/policies/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+for run in runs/*/; do
+  name=$(basename "$run")
+  [ -f "$run/policy/policy.json" ] || { echo "skip $name (no policy yet)"; continue; }
+  dest="models/policies/$name"
+  rm -rf "$dest"; mkdir -p "$dest"
+  cp -r "$run/policy/." "$dest/"
+  for f in config.yaml episodes.csv timing.json learning_curve.png; do
+    [ -f "$run/$f" ] && cp "$run/$f" "$dest/"
+  done
+  echo "exported $dest"
+done
