@@ -365,6 +365,14 @@ class PerceptionStation(Diagram):
         if seed is not None:
             self._systems.sensor.set_seed(context, seed)
 
+    def set_object(self, context, name: str) -> None:
+        """Puts object ``name`` at the workspace centre (root ``context``), parks the others."""
+        self._station.set_object(context, name)
+
+    def current_object(self, context) -> str:
+        """Name of the object at the workspace centre (root ``context``)."""
+        return self._station.current_object(context)
+
     def set_action(self, context, action) -> None:
         """Fixes the ``action`` input of the root ``context`` to a checked action."""
         from drake_tactile.systems.joint_delta_commander import check_action
