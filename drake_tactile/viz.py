@@ -437,3 +437,44 @@ def meshcat_children(browser: HeadlessChromium, path: str) -> list[str] | None:
         f" for (const p of {json.dumps(parts)}) {{ if (!(p in n.children)) return null; n = n.children[p]; }}"
         " return Object.keys(n.children); })()"
     )
+
+
+def build_layered_closed_loop(policy, observation: str, station_config: StationConfig | None = None,
+                              perception_config=None, shape_model=None, meshcat: Meshcat | None = None,
+                              record: bool = False, period: float = 1.0, layers=None):  # fmt: skip
+    """``exploration.build_closed_loop`` with the Meshcat layers: an ExplorationDiagram
+    whose action comes from ``policy(observation) -> action`` through a PolicySystem,
+    plus the layers of ``drake_tactile.meshcat_layers`` (``meshcat`` required). Returns
+    (diagram, exploration, layers); ``exploration.reset_closed_loop`` resets it.
+
+    ``period``: how often the layers redraw (s); one action period by default, which
+    keeps a recorded 120 s episode's StaticHtml to a few MB more than the robot's.
+    """
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_tactile.meshcat_layers import add_meshcat_layers  # (first: see _fix_voxel_snapshot_port)
+    from drake_tactile.exploration import ExplorationDiagram, load_shape_model
+    from drake_tactile.systems.policy_system import PolicySystem
+
+    if meshcat is None:
+        raise ValueError("build_layered_closed_loop draws into a Meshcat: pass meshcat=start_meshcat()")
+    if shape_model is not None and not hasattr(shape_model, "encode"):
+        shape_model = load_shape_model(shape_model)
+    elif shape_model is None and observation == "shape":
+        shape_model = load_shape_model()
+    builder = DiagramBuilder()
+    exploration = builder.AddNamedSystem(
+        "exploration", ExplorationDiagram(station_config, perception_config, observation, shape_model, meshcat)
+    )
+    n_obs = exploration.GetOutputPort("observation").size()
+    controller = builder.AddNamedSystem("policy", PolicySystem(policy, n_obs, 7, exploration.config.action_period))
+    builder.Connect(exploration.GetOutputPort("observation"), controller.GetInputPort("observation"))
+    builder.Connect(controller.GetOutputPort("action"), exploration.GetInputPort("action"))
+    added = add_meshcat_layers(builder, exploration, meshcat, record=record, period=period, shape_model=shape_model,
+                               layers=layers)  # fmt: skip
+    for i in range(exploration.num_output_ports()):
+        port = exploration.get_output_port(i)
+        builder.ExportOutput(port, port.get_name())
+    diagram = builder.Build()
+    diagram.set_name("layered_closed_loop_exploration")
+    return diagram, exploration, added

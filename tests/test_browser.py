@@ -31,18 +31,14 @@ def browser():
         yield b
 
 
-def test_empty_meshcat_has_no_coloured_pixels(browser):
-    meshcat = viz.start_meshcat()
-    browser.goto(meshcat.web_url())
-    time.sleep(2.0)
-    image = browser.screenshot()
-    assert image.std() > 1.0, "the Meshcat page did not load at all"
-    assert viz.coloured_pixels(image) < 500  # the world axes only
-
-
 def test_live_meshcat_renders_the_station(browser, tmp_path):
     meshcat = viz.start_meshcat()
     assert meshcat.web_url().startswith("http://localhost:")
+    browser.goto(meshcat.web_url())
+    time.sleep(1.5)
+    empty = browser.screenshot()
+    assert empty.std() > 1.0, "the Meshcat page did not load at all"
+    assert viz.coloured_pixels(empty) < 500  # Meshcat's empty scene: grey, and the world axes
     station = TactileStation(StationConfig(), meshcat)
     context = station.CreateDefaultContext()
     station.reset(context, "box")
