@@ -7,8 +7,9 @@ wall time on this CPU (one thread).
 Data: procedural shape families (``drake_tactile.shape.data.FAMILIES``); training and test
 instances are drawn with different seeds (the test instances are unseen). Every model
 gets the same training inputs (random subsets, 1/8..1, of 384-point surface samples) and
-the same wall-clock budget; the number of steps is set from a short timing probe so that
-each model's learning-rate schedule completes within the budget.
+the same wall-clock budget; each model's cosine learning-rate decay follows the elapsed
+fraction of that budget (``schedule_by_time``), so every run ends at its final learning
+rate however loaded the machine is.
 Protocol: input = 2,048 surface points of the test shape; every model outputs 1,024
 points; ground truth = 16,384 other surface points; unit-sphere normalisation by the
 ground truth; CD = squared L2 x1000; F-score at 0.01. ``oracle`` = 1,024 true surface
@@ -20,8 +21,6 @@ table_<tag>.png (reconstructions).
 from __future__ import annotations
 
 import argparse
-import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -40,13 +39,6 @@ from drake_tactile.shape.projection import denormalize_points, normalize_points
 from drake_tactile.shape.train import fit_vae, shape_pools
 
 PRED_POINTS = 1024
-
-
-def probe_seconds_per_step(fn, n: int = 8) -> float:
-    fn(2)  # warm-up
-    t = time.perf_counter()
-    fn(n)
-    return (time.perf_counter() - t) / n
 
 
 def main() -> None:
@@ -78,32 +70,15 @@ def main() -> None:
         sampler = CloudSampler(pools, cfg.points_per_cloud, cfg.min_fraction, 0.0, seed=args.seed)
         if name == "Ours":
             vae = ShapeVAE.from_config(cfg)
-
-            def run(n, vae=vae):
-                fit_vae(vae, replace(cfg, steps=n), sampler, progress=False)
-
-            sps = probe_seconds_per_step(run)
-            vae = ShapeVAE.from_config(cfg)
-            steps = max(1, int(args.budget / sps))
-            hist, secs = fit_vae(vae, replace(cfg, steps=steps), sampler, progress=True, time_budget_s=args.budget)
+            hist, secs = fit_vae(vae, cfg, sampler, progress=True, time_budget_s=args.budget, schedule_by_time=True)
             model = ShapeBeliefModel(cfg, vae)
-            with torch.inference_mode():
-                z = model.encode_codes(test_in)
+            z = model.encode_codes(test_in)
             out = list(model.sample_from_codes(z, PRED_POINTS, seed=1))
             params = n_parameters(vae)
         else:
-            cls = DECODER_BASELINES[name]
-            net = cls()
-
-            def run(n, net=net):
-                fit_pointset(net, sampler, pools, n, batch_size=cfg.batch_size, progress=False)
-
-            sps = probe_seconds_per_step(run, n=4)
-            torch.manual_seed(args.seed)
-            net = cls()
-            steps = max(1, int(args.budget / sps))
-            hist, secs = fit_pointset(net, sampler, pools, steps, batch_size=cfg.batch_size,
-                                      time_budget_s=args.budget, seed=args.seed)
+            net = DECODER_BASELINES[name]()
+            hist, secs = fit_pointset(net, sampler, pools, 0, batch_size=cfg.batch_size, time_budget_s=args.budget,
+                                      seed=args.seed, schedule_by_time=True)
             out = [denormalize_points(p, cfg) for p in predict_pointset(net, norm_in)]
             params = n_parameters(net)
         preds[name] = out

@@ -69,3 +69,17 @@ def test_foldingnet_learns_a_fixed_cloud():
         loss.backward()
         opt.step()
     assert loss.item() < 0.5 * first
+
+
+def test_time_budget_with_time_based_schedule():
+    from drake_tactile.shape.baselines import fit_pointset
+    from drake_tactile.shape.data import CloudSampler
+
+    pools = np.random.default_rng(0).uniform(-0.5, 0.5, size=(2, 64, 3))
+    sampler = CloudSampler(pools, 32, 0.5, 0.0)
+    net = FoldingNet(code=16, grid=(4, 4), hidden=16)
+    hist, secs = fit_pointset(net, sampler, pools, 0, batch_size=2, target_points=16, time_budget_s=0.3,
+                              progress=False, schedule_by_time=True)
+    assert 0.3 <= secs < 5 and hist and hist[-1]["seconds"] >= 0.3
+    with pytest.raises(ValueError, match="time_budget_s"):
+        fit_pointset(net, sampler, pools, 1, schedule_by_time=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -54,21 +55,26 @@ def shape_pools(shapes: list[Shape], n: int, cfg: EncoderConfig, seed: int = 0) 
 
 def fit_vae(vae: ShapeVAE, cfg: EncoderConfig, sampler: CloudSampler, progress: bool = True,
             time_budget_s: float | None = None, callback: Callable[[int, dict], None] | None = None,
-            log_every: int = 25) -> tuple[list[dict], float]:
+            log_every: int = 25, schedule_by_time: bool = False) -> tuple[list[dict], float]:
     """Optimises ``vae`` for ``cfg.steps`` steps (or until ``time_budget_s``); returns
-    (history, seconds)."""
+    (history, seconds). With ``schedule_by_time`` (needs ``time_budget_s``) the cosine
+    learning-rate decay follows the elapsed fraction of the time budget instead of the
+    step count, so that a run cut by the budget still ends at the final learning rate."""
+    if schedule_by_time and time_budget_s is None:
+        raise ValueError("schedule_by_time needs a time_budget_s")
     opt = torch.optim.Adam(vae.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     steps = cfg.steps
 
     def lr_at(step: int) -> float:
-        t = step / max(1, steps)
+        t = (time.perf_counter() - t0) / time_budget_s if schedule_by_time else step / max(1, steps)
         f = cfg.lr_final_factor + (1 - cfg.lr_final_factor) * 0.5 * (1 + math.cos(math.pi * min(t, 1.0)))
         return cfg.lr * f
 
     history: list[dict] = []
     vae.train()
     t0 = time.perf_counter()
-    bar = tqdm(range(steps), desc="train-encoder", disable=not progress, mininterval=1.0)
+    steps_iter = itertools.count() if schedule_by_time else range(steps)
+    bar = tqdm(steps_iter, desc="train-encoder", disable=not progress, mininterval=1.0)
     for step in bar:
         for g in opt.param_groups:
             g["lr"] = lr_at(step)
@@ -78,14 +84,15 @@ def fit_vae(vae: ShapeVAE, cfg: EncoderConfig, sampler: CloudSampler, progress: 
         terms.loss.backward()
         torch.nn.utils.clip_grad_norm_(vae.parameters(), 10.0)
         opt.step()
-        if step % log_every == 0 or step == steps - 1:
+        out_of_time = time_budget_s is not None and time.perf_counter() - t0 > time_budget_s
+        if step % log_every == 0 or step == steps - 1 or out_of_time:
             rec = {"step": step, "loss": terms.loss.item(), "nll": terms.nll.item(), "kl": terms.kl.item(),
                    "seconds": time.perf_counter() - t0}
             history.append(rec)
             bar.set_postfix(nll=f"{rec['nll']:.3f}", kl=f"{rec['kl']:.1f}")
             if callback is not None:
                 callback(step, rec)
-        if time_budget_s is not None and time.perf_counter() - t0 > time_budget_s:
+        if out_of_time:
             break
     vae.eval()
     return history, time.perf_counter() - t0
