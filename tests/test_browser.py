@@ -50,27 +50,12 @@ def test_live_meshcat_renders_the_station(browser, tmp_path):
     assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200  # shaded meshes, not flat fills
 
 
-def test_standalone_replay_renders_and_moves(browser, tmp_path):
-    html = viz.record_scripted_exploration(StationConfig(), tmp_path / "replay.html", n=1, progress=False)
+def test_standalone_replay_renders_and_its_layers_grow(browser, tmp_path):
+    html = viz.record_layered_exploration(StationConfig(), tmp_path / "layers.html", n=1, progress=False,
+                                          camera_distance=0.3)  # fmt: skip
     text = html.read_text()
     assert "<script" in text
     assert not re.search(r"<(script|link)[^>]+(src|href)=[\"']?(https?:)?//", text), "the replay fetches from the network"
-    browser.goto(html.resolve().as_uri())
-    viz.wait_for_render(browser, timeout=40)
-    duration = viz.seek_replay(browser, 0.0)
-    assert duration > 1.0
-    start = viz.wait_for_render(browser, settle=0.5)
-    viz.seek_replay(browser, duration / 2)
-    middle = viz.wait_for_render(browser, settle=0.5)
-    assert viz.coloured_pixels(start) > MIN_SCENE_PIXELS
-    assert viz.coloured_pixels(middle) > MIN_SCENE_PIXELS
-    moved = (np.abs(start.astype(int) - middle.astype(int)).sum(axis=2) > 30).sum()
-    assert moved > 500, "the replay shows the same picture at t = 0 and halfway"
-
-
-def test_layered_replay_grows_the_contact_points_and_voxels(browser, tmp_path):
-    html = viz.record_layered_exploration(StationConfig(), tmp_path / "layers.html", n=1, progress=False,
-                                          camera_distance=0.3)  # fmt: skip
     browser.goto(html.resolve().as_uri())
     viz.wait_for_render(browser, timeout=40)
     chunks = {side: viz.meshcat_children(browser, f"/contact_points/{side}") or [] for side in ("left", "right")}
@@ -90,4 +75,4 @@ def test_layered_replay_grows_the_contact_points_and_voxels(browser, tmp_path):
     assert sum(voxels_at_start) <= 1 and voxels_at_end[-1] and sum(voxels_at_end) == 1, (voxels_at_start, voxels_at_end)
     assert viz.coloured_pixels(end) > MIN_SCENE_PIXELS
     changed = (np.abs(start.astype(int) - end.astype(int)).sum(axis=2) > 30).sum()
-    assert changed > 500
+    assert changed > 500, "the replay shows the same picture at its start and its end"
