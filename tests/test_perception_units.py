@@ -457,3 +457,25 @@ def test_cloud_resets_with_the_context_and_clones_are_independent():
     clone.get_mutable_abstract_parameter(0).set_value(CloudStorage(10))
     with pytest.raises(RuntimeError, match="SetDefaultContext"):
         Simulator(cloud, clone).AdvanceTo(0.06)
+
+
+def test_pad_cells_match_a_brute_force_separating_axis_test():
+    """cells_overlapping_box (face axes on the block, cross axes on survivors, closed-
+    form radii) against all 15 axes evaluated directly on every nearby cell."""
+    from drake_tactile.systems.voxel_entropy_map import _AXES_OF_R
+
+    grid = VoxelGrid([0.0, 0.0, 0.0], [0.2, 0.2, 0.2], 0.005)
+    ijk = np.indices(grid.shape).reshape(3, -1).T
+    centres = grid.lower + (ijk + 0.5) * grid.resolution
+    rng = np.random.default_rng(5)
+    for trial in range(60):
+        # Half random orientations, half nearly "hand down" (the common case).
+        rpy = rng.uniform(-3, 3, 3) if trial % 2 else np.r_[np.pi, 0.0, rng.uniform(-3, 3)] + rng.normal(0, 0.01, 3)
+        X = RigidTransform(RollPitchYaw(*rpy), rng.uniform(-0.05, 0.05, 3))
+        R, c = X.rotation().matrix(), X.translation()
+        near = np.all(np.abs(centres - c) < 0.03, axis=1)
+        A = np.vstack([np.eye(3), (_AXES_OF_R @ R.reshape(9)).reshape(12, 3)])
+        radius = 0.5 * grid.resolution * np.abs(A).sum(axis=1) + np.abs(A @ R) @ (PAD / 2)
+        overlap = np.all(np.abs((centres[near] - c) @ A.T) < radius * (1 - 1e-9) + 1e-300, axis=1)
+        expected = (ijk[near][overlap] @ grid._strides).tolist()
+        assert grid.cells_overlapping_box(X, PAD).tolist() == sorted(expected), trial

@@ -65,6 +65,9 @@ def _separating_axes(R: np.ndarray) -> np.ndarray:
 _AXES_OF_R = np.column_stack([_separating_axes(np.eye(9)[j].reshape(3, 3)).reshape(36) for j in range(9)])
 _EMPTY = np.empty(0, dtype=np.int64)
 _EMPTY.flags.writeable = False
+# e_i x d = d[_CROSS_PERM[i]] * _CROSS_SIGN[i]: (0, -d_z, d_y), (d_z, 0, -d_x), (-d_y, d_x, 0).
+_CROSS_PERM = np.array([[0, 2, 1], [2, 1, 0], [1, 0, 2]])
+_CROSS_SIGN = np.array([[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]])
 
 
 def cell_entropy(n_o, n_f) -> np.ndarray:
@@ -306,18 +309,18 @@ class VoxelGrid:
         y = np.multiply.outer(cc[1][y0:y1] - c_f[1], R[1])
         z = np.multiply.outer(cc[2][z0:z1] - c_f[2], R[2])
         limit = (h + (0.5 * s) * M.sum(axis=0)) * (1 - 1e-9)
-        inside = (np.abs(x[:, None, None, :] + y[None, :, None, :] + z[None, None, :, :]) < limit).all(axis=3)
+        d_P = x[:, None, None, :] + y[None, :, None, :] + z[None, None, :, :]
+        inside = (np.abs(d_P) < limit).all(axis=3)
         fc = self._flat_coords
         flat = fc[0][x0:x1, None, None] + fc[1][None, y0:y1, None] + fc[2][None, None, z0:z1]
         cells = flat[inside]
         if cells.size and M.max() < 1 - 1e-12:
-            # The cross-product axes e_k x u_i, on the cells that are left.
-            i, j, k = np.nonzero(inside)
-            D = np.column_stack((cc[0][x0 + i] - c_f[0], cc[1][y0 + j] - c_f[1], cc[2][z0 + k] - c_f[2]))
-            A = (_AXES_OF_R[9:] @ R.reshape(9)).reshape(9, 3)
+            # The cross-product axes e_k x u_i, on the cells that are left: with
+            # D = R d_P and u_i = R e_i, (e_k x u_i) . D = R[k, :] . (e_i x d_P).
+            e_x_d = d_P[inside][:, _CROSS_PERM] * _CROSS_SIGN  # (m, i, :) = e_i x d_P
             L, r0 = self._radius_map(size)
-            radius = L[3:] @ M.reshape(9) + r0[3:]
-            cells = cells[(np.abs(D @ A.T) < radius).all(axis=1)]
+            radius = (L[3:] @ M.reshape(9) + r0[3:]).reshape(3, 3).T  # [i, k]
+            cells = cells[(np.abs(e_x_d @ R.T) < radius).all(axis=(1, 2))]
         return cells, block
 
 
@@ -472,18 +475,18 @@ class VoxelEntropyMap(LeafSystem):
                 entropy += _entropy_of(o + 1, f) - _entropy_of(o, f)
             else:
                 free.append(pad)
-        if free:
-            # Each free pad adds 1 to N_f of each cell it overlaps (2 where two do).
-            R = np.array([X_WP[pad].rotation().matrix() for pad in free])
-            p = np.array([X_WP[pad].translation() for pad in free])
+        for pad in free:
+            # Each free pad adds 1 to N_f of each cell it overlaps, pad after pad (a cell
+            # that both overlap gets 2; the second pass sees the first's counts).
+            X = X_WP[pad]
             try:
-                cells, k = self.grid.cells_overlapping_boxes(R, p, self.pad_size)
-            except NonFiniteBoxError as e:
-                pad = free[e.box]
-                raise ValueError(f"VoxelEntropyMap input X_WP of pad {pad} is not finite: {X_WP[pad]}") from None
-        if free and cells.size:
+                cells, _ = self.grid._box_cells(X.rotation().matrix(), X.translation(), self.pad_size)
+            except ValueError:
+                raise ValueError(f"VoxelEntropyMap input X_WP of pad {pad} is not finite: {X}") from None
+            if not cells.size:
+                continue
             o, f = n_o[cells], n_f[cells]
-            n_f[cells] = f + k
+            n_f[cells] = f + 1
             # A cell with N_o = 0 has H = ln 2 if never observed, else 0, and 0 after
             # this free observation: the gain is ln 2 per new cell. Only cells that
             # also hold object counts need Eq. 6 evaluated (few: near surfaces).
@@ -493,15 +496,13 @@ class VoxelEntropyMap(LeafSystem):
             mixed = o > 0
             if mixed.any():
                 o, f = o[mixed], f[mixed]
-                k = k[mixed] if isinstance(k, np.ndarray) else k
-                t, f1 = o + f, f + k
-                t1 = t + k
-                if t1.max() >= _TABLE.size:
-                    _grow_tables(int(t1.max()) + 1)
+                t = o + f
+                if t.max() + 1 >= _TABLE.size:
+                    _grow_tables(int(t.max()) + 2)
                 # H = ln t - (o ln o + f ln f) / t, tabulated (t > 0 here).
                 xlx_o = _XLOGX[o]
                 h_before = _LOG[t] - (xlx_o + _XLOGX[f]) * _INV[t]
-                h_after = _LOG[t1] - (xlx_o + _XLOGX[f1]) * _INV[t1]
+                h_after = _LOG[t + 1] - (xlx_o + _XLOGX[f + 1]) * _INV[t + 1]
                 entropy += float(h_after.sum() - h_before.sum())
         counters.samples = samples + 1
         discrete_state.set_value(self._summary, [samples + 1, entropy, step_start, explored, observed])
