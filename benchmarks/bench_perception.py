@@ -12,9 +12,10 @@ Measures, on one core:
   (station + sensor + point cloud + voxel map at 20 Hz) over that of the bare
   TactileStation, the same scripted joint targets in both (poke touches on the box top,
   repeated to fill 120 s; contact-rich, the sensor's costly case), measured in this one
-  run, interleaved, each the best of ``--repeats``. Target <= 1.25. The ratio of the
-  CPU times (``stack_overhead_ratio_cpu``) is reported too: on a shared machine it is
-  the steadier of the two.
+  run. The two episodes run in lockstep (alternating which simulates each 1 s action
+  step first), so that both see the same load on a shared machine; the ratio is the
+  median over ``--repeats`` such runs. Target <= 1.25. Also reported: the ratio of the
+  best wall times and of the best CPU times.
 * ``stack_overhead_ratio_random_actions``: the same for 120 gym-style action steps of
   1 s with random actions (mostly free space).
 
@@ -96,33 +97,51 @@ def scripted_episode(station_config: StationConfig, episode: float):
     return waypoints
 
 
-def run_scripted(system, waypoints) -> tuple[float, float, object]:
-    """(wall s, CPU s, context) of the scripted episode on ``system``."""
-    context = system.CreateDefaultContext()
-    system.reset(context, "box")
-    simulator = Simulator(system, context)
-    simulator.Initialize()
-    commander = system.commander()
-    commander_context = commander.GetMyMutableContextFromRoot(context)
-    system.set_action(context, np.zeros(7))
-    t0, c0 = time.perf_counter(), time.process_time()
-    for k, q in enumerate(waypoints, start=1):
-        commander.set_targets(commander_context, q)
-        simulator.AdvanceTo(k * SAMPLE_PERIOD)
-    return time.perf_counter() - t0, time.process_time() - c0, context
+class Episode:
+    """One system's episode, advanced one action period at a time: scripted joint
+    targets (one waypoint per sample period) or one action per period."""
+
+    def __init__(self, system, waypoints=None, actions=None):
+        self.system = system
+        self.context = system.CreateDefaultContext()
+        system.reset(self.context, "box")
+        self.simulator = Simulator(system, self.context)
+        self.simulator.Initialize()
+        self.commander = system.commander()
+        self.commander_context = self.commander.GetMyMutableContextFromRoot(self.context)
+        system.set_action(self.context, np.zeros(7))
+        self.waypoints, self.actions = waypoints, actions
+        self.period = system.config.action_period
+        self.per_step = int(round(self.period / SAMPLE_PERIOD))
+        self.wall = self.cpu = 0.0
+
+    @property
+    def steps(self) -> int:
+        return len(self.actions) if self.actions is not None else len(self.waypoints) // self.per_step
+
+    def step(self, k: int) -> None:
+        """Simulates action step k (from (k - 1) T to k T), timed."""
+        t0, c0 = time.perf_counter(), time.process_time()
+        if self.actions is not None:
+            self.system.set_action(self.context, self.actions[k - 1])
+            self.simulator.AdvanceTo(k * self.period)
+        else:
+            for j in range((k - 1) * self.per_step, k * self.per_step):
+                self.commander.set_targets(self.commander_context, self.waypoints[j])
+                self.simulator.AdvanceTo((j + 1) * SAMPLE_PERIOD)
+        self.wall += time.perf_counter() - t0
+        self.cpu += time.process_time() - c0
 
 
-def run_actions(system, actions) -> tuple[float, float, object]:
-    """(wall s, CPU s, context) of gym-style action steps on ``system``."""
-    context = system.CreateDefaultContext()
-    system.reset(context, "box")
-    simulator = Simulator(system, context)
-    simulator.Initialize()
-    t0, c0 = time.perf_counter(), time.process_time()
-    for k, a in enumerate(actions, start=1):
-        system.set_action(context, a)
-        simulator.AdvanceTo(float(k) * system.config.action_period)
-    return time.perf_counter() - t0, time.process_time() - c0, context
+def lockstep(bare, stack, **workload):
+    """Runs the same episode on both systems in lockstep, alternating which goes first
+    at each action step, so that both see the same machine load. Returns the two
+    Episodes with their accumulated wall and CPU times."""
+    a, b = Episode(bare, **workload), Episode(stack, **workload)
+    for k in range(1, a.steps + 1):
+        for episode in ((a, b) if k % 2 else (b, a)):
+            episode.step(k)
+    return a, b
 
 
 def main(argv=None) -> dict:
@@ -164,29 +183,25 @@ def main(argv=None) -> dict:
     bare = TactileStation(station_config)
     stack = PerceptionStation(station_config, PerceptionConfig())
 
-    def compare(label, run, workload):
-        walls = {"bare": [], "stack": []}
-        cpus = {"bare": [], "stack": []}
-        context = None
-        for _ in range(args.repeats):  # interleaved, best of the repeats
-            for name, system in (("bare", bare), ("stack", stack)):
-                wall, cpu, ctx = run(system, workload)
-                walls[name].append(wall)
-                cpus[name].append(cpu)
-                if name == "stack":
-                    context = ctx
-            print(f"{label}: bare {walls['bare'][-1]:.2f} s, with perception {walls['stack'][-1]:.2f} s (wall)", flush=True)
-        return (
-            min(walls["bare"]),
-            min(walls["stack"]),
-            min(cpus["stack"]) / min(cpus["bare"]),
-            context,
-        )
+    def compare(label, **workload):
+        """Best-of-repeats lockstep runs: (bare wall, stack wall, CPU ratio, stack context)."""
+        walls, cpus, context = {"bare": [], "stack": []}, {"bare": [], "stack": []}, None
+        for _ in range(args.repeats):
+            a, b = lockstep(bare, stack, **workload)
+            walls["bare"].append(a.wall)
+            walls["stack"].append(b.wall)
+            cpus["bare"].append(a.cpu)
+            cpus["stack"].append(b.cpu)
+            context = b.context
+            print(f"{label}: bare {a.wall:.2f} s, with perception {b.wall:.2f} s (wall), ratio {b.wall / a.wall:.3f}", flush=True)
+        ratios = np.array(walls["stack"]) / np.array(walls["bare"])
+        return min(walls["bare"]), min(walls["stack"]), float(np.median(ratios)), min(cpus["stack"]) / min(cpus["bare"]), context
 
-    bare_wall, stack_wall, cpu_ratio, context = compare("scripted episode", run_scripted, waypoints)
+    bare_wall, stack_wall, median_ratio, cpu_ratio, context = compare("scripted episode", waypoints=waypoints)
     results["bare_episode_wall_s"] = round(bare_wall, 3)
     results["stack_episode_wall_s"] = round(stack_wall, 3)
-    results["stack_overhead_ratio"] = round(stack_wall / bare_wall, 3)
+    results["stack_overhead_ratio"] = round(median_ratio, 3)
+    results["stack_overhead_ratio_best_walls"] = round(stack_wall / bare_wall, 3)
     results["stack_overhead_ratio_cpu"] = round(cpu_ratio, 3)
     results["episode_samples"] = samples = int(round(args.episode / SAMPLE_PERIOD))
     results["stack_overhead_us_per_sample"] = round((stack_wall - bare_wall) / samples * 1e6, 1)
@@ -197,8 +212,8 @@ def main(argv=None) -> dict:
 
     rng = np.random.default_rng(1)
     actions = rng.uniform(-1, 1, (int(round(args.episode / station_config.action_period)), 7))
-    bare_wall, stack_wall, cpu_ratio, context = compare("random-action episode", run_actions, actions)
-    results["stack_overhead_ratio_random_actions"] = round(stack_wall / bare_wall, 3)
+    bare_wall, stack_wall, median_ratio, cpu_ratio, context = compare("random-action episode", actions=actions)
+    results["stack_overhead_ratio_random_actions"] = round(median_ratio, 3)
     results["stack_overhead_ratio_random_actions_cpu"] = round(cpu_ratio, 3)
     results["random_actions_cumulative_gain"] = round(stack.scalar(context, "cumulative_gain"), 3)
     results["load_average_end"] = [round(v, 2) for v in os.getloadavg()]
