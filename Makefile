@@ -22,12 +22,14 @@ demo: setup
 
 # The browser tests (tests/test_browser.py) screenshot Meshcat in Debian's headless
 # chromium; CI runs as root on a fresh machine, so install it there.
+CHROMIUM ?= /usr/bin/chromium
+APT_GET ?= apt-get
 browser:
-	@if [ -x /usr/bin/chromium ]; then :; \
-	elif command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
-		apt-get update && apt-get install -y chromium; \
+	@if [ -x $(CHROMIUM) ]; then :; \
+	elif command -v $(APT_GET) >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+		$(APT_GET) update && DEBIAN_FRONTEND=noninteractive $(APT_GET) install -y chromium; \
 	else \
-		echo "make: the browser tests need Debian's chromium at /usr/bin/chromium, and apt-get" >&2; \
+		echo "make: the browser tests need Debian's chromium at $(CHROMIUM), and $(APT_GET)" >&2; \
 		echo "  (as root) is not available to install it here: run 'sudo apt-get install -y chromium'." >&2; \
 		exit 1; \
 	fi
