@@ -76,3 +76,64 @@ def test_standalone_replay_renders_and_its_layers_grow(browser, tmp_path):
     assert viz.coloured_pixels(end) > MIN_SCENE_PIXELS
     changed = (np.abs(start.astype(int) - end.astype(int)).sum(axis=2) > 30).sum()
     assert changed > 500, "the replay shows the same picture at its start and its end"
+
+
+# ---- the layers without a browser (what they draw where) ------------------------------
+
+
+def _cloud(points):
+    from pydrake.perception import BaseField, Fields, PointCloud
+
+    pts = np.asarray(points, float).reshape(-1, 3)
+    cloud = PointCloud(len(pts), Fields(BaseField.kXYZs))
+    if len(pts):
+        cloud.mutable_xyzs()[:] = pts.T
+    return cloud
+
+
+def test_contact_points_layer_labels_points_by_the_nearest_touching_pad():
+    from drake_tactile.meshcat_layers import ContactPointsLayer
+
+    meshcat = viz.start_meshcat()
+    layer = ContactPointsLayer(meshcat, ("left", "right"), record=False)
+    context = layer.CreateDefaultContext()
+    layer.GetInputPort("p_WC").FixValue(context, [0.0, 0.0, 0.0, 0.1, 0.0, 0.0])
+    layer.GetInputPort("touch").FixValue(context, [1.0, 0.0])
+    layer.GetInputPort("point_cloud").FixValue(context, _cloud([[0.09, 0, 0]]))  # only the left pad touches
+    layer.ForcedPublish(context)
+    layer.GetInputPort("touch").FixValue(context, [1.0, 1.0])
+    layer.GetInputPort("point_cloud").FixValue(context, _cloud([[0.09, 0, 0], [0.002, 0, 0], [0.098, 0, 0]]))
+    context.SetTime(0.5)
+    layer.ForcedPublish(context)
+    by_finger = layer.points_by_finger()
+    np.testing.assert_allclose(by_finger["left"], [[0.09, 0, 0], [0.002, 0, 0]])
+    np.testing.assert_allclose(by_finger["right"], [[0.098, 0, 0]])
+    assert meshcat.HasPath("/contact_points/left") and meshcat.HasPath("/contact_points/right")
+    context.SetTime(0.0)  # a new episode: the layer starts over
+    layer.GetInputPort("point_cloud").FixValue(context, _cloud([]))
+    layer.ForcedPublish(context)
+    assert all(len(p) == 0 for p in layer.points_by_finger().values())
+
+
+def test_recording_layers_draw_each_change_into_a_new_path():
+    from drake_tactile.meshcat_layers import BeliefLayer, VoxelLayer
+    from drake_tactile.systems.voxel_entropy_map import VoxelSnapshot
+
+    meshcat = viz.start_meshcat()
+    voxels = VoxelLayer(meshcat, record=True)
+    context = voxels.CreateDefaultContext()
+    for t, n in ((0.0, 1), (0.5, 1), (1.0, 3)):  # the second is unchanged: no new path
+        snap = VoxelSnapshot(np.arange(n), np.zeros((n, 3)) + [[0.01 * i, 0, 0] for i in range(n)],
+                             np.linspace(0, 1, n), np.ones(n, np.int32), np.ones(n, np.int32), 0.0075)  # fmt: skip
+        voxels.GetInputPort("voxel_cells").FixValue(context, snap)
+        context.SetTime(t)
+        voxels.ForcedPublish(context)
+    assert meshcat.HasPath("/voxels/cells/0/free") and meshcat.HasPath("/voxels/cells/1/occupied")
+    assert not meshcat.HasPath("/voxels/cells/2")
+    with pytest.raises(ValueError, match="colour_by"):
+        VoxelLayer(meshcat, colour_by="pressure")
+    belief = BeliefLayer(meshcat, ["box", "ball"], record=True)
+    context = belief.CreateDefaultContext()
+    belief.GetInputPort("belief").FixValue(context, [0.7, 0.3])
+    belief.ForcedPublish(context)
+    assert meshcat.HasPath("/belief/box/bar/unit") and meshcat.HasPath("/belief/box/icon")
