@@ -49,6 +49,23 @@ def test_live_meshcat_renders_the_station(browser, tmp_path):
     assert viz.coloured_pixels(image) > MIN_SCENE_PIXELS
     assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200  # shaded meshes, not flat fills
 
+    # The live layers draw into the same page: contact points on the box top, by finger.
+    from drake_tactile.meshcat_layers import ContactPointsLayer
+
+    viz.frame_station(meshcat, station.config, distance=0.35)
+    before = viz.wait_for_render(browser, settle=0.5)
+    layer = ContactPointsLayer(meshcat, ("left", "right"))
+    layer_context = layer.CreateDefaultContext()
+    top = np.asarray(station.config.object_position) + [0.0, 0.0, 0.1]  # the box's top face
+    layer.GetInputPort("p_WC").FixValue(layer_context, np.concatenate([top - [0.02, 0, 0], top + [0.02, 0, 0]]))
+    layer.GetInputPort("touch").FixValue(layer_context, [1.0, 1.0])
+    grid = [top + [dx, dy, 0.0] for dx in np.linspace(-0.04, 0.04, 9) for dy in (-0.02, 0.0, 0.02)]
+    layer.GetInputPort("point_cloud").FixValue(layer_context, _cloud(grid))
+    layer.ForcedPublish(layer_context)
+    after = viz.wait_for_render(browser, settle=0.5)
+    changed = (np.abs(before.astype(int) - after.astype(int)).sum(axis=2) > 30).sum()
+    assert changed > 300, f"the live contact-point layer drew nothing visible ({changed} pixels changed)"
+
 
 def test_standalone_replay_renders_and_its_layers_grow(browser, tmp_path):
     html = viz.record_layered_exploration(StationConfig(), tmp_path / "layers.html", n=1, progress=False,
