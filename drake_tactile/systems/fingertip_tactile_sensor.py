@@ -7,8 +7,8 @@ finds every contact that involves the pad's geometry:
 
 * a hydroelastic contact (the usual case: pad against a rigid object or the table):
   its contact surface gives the contact point (the surface centroid, weighted by face
-  area or by pressure) and the normal (the area-weighted mean face normal), and
-  ``F_Ac_W`` the force;
+  area or by pressure) and the normal (the area-weighted mean face normal, over at
+  most ``NORMAL_FACES`` faces spread over the surface), and ``F_Ac_W`` the force;
 * a point contact (Drake's fallback, which happens only when both geometries are rigid,
   so not for the default pads, but handled): the midpoint of the two witness points,
   ``nhat_BA_W`` and ``contact_force``.
@@ -39,6 +39,8 @@ from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 CENTROID_WEIGHTINGS = ("area", "pressure")
+NORMAL_FACES = 12
+"""Most faces of a contact surface whose normals are averaged for the contact normal."""
 
 
 class TactileReading:
@@ -188,31 +190,41 @@ class FingertipTactileSensor(LeafSystem):
                 f_pad = -sign * np.asarray(info.contact_force())
                 self._add_contact(contacts[i], i, p, sign * np.asarray(pair.nhat_BA_W), f_pad)
         for i in range(n):
-            if contacts[i]:
-                p = np.array([c[0] for c in contacts[i]])
-                nrm = np.array([c[1] for c in contacts[i]])
-                w = np.array([c[2] for c in contacts[i]])
-                force = float(w.sum())
-                p_WC = (w @ p) / force if force > 0 else p.mean(axis=0)
-                n_sum = (w + 1e-12) @ nrm
-                n_norm = np.linalg.norm(n_sum)
-                n_W = n_sum / n_norm if n_norm > 0 else np.zeros(3)
-            else:
-                force, p_WC, n_W = 0.0, r.X_WP[i] @ self._p_PFace, np.zeros(3)
-            r.in_contact[i] = bool(contacts[i])
+            if not contacts[i]:
+                # No contact: the face centre, no normal, no force, no touch.
+                X = r.X_WP[i].GetAsMatrix34()
+                r.p_WC[i] = X[:, 3] + X[:, 2] * self._p_PFace[2]
+                r.n_W[i] = 0.0
+                r.force[i] = 0.0
+                r.in_contact[i] = r.touch[i] = False
+                continue
+            p = np.array([c[0] for c in contacts[i]])
+            nrm = np.array([c[1] for c in contacts[i]])
+            w = np.array([c[2] for c in contacts[i]])
+            force = float(w.sum())
+            r.p_WC[i] = (w @ p) / force if force > 0 else p.mean(axis=0)
+            n_sum = (w + 1e-12) @ nrm
+            n_norm = math.sqrt(float(n_sum @ n_sum))
+            r.n_W[i] = n_sum / n_norm if n_norm > 0 else 0.0
             r.force[i] = force
-            r.p_WC[i] = p_WC
-            r.n_W[i] = n_W
-            r.touch[i] = bool(contacts[i]) and force > self.touch_threshold
+            r.in_contact[i] = True
+            r.touch[i] = force > self.touch_threshold
         if self._noisy:
             self._add_noise(context, r)
 
     def _surface_point_and_normal(self, surface):
+        """(contact point, area-weighted mean face normal, unnormalised) of a surface.
+
+        The normal averages at most NORMAL_FACES faces spread evenly over the face
+        list (all faces of a smaller surface): per-face queries are Python calls, and
+        a fingertip patch is small and nearly flat.
+        """
         n_faces = surface.num_faces()
         if n_faces == 0:
             return np.asarray(surface.centroid()), np.zeros(3)
-        area = np.fromiter((surface.area(f) for f in range(n_faces)), float, n_faces)
-        normals = np.array([surface.face_normal(f) for f in range(n_faces)])
+        faces = range(0, n_faces, -(-n_faces // NORMAL_FACES))
+        area = np.array([surface.area(f) for f in faces])
+        normals = np.array([surface.face_normal(f) for f in faces])
         nrm = area @ normals
         if self.centroid_weighting == "area":
             p = np.asarray(surface.centroid())
@@ -221,11 +233,10 @@ class FingertipTactileSensor(LeafSystem):
                 mesh, field = surface.tri_mesh_W(), surface.tri_e_MN()
             else:
                 mesh, field = surface.poly_mesh_W(), surface.poly_e_MN()
+            all_area = np.array([surface.area(f) for f in range(n_faces)])
             centroids = np.array([mesh.element_centroid(f) for f in range(n_faces)])
-            pressure = np.fromiter(
-                (field.EvaluateCartesian(f, centroids[f]) for f in range(n_faces)), float, n_faces
-            )
-            w = area * np.maximum(pressure, 0.0)
+            pressure = np.array([field.EvaluateCartesian(f, centroids[f]) for f in range(n_faces)])
+            w = all_area * np.maximum(pressure, 0.0)
             p = (w @ centroids) / w.sum() if w.sum() > 0 else np.asarray(surface.centroid())
         return p, nrm
 
