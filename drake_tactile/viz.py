@@ -382,7 +382,7 @@ def track_waypoints(simulator, diagram, station: TactileStation, waypoints, dt: 
 
 
 def record_layered_exploration(config: StationConfig, html_path: str | Path, n: int = 3, dt: float = 0.05,
-                               period: float = 0.1, shape_model="default", progress: bool = True,
+                               period: float = 0.25, shape_model="default", progress: bool = True,
                                meshcat: Meshcat | None = None, camera_distance: float = 0.6) -> Path:  # fmt: skip
     """Runs the scripted n x n poke grid over ``config.object`` with the Meshcat layers
     (contact points by finger, voxel map by p_c, predicted shape and belief when the
