@@ -40,10 +40,12 @@ from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 FINGER_COLOURS: dict[str, tuple[float, float, float]] = {
-    "left": (1.0, 0.85, 0.0),
-    "right": (0.0, 0.9, 0.9),
+    "left": (0.05, 0.05, 0.05),
+    "right": (1.0, 1.0, 1.0),
 }
-"""RGB of each finger's contact points (the pads are keyed "left" and "right")."""
+"""RGB of each finger's contact points (the pads are keyed "left" and "right"): black
+and white, which stand out on every library object's colour (orange, blue, green,
+yellow, purple, grey, red, light blue)."""
 
 SHAPE_COLOUR = (0.55, 0.20, 0.85)
 """RGB of the predicted-shape points."""
