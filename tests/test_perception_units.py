@@ -30,6 +30,8 @@ from drake_tactile.systems.voxel_entropy_map import LN2, VoxelCounters, VoxelEnt
 
 PAD = np.array([0.02, 0.015, 0.01])
 FAR = RigidTransform([10.0, 10.0, 10.0])  # a pad pose outside every grid here
+IDS = {"left": 1, "right": 2}
+POSES = {"left": RigidTransform(), "right": RigidTransform()}
 
 
 # ---- Eq. 6 ------------------------------------------------------------------------
@@ -341,13 +343,15 @@ def block_on_ground(contact_model: str, compliant_pad: bool, weighting: str = "a
     sensor = builder.AddSystem(
         FingertipTactileSensor(
             {"left": pad_id, "right": other_id},
+            {"left": block.index(), "right": other.index()},
+            {"left": RigidTransform(), "right": RigidTransform()},
             PAD,
             centroid_weighting=weighting,
             **noise,
         )
     )
     builder.Connect(plant.get_contact_results_output_port(), sensor.GetInputPort("contact_results"))
-    builder.Connect(scene_graph.get_query_output_port(), sensor.GetInputPort("query_object"))
+    builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     Simulator(diagram, context).AdvanceTo(1.0)
@@ -400,14 +404,14 @@ def test_sensor_rejects_nan_poses_and_bad_settings():
     plant_context = plant.GetMyMutableContextFromRoot(root)
     block = plant.GetBodyByName("block")
     plant.SetFreeBodyPose(plant_context, block, RigidTransform([np.nan, 0.0, 0.0]))
-    with pytest.raises(RuntimeError, match="non-finite"):  # SceneGraph's own check
+    with pytest.raises(ValueError, match="pose of pad 'left' is not finite"):
         sensor.GetOutputPort("touch").Eval(ctx)
     with pytest.raises(ValueError, match="centroid_weighting"):
-        FingertipTactileSensor({"left": 1, "right": 2}, centroid_weighting="max")
+        FingertipTactileSensor(IDS, IDS, POSES, centroid_weighting="max")
     with pytest.raises(ValueError, match="miss_probability"):
-        FingertipTactileSensor({"left": 1, "right": 2}, miss_probability=2.0)
+        FingertipTactileSensor(IDS, IDS, POSES, miss_probability=2.0)
     with pytest.raises(ValueError, match="pad 'right'"):
-        FingertipTactileSensor({"left": 1})
+        FingertipTactileSensor({"left": 1}, {"left": 1}, {"left": RigidTransform()})
 
 
 # ---- configs --------------------------------------------------------------------------
