@@ -73,8 +73,12 @@ def main() -> None:
             hist, secs = fit_vae(vae, cfg, sampler, progress=True, time_budget_s=args.budget, schedule_by_time=True)
             model = ShapeBeliefModel(cfg, vae)
             z = model.encode_codes(test_in)
-            out = list(model.sample_from_codes(z, PRED_POINTS, seed=1))
+            out = list(model.sample_from_codes(z, PRED_POINTS, seed=1, truncate=0.0))
             params = n_parameters(vae)
+            # The same trained model, its Gaussians sampled truncated at 1.5 sigma.
+            preds["Ours (1.5 sigma trunc.)"] = list(model.sample_from_codes(z, PRED_POINTS, seed=1, truncate=1.5))
+            info["Ours (1.5 sigma trunc.)"] = {"train_seconds": round(secs, 1), "steps": hist[-1]["step"] + 1,
+                                               "params": params}
         else:
             net = DECODER_BASELINES[name]()
             hist, secs = fit_pointset(net, sampler, pools, 0, batch_size=cfg.batch_size, time_budget_s=args.budget,
@@ -101,7 +105,7 @@ def main() -> None:
         print(r)
     # Reconstructions of the first test instance of every family.
     first = [next(i for i, s in enumerate(test) if s.category == fam) for fam in FAMILIES]
-    names = ["oracle", *args.models]
+    names = ["oracle", *[n for n in preds if n != "oracle"]]
     grid = [[test_in[i]] + [preds[n][i] for n in names[1:]] for i in first]
     scatter_grid(args.out / f"table_{tag}.png", grid, list(FAMILIES), ["input", *names[1:]],
                  title=f"Unseen procedural shapes, {args.budget:.0f} s of training each (Fig. 6 analogue)")

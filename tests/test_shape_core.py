@@ -109,6 +109,16 @@ def test_gmm_log_prob_matches_torch_distributions_and_sampling():
     torch.testing.assert_close(torch.cov(s.T), one.covariance()[0, 0].double(), atol=2e-3, rtol=0.05)
 
 
+def test_truncated_sampling_stays_within_the_truncation():
+    R = torch.eye(3).expand(1, 1, 3, 3)
+    g = GMM(torch.zeros(1, 1), torch.zeros(1, 1, 3), torch.tensor([[[0.04, 0.01, 0.0001]]]), R)
+    x = g.sample(5000, generator=torch.Generator().manual_seed(0), truncate=1.5)[0]
+    assert (x.abs() <= 1.5 * torch.tensor([0.2, 0.1, 0.01]) + 1e-6).all()
+    assert x[:, 0].std() > 0.1  # still spread along the axis (not collapsed)
+    with pytest.raises(ValueError, match="truncation"):
+        g.sample(3, truncate=-1.0)
+
+
 def test_gmm_log_prob_is_finite_far_from_thin_components():
     R = torch.eye(3).expand(1, 2, 3, 3)
     g = GMM(torch.log(torch.tensor([[0.5, 0.5]])), torch.zeros(1, 2, 3), torch.full((1, 2, 3), 1e-6), R)

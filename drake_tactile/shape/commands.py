@@ -35,6 +35,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     q.add_argument("--points", type=int, default=2048, help="points per input cloud and per reconstruction")
     q.add_argument("--gt-points", type=int, default=16384, help="ground-truth points compared with")
     q.add_argument("--partial", choices=("subset", "patch"), default="subset", help="kind of partial cloud")
+    q.add_argument("--truncate", type=float, help="GMM sampling truncation in standard deviations "
+                   "(default: the weights' sample_truncation; 0: plain GMM samples)")
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--threads", type=int, default=1)
     q.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -104,7 +106,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     model = ShapeBeliefModel.from_pretrained(args.weights)
     shapes = mesh_folder_shapes(args.meshes) if args.meshes else station_shapes(args.objects or LIBRARY_OBJECTS)
     res = evaluate_model(model, shapes, n_points=args.points, trials=args.trials, seed=args.seed,
-                         kind=args.partial, progress=not args.json, gt_points=args.gt_points)
+                         kind=args.partial, progress=not args.json, gt_points=args.gt_points, truncate=args.truncate)
     res["weights"] = str(args.weights)
     res["memory"] = model.memory_names
     if args.json:

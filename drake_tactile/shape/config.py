@@ -51,6 +51,10 @@ class EncoderConfig:
     eig_init: float = 0.01
     """Eigenvalue (normalised units^2) that the decoder starts near."""
 
+    sample_truncation: float = 0.0
+    """Reconstructions draw each component's Gaussian truncated at this many standard
+    deviations along its principal axes (0: the plain GMM of Fig. 2; metrics report both)."""
+
     # --- ELBO (Eq. 4) ---
     kl_weight: float = 1e-3
     """Weight of the KL term relative to the mean per-point GMM log-likelihood."""
@@ -127,6 +131,8 @@ class EncoderConfig:
             raise ValueError(f"receptor_channels {self.receptor_channels!r} must be positive integers")
         if not self.eig_floor > 0 or not self.eig_init > self.eig_floor:
             raise ValueError(f"need 0 < eig_floor ({self.eig_floor!r}) < eig_init ({self.eig_init!r})")
+        if not self.sample_truncation >= 0:
+            raise ValueError(f"sample_truncation {self.sample_truncation!r} must be >= 0 (0: none)")
         if self.kl_weight < 0 or self.kl_warmup_steps < 0:
             raise ValueError(f"kl_weight {self.kl_weight!r} and kl_warmup_steps {self.kl_warmup_steps!r} must be >= 0")
         if not self.hopfield_beta >= 0:

@@ -28,7 +28,8 @@ def complete_codes(model: ShapeBeliefModel, z: np.ndarray) -> tuple[np.ndarray, 
 
 
 def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int = EVAL_POINTS, trials: int = 10,
-                   seed: int = 0, kind: str = "subset", progress: bool = True, gt_points: int = GT_POINTS) -> dict:
+                   seed: int = 0, kind: str = "subset", progress: bool = True, gt_points: int = GT_POINTS,
+                   truncate: float | None = None) -> dict:
     """Per-shape and mean metrics.
 
     For every shape: the input cloud is ``n_points`` surface samples; partial inputs keep
@@ -37,6 +38,7 @@ def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int =
     the Hopfield-completed z', and compared with a ground truth of ``gt_points`` other
     surface samples. ``cd_oracle`` / ``f_oracle`` compare an independent true surface
     sample of ``n_points`` with the same ground truth: the floor that sampling sets.
+    ``truncate``: GMM sampling truncation in standard deviations (None: the config's).
     Recognition counts top-1 of the belief (Eq. 9 on z, and on z') for shapes whose
     name (or, failing that, category) is in the memory.
 
@@ -56,10 +58,10 @@ def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int =
             n_trials = 1 if frac == 1.0 else trials
             clouds = [make_partial(inp, "full" if frac == 1.0 else kind, frac, rng) for _ in range(n_trials)]
             z = model.encode_codes(clouds)
-            recs = {"": model.sample_from_codes(z, n_points, seed=seed)}
+            recs = {"": model.sample_from_codes(z, n_points, seed=seed, truncate=truncate)}
             if model.memory is not None:
                 b, zc, bc = complete_codes(model, z)
-                recs["_hopfield"] = model.sample_from_codes(zc, n_points, seed=seed)
+                recs["_hopfield"] = model.sample_from_codes(zc, n_points, seed=seed, truncate=truncate)
                 top = [names[k] for k in b.argmax(1)]
                 top_c = [names[k] for k in bc.argmax(1)]
                 row[f"top1_{label}"] = top_c[0] if n_trials == 1 else max(set(top_c), key=top_c.count)
@@ -71,7 +73,7 @@ def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int =
                 row[f"cd_{label}{suffix}"] = float(np.mean([a for a, _ in m]))
                 row[f"f_{label}{suffix}"] = float(np.mean([b for _, b in m]))
         rows.append(row)
-    summary: dict = {"n_shapes": len(rows), "n_points": n_points, "gt_points": gt_points, "trials": trials,
+    summary: dict = {"truncate": model.cfg.sample_truncation if truncate is None else truncate, "n_shapes": len(rows), "n_points": n_points, "gt_points": gt_points, "trials": trials,
                      "partial_kind": kind}
     keys = sorted({k for r in rows for k in r if k.startswith(("cd_", "f_", "recog_"))})
     for k in keys:

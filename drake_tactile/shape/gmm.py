@@ -55,11 +55,21 @@ class GMM:
         log_n = -0.5 * (maha + log_det[:, None] + 3 * LOG_2PI)
         return torch.logsumexp(self.log_pi[:, None] + log_n, dim=-1)
 
-    def sample(self, n: int, generator: torch.Generator | None = None) -> torch.Tensor:
-        """Draws ``n`` points from each GMM (paper Fig. 2 right) -> (B, n, 3)."""
+    def sample(self, n: int, generator: torch.Generator | None = None, truncate: float | None = None) -> torch.Tensor:
+        """Draws ``n`` points from each GMM (paper Fig. 2 right) -> (B, n, 3).
+
+        ``truncate`` > 0 draws each component's standard-normal coordinates (along its
+        principal axes) from a normal truncated at +-truncate; None or 0 is the plain GMM.
+        """
         B, K, _ = self.mu.shape
         k = torch.multinomial(self.pi, n, replacement=True, generator=generator)  # (B, n)
-        eps = torch.randn(B, n, 3, generator=generator, dtype=self.mu.dtype)
+        if truncate:
+            if not truncate > 0:
+                raise ValueError(f"sample truncation {truncate!r} must be > 0 (standard deviations) or None")
+            eps = torch.nn.init.trunc_normal_(torch.empty(B, n, 3, dtype=self.mu.dtype), 0.0, 1.0,
+                                              -truncate, truncate, generator=generator)
+        else:
+            eps = torch.randn(B, n, 3, generator=generator, dtype=self.mu.dtype)
         mu = torch.gather(self.mu, 1, k[..., None].expand(B, n, 3))
         sd = torch.gather(self.eig, 1, k[..., None].expand(B, n, 3)).sqrt()
         rot = torch.gather(self.rot, 1, k[..., None, None].expand(B, n, 3, 3))

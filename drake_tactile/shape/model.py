@@ -169,21 +169,28 @@ class ShapeBeliefModel:
         return self.encode(points).belief
 
     @torch.inference_mode()
-    def reconstruct(self, points: np.ndarray, n: int = 2048, complete: bool = False, seed: int = 0) -> np.ndarray:
+    def reconstruct(self, points: np.ndarray, n: int = 2048, complete: bool = False, seed: int = 0,
+                    truncate: float | None = None) -> np.ndarray:
         """Samples ``n`` points (workspace frame, m) from the GMM decoded from the cloud's
-        code (``complete=False``) or from its Hopfield-completed code."""
+        code (``complete=False``) or from its Hopfield-completed code (``truncate``: see
+        ``sample_from_codes``)."""
         if complete:
             z = torch.as_tensor(self.encode(points).z_completed)[None]
         else:
             z = torch.as_tensor(self.encode_codes([points]))
-        return self.sample_from_codes(z.numpy(), n, seed)[0]
+        return self.sample_from_codes(z.numpy(), n, seed, truncate)[0]
 
     @torch.inference_mode()
-    def sample_from_codes(self, z: np.ndarray, n: int = 2048, seed: int = 0) -> np.ndarray:
-        """Samples n points per code (B, D) -> (B, n, 3) in the workspace frame (m)."""
+    def sample_from_codes(self, z: np.ndarray, n: int = 2048, seed: int = 0, truncate: float | None = None) -> np.ndarray:
+        """Samples n points per code (B, D) -> (B, n, 3) in the workspace frame (m).
+
+        ``truncate``: standard deviations at which each component's Gaussian is truncated
+        (None: the config's ``sample_truncation``; 0: the plain GMM)."""
+        if truncate is None:
+            truncate = self.cfg.sample_truncation
         g = torch.Generator().manual_seed(seed)
         gmm = self.vae.decode(torch.as_tensor(np.asarray(z, dtype=np.float32)))
-        x = gmm.sample(n, generator=g).numpy()
+        x = gmm.sample(n, generator=g, truncate=truncate or None).numpy()
         return denormalize_points(x, self.cfg)
 
     # ------------------------------------------------------------------ files
