@@ -149,6 +149,11 @@ def test_recording_layers_draw_each_change_into_a_new_path():
     assert not meshcat.HasPath("/voxels/cells/2")
     with pytest.raises(ValueError, match="colour_by"):
         VoxelLayer(meshcat, colour_by="pressure")
+    by_entropy = VoxelLayer(meshcat, colour_by="entropy", prefix="voxel_entropy")
+    entropy_context = by_entropy.CreateDefaultContext()
+    by_entropy.GetInputPort("voxel_cells").FixValue(entropy_context, snap)
+    by_entropy.ForcedPublish(entropy_context)
+    assert meshcat.HasPath("/voxel_entropy/cells/occupied")
     belief = BeliefLayer(meshcat, ["box", "ball"], record=True)
     context = belief.CreateDefaultContext()
     belief.GetInputPort("belief").FixValue(context, [0.7, 0.3])
