@@ -7,7 +7,7 @@ station's ports and the perception ports exported by name.
 
 Diagram::
 
-    action ─► TactileStation ─ contact_results, body_poses ─► FingertipTactileSensor
+    action ─► TactileStation ─ contact_results, query_object ─► FingertipTactileSensor
                                                               │ touch, p_WC, n_W, contact_force, X_WP
                                           ┌───────────────────┴──────────────┐
                                           ▼                                  ▼
@@ -26,7 +26,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_tactile.config import ConfigError, StationConfig, _finite, _nonnegative, _positive, _vector
-from drake_tactile.station import PAD_NAMES, PAD_SIZE, X_FP, TactileStation
+from drake_tactile.station import PAD_NAMES, PAD_SIZE, TactileStation
 from drake_tactile.systems.contact_point_cloud import ContactPointCloud
 from drake_tactile.systems.fingertip_tactile_sensor import CENTROID_WEIGHTINGS, FingertipTactileSensor
 from drake_tactile.systems.voxel_entropy_map import VoxelEntropyMap, VoxelGrid
@@ -199,7 +199,7 @@ def add_perception(
     builder: DiagramBuilder, station: TactileStation, config: PerceptionConfig | None = None
 ) -> PerceptionSystems:
     """Adds the sensor, the point cloud and the voxel map to ``builder`` (which holds
-    ``station``), connected to the station's ``contact_results`` and ``body_poses``.
+    ``station``), connected to the station's ``contact_results`` and ``query_object``.
 
     The systems are named "fingertip_tactile_sensor", "contact_point_cloud" and
     "voxel_entropy_map"; nothing is exported (``PerceptionStation`` does that).
@@ -210,8 +210,6 @@ def add_perception(
         "fingertip_tactile_sensor",
         FingertipTactileSensor(
             station.pad_geometry_ids(),
-            {side: body.index() for side, body in station.finger_bodies().items()},
-            {side: X_FP for side in PAD_NAMES},
             PAD_SIZE,
             touch_threshold=config.sensor.touch_threshold,
             centroid_weighting=config.sensor.centroid_weighting,
@@ -224,7 +222,7 @@ def add_perception(
         ),
     )
     builder.Connect(station.GetOutputPort("contact_results"), sensor.GetInputPort("contact_results"))
-    builder.Connect(station.GetOutputPort("body_poses"), sensor.GetInputPort("body_poses"))
+    builder.Connect(station.GetOutputPort("query_object"), sensor.GetInputPort("query_object"))
     cloud = builder.AddNamedSystem(
         "contact_point_cloud",
         ContactPointCloud(config.sample_period, config.cloud.capacity, config.cloud.merge_spacing, len(PAD_NAMES)),

@@ -30,8 +30,6 @@ from drake_tactile.systems.voxel_entropy_map import LN2, VoxelCounters, VoxelEnt
 
 PAD = np.array([0.02, 0.015, 0.01])
 FAR = RigidTransform([10.0, 10.0, 10.0])  # a pad pose outside every grid here
-IDS = {"left": 1, "right": 2}
-POSES = {"left": RigidTransform(), "right": RigidTransform()}
 
 
 # ---- Eq. 6 ------------------------------------------------------------------------
@@ -343,15 +341,13 @@ def block_on_ground(contact_model: str, compliant_pad: bool, weighting: str = "a
     sensor = builder.AddSystem(
         FingertipTactileSensor(
             {"left": pad_id, "right": other_id},
-            {"left": block.index(), "right": other.index()},
-            {"left": RigidTransform(), "right": RigidTransform()},
             PAD,
             centroid_weighting=weighting,
             **noise,
         )
     )
     builder.Connect(plant.get_contact_results_output_port(), sensor.GetInputPort("contact_results"))
-    builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
+    builder.Connect(scene_graph.get_query_output_port(), sensor.GetInputPort("query_object"))
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     Simulator(diagram, context).AdvanceTo(1.0)
@@ -404,14 +400,14 @@ def test_sensor_rejects_nan_poses_and_bad_settings():
     plant_context = plant.GetMyMutableContextFromRoot(root)
     block = plant.GetBodyByName("block")
     plant.SetFreeBodyPose(plant_context, block, RigidTransform([np.nan, 0.0, 0.0]))
-    with pytest.raises(ValueError, match="pose of pad 'left' is not finite"):
+    with pytest.raises(RuntimeError, match="non-finite"):  # SceneGraph's own check
         sensor.GetOutputPort("touch").Eval(ctx)
     with pytest.raises(ValueError, match="centroid_weighting"):
-        FingertipTactileSensor(IDS, IDS, POSES, centroid_weighting="max")
+        FingertipTactileSensor({"left": 1, "right": 2}, centroid_weighting="max")
     with pytest.raises(ValueError, match="miss_probability"):
-        FingertipTactileSensor(IDS, IDS, POSES, miss_probability=2.0)
+        FingertipTactileSensor({"left": 1, "right": 2}, miss_probability=2.0)
     with pytest.raises(ValueError, match="pad 'right'"):
-        FingertipTactileSensor({"left": 1}, {"left": 1}, {"left": RigidTransform()})
+        FingertipTactileSensor({"left": 1})
 
 
 # ---- configs --------------------------------------------------------------------------

@@ -33,6 +33,7 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import QueryObject
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
@@ -68,9 +69,8 @@ class FingertipTactileSensor(LeafSystem):
 
     Input ports:
       contact_results (abstract ContactResults): the plant's contact results.
-      body_poses (abstract list of RigidTransform): the plant's X_WB of every body,
-        by BodyIndex; X_WP = X_WB @ X_BP for each pad's body B. (Cheaper per sample
-        than asking SceneGraph's query object for the geometry poses.)
+      query_object (abstract QueryObject): SceneGraph's query object, for the pads'
+        poses (the pad frame P is the pad geometry's frame).
     Output ports (pads in the order of ``pad_names``, by default left then right):
       touch (2): 1 where the (noisy) sensor reports a touch, else 0.
       p_WC (6): contact point per pad in the world (m).
@@ -82,8 +82,6 @@ class FingertipTactileSensor(LeafSystem):
     def __init__(
         self,
         pad_geometry_ids: dict,
-        pad_body_indices: dict,
-        X_BP: dict,
         pad_size=(0.02, 0.015, 0.01),
         *,
         touch_threshold: float = 0.2,
@@ -98,11 +96,8 @@ class FingertipTactileSensor(LeafSystem):
         super().__init__()
         self.pad_names = tuple(pad_names)
         for name in self.pad_names:
-            if name not in pad_geometry_ids or name not in pad_body_indices or name not in X_BP:
-                raise ValueError(
-                    f"pad {name!r} needs a geometry id, a body index and X_BP; given "
-                    f"{sorted(pad_geometry_ids)}, {sorted(pad_body_indices)} and {sorted(X_BP)}"
-                )
+            if name not in pad_geometry_ids:
+                raise ValueError(f"pad {name!r} needs a geometry id; given pads {sorted(pad_geometry_ids)}")
         _check_nonneg("touch_threshold", touch_threshold)
         if centroid_weighting not in CENTROID_WEIGHTINGS:
             raise ValueError(f"centroid_weighting {centroid_weighting!r}; valid are {CENTROID_WEIGHTINGS}")
@@ -118,8 +113,7 @@ class FingertipTactileSensor(LeafSystem):
         if pad_size.shape != (3,) or not np.all(np.isfinite(pad_size)) or np.any(pad_size <= 0):
             raise ValueError(f"pad_size {pad_size.tolist()} must be 3 finite lengths > 0 (m)")
         self._pad_of_geometry = {pad_geometry_ids[name]: i for i, name in enumerate(self.pad_names)}
-        self._body_indices = [int(pad_body_indices[name]) for name in self.pad_names]
-        self._X_BP = [RigidTransform(X_BP[name]) for name in self.pad_names]
+        self._pad_ids = [pad_geometry_ids[name] for name in self.pad_names]
         self._p_PFace = np.array([0.0, 0.0, 0.5 * pad_size[2]])
         self.touch_threshold = float(touch_threshold)
         self.centroid_weighting = centroid_weighting
@@ -131,7 +125,7 @@ class FingertipTactileSensor(LeafSystem):
         n = len(self.pad_names)
 
         self._contact_results = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
-        self._body_poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+        self._query_object = self.DeclareAbstractInputPort("query_object", AbstractValue.Make(QueryObject()))
         self._seed = self.DeclareNumericParameter(BasicVector([float(seed)]))
         prerequisites = {self.all_input_ports_ticket(), self.all_parameters_ticket()}
         if self._noisy:
@@ -165,14 +159,10 @@ class FingertipTactileSensor(LeafSystem):
     def _calc_reading(self, context, value) -> None:
         r: TactileReading = value.get_mutable_value()
         n = len(self.pad_names)
-        body_poses = self._body_poses.Eval(context)
+        query_object = self._query_object.Eval(context)
         for i in range(n):
-            X_WP = body_poses[self._body_indices[i]] @ self._X_BP[i]
-            if not math.isfinite(float(X_WP.GetAsMatrix34().sum())):
-                raise ValueError(
-                    f"FingertipTactileSensor: the pose of pad {self.pad_names[i]!r} is not finite:\n{X_WP.GetAsMatrix4()}"
-                )
-            r.X_WP[i] = X_WP
+            # (SceneGraph itself rejects non-finite poses with a RuntimeError.)
+            r.X_WP[i] = query_object.GetPoseInWorld(self._pad_ids[i])
         contacts = [[] for _ in range(n)]  # per pad: (p_WC, unit normal, normal force)
         results = self._contact_results.Eval(context)
         pads = self._pad_of_geometry
