@@ -65,9 +65,17 @@ def _separating_axes(R: np.ndarray) -> np.ndarray:
 _AXES_OF_R = np.column_stack([_separating_axes(np.eye(9)[j].reshape(3, 3)).reshape(36) for j in range(9)])
 _EMPTY = np.empty(0, dtype=np.int64)
 _EMPTY.flags.writeable = False
-# e_i x d = d[_CROSS_PERM[i]] * _CROSS_SIGN[i]: (0, -d_z, d_y), (d_z, 0, -d_x), (-d_y, d_x, 0).
-_CROSS_PERM = np.array([[0, 2, 1], [2, 1, 0], [1, 0, 2]])
-_CROSS_SIGN = np.array([[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]])
+
+
+def _cross_w(R: np.ndarray) -> np.ndarray:
+    """(3, 9): column 3 i + k is R[k, :] x e_i (see VoxelGrid._box_cells)."""
+    return np.column_stack([np.cross(R[k], np.eye(3)[i]) for i in range(3) for k in range(3)])
+
+
+# W is linear in R: _CROSS_W_OF_R @ R.reshape(9) gives it, flattened.
+_CROSS_W_OF_R = np.column_stack([_cross_w(np.eye(9)[j].reshape(3, 3)).reshape(27) for j in range(9)])
+# The radii of _radius_map are ordered 3 k + i for axis e_k x u_i; W's columns 3 i + k.
+_CROSS_ORDER = np.array([3 * k + i for i in range(3) for k in range(3)])
 
 
 def cell_entropy(n_o, n_f) -> np.ndarray:
@@ -308,19 +316,20 @@ class VoxelGrid:
         x = np.multiply.outer(cc[0][x0:x1] - c_f[0], R[0])
         y = np.multiply.outer(cc[1][y0:y1] - c_f[1], R[1])
         z = np.multiply.outer(cc[2][z0:z1] - c_f[2], R[2])
-        limit = (h + (0.5 * s) * M.sum(axis=0)) * (1 - 1e-9)
+        L, r0 = self._radius_map(size)
+        limit = r0[:3] + M.sum(axis=0) * L[0, 0]  # h + (s/2) sum_k |R[k, j]|, less the tolerance
         d_P = x[:, None, None, :] + y[None, :, None, :] + z[None, None, :, :]
         inside = (np.abs(d_P) < limit).all(axis=3)
         fc = self._flat_coords
         flat = fc[0][x0:x1, None, None] + fc[1][None, y0:y1, None] + fc[2][None, None, z0:z1]
         cells = flat[inside]
-        if cells.size and M.max() < 1 - 1e-12:
+        if cells.size:
             # The cross-product axes e_k x u_i, on the cells that are left: with
-            # D = R d_P and u_i = R e_i, (e_k x u_i) . D = R[k, :] . (e_i x d_P).
-            e_x_d = d_P[inside][:, _CROSS_PERM] * _CROSS_SIGN  # (m, i, :) = e_i x d_P
-            L, r0 = self._radius_map(size)
-            radius = (L[3:] @ M.reshape(9) + r0[3:]).reshape(3, 3).T  # [i, k]
-            cells = cells[(np.abs(e_x_d @ R.T) < radius).all(axis=(1, 2))]
+            # D = R d_P and u_i = R e_i, (e_k x u_i) . D = d_P . (R[k, :] x e_i), the
+            # columns of W (linear in R), ordered (i, k) like the radii.
+            W = (_CROSS_W_OF_R @ R.reshape(9)).reshape(3, 9)
+            radius = L[3:] @ M.reshape(9) + r0[3:]
+            cells = cells[(np.abs(d_P[inside] @ W) < radius[_CROSS_ORDER]).all(axis=1)]
         return cells, block
 
 
