@@ -122,6 +122,10 @@ def test_scripted_touch_puts_points_on_the_box_and_gains(rig):
     last_step, _, cumulative_then = step_gains[-1]
     assert len(step_gains) == last_step >= 3
     assert sum(g for _, g, _ in step_gains) == pytest.approx(cumulative_then, abs=1e-8)
+    # The visualisation output, evaluated through the Diagram, agrees with the counters.
+    snap = ps.GetOutputPort("voxel_cells").Eval(context)
+    assert len(snap.flat) == ps.scalar(context, "observed_cells") == np.count_nonzero(n_o + n_f)
+    assert np.array_equal(snap.n_o, n_o.reshape(-1)[snap.flat]) and np.all((snap.p > 0) == (snap.n_o > 0))
     # And reset clears everything.
     ps.reset(context, "box")
     assert ps.scalar(context, "num_points") == 0 and ps.scalar(context, "entropy") == pytest.approx(h0)

@@ -558,7 +558,7 @@ class VoxelEntropyMap(LeafSystem):
         output.SetAtIndex(0, self._x(context)[_OBSERVED])
 
     def _calc_snapshot(self, context, output) -> None:
-        output.set_value(self.snapshot(context))
+        output.set_value(self._snapshot_of(context))
 
     # ---- accessors ------------------------------------------------------------------
 
@@ -574,8 +574,12 @@ class VoxelEntropyMap(LeafSystem):
         return np.where(total > 0, n_o / np.maximum(total, 1), 0.5)
 
     def snapshot(self, context) -> VoxelSnapshot:
-        """The observed cells (N_o + N_f > 0) with their centres and p."""
-        c = self._counters_in(self.GetMyContextFromRoot(context))
+        """The observed cells (N_o + N_f > 0) with their centres and p (``context``:
+        the root context)."""
+        return self._snapshot_of(self.GetMyContextFromRoot(context))
+
+    def _snapshot_of(self, context) -> VoxelSnapshot:
+        c = self._counters_in(context)
         flat = np.flatnonzero((c.n_o + c.n_f) > 0)
         o, f = c.n_o[flat].copy(), c.n_f[flat].copy()
         return VoxelSnapshot(flat, self.grid.cell_centres(flat), o / (o + f), o, f, self.grid.resolution)
