@@ -247,9 +247,11 @@ def test_map_rejects_nan_contact_data():
     with pytest.raises(ValueError, match="touch"):
         rig.advance(0.01)
     rig = MapRig()
-    rig.set_inputs([0, 0], np.zeros(6), [RigidTransform([np.nan, 0, 0]), FAR])
-    with pytest.raises(ValueError, match="X_WP of pad 0"):
+    rig.set_inputs([0, 0], np.zeros(6), [RigidTransform([0.0, 0.0, 0.0]), RigidTransform([np.nan, 0, 0])])
+    with pytest.raises(ValueError, match="X_WP of pad 1"):
         rig.advance(0.01)
+    # Nothing was marked by the bad sample (not even the good pad's cells).
+    assert rig.map.counters(rig.context)[1].sum() == 0 and rig.out("entropy") == pytest.approx(64000 * LN2)
 
 
 def test_map_rejects_bad_construction():
@@ -300,7 +302,7 @@ def test_cloud_rejects_bad_input():
     with pytest.raises(ValueError, match="merge_spacing"):
         ContactPointCloud(0.05, 10, -1.0)
     cloud, context, sim = cloud_rig()
-    cloud.GetInputPort("touch").FixValue(context, [0.0, 1.0])
+    cloud.GetInputPort("touch").FixValue(context, [1.0, 1.0])
     cloud.GetInputPort("p_WC").FixValue(context, [0, 0, 0, 0, np.nan, 0])
     with pytest.raises(ValueError, match=r"p_WC of pad 1"):
         sim.AdvanceTo(0.01)

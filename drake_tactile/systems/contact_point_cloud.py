@@ -118,15 +118,15 @@ class ContactPointCloud(LeafSystem):
             raise ValueError(f"ContactPointCloud input touch = {touch} is not finite; valid are 0 and 1")
         if any(v > 0.5 for v in touch):
             p_WC = self._p_WC.Eval(context)
-            for i, v in enumerate(touch):
-                if v <= 0.5:
-                    continue
-                p = p_WC[3 * i : 3 * i + 3]
-                if not math.isfinite(float(p.sum())):
+            touching = [i for i, v in enumerate(touch) if v > 0.5]
+            for i in touching:  # checked before anything is added: a bad sample changes nothing
+                if not math.isfinite(float(p_WC[3 * i : 3 * i + 3].sum())):
                     raise ValueError(
-                        f"ContactPointCloud input p_WC of pad {i} = {p.tolist()} is not finite while it touches"
+                        f"ContactPointCloud input p_WC of pad {i} = {p_WC[3 * i : 3 * i + 3].tolist()} "
+                        "is not finite while it touches"
                     )
-                outcome = self._add(storage, p)
+            for i in touching:
+                outcome = self._add(storage, p_WC[3 * i : 3 * i + 3])
                 merged += outcome == "merged"
                 dropped += outcome == "dropped"
         storage.samples = samples + 1

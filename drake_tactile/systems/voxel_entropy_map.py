@@ -488,10 +488,7 @@ class VoxelEntropyMap(LeafSystem):
             # Each free pad adds 1 to N_f of each cell it overlaps, pad after pad (a cell
             # that both overlap gets 2; the second pass sees the first's counts).
             X = X_WP[pad]
-            try:
-                cells, _ = self.grid._box_cells(X.rotation().matrix(), X.translation(), self.pad_size)
-            except ValueError:
-                raise ValueError(f"VoxelEntropyMap input X_WP of pad {pad} is not finite: {X}") from None
+            cells, _ = self.grid._box_cells(X.rotation().matrix(), X.translation(), self.pad_size)
             if not cells.size:
                 continue
             o, f = n_o[cells], n_f[cells]
@@ -534,6 +531,10 @@ class VoxelEntropyMap(LeafSystem):
         X_WP = self._X_WP.Eval(context)
         if len(X_WP) != self.num_pads:
             raise ValueError(f"VoxelEntropyMap input X_WP has {len(X_WP)} poses; it needs {self.num_pads}")
+        for pad in range(self.num_pads):
+            # Checked before anything is marked: a bad sample changes nothing.
+            if not flags[pad] and not math.isfinite(float(X_WP[pad].GetAsMatrix34().sum())):
+                raise ValueError(f"VoxelEntropyMap input X_WP of pad {pad} is not finite: {X_WP[pad]}")
         return flags, p_WC, X_WP
 
     # ---- outputs --------------------------------------------------------------------
