@@ -61,9 +61,9 @@ def cmd_demo(args) -> int:
 
     config = _station_config(args)
     if args.scripted:
-        from drake_tactile.viz import record_scripted_exploration
+        from drake_tactile.viz import record_layered_exploration
 
-        path = record_scripted_exploration(config, args.html, n=args.grid)
+        path = record_layered_exploration(config, args.html, n=args.grid)
         print(f"wrote {path} (open it in a browser)")
         return 0
     from drake_tactile.demo import DEFAULT_POLICY

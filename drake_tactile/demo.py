@@ -25,13 +25,14 @@ def run_policy_demo(
     from pydrake.systems.analysis import Simulator
     from tqdm import tqdm
 
-    from drake_tactile.exploration import build_closed_loop, reset_closed_loop
+    from drake_tactile.exploration import DEFAULT_ENCODER, reset_closed_loop
     from drake_tactile.rl.policy_io import load_policy
-    from drake_tactile.viz import start_meshcat
+    from drake_tactile.viz import build_layered_closed_loop, frame_station, start_meshcat
 
     policy_dir = Path(policy_dir)
     policy = load_policy(policy_dir)
-    encoder = policy_dir / policy.config["encoder"] if policy.config.get("encoder") else None
+    # A robot-only policy still gets the belief and shape layers from the station encoder.
+    encoder = policy_dir / policy.config["encoder"] if policy.config.get("encoder") else DEFAULT_ENCODER
     config = base_config or StationConfig()
     if object_name == "user":
         config = dataclasses.replace(config, objects=[], object="user")
@@ -39,12 +40,15 @@ def run_policy_demo(
         config = dataclasses.replace(config, objects=[object_name], object=object_name)
     config.validate()
     meshcat = start_meshcat()
-    diagram, exploration = build_closed_loop(policy, policy.config["observation"], config, shape_model=encoder,
-                                             meshcat=meshcat)  # fmt: skip
+    # The contact points by finger, the voxel map, the predicted shape and the belief
+    # are drawn as Meshcat layers that change over time in the replay too.
+    diagram, exploration, _ = build_layered_closed_loop(policy, policy.config["observation"], config,
+                                                        shape_model=encoder, meshcat=meshcat, record=True)  # fmt: skip
     context = diagram.CreateDefaultContext()
     reset_closed_loop(diagram, exploration, context, object_name)
     simulator = Simulator(diagram, context)
     visualizer = exploration.station().visualizer
+    frame_station(meshcat, config, distance=0.6)
     visualizer.StartRecording(False)
     simulator.Initialize()
     period = config.action_period

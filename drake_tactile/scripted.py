@@ -146,9 +146,10 @@ def track(simulator, station: TactileStation, waypoints: list[np.ndarray], dt: f
     station.set_action(context, np.zeros(7))
     commander = station.commander()
     commander_context = commander.GetMyMutableContextFromRoot(context)
-    for q in waypoints:
+    t0 = context.get_time()
+    for k, q in enumerate(waypoints, start=1):
         commander.set_targets(commander_context, q)
-        simulator.AdvanceTo(context.get_time() + dt)
+        simulator.AdvanceTo(t0 + k * dt)  # not get_time() + dt, which drifts off the sample grid
         if callback is not None:
             callback(context)
 
