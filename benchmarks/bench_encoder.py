@@ -52,7 +52,9 @@ def main(argv: list[str] | None = None) -> int:
         out["weights"] = str(args.weights)
     else:
         cfg = EncoderConfig(seed=args.seed, **({"steps": args.steps} if args.steps else {}))
+        cpu0 = time.process_time()
         res = train_encoder(cfg, progress=not args.json)
+        out["train_cpu_seconds"] = round(time.process_time() - cpu0, 2)
         model = res.model
         h = res.history
         tail = [r["nll"] for r in h[-len(h) // 10:]]
@@ -66,13 +68,15 @@ def main(argv: list[str] | None = None) -> int:
     pts = sample_surface(shapes[0].mesh, 1000, seed=1)
     for _ in range(20):
         model.encode(pts)
-    times = []
+    times, cpu_times = [], []
     for _ in range(args.repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         model.encode(pts)
         times.append(1000 * (time.perf_counter() - t))
+        cpu_times.append(1000 * (time.process_time() - c))
     out["inference_ms_1000pts"] = round(statistics.median(times), 3)
     out["inference_ms_1000pts_p90"] = round(float(np.percentile(times, 90)), 3)
+    out["inference_cpu_ms_1000pts_mean"] = round(statistics.mean(cpu_times), 3)
 
     # Recognition from random 1/8 subsets of 2,048-point clouds.
     rng = np.random.default_rng(args.seed + 123)
