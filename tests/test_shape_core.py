@@ -194,6 +194,24 @@ def test_partial_clouds():
     assert 5 <= len(c) <= 20
 
 
+def test_cloud_sampler_contact_inputs_are_sparse_touches():
+    from drake_tactile.shape.data import CloudSampler
+
+    rng = np.random.default_rng(0)
+    pools = rng.uniform(-1, 1, size=(2, 2000, 3))
+    s = CloudSampler(pools, 256, 0.5, 0.0, seed=0, contact_probability=1.0, max_contacts=3, contact_radius=0.2)
+    pts, mask, ids = s.batch(6)
+    counts = mask.sum(1)
+    assert (counts >= 1).all() and (counts <= 3 * 8).all()
+    for b in range(6):
+        # every point is one of its shape's pool points
+        p = pts[b, mask[b]].numpy()
+        d = np.min(np.linalg.norm(pools[ids[b]][None] - p[:, None], axis=-1), axis=1)
+        assert d.max() < 1e-6
+    full = CloudSampler(pools, 256, 1.0, 0.0, seed=0).batch(2)[1].sum(1)
+    assert (full == 256).all()
+
+
 def test_mesh_folder_loader_reads_all_formats(tmp_path):
     box = trimesh.creation.box(extents=(1, 2, 3))
     (tmp_path / "mugs").mkdir()

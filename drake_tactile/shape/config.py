@@ -94,6 +94,12 @@ class EncoderConfig:
     cloud, and patch-like partial clouds (see patch_probability)."""
     patch_probability: float = 0.25
     """Probability that a training input is a connected surface patch instead of a subset."""
+    contact_probability: float = 0.0
+    """Probability that a training input is sparse contact-like samples instead: 1 to
+    max_contacts touches, each up to 8 pool points within contact_radius of a surface point."""
+    max_contacts: int = 32
+    contact_radius: float = 0.01
+    """Radius of one touch (m)."""
     batch_size: int = 16
     steps: int = 1800
     """Optimiser steps."""
@@ -147,6 +153,11 @@ class EncoderConfig:
             raise ValueError(f"min_fraction {self.min_fraction!r} must be in (0, 1]")
         if not 0 <= self.patch_probability <= 1:
             raise ValueError(f"patch_probability {self.patch_probability!r} must be in [0, 1]")
+        if not 0 <= self.contact_probability <= 1 - self.patch_probability:
+            raise ValueError(f"contact_probability {self.contact_probability!r} must be in [0, 1 - patch_probability]")
+        if self.max_contacts < 1 or not self.contact_radius > 0:
+            raise ValueError(f"max_contacts {self.max_contacts!r} must be >= 1 and contact_radius "
+                             f"{self.contact_radius!r} > 0 (m)")
         if self.steps < 0 or self.procedural_shapes < 0:
             raise ValueError(f"steps {self.steps!r} and procedural_shapes {self.procedural_shapes!r} must be >= 0")
         if not self.lr > 0:

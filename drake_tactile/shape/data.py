@@ -239,11 +239,18 @@ class CloudSampler:
         min_fraction: each input keeps a uniform fraction in [min_fraction, 1] of them.
         patch_probability: chance that the input is a connected patch instead of a subset
             (the reconstruction target is always the input itself).
+        contact_probability: chance that the input is 1..max_contacts contact-like
+            touches (up to 8 pool points within contact_radius, in normalised units).
     """
 
     def __init__(self, pools: np.ndarray, points_per_cloud: int, min_fraction: float,
-                 patch_probability: float, seed: int = 0):
+                 patch_probability: float, seed: int = 0, contact_probability: float = 0.0,
+                 max_contacts: int = 32, contact_radius: float = 0.1):
         self.pools = pools.astype(np.float32)
+        self.contact_probability = contact_probability
+        self.max_contacts = max_contacts
+        self.contact_radius = contact_radius
+        self._trees: dict[int, cKDTree] = {}
         self.n = min(points_per_cloud, pools.shape[1])
         self.min_fraction = min_fraction
         self.patch_probability = patch_probability
@@ -258,7 +265,16 @@ class CloudSampler:
         for s in ids:
             pts = self.pools[s, rng.choice(P, self.n, replace=False)]
             frac = rng.uniform(self.min_fraction, 1.0)
-            if rng.random() < self.patch_probability:
+            u = rng.random()
+            if u >= 1.0 - self.contact_probability:
+                tree = self._trees.get(int(s))
+                if tree is None:
+                    tree = self._trees[int(s)] = cKDTree(self.pools[s])
+                centres = self.pools[s, rng.integers(P, size=int(rng.integers(1, self.max_contacts + 1)))]
+                idx = [rng.permutation(i)[:8] for i in tree.query_ball_point(centres, self.contact_radius)]
+                clouds.append(self.pools[s, np.concatenate(idx).astype(int)])
+                continue
+            if u < self.patch_probability:
                 pts = surface_patch(pts, max(frac, 0.1), rng)
             elif frac < 1.0:
                 pts = random_subset(pts, frac, rng)

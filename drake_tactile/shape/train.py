@@ -115,7 +115,9 @@ def train_encoder(cfg: EncoderConfig, shapes: list[Shape] | None = None, progres
     if shapes is None:
         shapes = training_shapes(cfg)
     pools = shape_pools(shapes, cfg.pool_points, cfg, seed=cfg.seed * 1000)
-    sampler = CloudSampler(pools, cfg.points_per_cloud, cfg.min_fraction, cfg.patch_probability, seed=cfg.seed)
+    sampler = CloudSampler(pools, cfg.points_per_cloud, cfg.min_fraction, cfg.patch_probability, seed=cfg.seed,
+                           contact_probability=cfg.contact_probability, max_contacts=cfg.max_contacts,
+                           contact_radius=cfg.contact_radius / cfg.workspace_half_extent)
     model = ShapeBeliefModel.from_config(cfg)
     history, loop_s = fit_vae(model.vae, cfg, sampler, progress=progress, time_budget_s=time_budget_s)
     if memory_shapes is None:
