@@ -57,19 +57,21 @@ class HopfieldMemory:
 
     Args:
         patterns: (P, D) reference codes.
-        beta: inverse temperature.
+        beta: inverse temperature (None: ``auto_beta(patterns, similarity)``).
         similarity: 'dot' or 'cosine'.
         max_iter: step limit.
         tol: relative change ||z_{t+1} - z_t|| / ||z_t|| at which the iteration stops.
         names: optional names of the stored patterns.
     """
 
-    def __init__(self, patterns: torch.Tensor, beta: float = 8.0, similarity: str = "cosine",
+    def __init__(self, patterns: torch.Tensor, beta: float | None = None, similarity: str = "cosine",
                  max_iter: int = 20, tol: float = 1e-5, names: list[str] | None = None):
         if patterns.ndim != 2 or patterns.shape[0] < 1:
             raise ValueError(f"Hopfield patterns must have shape (P >= 1, D), got {tuple(patterns.shape)}")
         if similarity not in ("dot", "cosine"):
             raise ValueError(f"similarity {similarity!r} must be 'dot' or 'cosine'")
+        if beta is None:
+            beta = auto_beta(patterns, similarity)
         if not beta > 0:
             raise ValueError(f"beta {beta!r} must be > 0")
         if names is not None and len(names) != patterns.shape[0]:
