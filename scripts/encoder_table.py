@@ -6,7 +6,7 @@ wall time on this CPU (one thread).
 
 Data: procedural shape families (``drake_tactile.shape.data.FAMILIES``); training and test
 instances are drawn with different seeds (the test instances are unseen). Every model
-gets the same training inputs (random subsets, 1/8..1, of 384-point surface samples) and
+gets the same training inputs (random subsets, 1/8..1, of 256-point surface samples) and
 the same wall-clock budget; each model's cosine learning-rate decay follows the elapsed
 fraction of that budget (``schedule_by_time``), so every run ends at its final learning
 rate however loaded the machine is.
