@@ -38,6 +38,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps", type=int, default=1500)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--pair", action="store_true",
+                    help="also train one model per object and encoder ('trained in pair', the paper's other case)")
+    ap.add_argument("--pair-steps", type=int, default=600)
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -84,6 +87,22 @@ def main() -> None:
                         "distinctness": float(pair / gt_pair), "train_seconds": round(secs, 1),
                         "steps": hist[-1]["step"] + 1, "final_nll": hist[-1]["nll"], "params": n_parameters(vae)})
         print(summary[-1])
+    if args.pair:
+        pair_rows = []
+        pcfg = replace(cfg, steps=args.pair_steps)
+        for name, make in encoders.items():
+            for i, s in enumerate(shapes):
+                torch.manual_seed(args.seed)
+                vae = make()
+                sampler = CloudSampler(pools[i:i + 1], cfg.points_per_cloud, cfg.min_fraction, 0.0, seed=args.seed)
+                hist, secs = fit_vae(vae, pcfg, sampler, progress=False)
+                model = ShapeBeliefModel(replace(cfg, memory_objects=()), vae)
+                rec = model.sample_from_codes(model.encode_codes([inputs[i]]), 1024, seed=1)[0]
+                cd, f = chamfer_and_fscore(rec, gts[i])
+                pair_rows.append({"encoder": name, "object": s.name, "chamfer_x1000": cd, "fscore": f,
+                                  "steps": args.pair_steps, "train_seconds": round(secs, 1)})
+                print(pair_rows[-1])
+        write_csv(args.out / "fig8_pair.csv", pair_rows)
     write_csv(args.out / "fig8.csv", rows)
     write_csv(args.out / "fig8_summary.csv", summary)
     grid = [[inputs[i]] + [recs_all[n][i] for n in encoders] for i in range(5)]

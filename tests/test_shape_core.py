@@ -224,5 +224,7 @@ def test_mesh_folder_loader_reads_all_formats(tmp_path):
     assert sorted(s.category for s in shapes) == ["ball", "c", "mugs", "mugs"]
     for s in shapes:
         assert math.isclose(max(s.mesh.extents), 0.12, rel_tol=1e-6)
+    kept = {s.name: s.mesh for s in mesh_folder_shapes(tmp_path, target_size=None)}
+    assert math.isclose(max(kept["mugs/a"].extents), 3.0, rel_tol=1e-6) and abs(kept["mugs/a"].bounds[0, 2]) < 1e-9
     with pytest.raises(FileNotFoundError, match="does not exist"):
         mesh_folder_shapes(tmp_path / "nope")

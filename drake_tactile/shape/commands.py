@@ -22,6 +22,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--procedural", type=int, help="extra procedural shapes to train on (overrides the config)")
     p.add_argument("--meshes", type=Path, help="train on every mesh (OBJ/STL/PLY/OFF) in this folder instead of the "
                    "station objects; the memory then holds the first mesh of each category (sub-folder)")
+    p.add_argument("--mesh-size", type=float, default=0.14,
+                   help="largest extent (m) that --meshes meshes are scaled to; 0 keeps their own size (default 0.14)")
     p.add_argument("--out", type=Path, default=DEFAULT_WEIGHTS, help=f"output folder (default {DEFAULT_WEIGHTS})")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -30,6 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     q = subparsers.add_parser("eval-encoder", help="reconstruction and recognition metrics of trained weights")
     q.add_argument("--weights", type=Path, default=DEFAULT_WEIGHTS, help="weights folder (or its model.safetensors)")
     q.add_argument("--meshes", type=Path, help="evaluate on every mesh in this folder (default: the 8 station objects)")
+    q.add_argument("--mesh-size", type=float, default=0.14,
+                   help="largest extent (m) that --meshes meshes are scaled to; 0 keeps their own size (default 0.14)")
     q.add_argument("--objects", nargs="+", help="library objects to evaluate (default: all 8)")
     q.add_argument("--trials", type=int, default=10, help="random partial clouds per shape and fraction")
     q.add_argument("--points", type=int, default=2048, help="points per input cloud and per reconstruction")
@@ -76,7 +80,9 @@ def cmd_train(args: argparse.Namespace) -> int:
     if args.meshes:
         # A user mesh folder: the memory holds the first mesh of every category, named
         # by its category (so that recognition is by category).
-        shapes = mesh_folder_shapes(args.meshes)
+        if args.mesh_size < 0:
+            raise ValueError(f"--mesh-size {args.mesh_size} must be >= 0 (m; 0 keeps the meshes' size)")
+        shapes = mesh_folder_shapes(args.meshes, target_size=args.mesh_size or None)
         firsts = {}
         for s in shapes:
             firsts.setdefault(s.category, s)
@@ -104,7 +110,10 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.trials < 1 or args.points < 1:
         raise ValueError(f"--trials {args.trials} and --points {args.points} must be >= 1")
     model = ShapeBeliefModel.from_pretrained(args.weights)
-    shapes = mesh_folder_shapes(args.meshes) if args.meshes else station_shapes(args.objects or LIBRARY_OBJECTS)
+    if args.mesh_size < 0:
+        raise ValueError(f"--mesh-size {args.mesh_size} must be >= 0 (m; 0 keeps the meshes' size)")
+    shapes = (mesh_folder_shapes(args.meshes, target_size=args.mesh_size or None) if args.meshes
+              else station_shapes(args.objects or LIBRARY_OBJECTS))
     res = evaluate_model(model, shapes, n_points=args.points, trials=args.trials, seed=args.seed,
                          kind=args.partial, progress=not args.json, gt_points=args.gt_points, truncate=args.truncate)
     res["weights"] = str(args.weights)

@@ -104,9 +104,10 @@ def station_shapes(names: tuple[str, ...] | list[str] = LIBRARY_OBJECTS) -> list
     return out
 
 
-def mesh_folder_shapes(folder: str | Path, target_size: float = 0.14, limit: int | None = None) -> list[Shape]:
+def mesh_folder_shapes(folder: str | Path, target_size: float | None = 0.14, limit: int | None = None) -> list[Shape]:
     """All meshes (OBJ, STL, PLY, OFF) under ``folder`` (recursively), each fitted into
-    frame O with its largest extent = ``target_size`` (m). The category is the name of
+    frame O (footprint centred, base on z = 0) with its largest extent = ``target_size``
+    (m; None keeps each mesh's own size, for meshes already in metres). The category is the name of
     the mesh's parent folder relative to ``folder`` (the file stem for files directly in
     it), so ShapeNet/ModelNet-style ``category/instance.off`` trees work unchanged."""
     folder = Path(folder)
@@ -121,7 +122,7 @@ def mesh_folder_shapes(folder: str | Path, target_size: float = 0.14, limit: int
     for p in files:
         rel = p.relative_to(folder)
         category = rel.parts[0] if len(rel.parts) > 1 else p.stem
-        mesh = fit_user_mesh(load_mesh_file(p), target_size=target_size)
+        mesh = fit_user_mesh(load_mesh_file(p), target_size=target_size)  # scale None: size kept
         out.append(Shape(str(rel.with_suffix("")), category, mesh))
     return out
 
