@@ -206,8 +206,8 @@ class HeadlessChromium:
         if self._proc.poll() is None:
             try:
                 self.call("Browser.close", timeout=5)
-            except Exception:
-                pass
+            except (OSError, TimeoutError, RuntimeError, ValueError):
+                pass  # best effort: the process is waited for and killed below
             try:
                 self._proc.wait(10)
             except subprocess.TimeoutExpired:
