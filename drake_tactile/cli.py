@@ -105,7 +105,8 @@ def cmd_evaluate(args) -> int:
     from drake_tactile.rl import evaluate as ev
 
     results = ev.evaluate(args.policies, args.objects, args.trials, args.seed, args.episode_steps,
-                          args.policies_dir, progress=not args.json, workers=args.workers)  # fmt: skip
+                          args.policies_dir, progress=not args.json, workers=args.workers,
+                          stochastic=args.stochastic)  # fmt: skip
     paths = ev.write_table3(results, args.out)
     summary = ev.summarize(results)
     if "sdp" in args.policies and args.belief_plot and "box" in args.objects:
@@ -162,6 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--trials", type=int, default=10)
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--workers", type=int, default=1, help="processes to spread the policies over")
+    ev.add_argument("--stochastic", action="store_true",
+                    help="trained policies sample their actions (seeded per trial) instead of the mean action")  # fmt: skip
     ev.add_argument("--episode-steps", type=int, default=120)
     ev.add_argument("--policies-dir", default=str(MODELS_POLICIES))
     ev.add_argument("--out", default="out/evaluation", help="output directory")

@@ -204,3 +204,13 @@ def test_policy_weights_that_do_not_match_their_config(tmp_path):
 def test_random_policy_is_seeded():
     a, b = RandomPolicy(seed=3), RandomPolicy(seed=3)
     np.testing.assert_array_equal(a(None), b(None))
+
+
+def test_stochastic_policy_is_seeded_per_trial():
+    from drake_tactile.rl.evaluate import MODELS_POLICIES
+
+    policy = load_policy(MODELS_POLICIES / "box")
+    obs = np.zeros(policy.observation_size)
+    np.testing.assert_array_equal(policy.stochastic(1)(obs), policy.stochastic(1)(obs))
+    assert not np.allclose(policy.stochastic(1)(obs), policy.stochastic(2)(obs))
+    np.testing.assert_array_equal(policy(obs), policy(obs))  # the mean action

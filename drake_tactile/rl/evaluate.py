@@ -34,9 +34,10 @@ class PolicySpec:
     encoder: Path | None = None
 
 
-def resolve_policy(name: str, policies_dir: str | Path = MODELS_POLICIES) -> PolicySpec:
+def resolve_policy(name: str, policies_dir: str | Path = MODELS_POLICIES, stochastic: bool = False) -> PolicySpec:
     """The PolicySpec of ``name`` ("random", or a directory under ``policies_dir``, or a
-    path to a policy directory)."""
+    path to a policy directory). ``stochastic``: trained policies sample their actions,
+    seeded per trial, instead of taking the mean action."""
     from drake_tactile.rl.policy_io import RandomPolicy, load_policy
 
     if name == "random":
@@ -50,8 +51,8 @@ def resolve_policy(name: str, policies_dir: str | Path = MODELS_POLICIES) -> Pol
         )
     policy = load_policy(directory)
     encoder = directory / policy.config["encoder"] if policy.config.get("encoder") else None
-    return PolicySpec(policy.config.get("name", directory.name), lambda seed: policy, policy.config["observation"],
-                      encoder)  # fmt: skip
+    make_act = (lambda seed: policy.stochastic(seed)) if stochastic else (lambda seed: policy)
+    return PolicySpec(policy.config.get("name", directory.name), make_act, policy.config["observation"], encoder)
 
 
 def _object_key(obj: str) -> str:
@@ -96,9 +97,10 @@ def evaluate(
     policies_dir: str | Path = MODELS_POLICIES,
     progress: bool = True,
     workers: int = 1,
+    stochastic: bool = False,
 ) -> dict:
     """Runs every policy on every object ``trials`` times (policies spread over
-    ``workers`` processes). Returns
+    ``workers`` processes; ``stochastic``: see ``resolve_policy``). Returns
     ``{"information_gain": {obj: {policy: [values]}}, "explored_cells": ..., ...}``."""
     import dataclasses
 
@@ -111,7 +113,7 @@ def evaluate(
         _check_objects(objects)
         for p in policies:
             resolve_policy(p, policies_dir)  # fail before any simulation
-        args = [([p], objects, trials, seed, episode_steps, policies_dir, False, 1) for p in policies]
+        args = [([p], objects, trials, seed, episode_steps, policies_dir, False, 1, stochastic) for p in policies]
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             parts = list(tqdm(pool.map(_evaluate_star, args), total=len(args), desc="policies",
                               disable=not progress))  # fmt: skip
@@ -128,7 +130,7 @@ def evaluate(
     if trials < 1:
         raise ValueError(f"trials = {trials!r} must be >= 1")
     _check_objects(objects)
-    specs = [resolve_policy(p, policies_dir) for p in policies]  # fail before any simulation
+    specs = [resolve_policy(p, policies_dir, stochastic) for p in policies]  # fail before any simulation
     library = [o for o in objects if o in LIBRARY_OBJECTS]
     meshes = [o for o in objects if o not in LIBRARY_OBJECTS]
     results = {k: {_object_key(o): {} for o in objects} for k in ("information_gain", "explored_cells",

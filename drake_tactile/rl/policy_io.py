@@ -39,9 +39,11 @@ def save_policy(model, directory: str | Path, **metadata) -> Path:
 
 
 class SavedPolicy:
-    """A deterministic SAC actor loaded from a policy directory.
+    """A SAC actor loaded from a policy directory.
 
-    ``policy(observation) -> action`` (numpy in, numpy out, action in [-1, 1]).
+    ``policy(observation) -> action`` (numpy in, numpy out, action in [-1, 1]): the
+    mean action by default; ``stochastic()`` gives a copy that samples from the actor's
+    squashed Gaussian with its own seeded generator.
     """
 
     def __init__(self, directory: str | Path):
@@ -77,13 +79,28 @@ class SavedPolicy:
         self._torch = torch
         self.observation_size = n_obs
         self.action_size = n_act
+        self._generator = None
+
+    def stochastic(self, seed: int) -> "SavedPolicy":
+        """A view of this policy that samples its actions, seeded with ``seed``."""
+        import copy
+
+        other = copy.copy(self)
+        other._generator = self._torch.Generator().manual_seed(int(seed))
+        return other
 
     def __call__(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float32).reshape(1, -1)
         if obs.shape[1] != self.observation_size:
             raise ValueError(f"observation has {obs.shape[1]} values; this policy takes {self.observation_size}")
-        with self._torch.no_grad():
-            action = self._actor(self._torch.as_tensor(obs), deterministic=True)
+        torch = self._torch
+        with torch.no_grad():
+            if self._generator is None:
+                action = self._actor(torch.as_tensor(obs), deterministic=True)
+            else:
+                mean, log_std, _ = self._actor.get_action_dist_params(torch.as_tensor(obs))
+                noise = torch.randn(mean.shape, generator=self._generator)
+                action = torch.tanh(mean + log_std.exp() * noise)
         return action.numpy().reshape(-1).astype(float)
 
 
