@@ -155,6 +155,13 @@ class ExplorationDiagram(Diagram):
         return float(self.GetOutputPort(port).Eval(context)[0])
 
 
+def export_outputs(builder, system) -> None:
+    """Exports every output port of ``system`` (added to ``builder``) under its own name."""
+    for i in range(system.num_output_ports()):
+        port = system.get_output_port(i)
+        builder.ExportOutput(port, port.get_name())
+
+
 def build_closed_loop(policy, observation: str, station_config=None, perception_config=None, shape_model=None,
                       meshcat=None):  # fmt: skip
     """An ExplorationDiagram whose action comes from ``policy(observation) -> action``
@@ -172,9 +179,7 @@ def build_closed_loop(policy, observation: str, station_config=None, perception_
     )
     builder.Connect(exploration.GetOutputPort("observation"), controller.GetInputPort("observation"))
     builder.Connect(controller.GetOutputPort("action"), exploration.GetInputPort("action"))
-    for i in range(exploration.num_output_ports()):
-        port = exploration.get_output_port(i)
-        builder.ExportOutput(port, port.get_name())
+    export_outputs(builder, exploration)
     diagram = builder.Build()
     diagram.set_name("closed_loop_exploration")
     return diagram, exploration

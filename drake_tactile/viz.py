@@ -344,7 +344,7 @@ def build_layered_exploration(config: StationConfig, meshcat: Meshcat, record: b
     from pydrake.systems.framework import DiagramBuilder
 
     from drake_tactile.meshcat_layers import add_meshcat_layers  # (first: see _fix_voxel_snapshot_port)
-    from drake_tactile.exploration import DEFAULT_ENCODER, ExplorationDiagram, load_shape_model
+    from drake_tactile.exploration import DEFAULT_ENCODER, ExplorationDiagram, export_outputs, load_shape_model
 
     if isinstance(shape_model, str) and shape_model == "default":
         shape_model = load_shape_model() if (DEFAULT_ENCODER / "model.safetensors").exists() else None
@@ -358,9 +358,7 @@ def build_layered_exploration(config: StationConfig, meshcat: Meshcat, record: b
     added = add_meshcat_layers(builder, exploration, meshcat, record=record, period=period, shape_model=shape_model,
                                layers=layers)  # fmt: skip
     builder.ExportInput(exploration.GetInputPort("action"), "action")
-    for i in range(exploration.num_output_ports()):
-        port = exploration.get_output_port(i)
-        builder.ExportOutput(port, port.get_name())
+    export_outputs(builder, exploration)
     diagram = builder.Build()
     diagram.set_name("layered_exploration")
     return diagram, exploration, added
@@ -453,7 +451,7 @@ def build_layered_closed_loop(policy, observation: str, station_config: StationC
     from pydrake.systems.framework import DiagramBuilder
 
     from drake_tactile.meshcat_layers import add_meshcat_layers  # (first: see _fix_voxel_snapshot_port)
-    from drake_tactile.exploration import ExplorationDiagram, load_shape_model
+    from drake_tactile.exploration import ExplorationDiagram, export_outputs, load_shape_model
     from drake_tactile.systems.policy_system import PolicySystem
 
     if meshcat is None:
@@ -472,9 +470,7 @@ def build_layered_closed_loop(policy, observation: str, station_config: StationC
     builder.Connect(controller.GetOutputPort("action"), exploration.GetInputPort("action"))
     added = add_meshcat_layers(builder, exploration, meshcat, record=record, period=period, shape_model=shape_model,
                                layers=layers)  # fmt: skip
-    for i in range(exploration.num_output_ports()):
-        port = exploration.get_output_port(i)
-        builder.ExportOutput(port, port.get_name())
+    export_outputs(builder, exploration)
     diagram = builder.Build()
     diagram.set_name("layered_closed_loop_exploration")
     return diagram, exploration, added
