@@ -91,6 +91,8 @@ def cmd_train_policy(args) -> int:
         changes["total_steps"] = args.steps
     if args.n_envs is not None:
         changes["n_envs"] = args.n_envs
+    if args.contact_reward is not None:
+        changes["contact_reward"] = args.contact_reward
     cfg = dataclasses.replace(cfg, **changes).validate()
     out = args.out or f"runs/{cfg.name}"
     policy = train_policy(cfg, out, resume=not args.no_resume)
@@ -114,8 +116,10 @@ def cmd_evaluate(args) -> int:
                                          args.policies_dir)  # fmt: skip
     if args.json:
         means = {m: {o: {p: round(v[0], 3) for p, v in row.items()} for o, row in t.items()} for m, t in summary.items()}
-        print(json.dumps({"information_gain": means["information_gain"], "explored_cells": means["explored_cells"],
-                          "trials": args.trials, "files": {k: str(v) for k, v in paths.items()}}))  # fmt: skip
+        keys = ("information_gain", "contact_points", "explored_cells")
+        out = {k: means[k] for k in keys}
+        out["belief_top1"] = {o: row for o, row in means["belief_top1"].items() if row}
+        print(json.dumps({**out, "trials": args.trials, "files": {k: str(v) for k, v in paths.items()}}))  # fmt: skip
     else:
         print(paths["md"].read_text())
         print("wrote " + ", ".join(str(p) for p in paths.values()))
@@ -148,6 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--steps", type=int, default=None, help="total env steps (default: the config's)")
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--n-envs", type=int, default=None, help="parallel envs (SubprocVecEnv)")
+    train.add_argument("--contact-reward", type=float, default=None,
+                       help="extra reward in nats per new contact point (default: the config's, 0 = Eq. 7 alone)")
     train.add_argument("--config", default=None, help="TrainConfig YAML file")
     train.add_argument("--out", default=None, help="run directory (default runs/NAME)")
     train.add_argument("--no-resume", action="store_true", help="start over even if checkpoints exist")

@@ -2,7 +2,7 @@
 
 ::
 
-    action ─► TactileStation ─► perception (sensor, point cloud, voxel map) ─► reward
+    action ─► TactileStation ─► perception (sensor, point cloud, voxel map) ─► ExplorationReward ─► reward
                    │ state, body_poses          │ point_cloud
                    │                            ▼
                    │                       ShapeBelief ─► z, z_completed, belief
@@ -17,6 +17,7 @@ PolicySystem (``build_closed_loop``), and in notebooks with Meshcat.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from pydrake.geometry import Meshcat
@@ -26,6 +27,7 @@ from drake_tactile.config import StationConfig
 from drake_tactile.perception import PerceptionConfig, add_perception
 from drake_tactile.scripted import p_FPadFace
 from drake_tactile.station import PAD_NAMES, TactileStation
+from drake_tactile.systems.exploration_reward import ExplorationReward
 from drake_tactile.systems.observation_assembler import ObservationAssembler
 
 OBSERVATIONS: tuple[str, ...] = ("shape", "robot")
@@ -47,7 +49,10 @@ class ExplorationDiagram(Diagram):
       action (7).
     Output ports:
       observation: 40 values (robot) + 2 x latent size ("shape" variant).
-      reward (1): the information gain of the last action step (Eq. 7).
+      reward (1): the information gain of the last action step (Eq. 7), plus
+        ``contact_reward`` x the step's new contact points (see ExplorationReward).
+      information_gain (1): Eq. 7 alone; contact_points (1): the explored area (cloud
+        points above the table), the paper's Table III measure.
       cumulative_gain (1), entropy (1), explored_cells (1), num_points (1),
       point_cloud (PointCloud), touch (2), p_WC (6), voxel_cells (abstract),
       state, body_poses, contact_results, joint_targets: as their sources';
@@ -58,6 +63,7 @@ class ExplorationDiagram(Diagram):
       shape_model: a ShapeBeliefModel, a weights directory, or None for the default
         (loaded for "shape"; for "robot" only if given, so that the belief can still be
         reported to callbacks and evaluation).
+      contact_reward: nats of reward per new contact point (0: the reward is Eq. 7).
     """
 
     def __init__(
@@ -68,6 +74,7 @@ class ExplorationDiagram(Diagram):
         shape_model=None,
         meshcat: Meshcat | None = None,
         with_belief: bool = True,
+        contact_reward: float = 0.0,
     ):
         Diagram.__init__(self)
         if observation not in OBSERVATIONS:
@@ -110,8 +117,16 @@ class ExplorationDiagram(Diagram):
         builder.ExportInput(station.GetInputPort("action"), "action")
         builder.ExportOutput(assembler.GetOutputPort("observation"), "observation")
         voxels, cloud, sensor = self._perception.voxel_map, self._perception.cloud, self._perception.sensor
-        builder.ExportOutput(voxels.GetOutputPort("information_gain"), "reward")
-        for name in ("cumulative_gain", "entropy", "explored_cells", "voxel_cells"):
+        # The table top is the plane z = 0; points within 5 mm of it are table contacts.
+        self.reward = builder.AddNamedSystem(
+            "reward",
+            ExplorationReward(self.config.action_period, contact_reward, 0.005 if self.config.table else -math.inf),
+        )
+        builder.Connect(voxels.GetOutputPort("information_gain"), self.reward.GetInputPort("information_gain"))
+        builder.Connect(cloud.GetOutputPort("point_cloud"), self.reward.GetInputPort("point_cloud"))
+        builder.ExportOutput(self.reward.GetOutputPort("reward"), "reward")
+        builder.ExportOutput(self.reward.GetOutputPort("contact_points"), "contact_points")
+        for name in ("information_gain", "cumulative_gain", "entropy", "explored_cells", "voxel_cells"):
             builder.ExportOutput(voxels.GetOutputPort(name), name)
         for name in ("point_cloud", "num_points"):
             builder.ExportOutput(cloud.GetOutputPort(name), name)

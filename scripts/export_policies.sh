@@ -3,7 +3,8 @@
 # with their config, learning curve, episode log and timing into models/policies/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-for run in runs/*/; do
+RUNS=${RUNS:-runs}
+for run in "$RUNS"/*/; do
   name=$(basename "$run")
   [ -f "$run/policy/policy.json" ] || { echo "skip $name (no policy yet)"; continue; }
   dest="models/policies/$name"

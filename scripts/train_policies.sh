@@ -1,12 +1,29 @@
 #!/usr/bin/env bash
-# Trains the paper's seven policies one after another (resumable: rerun to continue).
-# The committed policies under models/policies/ were made by exactly this script.
+# Trains the paper's seven policies in two parallel lanes (one per core; resumable:
+# rerun to continue from the runs' last checkpoints), into $RUNS/NAME.
+# The committed policies under models/policies/ were made by exactly this script with
+# its defaults; then scripts/export_policies.sh copies them into models/policies/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-STEPS=${STEPS:-3000}
+STEPS_ALL=${STEPS_ALL:-50000}        # SDP and DR (all five training objects)
+STEPS_SINGLE=${STEPS_SINGLE:-15000}  # each single-object policy
+CONTACT_REWARD=${CONTACT_REWARD:-10}  # nats per new contact point on top of Eq. 7
+RUNS=${RUNS:-runs}
 DT=.venv/bin/drake-tactile
-$DT train-policy --variant sdp --steps "$STEPS" --seed 0 --out runs/sdp
-$DT train-policy --variant dr --steps "$STEPS" --seed 0 --out runs/dr
-for obj in box ball cylinder bell cone; do
-  $DT train-policy --variant single --object "$obj" --steps "$STEPS" --seed 0 --out "runs/$obj"
-done
+mkdir -p "$RUNS"
+train() {  # NAME VARIANT STEPS [OBJECT]
+  local extra=()
+  [ $# -ge 4 ] && extra=(--object "$4")
+  $DT train-policy --variant "$2" "${extra[@]}" --steps "$3" --seed 0 \
+    --contact-reward "$CONTACT_REWARD" --out "$RUNS/$1"
+}
+lane_a() { train sdp sdp "$STEPS_ALL"; train box single "$STEPS_SINGLE" box; train ball single "$STEPS_SINGLE" ball; }
+lane_b() {
+  train dr dr "$STEPS_ALL"
+  for obj in cylinder bell cone; do train "$obj" single "$STEPS_SINGLE" "$obj"; done
+}
+lane_a > "$RUNS/lane_a.log" 2>&1 &
+a=$!
+lane_b > "$RUNS/lane_b.log" 2>&1 &
+b=$!
+wait $a; wait $b

@@ -55,6 +55,24 @@ def test_episode_truncates_at_the_time_limit_and_reports_info(shape_env):
     assert info["simulator_failures"] == 0
 
 
+def test_contact_reward_adds_the_episode_contact_points_to_eq7():
+    """Summed over an episode, the rewards are Eq. 7's gain plus contact_reward per contact
+    point; the hand lowered onto the box touches it."""
+    env = TactileExploreEnv(["box"], "robot", episode_steps=6, with_belief=False, contact_reward=3.0)
+    _, info = env.reset(seed=0)
+    assert info["contact_points"] == 0
+    total, gains = 0.0, 0.0
+    for _ in range(6):
+        _, reward, _, _, info = env.step(np.array([0, 1, 0, 0, 0, 0, 0]))
+        total += reward
+        gains += info["information_gain"]
+        assert info["reward"] == pytest.approx(reward)
+    env.close()
+    assert gains == pytest.approx(info["cumulative_gain"])
+    assert 0 < info["contact_points"] <= info["num_points"]
+    assert total == pytest.approx(info["cumulative_gain"] + 3.0 * info["contact_points"])
+
+
 def test_same_seed_same_episode(shape_env):
     def episode(seed):
         obs, info = shape_env.reset(seed=seed)
@@ -178,13 +196,19 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     action = policy(np.zeros(40))
     assert action.shape == (7,) and np.all(np.abs(action) <= 1)
 
-    results = ev.evaluate([str(policy_dir), "random"], ["ball", "diamond"], trials=2, episode_steps=3,
+    results = ev.evaluate([str(policy_dir), "random", "sdp"], ["ball", "diamond"], trials=2, episode_steps=3,
                           progress=False)  # fmt: skip
     assert set(results["information_gain"]) == {"ball", "diamond"}
-    assert set(results["information_gain"]["ball"]) == {"ball", "random"}
+    assert set(results["information_gain"]["ball"]) == {"ball", "random", "sdp"}
     assert len(results["information_gain"]["ball"]["random"]) == 2
+    assert set(results["contact_points"]["diamond"]) == {"ball", "random", "sdp"}
+    # Only SDP has a belief, and only over the training objects (diamond is novel).
+    assert set(results["belief_top1"]["ball"]) == {"sdp"} and results["belief_top1"]["diamond"] == {}
+    assert all(v in (0.0, 1.0) for v in results["belief_top1"]["ball"]["sdp"])
     paths = ev.write_table3(results, tmp_path / "eval")
-    assert "| ball |" in paths["md"].read_text() and paths["png"].stat().st_size > 1000
+    md = paths["md"].read_text()
+    assert "| ball |" in md and "non-overlapping contact points" in md and "final belief" in md
+    assert paths["png"].stat().st_size > 1000
 
 
 def test_policy_weights_that_do_not_match_their_config(tmp_path):

@@ -1,14 +1,15 @@
 """The Gymnasium env over ``pydrake.gym.DrakeGymEnv``.
 
 ``TactileExploreEnv`` steps the ExplorationDiagram one action period (1 s) per
-``step()``; the reward is the information gain of that step (Eq. 7). Episodes last
+``step()``; the reward is the information gain of that step (Eq. 7), plus
+``contact_reward`` per new contact point if that is set. Episodes last
 ``episode_steps`` steps (120 by default) and then report ``truncated``. At every reset
 an object is drawn from ``objects`` and placed at the centre, the robot at its start
 pose (the paper re-spawns the object).
 
 Drake 1.51's DrakeGymEnv ignores its ``info_handler`` argument, so this class fills
-``info`` itself: ``information_gain``, ``cumulative_gain``, ``explored_cells``,
-``num_points``, ``object``, ``belief`` (with a shape model) and
+``info`` itself: ``reward``, ``information_gain``, ``cumulative_gain``,
+``explored_cells``, ``num_points``, ``contact_points``, ``object``, ``belief`` (with a shape model) and
 ``simulator_failures``. A simulator failure (a RuntimeError inside AdvanceTo, which
 DrakeGymEnv turns into a truncated step with zero reward) ends the episode, is
 counted, and never raises into the training loop.
@@ -50,6 +51,8 @@ class TactileExploreEnv(DrakeGymEnv):
       with_belief: also compute the belief for the "robot" variant (for info/evaluation).
       meshcat: show the episode in Meshcat.
       render_mode: None, "human" (``render()`` publishes to Meshcat) or "ansi".
+      contact_reward: reward in nats per new contact point on top of Eq. 7's gain
+        (0: the reward is Eq. 7 exactly; see ``systems.exploration_reward``).
     """
 
     metadata = {"render_modes": ["human", "ansi"], "render_fps": 1}
@@ -65,6 +68,7 @@ class TactileExploreEnv(DrakeGymEnv):
         with_belief: bool = True,
         meshcat=None,
         render_mode: str | None = None,
+        contact_reward: float = 0.0,
     ):
         if render_mode not in (None, "human", "ansi"):
             raise ValueError(f"render_mode {render_mode!r}; valid are None, 'human' (Meshcat) and 'ansi'")
@@ -88,7 +92,7 @@ class TactileExploreEnv(DrakeGymEnv):
         if observation == "shape" or with_belief:
             shape_model = load_shape_model(encoder)
         self.exploration = ExplorationDiagram(
-            station_config, perception_config, observation, shape_model, meshcat, with_belief
+            station_config, perception_config, observation, shape_model, meshcat, with_belief, contact_reward
         )
         self.objects = objects
         self.episode_steps = int(episode_steps)
@@ -161,10 +165,12 @@ class TactileExploreEnv(DrakeGymEnv):
         e = self.exploration
         info = {
             "object": self._object,
-            "information_gain": e.scalar(context, "reward"),
+            "reward": e.scalar(context, "reward"),
+            "information_gain": e.scalar(context, "information_gain"),
             "cumulative_gain": e.scalar(context, "cumulative_gain"),
             "explored_cells": e.scalar(context, "explored_cells"),
             "num_points": e.scalar(context, "num_points"),
+            "contact_points": e.scalar(context, "contact_points"),
             "simulator_failure": failed,
             "simulator_failures": self.simulator_failures,
         }

@@ -2,10 +2,17 @@
 
 Rows are objects (the 8 library objects, or mesh paths), columns are policies: the
 five single-object policies (``box`` ... ``cone``), ``dr``, ``random`` and ``sdp``.
-Each cell is the mean and standard deviation over N trials of the accumulated
-information gain (Eq. 7 summed over the episode) and of the explored area (distinct
-voxel cells holding a contact; the paper's "non-overlapping contact points"). Trial i
-of every policy uses the same seed, so the policies see the same sensor noise draws.
+Each cell is the mean and standard deviation over N trials of
+
+* ``contact_points``: the explored area as the paper's Table III measures it, "the total
+  number of non-overlapping contact points" (cloud points, merged at 2 mm, above the
+  table);
+* ``information_gain``: Eq. 7 summed over the episode (nats);
+* ``explored_cells``: distinct voxel cells holding a contact.
+
+For policies with a shape belief (SDP), ``belief_top1`` is the fraction of trials whose
+final belief puts the most mass on the true object (training objects only). Trial i of
+every policy uses the same seed, so the policies see the same sensor noise draws.
 """
 
 from __future__ import annotations
@@ -22,6 +29,8 @@ from drake_tactile.objects import LIBRARY_OBJECTS, MESH_SUFFIXES, TRAINING_OBJEC
 
 MODELS_POLICIES = Path(__file__).resolve().parent.parent.parent / "models" / "policies"
 POLICY_NAMES: tuple[str, ...] = TRAINING_OBJECTS + ("dr", "random", "sdp")
+METRICS: tuple[str, ...] = ("contact_points", "information_gain", "explored_cells", "simulator_failures")
+"""Per-episode metrics of every policy; ``belief_top1`` is added for policies with a belief."""
 
 
 @dataclass
@@ -69,8 +78,8 @@ def _check_objects(objects: Sequence[str]) -> None:
 
 
 def run_episode(env, act, object_name: str, seed: int, record_belief: bool = False) -> dict:
-    """One episode on ``object_name``; returns gain, explored cells, failures (and the
-    belief after every step when ``record_belief``)."""
+    """One episode on ``object_name``; returns the METRICS (plus ``final_belief`` when the
+    env has a belief, and the belief after every step when ``record_belief``)."""
     observation, info = env.reset(seed=seed, options={"object": object_name})
     beliefs = [info["belief"]] if record_belief else []
     failures = 0
@@ -81,8 +90,10 @@ def run_episode(env, act, object_name: str, seed: int, record_belief: bool = Fal
             beliefs.append(info["belief"])
         if terminated or truncated:
             break
-    out = {"information_gain": info["cumulative_gain"], "explored_cells": info["explored_cells"],
-           "simulator_failures": failures}  # fmt: skip
+    out = {"contact_points": info["contact_points"], "information_gain": info["cumulative_gain"],
+           "explored_cells": info["explored_cells"], "simulator_failures": failures}  # fmt: skip
+    if "belief" in info:
+        out["final_belief"] = np.asarray(info["belief"])
     if record_belief:
         out["belief"] = np.array(beliefs)
     return out
@@ -101,7 +112,8 @@ def evaluate(
 ) -> dict:
     """Runs every policy on every object ``trials`` times (policies spread over
     ``workers`` processes; ``stochastic``: see ``resolve_policy``). Returns
-    ``{"information_gain": {obj: {policy: [values]}}, "explored_cells": ..., ...}``."""
+    ``{metric: {obj: {policy: [values]}}}`` for each of METRICS and ``belief_top1``
+    (which holds only the policies with a belief, on the training objects)."""
     import dataclasses
 
     from tqdm import tqdm
@@ -133,8 +145,7 @@ def evaluate(
     specs = [resolve_policy(p, policies_dir, stochastic) for p in policies]  # fail before any simulation
     library = [o for o in objects if o in LIBRARY_OBJECTS]
     meshes = [o for o in objects if o not in LIBRARY_OBJECTS]
-    results = {k: {_object_key(o): {} for o in objects} for k in ("information_gain", "explored_cells",
-                                                                  "simulator_failures")}  # fmt: skip
+    results = {k: {_object_key(o): {} for o in objects} for k in METRICS + ("belief_top1",)}
     bar = tqdm(total=len(specs) * len(objects) * trials, desc="evaluating", unit="episode", disable=not progress)
     for spec in specs:
         envs = []
@@ -152,8 +163,12 @@ def evaluate(
                     act = spec.make_act(seed + trial)
                     name = obj if obj in LIBRARY_OBJECTS else "user"
                     ep = run_episode(env, act, name, seed + trial)
-                    for k in results:
+                    for k in METRICS:
                         results[k][_object_key(obj)].setdefault(spec.name, []).append(ep[k])
+                    names = env.exploration.reference_names
+                    if "final_belief" in ep and obj in names:
+                        top1 = float(names[int(np.argmax(ep["final_belief"]))] == obj)
+                        results["belief_top1"][obj].setdefault(spec.name, []).append(top1)
                     bar.update()
             env.close()
     bar.close()
@@ -173,8 +188,9 @@ def summarize(results: dict) -> dict:
 
 
 def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
-    """table3.csv, table3.md and table3_heatmap.png (information gain, plus the explored
-    area in the CSV and Markdown) in ``out_dir``."""
+    """results.json, table3.csv, table3.md (contact points, information gain, explored
+    cells, and the belief's top-1 rate where there is one) and table3_heatmap.png
+    (contact points and information gain) in ``out_dir``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -185,18 +201,22 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
     summary = summarize(results)
     objects = list(summary["information_gain"])
     policies = list(next(iter(summary["information_gain"].values())))
+    metrics = [m for m in ("contact_points", "information_gain", "explored_cells") if m in summary]
     paths = {"json": out_dir / "results.json"}
     paths["json"].write_text(json.dumps(results, indent=1))
     with (out_dir / "table3.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["metric", "object"] + [f"{p}_{s}" for p in policies for s in ("mean", "std")])
-        for metric in ("information_gain", "explored_cells"):
+        for metric in metrics:
             for obj in objects:
                 w.writerow([metric, obj] + [f"{x:.2f}" for p in policies for x in summary[metric][obj][p]])
     paths["csv"] = out_dir / "table3.csv"
     lines = []
-    for metric, title in (("information_gain", "Accumulated information gain (nats)"),
-                          ("explored_cells", "Explored area (distinct voxel cells with a contact)")):  # fmt: skip
+    titles = {"contact_points": "Explored area (non-overlapping contact points, the paper's Table III measure)",
+              "information_gain": "Accumulated information gain (Eq. 7, nats)",
+              "explored_cells": "Explored voxel cells (distinct cells with a contact)"}  # fmt: skip
+    for metric in metrics:
+        title = titles[metric]
         lines += [f"### {title}, mean ± std over {len(next(iter(results[metric].values()))[policies[0]])} trials",
                   "", "| object | " + " | ".join(policies) + " |", "|---" * (len(policies) + 1) + "|"]  # fmt: skip
         for obj in objects:
@@ -206,22 +226,34 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
                      for p in policies]  # fmt: skip
             lines.append(f"| {obj} | " + " | ".join(cells) + " |")
         lines.append("")
+    belief = {o: row for o, row in results.get("belief_top1", {}).items() if row}
+    if belief:
+        lines += ["### Belief: fraction of trials whose final belief is highest on the true object", "",
+                  "| object | " + " | ".join(next(iter(belief.values()))) + " |",
+                  "|---" * (len(next(iter(belief.values()))) + 1) + "|"]  # fmt: skip
+        for obj, row in belief.items():
+            lines.append(f"| {obj} | " + " | ".join(f"{np.mean(v):.2f}" for v in row.values()) + " |")
+        lines.append("")
     (out_dir / "table3.md").write_text("\n".join(lines))
     paths["md"] = out_dir / "table3.md"
 
-    data = np.array([[summary["information_gain"][o][p][0] for p in policies] for o in objects])
-    fig, ax = plt.subplots(figsize=(1.0 + 0.9 * len(policies), 0.8 + 0.5 * len(objects)))
-    im = ax.imshow(data, cmap="viridis", aspect="auto")
-    ax.set_xticks(range(len(policies)), policies)
-    ax.set_yticks(range(len(objects)), objects)
-    for i in range(len(objects)):
-        for j in range(len(policies)):
-            ax.text(j, i, f"{data[i, j]:.0f}", ha="center", va="center",
-                    color="white" if data[i, j] < data.max() * 0.6 else "black", fontsize=8)  # fmt: skip
-    ax.set_xlabel("policy")
-    ax.set_ylabel("test object")
-    ax.set_title("Accumulated information gain (Table III analogue)")
-    fig.colorbar(im, ax=ax)
+    panels = [m for m in ("contact_points", "information_gain") if m in summary]
+    fig, axes = plt.subplots(1, len(panels), figsize=(len(panels) * (1.5 + 0.9 * len(policies)),
+                                                      0.8 + 0.5 * len(objects)), squeeze=False)  # fmt: skip
+    for ax, metric in zip(axes[0], panels):
+        data = np.array([[summary[metric][o][p][0] for p in policies] for o in objects])
+        im = ax.imshow(data, cmap="viridis", aspect="auto")
+        ax.set_xticks(range(len(policies)), policies)
+        ax.set_yticks(range(len(objects)), objects)
+        for i in range(len(objects)):
+            for j in range(len(policies)):
+                ax.text(j, i, f"{data[i, j]:.0f}", ha="center", va="center",
+                        color="white" if data[i, j] < data.max() * 0.6 else "black", fontsize=8)  # fmt: skip
+        ax.set_xlabel("policy")
+        ax.set_ylabel("test object")
+        ax.set_title({"contact_points": "Contact points (Table III measure)",
+                      "information_gain": "Information gain (nats)"}[metric])  # fmt: skip
+        fig.colorbar(im, ax=ax)
     fig.tight_layout()
     fig.savefig(out_dir / "table3_heatmap.png", dpi=100)
     plt.close(fig)

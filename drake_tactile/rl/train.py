@@ -80,6 +80,11 @@ class TrainConfig:
     reward_scale: float = 0.05
     """The information gain (nats per step, up to ~100) is multiplied by this for SAC."""
 
+    contact_reward: float = 0.0
+    """Extra reward in nats per new contact point (0: the reward is Eq. 7 alone). Eq. 7
+    is dominated by swept free space, which is the same for every object; this term
+    rewards touching the object (see ``drake_tactile.systems.exploration_reward``)."""
+
     checkpoint_every: int = 2000
     """Steps between checkpoints (model + replay buffer)."""
 
@@ -109,6 +114,8 @@ class TrainConfig:
         for name in ("learning_rate", "tau", "reward_scale"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} = {getattr(self, name)!r} must be > 0")
+        if not self.contact_reward >= 0:
+            raise ConfigError(f"contact_reward = {self.contact_reward!r} must be >= 0 (nats per contact point)")
         if not 0 < self.gamma <= 1:
             raise ConfigError(f"gamma = {self.gamma!r} must be in (0, 1]")
         if not self.net_arch or any(int(n) != n or n < 1 for n in self.net_arch):
@@ -124,9 +131,10 @@ class TrainConfig:
         """Keyword arguments of TactileExploreEnv for this variant."""
         if self.variant == "sdp":
             return dict(objects=list(TRAINING_OBJECTS), observation="shape", episode_steps=self.episode_steps,
-                        encoder=self.encoder)  # fmt: skip
+                        encoder=self.encoder, contact_reward=self.contact_reward)  # fmt: skip
         objects = list(TRAINING_OBJECTS) if self.variant == "dr" else [self.object]
-        return dict(objects=objects, observation="robot", episode_steps=self.episode_steps, with_belief=False)
+        return dict(objects=objects, observation="robot", episode_steps=self.episode_steps, with_belief=False,
+                    contact_reward=self.contact_reward)  # fmt: skip
 
 
 def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int):
@@ -135,7 +143,8 @@ def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int):
 
     from drake_tactile.rl.env import TactileExploreEnv
 
-    env = Monitor(TactileExploreEnv(**env_kwargs), info_keywords=("object", "cumulative_gain", "explored_cells"))
+    env = Monitor(TactileExploreEnv(**env_kwargs), info_keywords=("object", "cumulative_gain", "explored_cells",
+                                                                            "contact_points"))
     env = gym.wrappers.TransformReward(env, lambda r: reward_scale * r)
     env.reset(seed=seed)
     return env
@@ -178,7 +187,7 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
             self.writer = csv.writer(self.file)
             if new:
                 self.writer.writerow(["timesteps", "object", "information_gain", "explored_cells",
-                                      "simulator_failures", "wall_seconds"])  # fmt: skip
+                                      "simulator_failures", "wall_seconds", "contact_points"])  # fmt: skip
             self.t0 = time.monotonic()
 
         def _on_step(self) -> bool:
@@ -187,10 +196,12 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
                 if done:
                     self.writer.writerow([self.num_timesteps, info.get("object"), info.get("cumulative_gain"),
                                           info.get("explored_cells"), info.get("simulator_failures"),
-                                          round(time.monotonic() - self.t0, 1)])  # fmt: skip
+                                          round(time.monotonic() - self.t0, 1),
+                                          info.get("contact_points")])  # fmt: skip
                     self.file.flush()
                     self.logger.record("episode/information_gain", info.get("cumulative_gain"))
                     self.logger.record("episode/explored_cells", info.get("explored_cells"))
+                    self.logger.record("episode/contact_points", info.get("contact_points"))
                     self.logger.record("episode/simulator_failures", info.get("simulator_failures"))
             return True
 
@@ -296,8 +307,8 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
 
 
 def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
-    """learning_curve.png from episodes.csv: information gain per episode and its
-    running mean, against env steps."""
+    """learning_curve.png from episodes.csv: information gain and contact points per
+    episode and their running means, against env steps."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -311,16 +322,21 @@ def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
     if not rows:
         return None
     steps = np.array([float(r["timesteps"]) for r in rows])
-    gain = np.array([float(r["information_gain"]) for r in rows])
-    k = min(10, len(gain))
-    running = np.convolve(gain, np.ones(k) / k, mode="valid")
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(steps, gain, ".", alpha=0.4, label="episode")
-    ax.plot(steps[k - 1:], running, "-", label=f"mean of {k}")
-    ax.set_xlabel("env steps")
-    ax.set_ylabel("information gain per episode (nats)")
-    ax.set_title(f"SAC learning curve: {run_dir.name}")
-    ax.legend()
+    # Runs from before the contact_points column have only the gain panel.
+    metrics = [("information_gain", "information gain (nats)")]
+    if all(r.get("contact_points") not in (None, "") for r in rows):
+        metrics.append(("contact_points", "contact points"))
+    fig, axes = plt.subplots(1, len(metrics), figsize=(6 * len(metrics), 3.5), squeeze=False)
+    for ax, (key, label) in zip(axes[0], metrics):
+        value = np.array([float(r[key]) for r in rows])
+        k = min(10, len(value))
+        running = np.convolve(value, np.ones(k) / k, mode="valid")
+        ax.plot(steps, value, ".", alpha=0.4, label="episode")
+        ax.plot(steps[k - 1 :], running, "-", label=f"mean of {k}")
+        ax.set_xlabel("env steps")
+        ax.set_ylabel(f"{label} per episode")
+        ax.legend()
+    fig.suptitle(f"SAC learning curve: {run_dir.name}")
     fig.tight_layout()
     out = run_dir / "learning_curve.png"
     fig.savefig(out, dpi=100)
