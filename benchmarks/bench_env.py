@@ -42,7 +42,8 @@ def bench_subproc(steps: int) -> float:
 
     from drake_tactile.rl.env import make_env
 
-    venv = SubprocVecEnv([functools.partial(make_env, observation="shape")] * 2, start_method="spawn")
+    venv = SubprocVecEnv([functools.partial(make_env, torch_threads=1, observation="shape")] * 2,
+                         start_method="spawn")  # fmt: skip
     venv.reset()
     rng = np.random.default_rng(0)
     start = time.perf_counter()

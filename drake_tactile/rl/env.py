@@ -184,8 +184,17 @@ class TactileExploreEnv(DrakeGymEnv):
         return self._object
 
 
-def make_env(**kwargs) -> TactileExploreEnv:
-    """The env factory (keyword arguments as TactileExploreEnv's)."""
+def make_env(torch_threads: int | None = None, **kwargs) -> TactileExploreEnv:
+    """The env factory (keyword arguments as TactileExploreEnv's).
+
+    ``torch_threads``: if given, ``torch.set_num_threads`` for this process first. Give 1
+    in SubprocVecEnv workers: each worker's encoder otherwise starts one torch thread per
+    core, and the workers then fight over the cores.
+    """
+    if torch_threads is not None:
+        import torch
+
+        torch.set_num_threads(int(torch_threads))
     return TactileExploreEnv(**kwargs)
 
 

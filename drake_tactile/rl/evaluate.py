@@ -176,6 +176,9 @@ def evaluate(
 
 
 def _evaluate_star(args):
+    import torch
+
+    torch.set_num_threads(1)  # one worker per core: no oversubscription by torch's pool
     return evaluate(*args)
 
 

@@ -141,9 +141,9 @@ def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int):
     import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
 
-    from drake_tactile.rl.env import TactileExploreEnv
+    from drake_tactile.rl.env import make_env
 
-    env = Monitor(TactileExploreEnv(**env_kwargs), info_keywords=("object", "cumulative_gain", "explored_cells",
+    env = Monitor(make_env(torch_threads=1, **env_kwargs), info_keywords=("object", "cumulative_gain", "explored_cells",
                                                                             "contact_points"))
     env = gym.wrappers.TransformReward(env, lambda r: reward_scale * r)
     env.reset(seed=seed)
