@@ -15,3 +15,8 @@ for run in "$RUNS"/*/; do
   done
   echo "exported $dest"
 done
+.venv/bin/python -c "
+import sys
+from drake_tactile.rl.train import plot_learning_curves
+print('wrote', plot_learning_curves(sys.argv[2:], sys.argv[1]))
+" models/policies/learning_curves.png $(for n in sdp dr box ball cylinder bell cone; do [ -f "models/policies/$n/episodes.csv" ] && echo "models/policies/$n"; done)

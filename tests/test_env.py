@@ -187,6 +187,10 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     assert (policy_dir / "policy.safetensors").is_file()
     assert len(list((run / "checkpoints").glob("sac_*_steps.zip"))) == 1
     assert (run / "logs" / "progress.csv").is_file() and (run / "learning_curve.png").is_file()
+    assert "contact_points" in (run / "episodes.csv").read_text().splitlines()[0]
+    from drake_tactile.rl.train import plot_learning_curves
+
+    assert plot_learning_curves([run], tmp_path / "curves.png").stat().st_size > 1000
     cfg.total_steps = 40
     train_policy(cfg, run)  # resumes from the 20-step checkpoint
     policy = load_policy(policy_dir)

@@ -20,7 +20,7 @@ import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -339,6 +339,40 @@ def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
     fig.suptitle(f"SAC learning curve: {run_dir.name}")
     fig.tight_layout()
     out = run_dir / "learning_curve.png"
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return out
+
+
+def plot_learning_curves(run_dirs: "Sequence[str | Path]", out: "str | Path", window: int = 20) -> Path:
+    """One figure of several runs' learning curves (running means over ``window``
+    episodes of the information gain and of the contact points), named by folder."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    for run_dir in map(Path, run_dirs):
+        path = run_dir / "episodes.csv"
+        rows = list(csv.DictReader(path.open())) if path.exists() else []
+        if not rows:
+            continue
+        steps = np.array([float(r["timesteps"]) for r in rows])
+        for ax, key in zip(axes, ("information_gain", "contact_points")):
+            if any(r.get(key) in (None, "") for r in rows):
+                continue
+            value = np.array([float(r[key]) for r in rows])
+            k = min(window, len(value))
+            ax.plot(steps[k - 1 :], np.convolve(value, np.ones(k) / k, mode="valid"), label=run_dir.name)
+    for ax, label in zip(axes, ("information gain (nats)", "contact points")):
+        ax.set_xlabel("env steps")
+        ax.set_ylabel(f"{label} per episode, mean of {window}")
+        ax.legend(fontsize=8)
+    fig.suptitle("SAC learning curves")
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=100)
     plt.close(fig)
     return out
