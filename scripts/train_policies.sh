@@ -17,10 +17,13 @@ train() {  # NAME VARIANT STEPS [OBJECT]
   $DT train-policy --variant "$2" "${extra[@]}" --steps "$3" --seed 0 \
     --contact-reward "$CONTACT_REWARD" --out "$RUNS/$1"
 }
-lane_a() { train sdp sdp "$STEPS_ALL"; train box single "$STEPS_SINGLE" box; train ball single "$STEPS_SINGLE" ball; }
+lane_a() {
+  train sdp sdp "$STEPS_ALL"
+  for obj in box ball cone; do train "$obj" single "$STEPS_SINGLE" "$obj"; done
+}
 lane_b() {
   train dr dr "$STEPS_ALL"
-  for obj in cylinder bell cone; do train "$obj" single "$STEPS_SINGLE" "$obj"; done
+  for obj in cylinder bell; do train "$obj" single "$STEPS_SINGLE" "$obj"; done
 }
 lane_a > "$RUNS/lane_a.log" 2>&1 &
 a=$!
