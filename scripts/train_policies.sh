@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 STEPS_ALL=${STEPS_ALL:-50000}        # SDP and DR (all five training objects)
-STEPS_SINGLE=${STEPS_SINGLE:-15000}  # each single-object policy
+STEPS_SINGLE=${STEPS_SINGLE:-10000}  # each single-object policy
 CONTACT_REWARD=${CONTACT_REWARD:-10}  # nats per new contact point on top of Eq. 7
 RUNS=${RUNS:-runs}
 DT=.venv/bin/drake-tactile

@@ -193,6 +193,9 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     assert plot_learning_curves([run], tmp_path / "curves.png").stat().st_size > 1000
     cfg.total_steps = 40
     train_policy(cfg, run)  # resumes from the 20-step checkpoint
+    # Checkpoints at 20 and 40 steps; only the newest replay buffer is kept.
+    assert len(list((run / "checkpoints").glob("sac_*_steps.zip"))) == 2
+    assert [p.name for p in (run / "checkpoints").glob("sac_replay_buffer_*.pkl")] == ["sac_replay_buffer_40_steps.pkl"]
     policy = load_policy(policy_dir)
     assert policy.config["total_steps"] == 40
     timing = json.loads((run / "timing.json").read_text())

@@ -209,7 +209,20 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
             self.bar.close()
             self.file.close()
 
-    checkpoints = CheckpointCallback(
+    class LatestBufferCheckpoint(CheckpointCallback):
+        """SB3's CheckpointCallback, keeping only the newest replay buffer: resuming needs
+        only that one, and each is large (a 50k-step SDP buffer is ~80 MB)."""
+
+        def _on_step(self) -> bool:
+            result = super()._on_step()
+            if self.n_calls % self.save_freq == 0:
+                buffers = sorted(Path(self.save_path).glob("sac_replay_buffer_*_steps.pkl"),
+                                 key=lambda p: int(p.stem.split("_")[3]))  # fmt: skip
+                for old in buffers[:-1]:
+                    old.unlink()
+            return result
+
+    checkpoints = LatestBufferCheckpoint(
         save_freq=max(1, cfg.checkpoint_every // cfg.n_envs),
         save_path=str(run_dir / "checkpoints"),
         name_prefix="sac",
