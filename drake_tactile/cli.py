@@ -72,7 +72,8 @@ def cmd_demo(args) -> int:
     if not (Path(args.policy) / "policy.json").is_file():
         raise FileNotFoundError(f"no policy at {args.policy!r} (policy.json missing); train one with "
                                 "`drake-tactile train-policy` or run `drake-tactile demo --scripted`")  # fmt: skip
-    summary = run_policy_demo(args.html, config.object, args.policy, args.steps, base_config=config)
+    summary = run_policy_demo(args.html, config.object, args.policy, args.steps, base_config=config,
+                              seed=None if args.mean_action else args.seed)  # fmt: skip
     for key, value in summary.items():
         print(f"{key:>18}: {value}")
     print(f"wrote {summary['html']} (open it in a browser)")
@@ -144,6 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--scripted", action="store_true", help="scripted poke grid instead of a trained policy")
     demo.add_argument("--policy", default=None, help="policy directory (default models/policies/sdp)")
     demo.add_argument("--steps", type=int, default=120, help="action steps of the policy episode")
+    demo.add_argument("--seed", type=int, default=0, help="seed of the policy's sampled actions")
+    demo.add_argument("--mean-action", action="store_true", help="take the policy's mean action instead of sampling")
     demo.set_defaults(func=cmd_demo)
 
     train = sub.add_parser("train-policy", help="train an exploration policy with SAC (resumes by default)")

@@ -17,10 +17,14 @@ def run_policy_demo(
     steps: int = 120,
     base_config: StationConfig | None = None,
     progress: bool = True,
+    seed: int | None = 0,
 ) -> dict:
     """Runs ``steps`` action steps of the policy in ``policy_dir`` on ``object_name``
     in a plain Simulator (PolicySystem closing the loop, no gym), records the episode in
-    Meshcat and writes a standalone HTML replay. Returns a summary dict."""
+    Meshcat and writes a standalone HTML replay. Returns a summary dict.
+
+    ``seed``: the policy samples its actions from SAC's distribution with this seed, as
+    ``evaluate --stochastic`` (Table III) does; None takes the mean action instead."""
     import numpy as np
     from pydrake.systems.analysis import Simulator
     from tqdm import tqdm
@@ -30,7 +34,8 @@ def run_policy_demo(
     from drake_tactile.viz import build_layered_closed_loop, frame_station, start_meshcat
 
     policy_dir = Path(policy_dir)
-    policy = load_policy(policy_dir)
+    saved = load_policy(policy_dir)
+    policy = saved if seed is None else saved.stochastic(int(seed))
     # A robot-only policy still gets the belief and shape layers from the station encoder.
     encoder = policy_dir / policy.config["encoder"] if policy.config.get("encoder") else DEFAULT_ENCODER
     config = base_config or StationConfig()
@@ -66,7 +71,8 @@ def run_policy_demo(
         "object": object_name,
         "information_gain": float(diagram.GetOutputPort("cumulative_gain").Eval(context)[0]),
         "explored_cells": int(diagram.GetOutputPort("explored_cells").Eval(context)[0]),
-        "contact_points": int(diagram.GetOutputPort("num_points").Eval(context)[0]),
+        "contact_points": int(diagram.GetOutputPort("contact_points").Eval(context)[0]),
+        "actions": "mean" if seed is None else f"sampled (seed {seed})",
     }
     if exploration.shape_belief is not None:
         belief = np.asarray(diagram.GetOutputPort("belief").Eval(context))

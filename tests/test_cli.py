@@ -43,3 +43,15 @@ def test_missing_mesh_is_a_clear_error(capsys, tmp_path):
 def test_demo_without_a_policy_says_what_to_do(capsys, tmp_path):
     assert main(["demo", "--policy", str(tmp_path), "--html", str(tmp_path / "d.html")]) == 2
     assert "train-policy" in capsys.readouterr().err
+
+
+def test_policy_demo_is_seeded_and_writes_a_replay(tmp_path):
+    from drake_tactile.demo import run_policy_demo
+
+    a = run_policy_demo(tmp_path / "a.html", "ball", steps=3, progress=False, seed=1)
+    b = run_policy_demo(tmp_path / "b.html", "ball", steps=3, progress=False, seed=1)
+    mean = run_policy_demo(tmp_path / "m.html", "ball", steps=3, progress=False, seed=None)
+    assert a["information_gain"] == b["information_gain"] > 0
+    assert a["actions"] == "sampled (seed 1)" and mean["actions"] == "mean"
+    assert a["policy"] == "sdp" and set(a["belief"]) == {"box", "ball", "cylinder", "bell", "cone"}
+    assert (tmp_path / "a.html").stat().st_size > 100_000

@@ -129,12 +129,7 @@ def evaluate(
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             parts = list(tqdm(pool.map(_evaluate_star, args), total=len(args), desc="policies",
                               disable=not progress))  # fmt: skip
-        merged = parts[0]
-        for part in parts[1:]:
-            for metric, table in part.items():
-                for obj, row in table.items():
-                    merged[metric][obj].update(row)
-        return merged
+        return merge_results(*parts)
 
     from drake_tactile.config import StationConfig
     from drake_tactile.rl.env import TactileExploreEnv
@@ -173,6 +168,17 @@ def evaluate(
             env.close()
     bar.close()
     return results
+
+
+def merge_results(*parts: dict) -> dict:
+    """One results dict from several ``evaluate`` results of different policies on the
+    same objects (for example runs made on different machines or at different times)."""
+    merged = {metric: {obj: dict(row) for obj, row in table.items()} for metric, table in parts[0].items()}
+    for part in parts[1:]:
+        for metric, table in part.items():
+            for obj, row in table.items():
+                merged.setdefault(metric, {}).setdefault(obj, {}).update(row)
+    return merged
 
 
 def _evaluate_star(args):

@@ -1,5 +1,5 @@
 variant: dr
-total_steps: 3000
+total_steps: 50000
 seed: 0
 episode_steps: 120
 n_envs: 1
@@ -12,4 +12,5 @@ tau: 0.005
 gradient_steps: 1
 net_arch: [256, 256]
 reward_scale: 0.05
+contact_reward: 10.0
 checkpoint_every: 2000
