@@ -1,6 +1,6 @@
 variant: single
 object: bell
-total_steps: 3000
+total_steps: 10000
 seed: 0
 episode_steps: 120
 n_envs: 1
@@ -13,4 +13,5 @@ tau: 0.005
 gradient_steps: 1
 net_arch: [256, 256]
 reward_scale: 0.05
+contact_reward: 10.0
 checkpoint_every: 2000
