@@ -114,7 +114,7 @@ def cmd_evaluate(args) -> int:
     summary = ev.summarize(results)
     if "sdp" in args.policies and args.belief_plot and "box" in args.objects:
         paths["belief"] = ev.belief_plot("sdp", "box", args.seed, f"{args.out}/belief_box.png", args.episode_steps,
-                                         args.policies_dir)  # fmt: skip
+                                         args.policies_dir, stochastic=args.stochastic)  # fmt: skip
     if args.json:
         means = {m: {o: {p: round(v[0], 3) for p, v in row.items()} for o, row in t.items()} for m, t in summary.items()}
         keys = ("information_gain", "contact_points", "explored_cells")

@@ -216,6 +216,9 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     md = paths["md"].read_text()
     assert "| ball |" in md and "non-overlapping contact points" in md and "final belief" in md
     assert paths["png"].stat().st_size > 1000
+    png = ev.belief_plot("sdp", "ball", seed=2, out=tmp_path / "belief.png", episode_steps=3, stochastic=True)
+    record = json.loads(png.with_suffix(".json").read_text())
+    assert png.stat().st_size > 1000 and record["stochastic"] and len(record["belief"]) == 4  # t = 0 .. 3
 
 
 def test_policy_weights_that_do_not_match_their_config(tmp_path):

@@ -271,9 +271,11 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
 
 
 def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, out: str | Path = "belief.png",
-                episode_steps: int = 120, policies_dir: str | Path = MODELS_POLICIES) -> Path:  # fmt: skip
+                episode_steps: int = 120, policies_dir: str | Path = MODELS_POLICIES,
+                stochastic: bool = False) -> Path:  # fmt: skip
     """The Fig. 11 analogue: the belief over the reference objects after each step of
-    one episode of ``policy`` on ``object_name``, as a PNG."""
+    one episode of ``policy`` on ``object_name``, as a PNG (and the numbers as JSON).
+    ``stochastic``: sampled actions seeded with ``seed`` (see ``resolve_policy``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -281,7 +283,7 @@ def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, ou
 
     from drake_tactile.rl.env import TactileExploreEnv
 
-    spec = resolve_policy(policy, policies_dir)
+    spec = resolve_policy(policy, policies_dir, stochastic)
     env = TactileExploreEnv([object_name], spec.observation, episode_steps, encoder=spec.encoder, with_belief=True)
     ep = run_episode(env, spec.make_act(seed), object_name, seed, record_belief=True)
     names = env.exploration.reference_names
@@ -293,7 +295,8 @@ def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, ou
     ax.set_xlabel("time (s)")
     ax.set_ylabel("belief")
     ax.set_ylim(0, 1)
-    ax.set_title(f"Belief during a {spec.name} episode; ground truth: {object_name}")
+    actions = f"sampled actions, seed {seed}" if stochastic else "mean actions"
+    ax.set_title(f"Belief during a {spec.name} episode ({actions}); ground truth: {object_name}", fontsize=10)
     ax.legend(loc="upper left", ncol=len(names), fontsize=8)
     fig.tight_layout()
     out = Path(out)
@@ -301,5 +304,7 @@ def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, ou
     fig.savefig(out, dpi=100)
     plt.close(fig)
     (out.with_suffix(".json")).write_text(json.dumps({"object": object_name, "policy": spec.name, "names": names,
+                                                      "stochastic": stochastic, "seed": seed,
+                                                      "contact_points": ep["contact_points"],
                                                       "belief": ep["belief"].tolist()}))  # fmt: skip
     return out
