@@ -11,7 +11,7 @@ Each cell is the mean and standard deviation over N trials of
 * ``explored_cells``: distinct voxel cells holding a contact.
 
 For policies with a shape belief (SDP), ``belief_top1`` is the fraction of trials whose
-final belief puts the most mass on the true object (training objects only). Trial i of
+final belief puts strictly the most mass on the true object (training objects only). Trial i of
 every policy uses the same seed, so the policies see the same sensor noise draws.
 """
 
@@ -162,7 +162,10 @@ def evaluate(
                         results[k][_object_key(obj)].setdefault(spec.name, []).append(ep[k])
                     names = env.exploration.reference_names
                     if "final_belief" in ep and obj in names:
-                        top1 = float(names[int(np.argmax(ep["final_belief"]))] == obj)
+                        # Strictly highest: a uniform belief (nothing touched) names no object.
+                        b = ep["final_belief"]
+                        k = names.index(obj)
+                        top1 = float(b[k] > np.delete(b, k).max())
                         results["belief_top1"][obj].setdefault(spec.name, []).append(top1)
                     bar.update()
             env.close()
