@@ -240,7 +240,7 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
         lines.append("")
     belief = {o: row for o, row in results.get("belief_top1", {}).items() if row}
     if belief:
-        lines += ["### Belief: fraction of trials whose final belief is highest on the true object", "",
+        lines += ["### Belief: fraction of trials whose final belief is strictly highest on the true object", "",
                   "| object | " + " | ".join(next(iter(belief.values()))) + " |",
                   "|---" * (len(next(iter(belief.values()))) + 1) + "|"]  # fmt: skip
         for obj, row in belief.items():
