@@ -24,6 +24,8 @@ k T - T, ..., k T - dt.
 import math
 
 import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.perception import PointCloud
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 
@@ -43,9 +45,6 @@ class ExplorationReward(LeafSystem):
 
     def __init__(self, action_period: float, contact_reward: float = 0.0, min_height: float = -math.inf):
         super().__init__()
-        from pydrake.common.value import AbstractValue
-        from pydrake.perception import PointCloud
-
         action_period = float(action_period)
         if not math.isfinite(action_period) or action_period <= 0:
             raise ValueError(f"action_period {action_period!r} must be a finite time > 0 (s)")
