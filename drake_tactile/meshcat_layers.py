@@ -39,6 +39,8 @@ from pydrake.math import RigidTransform
 from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.framework import EventStatus, LeafSystem
 
+from drake_tactile.systems import _checks as checks
+
 FINGER_COLOURS: dict[str, tuple[float, float, float]] = {
     "left": (0.05, 0.05, 0.05),
     "right": (1.0, 1.0, 1.0),
@@ -99,9 +101,7 @@ class _Layer(LeafSystem):
 
     def __init__(self, meshcat: Meshcat, prefix: str, period: float, record: bool):
         super().__init__()
-        period = float(period)
-        if not math.isfinite(period) or period <= 0:
-            raise ValueError(f"layer period {period!r} must be a finite time > 0 (s)")
+        period = checks.period("layer period", period)
         self._meshcat = meshcat
         self.prefix = "/" + prefix.strip("/")
         self.period = period

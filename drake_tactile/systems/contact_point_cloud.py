@@ -30,6 +30,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from drake_tactile.systems import _checks as checks
+
 _SAMPLES, _POINTS, _MERGED, _DROPPED = range(4)
 
 
@@ -73,14 +75,10 @@ class ContactPointCloud(LeafSystem):
 
     def __init__(self, sample_period: float, capacity: int = 4096, merge_spacing: float = 0.002, num_pads: int = 2):
         super().__init__()
-        sample_period = float(sample_period)
-        if not math.isfinite(sample_period) or sample_period <= 0:
-            raise ValueError(f"sample_period {sample_period!r} must be a finite time > 0 (s)")
+        sample_period = checks.period("sample_period", sample_period)
         if isinstance(capacity, bool) or int(capacity) != capacity or capacity < 1:
             raise ValueError(f"point cloud capacity {capacity!r} must be an integer >= 1")
-        merge_spacing = float(merge_spacing)
-        if not math.isfinite(merge_spacing) or merge_spacing < 0:
-            raise ValueError(f"merge_spacing {merge_spacing!r} must be finite and >= 0 (m)")
+        merge_spacing = checks.nonnegative("merge_spacing", merge_spacing, "m")
         self.sample_period = sample_period
         self.capacity = int(capacity)
         self.merge_spacing = merge_spacing

@@ -28,6 +28,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.perception import PointCloud
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from drake_tactile.systems import _checks as checks
+
 
 class ExplorationReward(LeafSystem):
     """Input ports:
@@ -45,13 +47,8 @@ class ExplorationReward(LeafSystem):
 
     def __init__(self, action_period: float, contact_reward: float = 0.0, min_height: float = -math.inf):
         super().__init__()
-        action_period = float(action_period)
-        if not math.isfinite(action_period) or action_period <= 0:
-            raise ValueError(f"action_period {action_period!r} must be a finite time > 0 (s)")
-        contact_reward = float(contact_reward)
-        if not math.isfinite(contact_reward) or contact_reward < 0:
-            raise ValueError(f"contact_reward {contact_reward!r} must be a finite number >= 0 (nats per point)")
-        self.contact_reward = contact_reward
+        action_period = checks.period("action_period", action_period)
+        self.contact_reward = checks.nonnegative("contact_reward", contact_reward, "nats per point")
         self.min_height = float(min_height)
         self._gain = self.DeclareVectorInputPort("information_gain", 1)
         self._cloud = self.DeclareAbstractInputPort("point_cloud", AbstractValue.Make(PointCloud(0)))

@@ -38,6 +38,8 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
+from drake_tactile.systems import _checks as checks
+
 CENTROID_WEIGHTINGS = ("area", "pressure")
 NORMAL_FACES = 12
 """Most faces of a contact surface whose normals are averaged for the contact normal."""
@@ -106,9 +108,7 @@ class FingertipTactileSensor(LeafSystem):
             _check_nonneg(name, value)
             if value > 1:
                 raise ValueError(f"{name} = {value!r} must be a probability in [0, 1]")
-        _check_nonneg("sample_period", sample_period)
-        if sample_period == 0:
-            raise ValueError("sample_period = 0 must be > 0 (s)")
+        checks.period("sample_period", sample_period)
         pad_size = np.asarray(pad_size, dtype=float)
         if pad_size.shape != (3,) or not np.all(np.isfinite(pad_size)) or np.any(pad_size <= 0):
             raise ValueError(f"pad_size {pad_size.tolist()} must be 3 finite lengths > 0 (m)")

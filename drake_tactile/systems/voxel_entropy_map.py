@@ -47,6 +47,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from drake_tactile.systems import _checks as checks
+
 LN2 = math.log(2.0)
 
 # Indices into the discrete summary state.
@@ -408,9 +410,7 @@ class VoxelEntropyMap(LeafSystem):
         num_pads: int = 2,
     ):
         super().__init__()
-        sample_period = float(sample_period)
-        if not math.isfinite(sample_period) or sample_period <= 0:
-            raise ValueError(f"sample_period {sample_period!r} must be a finite time > 0 (s)")
+        sample_period = checks.period("sample_period", sample_period)
         if int(samples_per_step) != samples_per_step or samples_per_step < 1:
             raise ValueError(f"samples_per_step {samples_per_step!r} must be an integer >= 1")
         pad_size = np.asarray(pad_size, dtype=float)
