@@ -107,9 +107,12 @@ def cmd_evaluate(args) -> int:
 
     from drake_tactile.rl import evaluate as ev
 
+    old = ev.load_results_for_update(args.out, args.objects, args.trials) if args.update else {}
     results = ev.evaluate(args.policies, args.objects, args.trials, args.seed, args.episode_steps,
                           args.policies_dir, progress=not args.json, workers=args.workers,
                           stochastic=args.stochastic)  # fmt: skip
+    if old:
+        results = ev.merge_results(old, results)
     paths = ev.write_table3(results, args.out)
     summary = ev.summarize(results)
     if "sdp" in args.policies and args.belief_plot and "box" in args.objects:
@@ -179,6 +182,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", default="out/evaluation", help="output directory")
     ev.add_argument("--no-belief-plot", dest="belief_plot", action="store_false",
                     help="skip the Fig. 11 belief plot (an SDP episode on the box)")  # fmt: skip
+    ev.add_argument("--update", action="store_true",
+                    help="merge into the results.json in --out: these policies' columns are replaced, "
+                         "the others kept (same objects and --trials required)")  # fmt: skip
     ev.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     ev.set_defaults(func=cmd_evaluate)
 

@@ -220,6 +220,23 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     record = json.loads(png.with_suffix(".json").read_text())
     assert png.stat().st_size > 1000 and record["stochastic"] and len(record["belief"]) == 4  # t = 0 .. 3
 
+    # evaluate --update replaces the re-evaluated policies' columns and keeps the others.
+    from drake_tactile.cli import main
+
+    saved = json.loads(paths["json"].read_text())
+    saved["contact_points"]["ball"]["random"] = [-1.0, -1.0]  # stale column, to be replaced
+    paths["json"].write_text(json.dumps(saved))
+    base = ["evaluate", "--policies", "random", "--objects", "ball", "diamond", "--episode-steps", "3",
+            "--out", str(tmp_path / "eval"), "--update", "--no-belief-plot", "--json"]  # fmt: skip
+    assert main(base + ["--trials", "1"]) == 2  # 2 trials per cell there: refused before simulating
+    assert main(base[:5] + base[6:] + ["--trials", "2"]) == 2  # objects differ
+    assert json.loads(paths["json"].read_text()) == saved  # nothing lost
+    assert main(base + ["--trials", "2"]) == 0
+    merged = json.loads(paths["json"].read_text())
+    assert merged["contact_points"]["ball"]["random"] == results["contact_points"]["ball"]["random"]
+    assert merged["contact_points"]["ball"]["sdp"] == results["contact_points"]["ball"]["sdp"]
+    assert set(merged["belief_top1"]["ball"]) == {"sdp"}
+
 
 def test_policy_weights_that_do_not_match_their_config(tmp_path):
     from safetensors.torch import save_file

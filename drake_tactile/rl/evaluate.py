@@ -184,6 +184,30 @@ def merge_results(*parts: dict) -> dict:
     return merged
 
 
+def load_results_for_update(out_dir: str | Path, objects: Sequence[str], trials: int) -> dict:
+    """The results.json already in ``out_dir``, checked to be mergeable with a new
+    evaluation of ``objects`` over ``trials`` (same objects, same trial count), so that a
+    retrained policy's column can replace the old one without re-running the others.
+    Raises before any simulation when it is not; an absent file gives ``{}``."""
+    path = Path(out_dir) / "results.json"
+    if not path.is_file():
+        return {}
+    try:
+        old = json.loads(path.read_text())
+        rows = old["contact_points"]
+    except (ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"{path} is not an evaluate results.json ({e!r}); use another --out") from None
+    keys = [_object_key(o) for o in objects]
+    if sorted(rows) != sorted(keys):
+        raise ValueError(f"{path} holds objects {sorted(rows)}, not the requested {sorted(keys)}; "
+                         "evaluate the same objects or use another --out")  # fmt: skip
+    counts = {len(v) for row in rows.values() for v in row.values()}
+    if counts != {trials}:
+        raise ValueError(f"{path} holds {'/'.join(map(str, sorted(counts)))} trials per cell, not --trials {trials}; "
+                         "use the same --trials or another --out")  # fmt: skip
+    return old
+
+
 def _evaluate_star(args):
     import torch
 
