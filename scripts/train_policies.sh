@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Trains the paper's seven policies in two parallel lanes (one per core; resumable:
 # rerun to continue from the runs' last checkpoints), into $RUNS/NAME.
-# The committed policies under models/policies/ were made by exactly this script with
-# its defaults; then scripts/export_policies.sh copies them into models/policies/.
+# The committed policies under models/policies/ were made by this script with its
+# defaults, except that SDP and DR ran in two sessions (STEPS_ALL=50000, then resumed to
+# 100000 by their train-policy commands, see models/policies/README.md); then
+# scripts/export_policies.sh copies them into models/policies/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-STEPS_ALL=${STEPS_ALL:-50000}        # SDP and DR (all five training objects)
+STEPS_ALL=${STEPS_ALL:-100000}       # SDP and DR (all five training objects)
 STEPS_SINGLE=${STEPS_SINGLE:-10000}  # each single-object policy
 CONTACT_REWARD=${CONTACT_REWARD:-10}  # nats per new contact point on top of Eq. 7
 RUNS=${RUNS:-runs}
