@@ -195,6 +195,9 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     train_policy(cfg, run)  # resumes from the 20-step checkpoint
     # Checkpoints at 20 and 40 steps; only the newest replay buffer is kept.
     assert len(list((run / "checkpoints").glob("sac_*_steps.zip"))) == 2
+    # The episode logged at 30 steps, after the 20-step checkpoint, was run again: logged once.
+    logged = [int(line.split(",")[0]) for line in (run / "episodes.csv").read_text().splitlines()[1:]]
+    assert logged == [10, 20, 30, 40]
     assert [p.name for p in (run / "checkpoints").glob("sac_replay_buffer_*.pkl")] == ["sac_replay_buffer_40_steps.pkl"]
     policy = load_policy(policy_dir)
     assert policy.config["total_steps"] == 40

@@ -182,6 +182,14 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
         def _on_training_start(self) -> None:
             self.bar = tqdm(total=cfg.total_steps, initial=start_steps, desc=f"SAC {cfg.name}", unit="step")
             path = run_dir / "episodes.csv"
+            if start_steps > 0 and path.exists():
+                # Resuming from a checkpoint: episodes logged after it are run again now.
+                with path.open(newline="") as f:
+                    rows = list(csv.reader(f))
+                kept = rows[:1] + [r for r in rows[1:] if float(r[0]) <= start_steps]
+                if len(kept) < len(rows):
+                    with path.open("w", newline="") as f:
+                        csv.writer(f).writerows(kept)
             new = not path.exists()
             self.file = path.open("a", newline="")
             self.writer = csv.writer(self.file)
