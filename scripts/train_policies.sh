@@ -2,8 +2,9 @@
 # Trains the paper's seven policies in two parallel lanes (one per core; resumable:
 # rerun to continue from the runs' last checkpoints), into $RUNS/NAME.
 # The committed policies under models/policies/ were made by this script with its
-# defaults, except that SDP and DR ran in two sessions (STEPS_ALL=50000, then resumed to
-# 100000 by their train-policy commands, see models/policies/README.md); then
+# defaults, except that SDP and DR ran in sessions (STEPS_ALL=50000, then resumed to
+# 100000, and SDP to 130000, by their train-policy commands, see
+# models/policies/README.md); then
 # scripts/export_policies.sh copies them into models/policies/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
