@@ -161,14 +161,19 @@ def make_vec_env(cfg: TrainConfig):
     return SubprocVecEnv(fns, start_method="spawn") if cfg.n_envs > 1 else DummyVecEnv(fns)
 
 
+def _checkpoint_steps(path: Path) -> int:
+    """The step count in an SB3 checkpoint name (``sac_N_steps``, ``sac_replay_buffer_N_steps``)."""
+    return int(path.stem.split("_")[-2])
+
+
 def latest_checkpoint(run_dir: Path) -> "tuple[Path, Path] | None":
     """(model zip, replay buffer) of the newest checkpoint of a run, if any."""
     ckpt = Path(run_dir) / "checkpoints"
-    zips = sorted(ckpt.glob("sac_*_steps.zip"), key=lambda p: int(p.stem.split("_")[1]))
+    zips = sorted(ckpt.glob("sac_*_steps.zip"), key=_checkpoint_steps)
     if not zips:
         return None
     model = zips[-1]
-    buffer = ckpt / f"sac_replay_buffer_{model.stem.split('_')[1]}_steps.pkl"
+    buffer = ckpt / f"sac_replay_buffer_{_checkpoint_steps(model)}_steps.pkl"
     return model, buffer
 
 
@@ -224,8 +229,7 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
         def _on_step(self) -> bool:
             result = super()._on_step()
             if self.n_calls % self.save_freq == 0:
-                buffers = sorted(Path(self.save_path).glob("sac_replay_buffer_*_steps.pkl"),
-                                 key=lambda p: int(p.stem.split("_")[3]))  # fmt: skip
+                buffers = sorted(Path(self.save_path).glob("sac_replay_buffer_*_steps.pkl"), key=_checkpoint_steps)
                 for old in buffers[:-1]:
                     old.unlink()
             return result
