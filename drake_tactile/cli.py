@@ -80,6 +80,25 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def _parse_object_weights(text: str) -> list[float]:
+    """"box=1,cone=3" -> weights in TRAINING_OBJECTS order (unnamed objects weigh 1)."""
+    from drake_tactile.objects import TRAINING_OBJECTS
+
+    weights = dict.fromkeys(TRAINING_OBJECTS, 1.0)
+    for item in text.split(","):
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or name not in weights:
+            raise ValueError(
+                f"--object-weights: bad item {item!r}; give NAME=WEIGHT with NAME in {', '.join(TRAINING_OBJECTS)}"
+            )
+        try:
+            weights[name] = float(value)
+        except ValueError:
+            raise ValueError(f"--object-weights: weight {value!r} of {name} is not a number") from None
+    return list(weights.values())
+
+
 def cmd_train_policy(args) -> int:
     """Trains (or resumes) one SAC exploration policy."""
     import dataclasses
@@ -94,6 +113,10 @@ def cmd_train_policy(args) -> int:
         changes["n_envs"] = args.n_envs
     if args.contact_reward is not None:
         changes["contact_reward"] = args.contact_reward
+    if args.object_weights is not None:
+        changes["object_weights"] = _parse_object_weights(args.object_weights)
+    if args.init_from is not None:
+        changes["init_from"] = args.init_from
     cfg = dataclasses.replace(cfg, **changes).validate()
     out = args.out or f"runs/{cfg.name}"
     policy = train_policy(cfg, out, resume=not args.no_resume)
@@ -160,6 +183,10 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--n-envs", type=int, default=None, help="parallel envs (SubprocVecEnv)")
     train.add_argument("--contact-reward", type=float, default=None,
                        help="extra reward in nats per new contact point (default: the config's, 0 = Eq. 7 alone)")
+    train.add_argument("--object-weights", default=None, metavar="NAME=W,...",
+                       help="draw weights of the training objects, e.g. cone=3 (others 1; default uniform)")
+    train.add_argument("--init-from", default=None, metavar="RUN_DIR",
+                       help="warm start from another run's newest checkpoint (model and replay buffer)")
     train.add_argument("--config", default=None, help="TrainConfig YAML file")
     train.add_argument("--out", default=None, help="run directory (default runs/NAME)")
     train.add_argument("--no-resume", action="store_true", help="start over even if checkpoints exist")

@@ -104,6 +104,19 @@ def test_bad_actions_are_clear_errors(shape_env):
         shape_env.step(np.zeros(3))
 
 
+def test_object_weights_set_the_draw_probabilities():
+    env = TactileExploreEnv(["box", "ball"], "robot", episode_steps=2, with_belief=False, object_weights=[0.0, 2.0])
+    try:
+        assert env.object_probabilities.tolist() == [0.0, 1.0]
+        assert {env.reset(seed=s)[1]["object"] for s in range(5)} == {"ball"}
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="object_weights has 1 values; give one per object"):
+        TactileExploreEnv(["box", "ball"], "robot", object_weights=[1.0])
+    with pytest.raises(ValueError, match=r"object_weights = \[-1.0, 1.0\] must be finite"):
+        TactileExploreEnv(["box", "ball"], "robot", object_weights=[-1.0, 1.0])
+
+
 def test_bad_env_arguments():
     with pytest.raises(ValueError, match="'sphere'"):
         TactileExploreEnv(["sphere"], "robot")
@@ -239,6 +252,30 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     assert merged["contact_points"]["ball"]["random"] == results["contact_points"]["ball"]["random"]
     assert merged["contact_points"]["ball"]["sdp"] == results["contact_points"]["ball"]["sdp"]
     assert set(merged["belief_top1"]["ball"]) == {"sdp"}
+
+
+def test_warm_start_from_another_run(tmp_path):
+    from drake_tactile.config import ConfigError
+    from drake_tactile.rl.train import TrainConfig, train_policy
+
+    cfg = TrainConfig(variant="dr", total_steps=20, episode_steps=10, learning_starts=10, batch_size=8,
+                      net_arch=[16, 16], checkpoint_every=20, buffer_size=1000)  # fmt: skip
+    train_policy(cfg, tmp_path / "base")
+    with pytest.raises(ConfigError, match="object_weights = \\[1.0, 2.0\\]; give 5 finite weights"):
+        TrainConfig(variant="dr", object_weights=[1.0, 2.0]).validate()
+    with pytest.raises(ConfigError, match="has no checkpoints"):
+        train_policy(TrainConfig(variant="dr", init_from=str(tmp_path / "none")), tmp_path / "bad")
+    assert not (tmp_path / "bad").exists()  # refused before anything was written
+    weights = [0.0, 0.0, 0.0, 0.0, 1.0]  # cone only
+    tuned = TrainConfig(**{**cfg.__dict__, "total_steps": 40, "object_weights": weights,
+                           "init_from": str(tmp_path / "base")})  # fmt: skip
+    policy = load_policy(train_policy(tuned, tmp_path / "tuned"))
+    # Steps count on from the base run's 20-step checkpoint; every new episode drew the cone.
+    assert policy.config["total_steps"] == 40
+    timing = json.loads((tmp_path / "tuned" / "timing.json").read_text())
+    assert [s["start_steps"] for s in timing["sessions"]] == [20]
+    rows = (tmp_path / "tuned" / "episodes.csv").read_text().splitlines()[1:]
+    assert [r.split(",")[1] for r in rows] == ["cone", "cone"]
 
 
 def test_policy_weights_that_do_not_match_their_config(tmp_path):

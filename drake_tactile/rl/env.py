@@ -42,8 +42,8 @@ class TactileExploreEnv(DrakeGymEnv):
     """Active tactile exploration of one object per episode.
 
     Args:
-      objects: library objects (or "user" with ``station_config.user_mesh``) drawn
-        uniformly at each reset.
+      objects: library objects (or "user" with ``station_config.user_mesh``), one drawn
+        at each reset (uniformly, or by ``object_weights``).
       observation: "shape" (robot state + z + z') or "robot" (robot state only).
       episode_steps: steps per episode (each ``station_config.action_period`` long).
       station_config, perception_config: the physical world and the sensing.
@@ -53,6 +53,8 @@ class TactileExploreEnv(DrakeGymEnv):
       render_mode: None, "human" (``render()`` publishes to Meshcat) or "ansi".
       contact_reward: reward in nats per new contact point on top of Eq. 7's gain
         (0: the reward is Eq. 7 exactly; see ``systems.exploration_reward``).
+      object_weights: one non-negative weight per object, normalised into the draw
+        probabilities (None: uniform). A training curriculum, e.g. more cone episodes.
     """
 
     metadata = {"render_modes": ["human", "ansi"], "render_fps": 1}
@@ -69,12 +71,14 @@ class TactileExploreEnv(DrakeGymEnv):
         meshcat=None,
         render_mode: str | None = None,
         contact_reward: float = 0.0,
+        object_weights: Sequence[float] | None = None,
     ):
         if render_mode not in (None, "human", "ansi"):
             raise ValueError(f"render_mode {render_mode!r}; valid are None, 'human' (Meshcat) and 'ansi'")
         objects = list(objects)
         if not objects:
             raise ValueError("objects is empty; give at least one of " + ", ".join(LIBRARY_OBJECTS))
+        self.object_probabilities = _object_probabilities(objects, object_weights)
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
         if int(episode_steps) != episode_steps or episode_steps < 1:
@@ -120,7 +124,10 @@ class TactileExploreEnv(DrakeGymEnv):
 
     # DrakeGymEnv calls reset_handler(simulator, context, seed) after SetDefaultContext.
     def _reset_handler(self, simulator, context, seed) -> None:
-        self._object = self.objects[int(self.np_random.integers(len(self.objects)))]
+        if self.object_probabilities is None or len(self.objects) == 1:
+            self._object = self.objects[int(self.np_random.integers(len(self.objects)))]
+        else:
+            self._object = self.objects[int(self.np_random.choice(len(self.objects), p=self.object_probabilities))]
         noise_seed = int(self.np_random.integers(2**31 - 1))
         self.exploration.reset(context, self._object, seed=noise_seed)
         simulator.Initialize()
@@ -182,6 +189,20 @@ class TactileExploreEnv(DrakeGymEnv):
     def current_object(self) -> str:
         """The object of the current episode."""
         return self._object
+
+
+def _object_probabilities(objects: Sequence[str], weights: Sequence[float] | None) -> np.ndarray | None:
+    """Normalised draw probabilities from ``object_weights`` (None: uniform)."""
+    if weights is None:
+        return None
+    weights = np.asarray(list(weights), dtype=float)
+    if weights.shape != (len(objects),):
+        raise ValueError(
+            f"object_weights has {weights.size} values; give one per object ({', '.join(objects)})"
+        )
+    if not np.all(np.isfinite(weights)) or np.any(weights < 0) or weights.sum() <= 0:
+        raise ValueError(f"object_weights = {weights.tolist()} must be finite, >= 0 and not all 0")
+    return weights / weights.sum()
 
 
 def make_env(torch_threads: int | None = None, **kwargs) -> TactileExploreEnv:

@@ -85,6 +85,15 @@ class TrainConfig:
     is dominated by swept free space, which is the same for every object; this term
     rewards touching the object (see ``drake_tactile.systems.exploration_reward``)."""
 
+    object_weights: Optional[list[float]] = None
+    """Draw weights of the objects at each reset, one per object in the order of
+    ``TRAINING_OBJECTS`` for "sdp" and "dr" (None: uniform, as in the paper)."""
+
+    init_from: Optional[str] = None
+    """Warm start: a run directory whose newest checkpoint (model and replay buffer)
+    this run starts from, e.g. to fine-tune with other ``object_weights``. Steps are
+    counted on from that checkpoint, so ``total_steps`` includes its steps."""
+
     checkpoint_every: int = 2000
     """Steps between checkpoints (model + replay buffer)."""
 
@@ -118,6 +127,14 @@ class TrainConfig:
             raise ConfigError(f"contact_reward = {self.contact_reward!r} must be >= 0 (nats per contact point)")
         if not 0 < self.gamma <= 1:
             raise ConfigError(f"gamma = {self.gamma!r} must be in (0, 1]")
+        if self.object_weights is not None:
+            objects = self.env_kwargs()["objects"]
+            w = list(self.object_weights)
+            if len(w) != len(objects) or not all(np.isfinite(x) and x >= 0 for x in w) or sum(w) <= 0:
+                raise ConfigError(
+                    f"object_weights = {w!r}; give {len(objects)} finite weights >= 0, not all 0, "
+                    f"one per object ({', '.join(objects)})"
+                )
         if not self.net_arch or any(int(n) != n or n < 1 for n in self.net_arch):
             raise ConfigError(f"net_arch = {self.net_arch!r} must be a non-empty list of positive integers")
         return self
@@ -129,12 +146,13 @@ class TrainConfig:
 
     def env_kwargs(self) -> dict:
         """Keyword arguments of TactileExploreEnv for this variant."""
+        weights = None if self.object_weights is None else list(self.object_weights)
         if self.variant == "sdp":
             return dict(objects=list(TRAINING_OBJECTS), observation="shape", episode_steps=self.episode_steps,
-                        encoder=self.encoder, contact_reward=self.contact_reward)  # fmt: skip
+                        encoder=self.encoder, contact_reward=self.contact_reward, object_weights=weights)  # fmt: skip
         objects = list(TRAINING_OBJECTS) if self.variant == "dr" else [self.object]
         return dict(objects=objects, observation="robot", episode_steps=self.episode_steps, with_belief=False,
-                    contact_reward=self.contact_reward)  # fmt: skip
+                    contact_reward=self.contact_reward, object_weights=weights)  # fmt: skip
 
 
 def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int):
@@ -252,6 +270,8 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     from drake_tactile.rl.policy_io import save_policy
 
     cfg.validate()
+    if cfg.init_from is not None and latest_checkpoint(Path(cfg.init_from)) is None:
+        raise ConfigError(f"init_from = {cfg.init_from!r} has no checkpoints/sac_*_steps.zip to start from")
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     config_path = run_dir / "config.yaml"
@@ -273,10 +293,20 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
 
         frozen = run_dir / "policy" / "encoder"
         if not frozen.exists():
-            shutil.copytree(Path(cfg.encoder) if cfg.encoder else DEFAULT_ENCODER, frozen)
+            # A warm start keeps the encoder its start checkpoint was trained on.
+            inherited = Path(cfg.init_from) / "policy" / "encoder" if cfg.init_from else None
+            if cfg.encoder:
+                source = Path(cfg.encoder)
+            elif inherited is not None and inherited.exists():
+                source = inherited
+            else:
+                source = DEFAULT_ENCODER
+            shutil.copytree(source, frozen)
         cfg = dataclasses.replace(cfg, encoder=str(frozen))
-    env = make_vec_env(cfg)
     checkpoint = latest_checkpoint(run_dir) if resume else None
+    if checkpoint is None and cfg.init_from is not None:
+        checkpoint = latest_checkpoint(Path(cfg.init_from))
+    env = make_vec_env(cfg)
     if checkpoint is not None:
         model = SAC.load(checkpoint[0], env=env)
         if checkpoint[1].exists():
