@@ -277,6 +277,21 @@ def test_warm_start_from_another_run(tmp_path):
     rows = (tmp_path / "tuned" / "episodes.csv").read_text().splitlines()[1:]
     assert [r.split(",")[1] for r in rows] == ["cone", "cone"]
 
+    from drake_tactile.rl.train import export_checkpoint
+
+    observation = np.linspace(-1, 1, 40)
+    newest = load_policy(export_checkpoint(tmp_path / "tuned", tmp_path / "newest"))
+    assert newest.config["name"] == "dr@40" and newest.config["total_steps"] == 40
+    exported = load_policy(export_checkpoint(tmp_path / "base", tmp_path / "at20", steps=20, name="base20"))
+    assert exported.config["name"] == "base20" and exported.config["total_steps"] == 20
+    # SB3 saves a checkpoint before the gradient step of its env step, so the final policy
+    # is one Adam step (lr 3e-4) past it: close, but not bit-equal.
+    base = load_policy(tmp_path / "base" / "policy")
+    assert np.allclose(exported(observation), base(observation), atol=0.01)
+    assert not np.allclose(exported(observation), newest(observation), atol=1e-4)
+    with pytest.raises(ValueError, match="no checkpoint at 30 steps; it has 40"):
+        export_checkpoint(tmp_path / "tuned", tmp_path / "at30", steps=30)
+
 
 def test_policy_weights_that_do_not_match_their_config(tmp_path):
     from safetensors.torch import save_file

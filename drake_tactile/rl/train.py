@@ -267,8 +267,6 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     from stable_baselines3 import SAC
     from stable_baselines3.common.logger import configure
 
-    from drake_tactile.rl.policy_io import save_policy
-
     cfg.validate()
     if cfg.init_from is not None and latest_checkpoint(Path(cfg.init_from)) is None:
         raise ConfigError(f"init_from = {cfg.init_from!r} has no checkpoints/sac_*_steps.zip to start from")
@@ -339,11 +337,25 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
         )
     wall = time.monotonic() - t0
     env.close()
+    policy_dir = _save_actor(model, cfg, run_dir / "policy", cfg.name)
+    timing_path = run_dir / "timing.json"
+    timing = json.loads(timing_path.read_text()) if timing_path.exists() else {"sessions": []}
+    timing["sessions"].append({"start_steps": start, "end_steps": int(model.num_timesteps), "wall_seconds": wall})
+    timing["wall_seconds_total"] = sum(s["wall_seconds"] for s in timing["sessions"])
+    timing_path.write_text(json.dumps(timing, indent=2))
+    plot_learning_curve(run_dir)
+    return policy_dir
+
+
+def _save_actor(model, cfg: TrainConfig, directory: Path, name: str) -> Path:
+    """The actor of ``model`` as a policy directory, with the metadata of run ``cfg``."""
+    from drake_tactile.rl.policy_io import save_policy
+
     kwargs = cfg.env_kwargs()
-    policy_dir = save_policy(
+    return save_policy(
         model,
-        run_dir / "policy",
-        name=cfg.name,
+        directory,
+        name=name,
         variant=cfg.variant,
         observation=kwargs["observation"],
         objects=kwargs["objects"],
@@ -352,13 +364,35 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
         train_config=json.loads(json.dumps(dataclasses.asdict(cfg))),
         encoder="encoder" if cfg.variant == "sdp" else None,
     )
-    timing_path = run_dir / "timing.json"
-    timing = json.loads(timing_path.read_text()) if timing_path.exists() else {"sessions": []}
-    timing["sessions"].append({"start_steps": start, "end_steps": int(model.num_timesteps), "wall_seconds": wall})
-    timing["wall_seconds_total"] = sum(s["wall_seconds"] for s in timing["sessions"])
-    timing_path.write_text(json.dumps(timing, indent=2))
-    plot_learning_curve(run_dir)
-    return policy_dir
+
+
+def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optional[int] = None,
+                      name: Optional[str] = None) -> Path:  # fmt: skip
+    """Writes the actor of one checkpoint of a run (the newest, or the one at ``steps``)
+    as a policy directory, e.g. to evaluate a run while it is still training.
+
+    ``name`` is the policy's column name in evaluations (default: the run's name and
+    the step count, e.g. "sdp@150000"). SDP's frozen encoder is copied along.
+    """
+    import shutil
+
+    from stable_baselines3 import SAC
+
+    from drake_tactile.config import load_config
+
+    run_dir, out_dir = Path(run_dir), Path(out_dir)
+    cfg = load_config(run_dir / "config.yaml", TrainConfig)
+    zips = {_checkpoint_steps(p): p for p in (run_dir / "checkpoints").glob("sac_*_steps.zip")}
+    if not zips:
+        raise FileNotFoundError(f"{run_dir / 'checkpoints'} holds no sac_*_steps.zip")
+    steps = max(zips) if steps is None else steps
+    if steps not in zips:
+        raise ValueError(f"{run_dir} has no checkpoint at {steps} steps; it has {', '.join(map(str, sorted(zips)))}")
+    model = SAC.load(zips[steps], device="cpu")
+    if cfg.variant == "sdp":
+        cfg = dataclasses.replace(cfg, encoder=str(run_dir / "policy" / "encoder"))
+        shutil.copytree(run_dir / "policy" / "encoder", out_dir / "encoder", dirs_exist_ok=True)
+    return _save_actor(model, cfg, out_dir, name or f"{cfg.name}@{steps}")
 
 
 def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
