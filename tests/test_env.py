@@ -272,10 +272,12 @@ def test_warm_start_from_another_run(tmp_path):
     policy = load_policy(train_policy(tuned, tmp_path / "tuned"))
     # Steps count on from the base run's 20-step checkpoint; every new episode drew the cone.
     assert policy.config["total_steps"] == 40
+    # The tuned run's logs start with the base run's history (its episodes and session).
     timing = json.loads((tmp_path / "tuned" / "timing.json").read_text())
-    assert [s["start_steps"] for s in timing["sessions"]] == [20]
-    rows = (tmp_path / "tuned" / "episodes.csv").read_text().splitlines()[1:]
-    assert [r.split(",")[1] for r in rows] == ["cone", "cone"]
+    assert [(s["start_steps"], "from" in s) for s in timing["sessions"]] == [(0, True), (20, False)]
+    rows = [r.split(",") for r in (tmp_path / "tuned" / "episodes.csv").read_text().splitlines()[1:]]
+    assert [int(r[0]) for r in rows] == [10, 20, 30, 40]
+    assert [r[1] for r in rows[2:]] == ["cone", "cone"]
 
     from drake_tactile.rl.train import export_checkpoint
 

@@ -304,6 +304,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     checkpoint = latest_checkpoint(run_dir) if resume else None
     if checkpoint is None and cfg.init_from is not None:
         checkpoint = latest_checkpoint(Path(cfg.init_from))
+        inherit_history(cfg.init_from, run_dir, _checkpoint_steps(checkpoint[0]))
     env = make_vec_env(cfg)
     if checkpoint is not None:
         model = SAC.load(checkpoint[0], env=env)
@@ -345,6 +346,34 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     timing_path.write_text(json.dumps(timing, indent=2))
     plot_learning_curve(run_dir)
     return policy_dir
+
+
+def inherit_history(base_dir: "str | Path", run_dir: "str | Path", start_steps: int) -> None:
+    """Puts a warm start's history first in its run: the base run's ``episodes.csv`` rows
+    up to ``start_steps`` before the run's own, and the base's ``timing.json`` sessions
+    (marked ``"from"``) before its own, so the learning curve and the wall time of a
+    fine-tuned policy cover its whole training. Rows already inherited are not repeated."""
+    base_dir, run_dir = Path(base_dir), Path(run_dir)
+    episodes, base_episodes = run_dir / "episodes.csv", base_dir / "episodes.csv"
+    if base_episodes.exists():
+        with base_episodes.open(newline="") as f:
+            base_rows = list(csv.reader(f))
+        own = []
+        if episodes.exists():
+            with episodes.open(newline="") as f:
+                own = list(csv.reader(f))[1:]
+        inherited = [r for r in base_rows[1:] if float(r[0]) <= start_steps]
+        own = [r for r in own if float(r[0]) > start_steps]
+        with episodes.open("w", newline="") as f:
+            csv.writer(f).writerows(base_rows[:1] + inherited + own)
+    timing, base_timing = run_dir / "timing.json", base_dir / "timing.json"
+    if base_timing.exists():
+        sessions = [dict(s, **{"from": str(base_dir)}) for s in json.loads(base_timing.read_text())["sessions"]
+                    if s["end_steps"] <= start_steps]  # fmt: skip
+        own = json.loads(timing.read_text())["sessions"] if timing.exists() else []
+        own = [s for s in own if "from" not in s]
+        record = {"sessions": sessions + own, "wall_seconds_total": sum(s["wall_seconds"] for s in sessions + own)}
+        timing.write_text(json.dumps(record, indent=2))
 
 
 def _save_actor(model, cfg: TrainConfig, directory: Path, name: str) -> Path:
