@@ -261,7 +261,7 @@ def test_warm_start_from_another_run(tmp_path):
     cfg = TrainConfig(variant="dr", total_steps=20, episode_steps=10, learning_starts=10, batch_size=8,
                       net_arch=[16, 16], checkpoint_every=20, buffer_size=1000)  # fmt: skip
     train_policy(cfg, tmp_path / "base")
-    with pytest.raises(ConfigError, match="object_weights = \\[1.0, 2.0\\]; give 5 finite weights"):
+    with pytest.raises(ConfigError, match=r"object_weights has 2 values; give one per object \(box, ball, cyl"):
         TrainConfig(variant="dr", object_weights=[1.0, 2.0]).validate()
     with pytest.raises(ConfigError, match="has no checkpoints"):
         train_policy(TrainConfig(variant="dr", init_from=str(tmp_path / "none")), tmp_path / "bad")

@@ -78,7 +78,7 @@ class TactileExploreEnv(DrakeGymEnv):
         objects = list(objects)
         if not objects:
             raise ValueError("objects is empty; give at least one of " + ", ".join(LIBRARY_OBJECTS))
-        self.object_probabilities = _object_probabilities(objects, object_weights)
+        self.object_probabilities = object_probabilities(objects, object_weights)
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
         if int(episode_steps) != episode_steps or episode_steps < 1:
@@ -124,6 +124,7 @@ class TactileExploreEnv(DrakeGymEnv):
 
     # DrakeGymEnv calls reset_handler(simulator, context, seed) after SetDefaultContext.
     def _reset_handler(self, simulator, context, seed) -> None:
+        # One object: uniform (reset(options={"object": ...}) narrows self.objects to it).
         if self.object_probabilities is None or len(self.objects) == 1:
             self._object = self.objects[int(self.np_random.integers(len(self.objects)))]
         else:
@@ -191,7 +192,7 @@ class TactileExploreEnv(DrakeGymEnv):
         return self._object
 
 
-def _object_probabilities(objects: Sequence[str], weights: Sequence[float] | None) -> np.ndarray | None:
+def object_probabilities(objects: Sequence[str], weights: Sequence[float] | None) -> np.ndarray | None:
     """Normalised draw probabilities from ``object_weights`` (None: uniform)."""
     if weights is None:
         return None

@@ -128,13 +128,12 @@ class TrainConfig:
         if not 0 < self.gamma <= 1:
             raise ConfigError(f"gamma = {self.gamma!r} must be in (0, 1]")
         if self.object_weights is not None:
-            objects = self.env_kwargs()["objects"]
-            w = list(self.object_weights)
-            if len(w) != len(objects) or not all(np.isfinite(x) and x >= 0 for x in w) or sum(w) <= 0:
-                raise ConfigError(
-                    f"object_weights = {w!r}; give {len(objects)} finite weights >= 0, not all 0, "
-                    f"one per object ({', '.join(objects)})"
-                )
+            from drake_tactile.rl.env import object_probabilities
+
+            try:  # the env's own check, here before any env is built
+                object_probabilities(self.env_kwargs()["objects"], self.object_weights)
+            except ValueError as e:
+                raise ConfigError(str(e)) from None
         if not self.net_arch or any(int(n) != n or n < 1 for n in self.net_arch):
             raise ConfigError(f"net_arch = {self.net_arch!r} must be a non-empty list of positive integers")
         return self
