@@ -14,9 +14,6 @@ import argparse
 from drake_tactile.rl.env import TactileExploreEnv
 from drake_tactile.rl.evaluate import resolve_policy
 
-ROBOT_SIZE = 40  # the "robot" observation; the pad faces' xyz are its last 6 values
-PAD_Z = (ROBOT_SIZE - 4, ROBOT_SIZE - 1)
-
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -25,6 +22,9 @@ def main() -> None:
     parser.add_argument("--max-steps", type=int, default=40)
     args = parser.parse_args()
     env = TactileExploreEnv(["cone", "tetrahedron"], "shape", episode_steps=args.max_steps)
+    # The "robot" observation ends with the two pad faces' xyz (ObservationAssembler).
+    robot_size = env.exploration.observation_assembler.robot_size
+    pad_z = (robot_size - 4, robot_size - 1)
     for name in args.policies:
         spec = resolve_policy(name, stochastic=True)
         for obj in ("cone", "tetrahedron"):
@@ -34,9 +34,9 @@ def main() -> None:
                 observation, info = env.reset(seed=seed, options={"object": obj})
                 z_min, first = float("inf"), None
                 for t in range(args.max_steps):
-                    policy_input = observation if spec.observation == "shape" else observation[:ROBOT_SIZE]
+                    policy_input = observation if spec.observation == "shape" else observation[:robot_size]
                     observation, _, _, _, info = env.step(act(policy_input))
-                    z_min = min(z_min, *(observation[i] for i in PAD_Z))
+                    z_min = min(z_min, *(observation[i] for i in pad_z))
                     if info["contact_points"] > 0:
                         first = t + 1
                         break
