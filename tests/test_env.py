@@ -254,6 +254,35 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     assert set(merged["belief_top1"]["ball"]) == {"sdp"}
 
 
+def test_a_killed_session_keeps_its_time_up_to_its_last_checkpoint(tmp_path, monkeypatch):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from drake_tactile.rl import train
+
+    class KillAt25(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps == 25:
+                raise KeyboardInterrupt
+            return True
+
+    callbacks = train._callbacks
+    monkeypatch.setattr(train, "_callbacks", lambda *a: callbacks(*a) + [KillAt25()])
+    cfg = train.TrainConfig(variant="single", object="box", total_steps=40, episode_steps=10, learning_starts=10,
+                            batch_size=8, net_arch=[16, 16], checkpoint_every=10, buffer_size=1000)  # fmt: skip
+    run = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        train.train_policy(cfg, run)
+    sessions = json.loads((run / "timing.json").read_text())["sessions"]
+    assert [(s["start_steps"], s["end_steps"], s.get("complete")) for s in sessions] == [(0, 20, False)]
+    monkeypatch.setattr(train, "_callbacks", callbacks)
+    train.train_policy(cfg, run)  # resumes from the 20-step checkpoint
+    timing = json.loads((run / "timing.json").read_text())
+    assert [(s["start_steps"], s["end_steps"], s.get("complete")) for s in timing["sessions"]] == [
+        (0, 20, False), (20, 40, None)]  # fmt: skip
+    assert timing["wall_seconds_total"] == pytest.approx(sum(s["wall_seconds"] for s in timing["sessions"]))
+    assert all(s["wall_seconds"] > 0 for s in timing["sessions"])
+
+
 def test_warm_start_from_another_run(tmp_path):
     from drake_tactile.config import ConfigError
     from drake_tactile.rl.train import TrainConfig, train_policy

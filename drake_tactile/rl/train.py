@@ -246,10 +246,15 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
         def _on_step(self) -> bool:
             result = super()._on_step()
             if self.n_calls % self.save_freq == 0:
+                record_session(run_dir, start_steps, self.num_timesteps, time.monotonic() - self.t0, complete=False)
                 buffers = sorted(Path(self.save_path).glob("sac_replay_buffer_*_steps.pkl"), key=_checkpoint_steps)
                 for old in buffers[:-1]:
                     old.unlink()
             return result
+
+        def _on_training_start(self) -> None:
+            super()._on_training_start()
+            self.t0 = time.monotonic()
 
     checkpoints = LatestBufferCheckpoint(
         save_freq=max(1, cfg.checkpoint_every // cfg.n_envs),
@@ -338,13 +343,27 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     wall = time.monotonic() - t0
     env.close()
     policy_dir = _save_actor(model, cfg, run_dir / "policy", cfg.name)
-    timing_path = run_dir / "timing.json"
-    timing = json.loads(timing_path.read_text()) if timing_path.exists() else {"sessions": []}
-    timing["sessions"].append({"start_steps": start, "end_steps": int(model.num_timesteps), "wall_seconds": wall})
-    timing["wall_seconds_total"] = sum(s["wall_seconds"] for s in timing["sessions"])
-    timing_path.write_text(json.dumps(timing, indent=2))
+    record_session(run_dir, start, int(model.num_timesteps), wall, complete=True)
     plot_learning_curve(run_dir)
     return policy_dir
+
+
+def record_session(run_dir: "str | Path", start_steps: int, end_steps: int, wall_seconds: float,
+                   complete: bool) -> None:
+    """Writes one training session into the run's ``timing.json``, replacing the entry
+    of the same session (own sessions are keyed by ``start_steps``). Checkpoints record
+    their session as ``"complete": false``, so a session that is killed still leaves its
+    time up to its last checkpoint, which is where the next session resumes."""
+    path = Path(run_dir) / "timing.json"
+    timing = json.loads(path.read_text()) if path.exists() else {"sessions": []}
+    sessions = [s for s in timing["sessions"] if "from" in s or s["start_steps"] != start_steps]
+    entry = {"start_steps": start_steps, "end_steps": end_steps, "wall_seconds": wall_seconds}
+    if not complete:
+        entry["complete"] = False
+    sessions.append(entry)
+    sessions.sort(key=lambda s: ("from" not in s, s["start_steps"]))
+    record = {"sessions": sessions, "wall_seconds_total": sum(s["wall_seconds"] for s in sessions)}
+    path.write_text(json.dumps(record, indent=2))
 
 
 def inherit_history(base_dir: "str | Path", run_dir: "str | Path", start_steps: int) -> None:
