@@ -15,7 +15,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 STEPS_SDP=${STEPS_SDP:-130000}       # stage 1, SDP
 STEPS_DR=${STEPS_DR:-100000}         # stage 1, DR
-STEPS_TUNED=${STEPS_TUNED:-180000}   # stage 2, SDP and DR (total, counting stage 1)
+STEPS_TUNED=${STEPS_TUNED:-230000}   # stage 2, SDP and DR (total, counting stage 1)
 STEPS_SINGLE=${STEPS_SINGLE:-10000}  # each single-object policy
 CONTACT_REWARD=${CONTACT_REWARD:-10}  # nats per new contact point on top of Eq. 7
 WEIGHTS=${WEIGHTS:-cone=3}           # stage 2 draw weights

@@ -1,5 +1,5 @@
 variant: dr
-total_steps: 180000
+total_steps: 230000
 seed: 0
 episode_steps: 120
 n_envs: 1
