@@ -362,6 +362,11 @@ def record_session(run_dir: "str | Path", start_steps: int, end_steps: int, wall
         entry["complete"] = False
     sessions.append(entry)
     sessions.sort(key=lambda s: ("from" not in s, s["start_steps"]))
+    _write_timing(path, sessions)
+
+
+def _write_timing(path: Path, sessions: list) -> None:
+    """``timing.json``: the sessions and their summed wall time."""
     record = {"sessions": sessions, "wall_seconds_total": sum(s["wall_seconds"] for s in sessions)}
     path.write_text(json.dumps(record, indent=2))
 
@@ -389,9 +394,7 @@ def inherit_history(base_dir: "str | Path", run_dir: "str | Path", start_steps: 
         sessions = [dict(s, **{"from": str(base_dir)}) for s in json.loads(base_timing.read_text())["sessions"]
                     if s["end_steps"] <= start_steps]  # fmt: skip
         own = json.loads(timing.read_text())["sessions"] if timing.exists() else []
-        own = [s for s in own if "from" not in s]
-        record = {"sessions": sessions + own, "wall_seconds_total": sum(s["wall_seconds"] for s in sessions + own)}
-        timing.write_text(json.dumps(record, indent=2))
+        _write_timing(timing, sessions + [s for s in own if "from" not in s])
 
 
 def _save_actor(model, cfg: TrainConfig, directory: Path, name: str) -> Path:
