@@ -351,3 +351,26 @@ def test_stochastic_policy_is_seeded_per_trial():
     np.testing.assert_array_equal(policy.stochastic(1)(obs), policy.stochastic(1)(obs))
     assert not np.allclose(policy.stochastic(1)(obs), policy.stochastic(2)(obs))
     np.testing.assert_array_equal(policy(obs), policy(obs))  # the mean action
+
+
+def test_compare_policies_tells_a_real_difference_from_noise(tmp_path):
+    import drake_tactile.rl.evaluate as ev
+
+    rng = np.random.default_rng(0)
+    apart = {"sdp": list(600 + 10 * rng.standard_normal(10)), "dr": list(500 + 10 * rng.standard_normal(10))}
+    same = {"sdp": list(500 + 10 * rng.standard_normal(10)), "dr": list(500 + 10 * rng.standard_normal(10))}
+    results = {"contact_points": {"ball": apart, "cone": same, "screw": {"sdp": [1.0, 2.0]}}}
+    out = ev.compare_policies(results, "sdp", "dr")
+    assert set(out) == {"ball", "cone"}  # the screw has no DR column
+    ball, cone = out["ball"], out["cone"]
+    assert ball["p_value"] < 1e-6 and 80 < ball["difference"] < 120 and ball["ci95"][0] > 0
+    assert cone["p_value"] > 0.05 and cone["ci95"][0] < 0 < cone["ci95"][1]
+    assert ev.compare_policies({"contact_points": {"box": {"sdp": [3, 3], "dr": [3, 3]}}}, "sdp", "dr") == {
+        "box": {"difference": 0.0, "ci95": (0.0, 0.0), "p_value": 1.0}}
+    with pytest.raises(KeyError, match="information_gain"):
+        ev.compare_policies(results, "sdp", "dr", metric="information_gain")
+    # write_table3 reports it whenever both SDP and DR are evaluated.
+    full = {m: {o: {"sdp": [1.0, 2.0, 3.0], "dr": [0.0, 1.0, 1.5]} for o in ("box", "ball")}
+            for m in ("contact_points", "information_gain", "explored_cells")}  # fmt: skip
+    md = ev.write_table3(full, tmp_path)["md"].read_text()
+    assert "### SDP − DR" in md and "| box | +1.2 |" in md

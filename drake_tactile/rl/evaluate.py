@@ -223,9 +223,41 @@ def summarize(results: dict) -> dict:
     }
 
 
+def compare_policies(results: dict, a: str, b: str, metric: str = "contact_points") -> dict:
+    """Per object, is policy ``a`` above policy ``b`` on ``metric`` beyond trial noise?
+
+    Welch's t-test (unequal variances) on the trials of the two columns of ``results``
+    (as returned by ``evaluate``). Returns ``{obj: {"difference": mean(a) - mean(b),
+    "ci95": (low, high) of that difference, "p_value": two-sided p}}`` for every object
+    on which both policies have at least two trials.
+
+    Raises:
+        KeyError: ``metric`` is not in ``results``.
+    """
+    from scipy import stats
+
+    if metric not in results:
+        raise KeyError(f"metric {metric!r} is not in the results; they hold {', '.join(results)}")
+    out = {}
+    for obj, row in results[metric].items():
+        if a not in row or b not in row or min(len(row[a]), len(row[b])) < 2:
+            continue
+        x, y = np.asarray(row[a], float), np.asarray(row[b], float)
+        if np.ptp(x) == 0 and np.ptp(y) == 0:  # no spread: the t statistic is undefined
+            d = float(x[0] - y[0])
+            out[obj] = {"difference": d, "ci95": (d, d), "p_value": 1.0 if d == 0 else 0.0}
+            continue
+        test = stats.ttest_ind(x, y, equal_var=False)
+        ci = test.confidence_interval(0.95)
+        out[obj] = {"difference": float(x.mean() - y.mean()), "ci95": (float(ci.low), float(ci.high)),
+                    "p_value": float(test.pvalue)}  # fmt: skip
+    return out
+
+
 def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
     """results.json, table3.csv, table3.md (contact points, information gain, explored
-    cells, and the belief's top-1 rate where there is one) and table3_heatmap.png
+    cells, the belief's top-1 rate where there is one, and SDP − DR with Welch's test
+    where both are there) and table3_heatmap.png
     (contact points and information gain) in ``out_dir``."""
     import matplotlib
 
@@ -269,6 +301,15 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
                   "|---" * (len(next(iter(belief.values()))) + 1) + "|"]  # fmt: skip
         for obj, row in belief.items():
             lines.append(f"| {obj} | " + " | ".join(f"{np.mean(v):.2f}" for v in row.values()) + " |")
+        lines.append("")
+    sdp_vs_dr = compare_policies(results, "sdp", "dr") if "contact_points" in results else {}
+    if sdp_vs_dr:
+        # The paper's central claim is SDP above DR; say per object whether the trials show it.
+        lines += ["### SDP − DR, contact points: difference of means, its 95% interval and Welch's p", "",
+                  "| object | SDP − DR | 95% interval | p |", "|---|---|---|---|"]  # fmt: skip
+        for obj, c in sdp_vs_dr.items():
+            lines.append(f"| {obj} | {c['difference']:+.1f} | [{c['ci95'][0]:+.1f}, {c['ci95'][1]:+.1f}] | "
+                         f"{c['p_value']:.3f} |")  # fmt: skip
         lines.append("")
     (out_dir / "table3.md").write_text("\n".join(lines))
     paths["md"] = out_dir / "table3.md"
