@@ -1,0 +1,133 @@
+#!/usr/bin/env python
+"""Where does a policy stop finding new contact points? For each policy, object and seed,
+runs a whole episode with sampled actions, seeded exactly as ``evaluate --stochastic``
+(trial k: reset seed k, action seed k), and records after every step the contact points
+(the Table III measure) and the belief (the Shape-Belief Encoder's, computed for every
+policy, whether or not it sees z). Per episode it reports the first-contact step, the
+longest stall after it (consecutive steps without a new contact point) and the belief's
+argmax during that stall.
+
+    .venv/bin/python scripts/stall_trace.py sdp dr --objects tetrahedron cone box \
+        --seeds 10 --out results/table3/stalls
+
+writes OUT.json (every per-step trace) and OUT.png (contact points over the episode, one
+panel per object, one line per policy and seed). A policy is a name under
+models/policies/ or a policy directory.
+"""
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from drake_tactile.objects import LIBRARY_OBJECTS
+from drake_tactile.rl.env import TactileExploreEnv
+from drake_tactile.rl.evaluate import resolve_policy
+
+
+def longest_stall(points: list[int]) -> tuple[int, int]:
+    """(length, start step) of the longest run of steps after the first contact in which
+    the contact-point count does not grow; (0, -1) if nothing was touched. Steps count
+    from 1, as in ``first_touch_trace.py``."""
+    first = next((t for t, n in enumerate(points) if n > 0), None)
+    if first is None:
+        return 0, -1
+    best, best_start, run, run_start = 0, -1, 0, -1
+    for t in range(first + 1, len(points)):
+        if points[t] > points[t - 1]:
+            run = 0
+            continue
+        if run == 0:
+            run_start = t + 1
+        run += 1
+        if run > best:
+            best, best_start = run, run_start
+    return best, best_start
+
+
+def trace(env: TactileExploreEnv, act, obj: str, seed: int) -> dict:
+    observation, info = env.reset(seed=seed, options={"object": obj})
+    points, belief = [], []
+    while True:
+        observation, _, terminated, truncated, info = env.step(act(observation))
+        points.append(int(info["contact_points"]))
+        belief.append(np.asarray(info["belief"]).round(4).tolist())
+        if terminated or truncated:
+            break
+    stall, stall_start = longest_stall(points)
+    first = next((t + 1 for t, n in enumerate(points) if n > 0), None)
+    names = env.exploration.reference_names
+    during = belief[stall_start - 1] if stall_start > 0 else None
+    # A uniform belief (nothing touched yet) names no object.
+    stall_belief = names[int(np.argmax(during))] if during is not None and max(during) > min(during) else None
+    return {"object": obj, "seed": seed, "contact_points": points[-1], "first_contact_step": first,
+            "longest_stall": stall, "stall_start_step": stall_start, "belief_during_stall": stall_belief,
+            "points_per_step": points, "belief_per_step": belief}  # fmt: skip
+
+
+def plot(traces: dict, objects: list[str], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colours = dict(zip(traces, ["tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange"]))
+    fig, axes = plt.subplots(1, len(objects), figsize=(4.2 * len(objects), 3.6), squeeze=False, sharey=True)
+    for ax, obj in zip(axes[0], objects):
+        for name, episodes in traces.items():
+            for i, ep in enumerate(e for e in episodes if e["object"] == obj):
+                steps = np.arange(1, len(ep["points_per_step"]) + 1)
+                ax.plot(steps, ep["points_per_step"], color=colours[name], alpha=0.6, lw=1,
+                        label=name if i == 0 else None)  # fmt: skip
+        ax.set_title(obj)
+        ax.set_xlabel("step")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("contact points")
+    axes[0][0].legend()
+    fig.suptitle("Contact points over the episode (sampled actions, one line per seed)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("policies", nargs="+")
+    parser.add_argument("--objects", nargs="+", default=["tetrahedron", "cone", "box"])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--out", default="results/table3/stalls")
+    args = parser.parse_args()
+    bad = [o for o in args.objects if o not in LIBRARY_OBJECTS]
+    if bad:
+        parser.error(f"unknown object(s) {', '.join(bad)}; valid are {', '.join(LIBRARY_OBJECTS)}")
+    if args.seeds < 1:
+        parser.error(f"--seeds {args.seeds} must be >= 1")
+    specs = [resolve_policy(name, stochastic=True) for name in args.policies]  # fail before simulating
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    traces = {}
+    bar = tqdm(total=len(specs) * len(args.objects) * args.seeds, desc="episodes", unit="episode")
+    for spec in specs:
+        env = TactileExploreEnv(args.objects, spec.observation, encoder=spec.encoder, with_belief=True)
+        traces[spec.name] = []
+        for obj in args.objects:
+            for seed in range(args.seeds):
+                traces[spec.name].append(trace(env, spec.make_act(seed), obj, seed))
+                bar.update()
+        env.close()
+    bar.close()
+    for name, episodes in traces.items():
+        for obj in args.objects:
+            eps = [e for e in episodes if e["object"] == obj]
+            print(f"{name} {obj}: points {[e['contact_points'] for e in eps]}; longest stall "
+                  f"{[e['longest_stall'] for e in eps]}; belief then {[e['belief_during_stall'] for e in eps]}")  # fmt: skip
+    out.with_suffix(".json").write_text(json.dumps({"policies": args.policies, "objects": args.objects,
+                                                    "seeds": args.seeds, "traces": traces}))  # fmt: skip
+    plot(traces, args.objects, out.with_suffix(".png"))
+    print(f"wrote {out.with_suffix('.json')} and {out.with_suffix('.png')}")
+
+
+if __name__ == "__main__":
+    main()
