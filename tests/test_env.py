@@ -204,6 +204,8 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     from drake_tactile.rl.train import plot_learning_curves
 
     assert plot_learning_curves([run], tmp_path / "curves.png").stat().st_size > 1000
+    with pytest.raises(ValueError, match="2 labels for 1 runs"):
+        plot_learning_curves([run], tmp_path / "curves.png", labels=["seed 0", "seed 1"])
     cfg.total_steps = 40
     train_policy(cfg, run)  # resumes from the 20-step checkpoint
     # Checkpoints at 20 and 40 steps; only the newest replay buffer is kept.

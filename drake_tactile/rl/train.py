@@ -483,16 +483,22 @@ def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
     return out
 
 
-def plot_learning_curves(run_dirs: "Sequence[str | Path]", out: "str | Path", window: int = 20) -> Path:
+def plot_learning_curves(run_dirs: "Sequence[str | Path]", out: "str | Path", window: int = 20,
+                         labels: "Sequence[str] | None" = None) -> Path:
     """One figure of several runs' learning curves (running means over ``window``
-    episodes of the information gain and of the contact points), named by folder."""
+    episodes of the information gain and of the contact points), named by ``labels``
+    (default: each run's folder name)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    run_dirs = [Path(d) for d in run_dirs]
+    labels = [d.name for d in run_dirs] if labels is None else list(labels)
+    if len(labels) != len(run_dirs):
+        raise ValueError(f"{len(labels)} labels for {len(run_dirs)} runs; give one label per run")
     fig, axes = plt.subplots(1, 2, figsize=(12, 4))
-    for run_dir in map(Path, run_dirs):
+    for run_dir, label in zip(run_dirs, labels):
         path = run_dir / "episodes.csv"
         rows = list(csv.DictReader(path.open())) if path.exists() else []
         if not rows:
@@ -503,7 +509,7 @@ def plot_learning_curves(run_dirs: "Sequence[str | Path]", out: "str | Path", wi
                 continue
             value = np.array([float(r[key]) for r in rows])
             k = min(window, len(value))
-            ax.plot(steps[k - 1 :], np.convolve(value, np.ones(k) / k, mode="valid"), label=run_dir.name)
+            ax.plot(steps[k - 1 :], np.convolve(value, np.ones(k) / k, mode="valid"), label=label)
     for ax, label in zip(axes, ("information gain (nats)", "contact points")):
         ax.set_xlabel("env steps")
         ax.set_ylabel(f"{label} per episode, mean of {window}")
