@@ -285,6 +285,36 @@ def test_a_killed_session_keeps_its_time_up_to_its_last_checkpoint(tmp_path, mon
     assert all(s["wall_seconds"] > 0 for s in timing["sessions"])
 
 
+def test_a_run_killed_while_saving_a_checkpoint_resumes_from_the_one_before(tmp_path, monkeypatch):
+    from stable_baselines3 import SAC
+
+    from drake_tactile.rl import train
+
+    save_buffer = SAC.save_replay_buffer
+
+    def killed_while_saving(self, path):
+        if self.num_timesteps == 30:
+            with open(path, "wb") as f:
+                f.write(b"half a pickle")
+            raise KeyboardInterrupt
+        save_buffer(self, path)
+
+    monkeypatch.setattr(SAC, "save_replay_buffer", killed_while_saving)
+    cfg = train.TrainConfig(variant="single", object="box", total_steps=40, episode_steps=10, learning_starts=10,
+                            batch_size=8, net_arch=[16, 16], checkpoint_every=10, buffer_size=1000)  # fmt: skip
+    run = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        train.train_policy(cfg, run)
+    ckpt = run / "checkpoints"
+    assert not (ckpt / "sac_30_steps.zip").exists() and not (ckpt / "sac_replay_buffer_30_steps.pkl").exists()
+    assert train.latest_checkpoint(run) == (ckpt / "sac_20_steps.zip", ckpt / "sac_replay_buffer_20_steps.pkl")
+    monkeypatch.setattr(SAC, "save_replay_buffer", save_buffer)
+    train.train_policy(cfg, run)  # resumes from 20 with its buffer, past the broken save
+    sessions = json.loads((run / "timing.json").read_text())["sessions"]
+    assert [(s["start_steps"], s["end_steps"]) for s in sessions] == [(0, 20), (20, 40)]
+    assert sorted(p.name for p in ckpt.glob("*.pkl")) == ["sac_replay_buffer_40_steps.pkl"]
+
+
 def test_warm_start_from_another_run(tmp_path):
     from drake_tactile.config import ConfigError
     from drake_tactile.rl.train import TrainConfig, train_policy

@@ -17,6 +17,7 @@ information gain, explored cells, simulator failures), ``learning_curve.png``, a
 import csv
 import dataclasses
 import json
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -240,17 +241,28 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
             self.file.close()
 
     class LatestBufferCheckpoint(CheckpointCallback):
-        """SB3's CheckpointCallback, keeping only the newest replay buffer: resuming needs
-        only that one, and each is large (a 50k-step SDP buffer is ~80 MB)."""
+        """SB3's CheckpointCallback (same file names), keeping only the newest replay
+        buffer: resuming needs only that one, and each is large (SDP's, 200,000
+        transitions, is 340 MB). Each file is written under a ``.partial`` name and
+        renamed when whole, the buffer before the model, so a run killed while saving
+        leaves its previous checkpoint intact and the newest ``sac_N_steps.zip`` always
+        has its buffer."""
 
         def _on_step(self) -> bool:
-            result = super()._on_step()
             if self.n_calls % self.save_freq == 0:
+                buffer = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
+                partial = buffer.with_suffix(".partial.pkl")
+                self.model.save_replay_buffer(partial)
+                os.replace(partial, buffer)
+                model = Path(self._checkpoint_path(extension="zip"))
+                partial = model.with_suffix(".partial.zip")
+                self.model.save(partial)
+                os.replace(partial, model)
                 record_session(run_dir, start_steps, self.num_timesteps, time.monotonic() - self.t0, complete=False)
                 buffers = sorted(Path(self.save_path).glob("sac_replay_buffer_*_steps.pkl"), key=_checkpoint_steps)
                 for old in buffers[:-1]:
                     old.unlink()
-            return result
+            return True
 
         def _on_training_start(self) -> None:
             super()._on_training_start()
