@@ -522,9 +522,9 @@ def plot_learning_curves(run_dirs: "Sequence[str | Path]", out: "str | Path", wi
             value = np.array([float(r[key]) for r in rows])
             k = min(window, len(value))
             ax.plot(steps[k - 1 :], np.convolve(value, np.ones(k) / k, mode="valid"), label=label)
-    for ax, label in zip(axes, ("information gain (nats)", "contact points")):
+    for ax, quantity in zip(axes, ("information gain (nats)", "contact points")):
         ax.set_xlabel("env steps")
-        ax.set_ylabel(f"{label} per episode, mean of {window}")
+        ax.set_ylabel(f"{quantity} per episode, mean of {window}")
         ax.legend(fontsize=8)
     fig.suptitle("SAC learning curves")
     fig.tight_layout()
