@@ -1,12 +1,19 @@
 #!/usr/bin/env python
-"""Does the SDP use its shape input? Runs the committed SDP on every library object with
-its z and z' held at their reset value (the empty cloud's codes) for the whole episode,
-with the same seeds and sampled actions as ``evaluate --stochastic``, so each trial
-differs from the table's SDP trial only in the shape input. Writes
-``results/table3/sdp_shape_ablation.json`` and prints a Markdown table beside the
-table's SDP column (``results/table3/results.json``).
+"""Does the SDP use its shape input, and which part of it? Runs the committed SDP on
+every library object with its shape input (z, then z') changed, with the same seeds and
+sampled actions as ``evaluate --stochastic``, so each trial differs from the table's SDP
+trial only in that. ``--ablation``:
 
-    .venv/bin/python scripts/sdp_shape_ablation.py [--trials 10]
+* ``frozen``: z and z' held at their reset value (the empty cloud's codes) for the whole
+  episode; writes ``results/table3/sdp_shape_ablation.json``;
+* ``no-completion``: z' replaced by z (the Hopfield-completed code is never seen);
+  writes ``sdp_ablation_no_completion.json``;
+* ``completion-only``: z replaced by z'; writes ``sdp_ablation_completion_only.json``.
+
+It prints a Markdown table beside the table's SDP and DR columns
+(``results/table3/results.json``).
+
+    .venv/bin/python scripts/sdp_shape_ablation.py [--ablation frozen] [--trials 10] [--objects ...]
 """
 
 import argparse
@@ -38,29 +45,67 @@ def frozen_shape(act, robot_size: int):
     return frozen
 
 
+def swapped_codes(act, robot_size: int, latent_size: int, keep: str):
+    """``act`` with one of z, z' (after ``robot_size``, ``latent_size`` each) overwritten by
+    the other: ``keep="z"`` feeds z twice, ``keep="z_completed"`` feeds z' twice."""
+    z = slice(robot_size, robot_size + latent_size)
+    z_completed = slice(robot_size + latent_size, robot_size + 2 * latent_size)
+
+    def swapped(observation):
+        observation = np.array(observation, dtype=float)
+        if keep == "z":
+            observation[z_completed] = observation[z]
+        else:
+            observation[z] = observation[z_completed]
+        return act(observation)
+
+    return swapped
+
+
+ABLATIONS = {"frozen": "sdp_shape_ablation.json", "no-completion": "sdp_ablation_no_completion.json",
+             "completion-only": "sdp_ablation_completion_only.json"}  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--ablation", choices=sorted(ABLATIONS), default="frozen")
+    parser.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS))
     parser.add_argument("--trials", type=int, default=10)
     parser.add_argument("--out", default=str(ROOT / "results" / "table3"))
     args = parser.parse_args()
+    bad = [o for o in args.objects if o not in LIBRARY_OBJECTS]
+    if bad:
+        parser.error(f"unknown object(s) {', '.join(bad)}; valid are {', '.join(LIBRARY_OBJECTS)}")
+    if args.trials < 1:
+        parser.error(f"--trials {args.trials} must be >= 1")
     torch.set_num_threads(1)
     spec = resolve_policy("sdp", MODELS_POLICIES, stochastic=True)
-    env = TactileExploreEnv(list(LIBRARY_OBJECTS), spec.observation, 120, encoder=spec.encoder, with_belief=False)
+    env = TactileExploreEnv(args.objects, spec.observation, 120, encoder=spec.encoder, with_belief=False)
     robot_size = env.exploration.observation_assembler.robot_size
+    latent_size = env.exploration.shape_belief.latent_size
+
+    def changed(act):
+        if args.ablation == "frozen":
+            return frozen_shape(act, robot_size)
+        return swapped_codes(act, robot_size, latent_size, "z" if args.ablation == "no-completion" else "z_completed")
+
     results = {}
-    with tqdm(total=len(LIBRARY_OBJECTS) * args.trials, desc="SDP, shape input frozen", unit="episode") as bar:
-        for obj in LIBRARY_OBJECTS:
+    with tqdm(total=len(args.objects) * args.trials, desc=f"SDP, {args.ablation}", unit="episode") as bar:
+        for obj in args.objects:
             results[obj] = []
             for trial in range(args.trials):
-                act = frozen_shape(spec.make_act(trial), robot_size)  # the table's seeding: seed + trial, seed 0
+                act = changed(spec.make_act(trial))  # the table's seeding: seed + trial, seed 0
                 results[obj].append(run_episode(env, act, obj, trial)["contact_points"])
                 bar.update()
     env.close()
-    out = Path(args.out) / "sdp_shape_ablation.json"
-    out.write_text(json.dumps({"trials": args.trials, "contact_points": results}, indent=1))
+    out = Path(args.out) / ABLATIONS[args.ablation]
+    record = {"trials": args.trials, "contact_points": results}
+    if args.ablation != "frozen":  # the frozen file predates this key; its meaning is the default
+        record["ablation"] = args.ablation
+    out.write_text(json.dumps(record, indent=1))
     table = json.loads((Path(args.out) / "results.json").read_text())["contact_points"]
-    print("| object | sdp | sdp, shape input frozen | dr |\n|---|---|---|---|")
-    for obj in LIBRARY_OBJECTS:
+    print(f"| object | sdp | sdp, {args.ablation} | dr |\n|---|---|---|---|")
+    for obj in args.objects:
         print(f"| {obj} | {np.mean(table[obj]['sdp']):.1f} | {np.mean(results[obj]):.1f} ± {np.std(results[obj]):.1f} "
               f"| {np.mean(table[obj]['dr']):.1f} |")
     print(f"wrote {out}")
