@@ -69,13 +69,10 @@ ABLATIONS = {"frozen": "sdp_shape_ablation.json", "no-completion": "sdp_ablation
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--ablation", choices=sorted(ABLATIONS), default="frozen")
-    parser.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS))
+    parser.add_argument("--objects", nargs="+", choices=LIBRARY_OBJECTS, default=list(LIBRARY_OBJECTS))
     parser.add_argument("--trials", type=int, default=10)
     parser.add_argument("--out", default=str(ROOT / "results" / "table3"))
     args = parser.parse_args()
-    bad = [o for o in args.objects if o not in LIBRARY_OBJECTS]
-    if bad:
-        parser.error(f"unknown object(s) {', '.join(bad)}; valid are {', '.join(LIBRARY_OBJECTS)}")
     if args.trials < 1:
         parser.error(f"--trials {args.trials} must be >= 1")
     torch.set_num_threads(1)

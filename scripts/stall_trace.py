@@ -95,13 +95,10 @@ def plot(traces: dict, objects: list[str], out: Path) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("policies", nargs="+")
-    parser.add_argument("--objects", nargs="+", default=["tetrahedron", "cone", "box"])
+    parser.add_argument("--objects", nargs="+", choices=LIBRARY_OBJECTS, default=["tetrahedron", "cone", "box"])
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--out", default="results/table3/stalls")
     args = parser.parse_args()
-    bad = [o for o in args.objects if o not in LIBRARY_OBJECTS]
-    if bad:
-        parser.error(f"unknown object(s) {', '.join(bad)}; valid are {', '.join(LIBRARY_OBJECTS)}")
     if args.seeds < 1:
         parser.error(f"--seeds {args.seeds} must be >= 1")
     specs = [resolve_policy(name, stochastic=True) for name in args.policies]  # fail before simulating
