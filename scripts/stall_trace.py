@@ -27,15 +27,20 @@ from drake_tactile.rl.env import TactileExploreEnv
 from drake_tactile.rl.evaluate import resolve_policy
 
 
+def first_contact_step(points: list[int]) -> int | None:
+    """The first step (counting from 1) with a contact point; None if nothing was touched."""
+    return next((t + 1 for t, n in enumerate(points) if n > 0), None)
+
+
 def longest_stall(points: list[int]) -> tuple[int, int]:
     """(length, start step) of the longest run of steps after the first contact in which
     the contact-point count does not grow; (0, -1) if nothing was touched. Steps count
     from 1, as in ``first_touch_trace.py``."""
-    first = next((t for t, n in enumerate(points) if n > 0), None)
+    first = first_contact_step(points)
     if first is None:
         return 0, -1
     best, best_start, run, run_start = 0, -1, 0, -1
-    for t in range(first + 1, len(points)):
+    for t in range(first, len(points)):  # index first is the step after the first contact
         if points[t] > points[t - 1]:
             run = 0
             continue
@@ -57,7 +62,7 @@ def trace(env: TactileExploreEnv, act, obj: str, seed: int) -> dict:
         if terminated or truncated:
             break
     stall, stall_start = longest_stall(points)
-    first = next((t + 1 for t, n in enumerate(points) if n > 0), None)
+    first = first_contact_step(points)
     names = env.exploration.reference_names
     during = belief[stall_start - 1] if stall_start > 0 else None
     # A uniform belief (nothing touched yet) names no object.
