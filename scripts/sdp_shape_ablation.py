@@ -8,7 +8,10 @@ trial only in that. ``--ablation``:
   episode; writes ``results/table3/sdp_shape_ablation.json``;
 * ``no-completion``: z' replaced by z (the Hopfield-completed code is never seen);
   writes ``sdp_ablation_no_completion.json``;
-* ``completion-only``: z replaced by z'; writes ``sdp_ablation_completion_only.json``.
+* ``completion-only``: z replaced by z'; writes ``sdp_ablation_completion_only.json``;
+* ``one-step``: z' from a single update of Eq. 1 from z instead of iterating it to
+  convergence (a softer completion, which stays nearer z while the evidence is weak);
+  writes ``sdp_ablation_one_step.json``.
 
 It prints a Markdown table beside the table's SDP and DR columns
 (``results/table3/results.json``).
@@ -63,7 +66,7 @@ def swapped_codes(act, robot_size: int, latent_size: int, keep: str):
 
 
 ABLATIONS = {"frozen": "sdp_shape_ablation.json", "no-completion": "sdp_ablation_no_completion.json",
-             "completion-only": "sdp_ablation_completion_only.json"}  # fmt: skip
+             "completion-only": "sdp_ablation_completion_only.json", "one-step": "sdp_ablation_one_step.json"}  # fmt: skip
 
 
 def main() -> None:
@@ -80,10 +83,14 @@ def main() -> None:
     env = TactileExploreEnv(args.objects, spec.observation, 120, encoder=spec.encoder, with_belief=False)
     robot_size = env.exploration.observation_assembler.robot_size
     latent_size = env.exploration.shape_belief.latent_size
+    if args.ablation == "one-step":
+        env.exploration.shape_belief.model.memory.max_iter = 1  # z' from one step of Eq. 1
 
     def changed(act):
         if args.ablation == "frozen":
             return frozen_shape(act, robot_size)
+        if args.ablation == "one-step":
+            return act
         return swapped_codes(act, robot_size, latent_size, "z" if args.ablation == "no-completion" else "z_completed")
 
     results = {}

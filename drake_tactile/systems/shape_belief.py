@@ -56,6 +56,11 @@ class ShapeBelief(LeafSystem):
     def _get(self, context):
         return self._encoding.Eval(context)
 
+    @property
+    def model(self):
+        """The ShapeBeliefModel (encoder and Hopfield memory) this system evaluates."""
+        return self._model
+
     def encoding(self, context):
         """The full BeliefOutput (including belief_completed and point counts)."""
         return self._get(context)
