@@ -155,3 +155,35 @@ def test_committed_station_weights_recognise_eighth_clouds():
             out = m.encode(random_subset(full, 1 / 8, rng))
             hits.append(m.memory_names[int(np.argmax(out.belief_completed))] == s.name)
     assert np.mean(hits) >= 0.9
+
+
+@pytest.mark.skipif(not (STATION_WEIGHTS / "model.safetensors").is_file(), reason="station weights not trained")
+def test_shape_belief_system_completes_with_its_models_memory():
+    """The LeafSystem's z' is its model's Hopfield retrieval, so changing ``model.memory``
+    (as ``scripts/sdp_shape_ablation.py --ablation one-step`` does) changes the port."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.perception import PointCloud
+
+    from drake_tactile.systems.shape_belief import ShapeBelief
+
+    m = ShapeBeliefModel.from_pretrained(STATION_WEIGHTS)
+    p_WO = np.array([0.5, 0.0, 0.0])
+    box = next(s for s in station_shapes(m.memory_names) if s.name == "box")
+    p_OC = random_subset(sample_surface(box.mesh, 2048, seed=3), 1 / 16, np.random.default_rng(0))
+    cloud = PointCloud(len(p_OC))
+    cloud.mutable_xyzs()[:] = (p_OC + p_WO).T
+    system = ShapeBelief(m, p_WO)
+    assert system.model is m
+
+    def ports():
+        context = system.CreateDefaultContext()
+        system.get_input_port().FixValue(context, AbstractValue.Make(cloud))
+        return [system.GetOutputPort(n).Eval(context) for n in ("z", "z_completed")]
+
+    z, z_converged = ports()
+    np.testing.assert_allclose(z_converged, m.encode(p_OC).z_completed, rtol=1e-5, atol=1e-6)
+    m.memory.max_iter = 1
+    z, z_one_step = ports()
+    one_step = m.memory.step(torch.as_tensor(z, dtype=torch.float32)[None])[0].numpy()
+    np.testing.assert_allclose(z_one_step, one_step, rtol=1e-5, atol=1e-6)
+    assert not np.allclose(z_one_step, z_converged, atol=1e-4)
