@@ -12,7 +12,9 @@ argmax during that stall.
 
 writes OUT.json (every per-step trace) and OUT.png (contact points over the episode, one
 panel per object, one line per policy and seed). A policy is a name under
-models/policies/ or a policy directory.
+models/policies/ or a policy directory. ``--seed-ids 4 5`` traces only those trials;
+``--completion-steps 1`` computes z' with that many steps of Eq. 1 instead of iterating
+to convergence (``sdp_shape_ablation.py --ablation one-step``'s change).
 """
 
 import argparse
@@ -101,21 +103,31 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("policies", nargs="+")
     parser.add_argument("--objects", nargs="+", choices=LIBRARY_OBJECTS, default=["tetrahedron", "cone", "box"])
-    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--seeds", type=int, default=10, help="trace trials 0 .. SEEDS-1")
+    parser.add_argument("--seed-ids", type=int, nargs="+", default=None, help="trace these trials instead")
+    parser.add_argument("--completion-steps", type=int, default=None,
+                        help="steps of Eq. 1 for z' (default: the model's, to convergence)")
     parser.add_argument("--out", default="results/table3/stalls")
     args = parser.parse_args()
     if args.seeds < 1:
         parser.error(f"--seeds {args.seeds} must be >= 1")
+    if args.completion_steps is not None and args.completion_steps < 1:
+        parser.error(f"--completion-steps {args.completion_steps} must be >= 1")
+    seeds = list(range(args.seeds)) if args.seed_ids is None else args.seed_ids
+    if any(seed < 0 for seed in seeds):
+        parser.error(f"--seed-ids {seeds} must be >= 0")
     specs = [resolve_policy(name, stochastic=True) for name in args.policies]  # fail before simulating
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     traces = {}
-    bar = tqdm(total=len(specs) * len(args.objects) * args.seeds, desc="episodes", unit="episode")
+    bar = tqdm(total=len(specs) * len(args.objects) * len(seeds), desc="episodes", unit="episode")
     for spec in specs:
         env = TactileExploreEnv(args.objects, spec.observation, encoder=spec.encoder, with_belief=True)
+        if args.completion_steps is not None:
+            env.exploration.shape_belief.model.memory.max_iter = args.completion_steps
         traces[spec.name] = []
         for obj in args.objects:
-            for seed in range(args.seeds):
+            for seed in seeds:
                 traces[spec.name].append(trace(env, spec.make_act(seed), obj, seed))
                 bar.update()
         env.close()
@@ -125,8 +137,11 @@ def main() -> None:
             eps = [e for e in episodes if e["object"] == obj]
             print(f"{name} {obj}: points {[e['contact_points'] for e in eps]}; longest stall "
                   f"{[e['longest_stall'] for e in eps]}; belief then {[e['belief_during_stall'] for e in eps]}")  # fmt: skip
-    out.with_suffix(".json").write_text(json.dumps({"policies": args.policies, "objects": args.objects,
-                                                    "seeds": args.seeds, "traces": traces}))  # fmt: skip
+    record = {"policies": args.policies, "objects": args.objects, "seeds": seeds if args.seed_ids else args.seeds,
+              "traces": traces}  # fmt: skip
+    if args.completion_steps is not None:
+        record["completion_steps"] = args.completion_steps
+    out.with_suffix(".json").write_text(json.dumps(record))
     plot(traces, args.objects, out.with_suffix(".png"))
     print(f"wrote {out.with_suffix('.json')} and {out.with_suffix('.png')}")
 

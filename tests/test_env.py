@@ -109,6 +109,10 @@ def test_object_weights_set_the_draw_probabilities():
     try:
         assert env.object_probabilities.tolist() == [0.0, 1.0]
         assert {env.reset(seed=s)[1]["object"] for s in range(5)} == {"ball"}
+        # A forced object overrides the weights (even a weight of 0), and the next
+        # reset draws by the weights again.
+        assert env.reset(seed=0, options={"object": "box"})[1]["object"] == "box"
+        assert env.reset(seed=1)[1]["object"] == "ball"
     finally:
         env.close()
     with pytest.raises(ValueError, match="object_weights has 1 values; give one per object"):

@@ -103,6 +103,7 @@ class TactileExploreEnv(DrakeGymEnv):
         self.simulator_failures = 0
         self._steps = 0
         self._object = objects[0]
+        self._forced_object = None  # set by reset(options={"object": ...}) for its handler
         simulator = Simulator(self.exploration)
         # DrakeGymEnv writes into self.metadata: give it an instance copy, not the class's.
         self.metadata = dict(type(self).metadata)
@@ -124,8 +125,9 @@ class TactileExploreEnv(DrakeGymEnv):
 
     # DrakeGymEnv calls reset_handler(simulator, context, seed) after SetDefaultContext.
     def _reset_handler(self, simulator, context, seed) -> None:
-        # One object: uniform (reset(options={"object": ...}) narrows self.objects to it).
-        if self.object_probabilities is None or len(self.objects) == 1:
+        if self._forced_object is not None:  # reset(options={"object": ...}); draws no random number
+            self._object = self._forced_object
+        elif self.object_probabilities is None:
             self._object = self.objects[int(self.np_random.integers(len(self.objects)))]
         else:
             self._object = self.objects[int(self.np_random.choice(len(self.objects), p=self.object_probabilities))]
@@ -139,14 +141,11 @@ class TactileExploreEnv(DrakeGymEnv):
         if forced is not None and forced not in self.objects:
             raise ValueError(f"options['object'] = {forced!r}; this env draws from {', '.join(self.objects)}")
         self._steps = 0
-        if forced is not None:
-            objects, self.objects = self.objects, [forced]
-            try:
-                observation, _ = super().reset(seed=seed)
-            finally:
-                self.objects = objects
-        else:
+        self._forced_object = forced
+        try:
             observation, _ = super().reset(seed=seed)
+        finally:
+            self._forced_object = None
         return observation, self._info(failed=False)
 
     def step(self, action):
