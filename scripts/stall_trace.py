@@ -119,12 +119,13 @@ def main() -> None:
     specs = [resolve_policy(name, stochastic=True) for name in args.policies]  # fail before simulating
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    traces = {}
+    traces, belief_names = {}, None
     bar = tqdm(total=len(specs) * len(args.objects) * len(seeds), desc="episodes", unit="episode")
     for spec in specs:
         env = TactileExploreEnv(args.objects, spec.observation, encoder=spec.encoder, with_belief=True)
         if args.completion_steps is not None:
             env.exploration.shape_belief.model.memory.max_iter = args.completion_steps
+        belief_names = env.exploration.reference_names
         traces[spec.name] = []
         for obj in args.objects:
             for seed in seeds:
@@ -138,7 +139,7 @@ def main() -> None:
             print(f"{name} {obj}: points {[e['contact_points'] for e in eps]}; longest stall "
                   f"{[e['longest_stall'] for e in eps]}; belief then {[e['belief_during_stall'] for e in eps]}")  # fmt: skip
     record = {"policies": args.policies, "objects": args.objects, "seeds": seeds if args.seed_ids else args.seeds,
-              "traces": traces}  # fmt: skip
+              "belief_names": belief_names, "traces": traces}  # fmt: skip
     if args.completion_steps is not None:
         record["completion_steps"] = args.completion_steps
     out.with_suffix(".json").write_text(json.dumps(record))
