@@ -117,6 +117,10 @@ def cmd_train_policy(args) -> int:
         changes["object_weights"] = _parse_object_weights(args.object_weights)
     if args.init_from is not None:
         changes["init_from"] = args.init_from
+    if args.false_completion is not None:
+        changes["false_completion_probability"] = args.false_completion
+    if args.false_completion_points is not None:
+        changes["false_completion_points"] = args.false_completion_points
     cfg = dataclasses.replace(cfg, **changes).validate()
     out = args.out or f"runs/{cfg.name}"
     policy = train_policy(cfg, out, resume=not args.no_resume)
@@ -187,6 +191,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help="draw weights of the training objects, e.g. cone=3 (others 1; default uniform)")
     train.add_argument("--init-from", default=None, metavar="RUN_DIR",
                        help="warm start from another run's newest checkpoint (model and replay buffer)")
+    train.add_argument("--false-completion", type=float, default=None, metavar="P",
+                       help="sdp only, not in the paper: show a wrong z' in this fraction of episodes until "
+                            "--false-completion-points contact points (default 0: off)")
+    train.add_argument("--false-completion-points", type=int, default=None, metavar="N",
+                       help="the wrong z' is shown below N contact points (default 30)")
     train.add_argument("--config", default=None, help="TrainConfig YAML file")
     train.add_argument("--out", default=None, help="run directory (default runs/NAME)")
     train.add_argument("--no-resume", action="store_true", help="start over even if checkpoints exist")

@@ -95,6 +95,15 @@ class TrainConfig:
     this run starts from, e.g. to fine-tune with other ``object_weights``. Steps are
     counted on from that checkpoint, so ``total_steps`` includes its steps."""
 
+    false_completion_probability: float = 0.0
+    """"sdp" only, not in the paper: the fraction of training episodes in which z' is
+    replaced by another training object's completed code from the first contact point
+    until ``false_completion_points`` (``drake_tactile.rl.false_completion``), so that the
+    policy learns to keep exploring while its shape belief is wrong. 0: off."""
+
+    false_completion_points: int = 30
+    """The false z' is shown while the episode has fewer contact points than this."""
+
     checkpoint_every: int = 2000
     """Steps between checkpoints (model + replay buffer)."""
 
@@ -135,6 +144,13 @@ class TrainConfig:
                 object_probabilities(self.env_kwargs()["objects"], self.object_weights)
             except ValueError as e:
                 raise ConfigError(str(e)) from None
+        if not 0 <= self.false_completion_probability <= 1:
+            raise ConfigError(f"false_completion_probability = {self.false_completion_probability!r} must be in [0, 1]")
+        if self.false_completion_probability > 0 and self.variant != "sdp":
+            raise ConfigError(f"false_completion_probability is for variant 'sdp' (it replaces z'); the variant is "
+                              f"{self.variant!r}")  # fmt: skip
+        if int(self.false_completion_points) != self.false_completion_points or self.false_completion_points < 2:
+            raise ConfigError(f"false_completion_points = {self.false_completion_points!r} must be an integer >= 2")
         if not self.net_arch or any(int(n) != n or n < 1 for n in self.net_arch):
             raise ConfigError(f"net_arch = {self.net_arch!r} must be a non-empty list of positive integers")
         return self
@@ -155,14 +171,18 @@ class TrainConfig:
                     contact_reward=self.contact_reward, object_weights=weights)  # fmt: skip
 
 
-def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int):
+def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int, false_completion: "tuple | None" = None):
     import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
 
     from drake_tactile.rl.env import make_env
 
-    env = Monitor(make_env(torch_threads=1, **env_kwargs), info_keywords=("object", "cumulative_gain", "explored_cells",
-                                                                            "contact_points"))
+    env = make_env(torch_threads=1, **env_kwargs)
+    if false_completion is not None:  # (probability, until_points)
+        from drake_tactile.rl.false_completion import FalseCompletion
+
+        env = FalseCompletion(env, *false_completion, seed=seed)
+    env = Monitor(env, info_keywords=("object", "cumulative_gain", "explored_cells", "contact_points"))
     env = gym.wrappers.TransformReward(env, lambda r: reward_scale * r)
     env.reset(seed=seed)
     return env
@@ -174,7 +194,10 @@ def make_vec_env(cfg: TrainConfig):
 
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    fns = [functools.partial(_make_monitored_env, cfg.env_kwargs(), cfg.reward_scale, cfg.seed + i)
+    false_completion = None
+    if cfg.false_completion_probability > 0:
+        false_completion = (cfg.false_completion_probability, cfg.false_completion_points)
+    fns = [functools.partial(_make_monitored_env, cfg.env_kwargs(), cfg.reward_scale, cfg.seed + i, false_completion)
            for i in range(cfg.n_envs)]  # fmt: skip
     return SubprocVecEnv(fns, start_method="spawn") if cfg.n_envs > 1 else DummyVecEnv(fns)
 
