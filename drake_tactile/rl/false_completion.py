@@ -21,6 +21,11 @@ import numpy as np
 import torch
 
 
+def _wrapper_rng(seed: int | None) -> np.random.Generator:
+    # A stream of its own: the same seed as the env's, but not the env's numbers.
+    return np.random.default_rng(None if seed is None else [seed, 0x5D9])
+
+
 class FalseCompletion(gym.Wrapper):
     """Args:
       env: a TactileExploreEnv with the "shape" observation (robot state, z, z').
@@ -49,13 +54,13 @@ class FalseCompletion(gym.Wrapper):
         with torch.inference_mode():
             completed, _ = memory.retrieve(memory.patterns)  # each stored object's own z'
         self.codes = dict(zip(memory.names, completed.numpy().astype(float)))
-        self._rng = np.random.default_rng(seed)
+        self._rng = _wrapper_rng(seed)
         self.false_object: str | None = None
         """The object whose z' this episode shows (None: the true z' throughout)."""
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if seed is not None:
-            self._rng = np.random.default_rng([seed, 0x5D9])  # apart from the env's own stream
+            self._rng = _wrapper_rng(seed)
         observation, info = self.env.reset(seed=seed, options=options)
         self.false_object = None
         if self._rng.random() < self.probability:
