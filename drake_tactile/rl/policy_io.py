@@ -4,6 +4,12 @@ A policy directory holds ``policy.safetensors`` (the SAC actor's parameters) and
 ``policy.json`` (observation and action sizes, network architecture, and how it was
 trained). ``load_policy`` rebuilds the actor with stable-baselines3's own classes and
 loads the weights, so a committed policy never goes through pickle.
+
+``training_state.safetensors`` (written by ``save_policy`` since 2026-12-14; policies
+exported before it lack it) holds what SAC needs besides the actor to go on training:
+the two critics, their target copies and the entropy coefficient. With it a policy
+directory is a warm start (``TrainConfig.init_from``) that needs neither the run's
+checkpoints nor its replay buffer; the optimizer moments are not kept.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import numpy as np
 
 POLICY_WEIGHTS = "policy.safetensors"
 POLICY_CONFIG = "policy.json"
+TRAINING_STATE = "training_state.safetensors"
 
 
 def save_policy(model, directory: str | Path, **metadata) -> Path:
@@ -26,6 +33,7 @@ def save_policy(model, directory: str | Path, **metadata) -> Path:
     actor = model.policy.actor
     state = {k: v.detach().cpu().contiguous() for k, v in actor.state_dict().items()}
     save_file(state, str(directory / POLICY_WEIGHTS))
+    save_file(training_state(model), str(directory / TRAINING_STATE))
     config = {
         "observation_size": int(model.observation_space.shape[0]),
         "action_size": int(model.action_space.shape[0]),
@@ -36,6 +44,45 @@ def save_policy(model, directory: str | Path, **metadata) -> Path:
     }
     (directory / POLICY_CONFIG).write_text(json.dumps(config, indent=2))
     return directory
+
+
+def training_state(model) -> dict:
+    """The tensors of SAC ``model`` besides its actor that training goes on from: the
+    critics (``critic.*``), their targets (``critic_target.*``) and, where the entropy
+    coefficient is learned, ``log_ent_coef``."""
+    state = {f"critic.{k}": v for k, v in model.critic.state_dict().items()}
+    state.update({f"critic_target.{k}": v for k, v in model.critic_target.state_dict().items()})
+    if getattr(model, "log_ent_coef", None) is not None:
+        state["log_ent_coef"] = model.log_ent_coef.detach().reshape(1)
+    return {k: v.detach().cpu().contiguous() for k, v in state.items()}
+
+
+def load_training_state(model, directory: str | Path) -> bool:
+    """Loads a policy directory's actor and, if it has one, its ``training_state`` into
+    SAC ``model`` (built with the same sizes). Returns whether the critics were loaded."""
+    import torch
+    from safetensors.torch import load_file
+
+    directory = Path(directory)
+    actor = load_file(str(directory / POLICY_WEIGHTS))
+    try:
+        model.policy.actor.load_state_dict(actor)
+    except RuntimeError as e:
+        raise ValueError(f"actor weights {str(directory / POLICY_WEIGHTS)!r} do not fit this SAC model: {e}") from None
+    path = directory / TRAINING_STATE
+    if not path.is_file():
+        return False
+    state = load_file(str(path))
+    for name, module in (("critic", model.critic), ("critic_target", model.critic_target)):
+        part = {k[len(name) + 1 :]: v for k, v in state.items() if k.startswith(name + ".")}
+        try:
+            module.load_state_dict(part)
+        except RuntimeError as e:
+            raise ValueError(f"{name} weights in {str(path)!r} do not fit this SAC model: {e}") from None
+    if "log_ent_coef" in state and getattr(model, "log_ent_coef", None) is not None:
+        with torch.no_grad():
+            model.log_ent_coef.copy_(state["log_ent_coef"].reshape(model.log_ent_coef.shape))
+    return True
 
 
 class SavedPolicy:

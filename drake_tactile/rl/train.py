@@ -10,7 +10,9 @@ A run directory holds ``config.yaml`` (the TrainConfig), ``checkpoints/`` (SB3 m
 zips and replay buffers every ``checkpoint_every`` steps, for resuming), ``logs/``
 (SB3's CSV and TensorBoard logs), ``episodes.csv`` (one row per episode: object,
 information gain, explored cells, simulator failures), ``learning_curve.png``, and
-``policy/`` (the final actor as safetensors + JSON, which is what gets committed).
+``policy/`` (the final actor as safetensors + JSON, which is what gets committed, with
+its critics in ``training_state.safetensors`` so that a committed policy can be trained
+on without the run: ``init_from``).
 """
 
 
@@ -91,9 +93,16 @@ class TrainConfig:
     ``TRAINING_OBJECTS`` for "sdp" and "dr" (None: uniform, as in the paper)."""
 
     init_from: Optional[str] = None
-    """Warm start: a run directory whose newest checkpoint (model and replay buffer)
-    this run starts from, e.g. to fine-tune with other ``object_weights``. Steps are
-    counted on from that checkpoint, so ``total_steps`` includes its steps."""
+    """Warm start, e.g. to fine-tune with other ``object_weights``: a run directory
+    (this run starts from its newest checkpoint, model and replay buffer) or a policy
+    directory such as ``models/policies/sdp`` (its actor, and its critics where it has a
+    ``training_state.safetensors``, with an empty replay buffer). Steps are counted on
+    from the start point, so ``total_steps`` includes its steps."""
+
+    critic_warmup_steps: int = 10000
+    """Warm start from a policy directory without critics (``init_from``): env steps
+    for which the actor is held fixed while new critics learn its values, so that the
+    first actor updates do not follow an untrained critic. Unused otherwise."""
 
     false_completion_probability: float = 0.0
     """"sdp" only, not in the paper: the fraction of training episodes in which z' is
@@ -128,6 +137,8 @@ class TrainConfig:
             value = getattr(self, name)
             if int(value) != value or value < 1:
                 raise ConfigError(f"{name} = {value!r} must be an integer >= 1")
+        if int(self.critic_warmup_steps) != self.critic_warmup_steps or self.critic_warmup_steps < 0:
+            raise ConfigError(f"critic_warmup_steps = {self.critic_warmup_steps!r} must be an integer >= 0")
         if self.learning_starts < 0:
             raise ConfigError(f"learning_starts = {self.learning_starts!r} must be >= 0")
         for name in ("learning_rate", "tau", "reward_scale"):
@@ -218,6 +229,58 @@ def latest_checkpoint(run_dir: Path) -> "tuple[Path, Path] | None":
     return model, buffer
 
 
+def _is_policy_dir(path: "str | Path") -> bool:
+    from drake_tactile.rl.policy_io import POLICY_CONFIG
+
+    return (Path(path) / POLICY_CONFIG).is_file()
+
+
+def _warm_start_policy(cfg: TrainConfig) -> dict:
+    """policy.json of ``cfg.init_from`` when it is a policy directory that this run can
+    start from; raises ConfigError naming what does not match."""
+    from drake_tactile.rl.policy_io import POLICY_WEIGHTS
+
+    directory = Path(cfg.init_from)
+    if not (directory / POLICY_WEIGHTS).is_file():
+        raise ConfigError(f"init_from = {cfg.init_from!r} has policy.json but no {POLICY_WEIGHTS}")
+    config = json.loads((directory / "policy.json").read_text())
+    ours = cfg.env_kwargs()
+    theirs = {"variant": config.get("variant"), "observation": config.get("observation"),
+              "net_arch": config.get("net_arch")}  # fmt: skip
+    wanted = {"variant": cfg.variant, "observation": ours["observation"], "net_arch": list(cfg.net_arch)}
+    for key, value in wanted.items():
+        if theirs[key] != value:
+            raise ConfigError(f"init_from = {cfg.init_from!r} is a policy with {key} {theirs[key]!r}; this run "
+                              f"has {key} {value!r}")  # fmt: skip
+    if not isinstance(config.get("total_steps"), int):
+        raise ConfigError(f"init_from = {cfg.init_from!r}: its policy.json has no total_steps to count on from")
+    return config
+
+
+def _sac_class():
+    """SAC with two holds for a warm start from a policy directory (no replay buffer):
+    no gradient step before the buffer has ``updates_from`` steps' transitions, and the
+    actor's learning rate 0 before ``actor_frozen_until`` (new critics learn first).
+    Both are 0 (plain SAC) unless set, and are saved in its checkpoints."""
+    from stable_baselines3 import SAC
+
+    class WarmStartSAC(SAC):
+        updates_from = 0
+        actor_frozen_until = 0
+
+        def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+            if self.num_timesteps >= self.updates_from:
+                super().train(gradient_steps, batch_size)
+
+        def _update_learning_rate(self, optimizers) -> None:
+            super()._update_learning_rate(optimizers)
+            if self.num_timesteps < self.actor_frozen_until:
+                for group in self.actor.optimizer.param_groups:
+                    group["lr"] = 0.0  # Adam's step is lr-scaled: the actor stays as loaded
+
+    return WarmStartSAC
+
+
 def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
     from tqdm import tqdm
@@ -303,12 +366,16 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
 def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     """Trains (or resumes) a SAC policy; returns the path of the saved ``policy/``."""
     import torch
-    from stable_baselines3 import SAC
     from stable_baselines3.common.logger import configure
 
     cfg.validate()
-    if cfg.init_from is not None and latest_checkpoint(Path(cfg.init_from)) is None:
-        raise ConfigError(f"init_from = {cfg.init_from!r} has no checkpoints/sac_*_steps.zip to start from")
+    start_policy = None
+    if cfg.init_from is not None:
+        if _is_policy_dir(cfg.init_from):
+            start_policy = _warm_start_policy(cfg)
+        elif latest_checkpoint(Path(cfg.init_from)) is None:
+            raise ConfigError(f"init_from = {cfg.init_from!r} is neither a run directory with "
+                              "checkpoints/sac_*_steps.zip nor a policy directory with policy.json")  # fmt: skip
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     config_path = run_dir / "config.yaml"
@@ -331,7 +398,11 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
         frozen = run_dir / "policy" / "encoder"
         if not frozen.exists():
             # A warm start keeps the encoder its start checkpoint was trained on.
-            inherited = Path(cfg.init_from) / "policy" / "encoder" if cfg.init_from else None
+            inherited = None
+            if start_policy is not None and start_policy.get("encoder"):
+                inherited = Path(cfg.init_from) / start_policy["encoder"]
+            elif cfg.init_from:
+                inherited = Path(cfg.init_from) / "policy" / "encoder"
             if cfg.encoder:
                 source = Path(cfg.encoder)
             elif inherited is not None and inherited.exists():
@@ -341,17 +412,18 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
             shutil.copytree(source, frozen)
         cfg = dataclasses.replace(cfg, encoder=str(frozen))
     checkpoint = latest_checkpoint(run_dir) if resume else None
-    if checkpoint is None and cfg.init_from is not None:
+    if checkpoint is None and cfg.init_from is not None and start_policy is None:
         checkpoint = latest_checkpoint(Path(cfg.init_from))
         inherit_history(cfg.init_from, run_dir, _checkpoint_steps(checkpoint[0]))
+    sac = _sac_class()
     env = make_vec_env(cfg)
     if checkpoint is not None:
-        model = SAC.load(checkpoint[0], env=env)
+        model = sac.load(checkpoint[0], env=env)
         if checkpoint[1].exists():
             model.load_replay_buffer(checkpoint[1])
         start = model.num_timesteps
     else:
-        model = SAC(
+        model = sac(
             "MlpPolicy",
             env,
             learning_rate=cfg.learning_rate,
@@ -366,13 +438,20 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
             device="cpu",
         )
         start = 0
+        if start_policy is not None:
+            start = _load_start_policy(model, cfg, start_policy)
+            # A committed policy has its history beside it; a run's policy/ has it in the run.
+            history = Path(cfg.init_from)
+            if not (history / "episodes.csv").exists() and (history.parent / "config.yaml").exists():
+                history = history.parent
+            inherit_history(history, run_dir, start)
     model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
     t0 = time.monotonic()
     if start < cfg.total_steps:
         model.learn(
             total_timesteps=cfg.total_steps - start,
             callback=_callbacks(cfg, run_dir, start),
-            reset_num_timesteps=checkpoint is None,
+            reset_num_timesteps=start == 0,
             log_interval=1,
         )
     wall = time.monotonic() - t0
@@ -381,6 +460,22 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     record_session(run_dir, start, int(model.num_timesteps), wall, complete=True)
     plot_learning_curve(run_dir)
     return policy_dir
+
+
+def _load_start_policy(model, cfg: TrainConfig, start_policy: dict) -> int:
+    """Puts the policy directory ``cfg.init_from`` into the new SAC ``model`` and sets
+    its holds (``_sac_class``); returns the step count it starts at."""
+    from drake_tactile.rl.policy_io import load_training_state
+
+    try:
+        has_critics = load_training_state(model, cfg.init_from)
+    except ValueError as e:
+        raise ConfigError(f"init_from = {cfg.init_from!r}: {e}") from None
+    start = int(start_policy["total_steps"])
+    model.num_timesteps = start
+    model.updates_from = start + cfg.learning_starts  # fill the empty buffer with the actor's own steps first
+    model.actor_frozen_until = model.updates_from + (0 if has_critics else cfg.critic_warmup_steps)
+    return start
 
 
 def record_session(run_dir: "str | Path", start_steps: int, end_steps: int, wall_seconds: float,

@@ -1,0 +1,88 @@
+"""Warm starts from a policy directory (``TrainConfig.init_from``), without the run that
+made it: the actor and critics from safetensors, an empty replay buffer."""
+
+import json
+
+import numpy as np
+import pytest
+from safetensors.torch import load_file
+
+from drake_tactile.config import ConfigError
+from drake_tactile.rl.policy_io import TRAINING_STATE, load_policy
+from drake_tactile.rl.train import TrainConfig, train_policy
+
+TINY = dict(variant="dr", episode_steps=10, learning_starts=10, batch_size=8, net_arch=[16, 16],
+            checkpoint_every=10, buffer_size=1000)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def base_policy(tmp_path_factory):
+    """A 20-step DR policy directory with its training state."""
+    run = tmp_path_factory.mktemp("base")
+    return train_policy(TrainConfig(total_steps=20, **TINY), run)
+
+
+def _tensors(path):
+    return {k: v.numpy() for k, v in load_file(str(path)).items()}
+
+
+def _same_tensors(a, b):
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_policy_directory_keeps_its_critics(base_policy):
+    state = _tensors(base_policy / TRAINING_STATE)
+    assert any(k.startswith("critic.qf0.") for k in state) and any(k.startswith("critic.qf1.") for k in state)
+    assert any(k.startswith("critic_target.") for k in state) and state["log_ent_coef"].shape == (1,)
+    # The critics learned in 10 gradient steps; the targets trail them (tau 0.005).
+    assert not _same_tensors({k: v for k, v in state.items() if k.startswith("critic.")},
+                             {k.replace("critic_target.", "critic."): v for k, v in state.items()
+                              if k.startswith("critic_target.")})  # fmt: skip
+
+
+def test_warm_start_with_critics_fills_the_buffer_before_updating(base_policy, tmp_path):
+    observation = np.linspace(-1, 1, 40)
+    # Steps count on from 20; the first 10 (learning_starts) only fill the empty buffer.
+    cfg = TrainConfig(total_steps=29, init_from=str(base_policy), **TINY)
+    tuned = train_policy(cfg, tmp_path / "tuned")
+    assert load_policy(tuned).config["total_steps"] == 29
+    assert np.array_equal(load_policy(tuned)(observation), load_policy(base_policy)(observation))
+    assert _same_tensors(_tensors(tuned / TRAINING_STATE), _tensors(base_policy / TRAINING_STATE))
+    # Its history starts with the base run's episodes (at 10 and 20 steps).
+    rows = (tmp_path / "tuned" / "episodes.csv").read_text().splitlines()[1:]
+    assert [int(r.split(",")[0]) for r in rows] == [10, 20]
+    timing = json.loads((tmp_path / "tuned" / "timing.json").read_text())
+    assert [(s["start_steps"], "from" in s) for s in timing["sessions"]] == [(0, True), (20, False)]
+
+
+def test_warm_start_without_critics_holds_the_actor_while_new_critics_learn(base_policy, tmp_path):
+    import shutil
+
+    old = tmp_path / "old_policy"  # a policy exported before training_state existed
+    shutil.copytree(base_policy, old)
+    (old / TRAINING_STATE).unlink()
+    observation = np.linspace(-1, 1, 40)
+    # Updates from step 30; the actor is held until 30 + 30, past the end at 50.
+    cfg = TrainConfig(total_steps=50, init_from=str(old), critic_warmup_steps=30, **TINY)
+    tuned = train_policy(cfg, tmp_path / "tuned")
+    assert np.array_equal(load_policy(tuned)(observation), load_policy(base_policy)(observation))
+    new_state, base_state = _tensors(tuned / TRAINING_STATE), _tensors(base_policy / TRAINING_STATE)
+    assert new_state.keys() == base_state.keys()
+    assert not any(np.array_equal(new_state[k], base_state[k]) for k in new_state if k.startswith("critic."))
+    # Past the hold the actor learns again.
+    longer = TrainConfig(total_steps=40, init_from=str(old), critic_warmup_steps=0, **TINY)
+    moved = load_policy(train_policy(longer, tmp_path / "moved"))
+    assert not np.allclose(moved(observation), load_policy(base_policy)(observation), atol=1e-6)
+
+
+def test_warm_start_from_an_unfit_policy_is_refused(base_policy, tmp_path):
+    with pytest.raises(ConfigError, match=r"is a policy with net_arch \[16, 16\]; this run has net_arch \[8, 8\]"):
+        train_policy(TrainConfig(**{**TINY, "net_arch": [8, 8], "init_from": str(base_policy)}), tmp_path / "a")
+    with pytest.raises(ConfigError, match="is a policy with variant 'dr'; this run has variant 'single'"):
+        train_policy(TrainConfig(**{**TINY, "variant": "single", "object": "box", "init_from": str(base_policy)}),
+                     tmp_path / "b")  # fmt: skip
+    with pytest.raises(ConfigError, match="is neither a run directory with checkpoints"):
+        train_policy(TrainConfig(**{**TINY, "init_from": str(tmp_path / "nothing")}), tmp_path / "c")
+    with pytest.raises(ConfigError, match="critic_warmup_steps = -1 must be an integer >= 0"):
+        TrainConfig(critic_warmup_steps=-1).validate()
+    assert not any((tmp_path / name).exists() for name in "abc")  # refused before anything was written
