@@ -117,8 +117,6 @@ def cmd_train_policy(args) -> int:
         changes["object_weights"] = _parse_object_weights(args.object_weights)
     if args.init_from is not None:
         changes["init_from"] = args.init_from
-    if args.critic_warmup is not None:
-        changes["critic_warmup_steps"] = args.critic_warmup
     if args.false_completion is not None:
         changes["false_completion_probability"] = args.false_completion
     if args.false_completion_points is not None:
@@ -193,10 +191,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="draw weights of the training objects, e.g. cone=3 (others 1; default uniform)")
     train.add_argument("--init-from", default=None, metavar="DIR",
                        help="warm start from a run directory's newest checkpoint (model and replay buffer) or "
-                            "from a policy directory such as models/policies/sdp (empty replay buffer)")
-    train.add_argument("--critic-warmup", type=int, default=None, metavar="STEPS",
-                       help="with --init-from a policy directory that has no critics: steps for which the "
-                            "actor is held while new critics learn (default 10000)")
+                            "from a policy directory with its training_state.safetensors (empty replay buffer)")
     train.add_argument("--false-completion", type=float, default=None, metavar="P",
                        help="sdp only, not in the paper: show a wrong z' in this fraction of episodes until "
                             "--false-completion-points contact points (default 0: off)")

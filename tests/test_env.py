@@ -328,7 +328,7 @@ def test_warm_start_from_another_run(tmp_path):
     train_policy(cfg, tmp_path / "base")
     with pytest.raises(ConfigError, match=r"object_weights has 2 values; give one per object \(box, ball, cyl"):
         TrainConfig(variant="dr", object_weights=[1.0, 2.0]).validate()
-    with pytest.raises(ConfigError, match="has no checkpoints"):
+    with pytest.raises(ConfigError, match="is neither a run directory with checkpoints"):
         train_policy(TrainConfig(variant="dr", init_from=str(tmp_path / "none")), tmp_path / "bad")
     assert not (tmp_path / "bad").exists()  # refused before anything was written
     weights = [0.0, 0.0, 0.0, 0.0, 1.0]  # cone only

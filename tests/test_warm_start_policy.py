@@ -55,24 +55,23 @@ def test_warm_start_with_critics_fills_the_buffer_before_updating(base_policy, t
     assert [(s["start_steps"], "from" in s) for s in timing["sessions"]] == [(0, True), (20, False)]
 
 
-def test_warm_start_without_critics_holds_the_actor_while_new_critics_learn(base_policy, tmp_path):
+def test_warm_start_without_critics_is_refused(base_policy, tmp_path):
     import shutil
 
     old = tmp_path / "old_policy"  # a policy exported before training_state existed
     shutil.copytree(base_policy, old)
     (old / TRAINING_STATE).unlink()
+    with pytest.raises(ConfigError, match=r"old_policy' has no training_state.safetensors \(the critics\)"):
+        train_policy(TrainConfig(total_steps=40, init_from=str(old), **TINY), tmp_path / "tuned")
+    assert not (tmp_path / "tuned").exists()
+
+
+def test_warm_start_with_critics_trains_on(base_policy, tmp_path):
     observation = np.linspace(-1, 1, 40)
-    # Updates from step 30; the actor is held until 30 + 30, past the end at 50.
-    cfg = TrainConfig(total_steps=50, init_from=str(old), critic_warmup_steps=30, **TINY)
-    tuned = train_policy(cfg, tmp_path / "tuned")
-    assert np.array_equal(load_policy(tuned)(observation), load_policy(base_policy)(observation))
-    new_state, base_state = _tensors(tuned / TRAINING_STATE), _tensors(base_policy / TRAINING_STATE)
-    assert new_state.keys() == base_state.keys()
-    assert not any(np.array_equal(new_state[k], base_state[k]) for k in new_state if k.startswith("critic."))
-    # Past the hold the actor learns again.
-    longer = TrainConfig(total_steps=40, init_from=str(old), critic_warmup_steps=0, **TINY)
-    moved = load_policy(train_policy(longer, tmp_path / "moved"))
-    assert not np.allclose(moved(observation), load_policy(base_policy)(observation), atol=1e-6)
+    tuned = load_policy(train_policy(TrainConfig(total_steps=40, init_from=str(base_policy), **TINY),
+                                     tmp_path / "tuned"))  # fmt: skip
+    assert tuned.config["total_steps"] == 40
+    assert not np.allclose(tuned(observation), load_policy(base_policy)(observation), atol=1e-6)
 
 
 def test_warm_start_from_an_unfit_policy_is_refused(base_policy, tmp_path):
@@ -81,8 +80,4 @@ def test_warm_start_from_an_unfit_policy_is_refused(base_policy, tmp_path):
     with pytest.raises(ConfigError, match="is a policy with variant 'dr'; this run has variant 'single'"):
         train_policy(TrainConfig(**{**TINY, "variant": "single", "object": "box", "init_from": str(base_policy)}),
                      tmp_path / "b")  # fmt: skip
-    with pytest.raises(ConfigError, match="is neither a run directory with checkpoints"):
-        train_policy(TrainConfig(**{**TINY, "init_from": str(tmp_path / "nothing")}), tmp_path / "c")
-    with pytest.raises(ConfigError, match="critic_warmup_steps = -1 must be an integer >= 0"):
-        TrainConfig(critic_warmup_steps=-1).validate()
-    assert not any((tmp_path / name).exists() for name in "abc")  # refused before anything was written
+    assert not any((tmp_path / name).exists() for name in "ab")  # refused before anything was written

@@ -59,7 +59,8 @@ def training_state(model) -> dict:
 
 def load_training_state(model, directory: str | Path) -> bool:
     """Loads a policy directory's actor and, if it has one, its ``training_state`` into
-    SAC ``model`` (built with the same sizes). Returns whether the critics were loaded."""
+    SAC ``model`` (built with the same sizes). Returns whether the critics were loaded
+    (an actor alone is not enough to train on: ``TrainConfig.init_from``)."""
     import torch
     from safetensors.torch import load_file
 

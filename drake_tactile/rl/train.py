@@ -95,14 +95,9 @@ class TrainConfig:
     init_from: Optional[str] = None
     """Warm start, e.g. to fine-tune with other ``object_weights``: a run directory
     (this run starts from its newest checkpoint, model and replay buffer) or a policy
-    directory such as ``models/policies/sdp`` (its actor, and its critics where it has a
-    ``training_state.safetensors``, with an empty replay buffer). Steps are counted on
-    from the start point, so ``total_steps`` includes its steps."""
-
-    critic_warmup_steps: int = 10000
-    """Warm start from a policy directory without critics (``init_from``): env steps
-    for which the actor is held fixed while new critics learn its values, so that the
-    first actor updates do not follow an untrained critic. Unused otherwise."""
+    directory with a ``training_state.safetensors`` (its actor, critics and entropy
+    coefficient, with an empty replay buffer). Steps are counted on from the start
+    point, so ``total_steps`` includes its steps."""
 
     false_completion_probability: float = 0.0
     """"sdp" only, not in the paper: the fraction of training episodes in which z' is
@@ -137,8 +132,6 @@ class TrainConfig:
             value = getattr(self, name)
             if int(value) != value or value < 1:
                 raise ConfigError(f"{name} = {value!r} must be an integer >= 1")
-        if int(self.critic_warmup_steps) != self.critic_warmup_steps or self.critic_warmup_steps < 0:
-            raise ConfigError(f"critic_warmup_steps = {self.critic_warmup_steps!r} must be an integer >= 0")
         if self.learning_starts < 0:
             raise ConfigError(f"learning_starts = {self.learning_starts!r} must be >= 0")
         for name in ("learning_rate", "tau", "reward_scale"):
@@ -238,11 +231,19 @@ def _is_policy_dir(path: "str | Path") -> bool:
 def _warm_start_policy(cfg: TrainConfig) -> dict:
     """policy.json of ``cfg.init_from`` when it is a policy directory that this run can
     start from; raises ConfigError naming what does not match."""
-    from drake_tactile.rl.policy_io import POLICY_WEIGHTS
+    from drake_tactile.rl.policy_io import POLICY_WEIGHTS, TRAINING_STATE
 
     directory = Path(cfg.init_from)
     if not (directory / POLICY_WEIGHTS).is_file():
         raise ConfigError(f"init_from = {cfg.init_from!r} has policy.json but no {POLICY_WEIGHTS}")
+    if not (directory / TRAINING_STATE).is_file():
+        # Tried on the committed SDP and DR: new critics, even after 10,000 steps with the
+        # actor held, drove both actors to ~10 contact points within 1,000 updates.
+        raise ConfigError(
+            f"init_from = {cfg.init_from!r} has no {TRAINING_STATE} (the critics): policies exported before "
+            "2026-12-14 hold only the actor, and SAC started from an actor with new critics collapsed "
+            "(results/matched_280k/README.md); start from a run directory or a policy exported since"
+        )
     config = json.loads((directory / "policy.json").read_text())
     ours = cfg.env_kwargs()
     theirs = {"variant": config.get("variant"), "observation": config.get("observation"),
@@ -258,25 +259,18 @@ def _warm_start_policy(cfg: TrainConfig) -> dict:
 
 
 def _sac_class():
-    """SAC with two holds for a warm start from a policy directory (no replay buffer):
-    no gradient step before the buffer has ``updates_from`` steps' transitions, and the
-    actor's learning rate 0 before ``actor_frozen_until`` (new critics learn first).
-    Both are 0 (plain SAC) unless set, and are saved in its checkpoints."""
+    """SAC that, warm-started from a policy directory (no replay buffer), makes no
+    gradient step before the step count ``updates_from``, so that its first minibatches
+    come from ``learning_starts`` steps of its own actor rather than from a handful of
+    transitions. 0 (plain SAC) unless set; saved in its checkpoints."""
     from stable_baselines3 import SAC
 
     class WarmStartSAC(SAC):
         updates_from = 0
-        actor_frozen_until = 0
 
         def train(self, gradient_steps: int, batch_size: int = 64) -> None:
             if self.num_timesteps >= self.updates_from:
                 super().train(gradient_steps, batch_size)
-
-        def _update_learning_rate(self, optimizers) -> None:
-            super()._update_learning_rate(optimizers)
-            if self.num_timesteps < self.actor_frozen_until:
-                for group in self.actor.optimizer.param_groups:
-                    group["lr"] = 0.0  # Adam's step is lr-scaled: the actor stays as loaded
 
     return WarmStartSAC
 
@@ -463,18 +457,17 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
 
 
 def _load_start_policy(model, cfg: TrainConfig, start_policy: dict) -> int:
-    """Puts the policy directory ``cfg.init_from`` into the new SAC ``model`` and sets
-    its holds (``_sac_class``); returns the step count it starts at."""
+    """Puts the policy directory ``cfg.init_from`` (actor and training state) into the
+    new SAC ``model`` and sets its ``updates_from``; returns the step count it starts at."""
     from drake_tactile.rl.policy_io import load_training_state
 
     try:
-        has_critics = load_training_state(model, cfg.init_from)
+        load_training_state(model, cfg.init_from)
     except ValueError as e:
         raise ConfigError(f"init_from = {cfg.init_from!r}: {e}") from None
     start = int(start_policy["total_steps"])
     model.num_timesteps = start
     model.updates_from = start + cfg.learning_starts  # fill the empty buffer with the actor's own steps first
-    model.actor_frozen_until = model.updates_from + (0 if has_critics else cfg.critic_warmup_steps)
     return start
 
 
