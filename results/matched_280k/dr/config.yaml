@@ -15,7 +15,6 @@ reward_scale: 0.05
 contact_reward: 10.0
 object_weights: [1.0, 1.0, 1.0, 1.0, 3.0]
 init_from: models/policies/dr
-critic_warmup_steps: 10000
 false_completion_probability: 0.0
 false_completion_points: 30
 checkpoint_every: 2000
