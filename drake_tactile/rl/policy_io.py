@@ -57,10 +57,10 @@ def training_state(model) -> dict:
     return {k: v.detach().cpu().contiguous() for k, v in state.items()}
 
 
-def load_training_state(model, directory: str | Path) -> bool:
-    """Loads a policy directory's actor and, if it has one, its ``training_state`` into
-    SAC ``model`` (built with the same sizes). Returns whether the critics were loaded
-    (an actor alone is not enough to train on: ``TrainConfig.init_from``)."""
+def load_training_state(model, directory: str | Path) -> None:
+    """Loads a policy directory's actor and its ``training_state`` into SAC ``model``
+    (built with the same sizes). Raises FileNotFoundError for a directory without a
+    training state: an actor alone is not enough to train on (``TrainConfig.init_from``)."""
     import torch
     from safetensors.torch import load_file
 
@@ -72,7 +72,7 @@ def load_training_state(model, directory: str | Path) -> bool:
         raise ValueError(f"actor weights {str(directory / POLICY_WEIGHTS)!r} do not fit this SAC model: {e}") from None
     path = directory / TRAINING_STATE
     if not path.is_file():
-        return False
+        raise FileNotFoundError(f"{str(path)!r} does not exist: this policy directory holds only the actor")
     state = load_file(str(path))
     for name, module in (("critic", model.critic), ("critic_target", model.critic_target)):
         part = {k[len(name) + 1 :]: v for k, v in state.items() if k.startswith(name + ".")}
@@ -83,7 +83,6 @@ def load_training_state(model, directory: str | Path) -> bool:
     if "log_ent_coef" in state and getattr(model, "log_ent_coef", None) is not None:
         with torch.no_grad():
             model.log_ent_coef.copy_(state["log_ent_coef"].reshape(model.log_ent_coef.shape))
-    return True
 
 
 class SavedPolicy:

@@ -231,11 +231,11 @@ def _is_policy_dir(path: "str | Path") -> bool:
 def _warm_start_policy(cfg: TrainConfig) -> dict:
     """policy.json of ``cfg.init_from`` when it is a policy directory that this run can
     start from; raises ConfigError naming what does not match."""
-    from drake_tactile.rl.policy_io import POLICY_WEIGHTS, TRAINING_STATE
+    from drake_tactile.rl.policy_io import POLICY_CONFIG, POLICY_WEIGHTS, TRAINING_STATE
 
     directory = Path(cfg.init_from)
     if not (directory / POLICY_WEIGHTS).is_file():
-        raise ConfigError(f"init_from = {cfg.init_from!r} has policy.json but no {POLICY_WEIGHTS}")
+        raise ConfigError(f"init_from = {cfg.init_from!r} has {POLICY_CONFIG} but no {POLICY_WEIGHTS}")
     if not (directory / TRAINING_STATE).is_file():
         # Tried on the committed SDP and DR: new critics, even after 10,000 steps with the
         # actor held, drove both actors to ~10 contact points within 1,000 updates.
@@ -244,7 +244,7 @@ def _warm_start_policy(cfg: TrainConfig) -> dict:
             "2026-12-14 hold only the actor, and SAC started from an actor with new critics collapsed "
             "(results/matched_280k/README.md); start from a run directory or a policy exported since"
         )
-    config = json.loads((directory / "policy.json").read_text())
+    config = json.loads((directory / POLICY_CONFIG).read_text())
     ours = cfg.env_kwargs()
     theirs = {"variant": config.get("variant"), "observation": config.get("observation"),
               "net_arch": config.get("net_arch")}  # fmt: skip
