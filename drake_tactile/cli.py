@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 
@@ -103,7 +104,7 @@ def cmd_train_policy(args) -> int:
     """Trains (or resumes) one SAC exploration policy."""
     import dataclasses
 
-    from drake_tactile.rl.train import TrainConfig, train_policy
+    from drake_tactile.rl.train import TrainConfig, TrainingInterrupted, train_policy
 
     cfg = load_config(args.config, TrainConfig) if args.config else TrainConfig()
     changes = {"variant": args.variant, "object": args.object, "seed": args.seed}
@@ -123,7 +124,11 @@ def cmd_train_policy(args) -> int:
         changes["false_completion_points"] = args.false_completion_points
     cfg = dataclasses.replace(cfg, **changes).validate()
     out = args.out or f"runs/{cfg.name}"
-    policy = train_policy(cfg, out, resume=not args.no_resume)
+    try:
+        policy = train_policy(cfg, out, resume=not args.no_resume)
+    except TrainingInterrupted as e:
+        print(f"drake-tactile train-policy: {e}", file=sys.stderr)
+        return 128 + signal.Signals[e.signal_name].value  # the shell's code for death by that signal
     print(f"wrote {policy}")
     return 0
 

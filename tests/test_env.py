@@ -289,6 +289,72 @@ def test_a_killed_session_keeps_its_time_up_to_its_last_checkpoint(tmp_path, mon
     assert all(s["wall_seconds"] > 0 for s in timing["sessions"])
 
 
+@pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])
+def test_ctrl_c_or_sigterm_stops_training_with_a_checkpoint_of_that_step(tmp_path, monkeypatch, signum):
+    import os
+    import signal
+
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from drake_tactile.rl import train
+
+    class SignalAt25(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps == 25:
+                os.kill(os.getpid(), getattr(signal, signum))
+            return True
+
+    callbacks = train._callbacks
+    monkeypatch.setattr(train, "_callbacks", lambda *a: [SignalAt25()] + callbacks(*a))
+    cfg = train.TrainConfig(variant="single", object="box", total_steps=40, episode_steps=10, learning_starts=10,
+                            batch_size=8, net_arch=[16, 16], checkpoint_every=10, buffer_size=1000)  # fmt: skip
+    run = tmp_path / "run"
+    handlers = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    with pytest.raises(train.TrainingInterrupted, match=f"{signum}: stopped at step 25") as stopped:
+        train.train_policy(cfg, run)
+    assert stopped.value.steps == 25
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == handlers  # put back
+    ckpt = run / "checkpoints"
+    assert train.latest_checkpoint(run) == (ckpt / "sac_25_steps.zip", ckpt / "sac_replay_buffer_25_steps.pkl")
+    sessions = json.loads((run / "timing.json").read_text())["sessions"]
+    assert [(s["start_steps"], s["end_steps"], s.get("complete")) for s in sessions] == [(0, 25, False)]
+    assert not (run / "policy" / "policy.json").exists()  # no final policy from a stopped run
+    monkeypatch.setattr(train, "_callbacks", callbacks)
+    train.train_policy(cfg, run)  # resumes at step 25 with its 25 transitions
+    sessions = json.loads((run / "timing.json").read_text())["sessions"]
+    assert [(s["start_steps"], s["end_steps"]) for s in sessions] == [(0, 25), (25, 40)]
+
+
+def test_ctrl_c_on_train_policy_with_two_workers_stops_with_a_checkpoint_and_says_how_to_resume(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from drake_tactile.rl.train import _checkpoint_steps, latest_checkpoint
+
+    config = tmp_path / "tiny.yaml"
+    config.write_text("total_steps: 100000\nepisode_steps: 10\nlearning_starts: 10\nbatch_size: 8\n"
+                      "net_arch: [16, 16]\ncheckpoint_every: 1000\nbuffer_size: 1000\n")  # fmt: skip
+    run = tmp_path / "run"
+    command = [sys.executable, "-m", "drake_tactile.cli", "train-policy", "--variant", "single", "--object", "box",
+               "--n-envs", "2", "--config", str(config), "--out", str(run)]  # fmt: skip
+    # Its own process group, as a terminal's job: Ctrl+C reaches the SubprocVecEnv workers too.
+    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    episodes = run / "episodes.csv"
+    deadline = time.monotonic() + 300
+    while not (episodes.exists() and len(episodes.read_text().splitlines()) > 5):  # a header and 5 episodes
+        assert process.poll() is None and time.monotonic() < deadline, process.stderr.read()
+        time.sleep(0.5)
+    os.killpg(process.pid, signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 128 + signal.SIGINT, err
+    assert "SIGINT: stopped at step" in err and "run the same command again to resume" in err
+    model, buffer = latest_checkpoint(run)
+    assert buffer.exists() and 50 <= _checkpoint_steps(model) < 1000  # saved where it stopped, not at a multiple
+
+
 def test_a_run_killed_while_saving_a_checkpoint_resumes_from_the_one_before(tmp_path, monkeypatch):
     from stable_baselines3 import SAC
 

@@ -20,6 +20,9 @@ import csv
 import dataclasses
 import json
 import os
+import signal
+import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -179,8 +182,16 @@ def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int, false_
     import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
 
+    import multiprocessing
+
     from drake_tactile.rl.env import make_env
 
+    if multiprocessing.parent_process() is not None:
+        # A SubprocVecEnv worker: leave Ctrl+C (sent to the whole process group) and
+        # SIGTERM to the main process, which stops the run with a checkpoint and then
+        # closes the workers; a worker that died first would break that last step.
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, signal.SIG_IGN)
     env = make_env(torch_threads=1, **env_kwargs)
     if false_completion is not None:  # (probability, until_points)
         from drake_tactile.rl.false_completion import FalseCompletion
@@ -275,7 +286,48 @@ def _sac_class():
     return WarmStartSAC
 
 
-def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
+class TrainingInterrupted(Exception):
+    """``train_policy`` was asked to stop (SIGINT or SIGTERM) and did, after saving a
+    checkpoint at ``steps``: running it again with the same config resumes from there."""
+
+    def __init__(self, run_dir: Path, steps: int, signal_name: str):
+        self.run_dir, self.steps, self.signal_name = Path(run_dir), int(steps), signal_name
+        super().__init__(f"{signal_name}: stopped at step {steps:,} with a checkpoint in {run_dir / 'checkpoints'}; "
+                         "run the same command again to resume")  # fmt: skip
+
+
+class StopRequest:
+    """A context manager under which the first SIGINT (Ctrl+C) or SIGTERM asks training to
+    stop at the end of the env step it is in, after a checkpoint of that step (so an
+    interrupted run loses nothing); a second SIGINT interrupts at once. The previous
+    handlers are put back on exit. Signals reach only the main thread: elsewhere this
+    installs nothing and training is stopped the hard way, from its last checkpoint."""
+
+    def __init__(self):
+        self.received: Optional[str] = None
+        """The name of the signal that asked to stop, or None."""
+        self._previous: dict = {}
+
+    def __enter__(self) -> "StopRequest":
+        if threading.current_thread() is threading.main_thread():
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                self._previous[signum] = signal.signal(signum, self._request)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+        self._previous.clear()
+
+    def _request(self, signum, frame) -> None:
+        if self.received is not None and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        self.received = signal.Signals(signum).name
+        print(f"\n{self.received}: stopping after this step, with a checkpoint (Ctrl+C again: stop at once)",
+              file=sys.stderr, flush=True)  # fmt: skip
+
+
+def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopRequest"):
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
     from tqdm import tqdm
 
@@ -330,23 +382,32 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
 
         def _on_step(self) -> bool:
             if self.n_calls % self.save_freq == 0:
-                buffer = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
-                partial = buffer.with_suffix(".partial.pkl")
-                self.model.save_replay_buffer(partial)
-                os.replace(partial, buffer)
-                model = Path(self._checkpoint_path(extension="zip"))
-                partial = model.with_suffix(".partial.zip")
-                self.model.save(partial)
-                os.replace(partial, model)
-                record_session(run_dir, start_steps, self.num_timesteps, time.monotonic() - self.t0, complete=False)
-                buffers = sorted(Path(self.save_path).glob("sac_replay_buffer_*_steps.pkl"), key=_checkpoint_steps)
-                for old in buffers[:-1]:
-                    old.unlink()
+                self.save()
+            if stop.received is not None:  # asked to stop: save where we are and end learn()
+                if self.last_saved != self.num_timesteps:
+                    self.save()
+                return False
             return True
+
+        def save(self) -> None:
+            buffer = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
+            partial = buffer.with_suffix(".partial.pkl")
+            self.model.save_replay_buffer(partial)
+            os.replace(partial, buffer)
+            model = Path(self._checkpoint_path(extension="zip"))
+            partial = model.with_suffix(".partial.zip")
+            self.model.save(partial)
+            os.replace(partial, model)
+            self.last_saved = self.num_timesteps
+            record_session(run_dir, start_steps, self.num_timesteps, time.monotonic() - self.t0, complete=False)
+            buffers = sorted(Path(self.save_path).glob("sac_replay_buffer_*_steps.pkl"), key=_checkpoint_steps)
+            for old in buffers[:-1]:
+                old.unlink()
 
         def _on_training_start(self) -> None:
             super()._on_training_start()
             self.t0 = time.monotonic()
+            self.last_saved = None
 
     checkpoints = LatestBufferCheckpoint(
         save_freq=max(1, cfg.checkpoint_every // cfg.n_envs),
@@ -358,7 +419,10 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int):
 
 
 def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
-    """Trains (or resumes) a SAC policy; returns the path of the saved ``policy/``."""
+    """Trains (or resumes) a SAC policy; returns the path of the saved ``policy/``.
+
+    Ctrl+C (SIGINT) or SIGTERM stops it at the end of the current env step with a
+    checkpoint of that step and raises TrainingInterrupted; calling it again resumes."""
     import torch
     from stable_baselines3.common.logger import configure
 
@@ -441,15 +505,19 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
             inherit_history(history, run_dir, start)
     model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
     t0 = time.monotonic()
+    stop = StopRequest()
     if start < cfg.total_steps:
-        model.learn(
-            total_timesteps=cfg.total_steps - start,
-            callback=_callbacks(cfg, run_dir, start),
-            reset_num_timesteps=start == 0,
-            log_interval=1,
-        )
+        with stop:
+            model.learn(
+                total_timesteps=cfg.total_steps - start,
+                callback=_callbacks(cfg, run_dir, start, stop),
+                reset_num_timesteps=start == 0,
+                log_interval=1,
+            )
     wall = time.monotonic() - t0
     env.close()
+    if stop.received is not None and model.num_timesteps < cfg.total_steps:
+        raise TrainingInterrupted(run_dir, model.num_timesteps, stop.received)
     policy_dir = _save_actor(model, cfg, run_dir / "policy", cfg.name)
     record_session(run_dir, start, int(model.num_timesteps), wall, complete=True)
     plot_learning_curve(run_dir)
