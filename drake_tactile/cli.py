@@ -133,6 +133,15 @@ def cmd_train_policy(args) -> int:
     return 0
 
 
+def cmd_export_checkpoint(args) -> int:
+    """Writes a run's checkpoint as a policy directory (actor and critics)."""
+    from drake_tactile.rl.train import export_checkpoint
+
+    policy = export_checkpoint(args.run, args.out, steps=args.steps, name=args.name, with_history=args.with_history)
+    print(f"wrote {policy}")
+    return 0
+
+
 def cmd_evaluate(args) -> int:
     """Runs the Table III analogue and writes CSV, Markdown and a heatmap."""
     import json
@@ -206,6 +215,17 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--out", default=None, help="run directory (default runs/NAME)")
     train.add_argument("--no-resume", action="store_true", help="start over even if checkpoints exist")
     train.set_defaults(func=cmd_train_policy)
+
+    export = sub.add_parser("export-checkpoint",
+                            help="write a run's checkpoint as a policy directory, to evaluate it or go on from it")
+    export.add_argument("run", help="run directory (holds config.yaml and checkpoints/)")
+    export.add_argument("out", help="policy directory to write")
+    export.add_argument("--steps", type=int, default=None, help="the checkpoint's step count (default: the newest)")
+    export.add_argument("--name", default=None, help="the policy's name in evaluations (default NAME@STEPS)")
+    export.add_argument("--with-history", action="store_true",
+                        help="also copy config.yaml, timing.json and episodes.csv (up to the checkpoint), "
+                             "so that a run continued with --init-from OUT keeps its learning curve")  # fmt: skip
+    export.set_defaults(func=cmd_export_checkpoint)
 
     from drake_tactile.objects import LIBRARY_OBJECTS
     from drake_tactile.rl.evaluate import MODELS_POLICIES, POLICY_NAMES

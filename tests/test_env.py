@@ -319,6 +319,10 @@ def test_ctrl_c_or_sigterm_stops_training_with_a_checkpoint_of_that_step(tmp_pat
     sessions = json.loads((run / "timing.json").read_text())["sessions"]
     assert [(s["start_steps"], s["end_steps"], s.get("complete")) for s in sessions] == [(0, 25, False)]
     assert not (run / "policy" / "policy.json").exists()  # no final policy from a stopped run
+    # A checkpoint before the stop, kept as a policy directory with its part of the history.
+    train.export_checkpoint(run, tmp_path / "at10", steps=10, with_history=True)
+    assert [r.split(",")[0] for r in (run / "episodes.csv").read_text().splitlines()[1:]] == ["10", "20"]
+    assert [r.split(",")[0] for r in (tmp_path / "at10" / "episodes.csv").read_text().splitlines()[1:]] == ["10"]
     monkeypatch.setattr(train, "_callbacks", callbacks)
     train.train_policy(cfg, run)  # resumes at step 25 with its 25 transitions
     sessions = json.loads((run / "timing.json").read_text())["sessions"]
@@ -424,6 +428,18 @@ def test_warm_start_from_another_run(tmp_path):
     assert not np.allclose(exported(observation), newest(observation), atol=1e-4)
     with pytest.raises(ValueError, match="no checkpoint at 30 steps; it has 40"):
         export_checkpoint(tmp_path / "tuned", tmp_path / "at30", steps=30)
+
+    from drake_tactile.cli import main
+    from drake_tactile.rl.policy_io import TRAINING_STATE
+
+    # The command line, with the history a later run continues from: episodes up to the checkpoint.
+    assert main(["export-checkpoint", str(tmp_path / "tuned"), str(tmp_path / "kept"), "--with-history"]) == 0
+    kept = tmp_path / "kept"
+    assert (kept / TRAINING_STATE).exists() and (kept / "config.yaml").read_text() == \
+        (tmp_path / "tuned" / "config.yaml").read_text()  # fmt: skip
+    assert (kept / "episodes.csv").read_text() == (tmp_path / "tuned" / "episodes.csv").read_text()
+    assert json.loads((kept / "timing.json").read_text()) == json.loads((tmp_path / "tuned" / "timing.json").read_text())
+    assert main(["export-checkpoint", str(tmp_path / "tuned"), str(tmp_path / "x"), "--steps", "30"]) == 2
 
 
 def test_policy_weights_that_do_not_match_their_config(tmp_path):

@@ -608,12 +608,17 @@ def _save_actor(model, cfg: TrainConfig, directory: Path, name: str) -> Path:
 
 
 def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optional[int] = None,
-                      name: Optional[str] = None) -> Path:  # fmt: skip
-    """Writes the actor of one checkpoint of a run (the newest, or the one at ``steps``)
-    as a policy directory, e.g. to evaluate a run while it is still training.
+                      name: Optional[str] = None, with_history: bool = False) -> Path:  # fmt: skip
+    """Writes one checkpoint of a run (the newest, or the one at ``steps``) as a policy
+    directory: its actor, and its critics in ``training_state.safetensors``; e.g. to
+    evaluate a run while it is still training, or to keep a run that cannot be finished
+    (``init_from`` goes on from the directory, with an empty replay buffer).
 
     ``name`` is the policy's column name in evaluations (default: the run's name and
     the step count, e.g. "sdp@150000"). SDP's frozen encoder is copied along.
+    ``with_history`` also copies the run's ``config.yaml``, ``timing.json`` and its
+    ``episodes.csv`` up to the checkpoint, so that a run continued from the directory
+    has the whole learning curve and wall time.
     """
     import shutil
 
@@ -633,7 +638,17 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
     if cfg.variant == "sdp":
         cfg = dataclasses.replace(cfg, encoder=str(run_dir / "policy" / "encoder"))
         shutil.copytree(run_dir / "policy" / "encoder", out_dir / "encoder", dirs_exist_ok=True)
-    return _save_actor(model, cfg, out_dir, name or f"{cfg.name}@{steps}")
+    policy_dir = _save_actor(model, cfg, out_dir, name or f"{cfg.name}@{steps}")
+    if with_history:
+        shutil.copyfile(run_dir / "config.yaml", out_dir / "config.yaml")
+        if (run_dir / "timing.json").exists():
+            shutil.copyfile(run_dir / "timing.json", out_dir / "timing.json")
+        if (run_dir / "episodes.csv").exists():
+            with (run_dir / "episodes.csv").open(newline="") as f:
+                rows = list(csv.reader(f))
+            with (out_dir / "episodes.csv").open("w", newline="") as f:
+                csv.writer(f).writerows(rows[:1] + [r for r in rows[1:] if float(r[0]) <= steps])
+    return policy_dir
 
 
 def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
