@@ -208,6 +208,11 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     from drake_tactile.rl.train import plot_learning_curves
 
     assert plot_learning_curves([run], tmp_path / "curves.png").stat().st_size > 1000
+    from PIL import Image
+
+    # Two panels (gain, points); by object, one per object the runs saw: the ball here.
+    assert Image.open(tmp_path / "curves.png").size == (1200, 400)
+    assert Image.open(plot_learning_curves([run], tmp_path / "ball.png", by_object=True)).size == (400, 400)
     with pytest.raises(ValueError, match="2 labels for 1 runs"):
         plot_learning_curves([run], tmp_path / "curves.png", labels=["seed 0", "seed 1"])
     cfg.total_steps = 40

@@ -690,10 +690,12 @@ def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
 
 
 def plot_learning_curves(run_dirs: "Sequence[str | Path]", out: "str | Path", window: int = 20,
-                         labels: "Sequence[str] | None" = None) -> Path:
+                         labels: "Sequence[str] | None" = None, by_object: bool = False) -> Path:
     """One figure of several runs' learning curves (running means over ``window``
     episodes of the information gain and of the contact points), named by ``labels``
-    (default: each run's folder name)."""
+    (default: each run's folder name). ``by_object``: one panel per object instead, of
+    the contact points of that object's episodes (running mean over ``window`` of them),
+    which shows where runs that look alike on the mean differ."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -703,24 +705,34 @@ def plot_learning_curves(run_dirs: "Sequence[str | Path]", out: "str | Path", wi
     labels = [d.name for d in run_dirs] if labels is None else list(labels)
     if len(labels) != len(run_dirs):
         raise ValueError(f"{len(labels)} labels for {len(run_dirs)} runs; give one label per run")
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    runs = []
     for run_dir, label in zip(run_dirs, labels):
         path = run_dir / "episodes.csv"
         rows = list(csv.DictReader(path.open())) if path.exists() else []
-        if not rows:
-            continue
-        steps = np.array([float(r["timesteps"]) for r in rows])
-        for ax, key in zip(axes, ("information_gain", "contact_points")):
-            if any(r.get(key) in (None, "") for r in rows):
+        if rows:
+            runs.append((label, rows))
+    if by_object:
+        seen = {r["object"] for _, rows in runs for r in rows}
+        objects = [o for o in LIBRARY_OBJECTS if o in seen] + sorted(seen - set(LIBRARY_OBJECTS))
+        panels = [(name, "contact_points", "contact points") for name in objects]
+    else:
+        panels = [(None, "information_gain", "information gain (nats)"), (None, "contact_points", "contact points")]
+    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels) + 4 * (not by_object), 4), squeeze=False)
+    for ax, (name, key, quantity) in zip(axes[0], panels):
+        for label, rows in runs:
+            rows = [r for r in rows if name is None or r["object"] == name]
+            if not rows or any(r.get(key) in (None, "") for r in rows):
                 continue
+            steps = np.array([float(r["timesteps"]) for r in rows])
             value = np.array([float(r[key]) for r in rows])
             k = min(window, len(value))
             ax.plot(steps[k - 1 :], np.convolve(value, np.ones(k) / k, mode="valid"), label=label)
-    for ax, quantity in zip(axes, ("information gain (nats)", "contact points")):
         ax.set_xlabel("env steps")
         ax.set_ylabel(f"{quantity} per episode, mean of {window}")
+        if name is not None:
+            ax.set_title(name)
         ax.legend(fontsize=8)
-    fig.suptitle("SAC learning curves")
+    fig.suptitle("SAC learning curves" + (" by object" if by_object else ""))
     fig.tight_layout()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
