@@ -19,6 +19,7 @@ on without the run: ``init_from``).
 import csv
 import dataclasses
 import json
+import multiprocessing
 import os
 import signal
 import sys
@@ -181,8 +182,6 @@ class TrainConfig:
 def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int, false_completion: "tuple | None" = None):
     import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
-
-    import multiprocessing
 
     from drake_tactile.rl.env import make_env
 
@@ -717,7 +716,8 @@ def plot_learning_curves(run_dirs: "Sequence[str | Path]", out: "str | Path", wi
         panels = [(name, "contact_points", "contact points") for name in objects]
     else:
         panels = [(None, "information_gain", "information gain (nats)"), (None, "contact_points", "contact points")]
-    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels) + 4 * (not by_object), 4), squeeze=False)
+    width = 4 * len(panels) if by_object else 12
+    fig, axes = plt.subplots(1, len(panels), figsize=(width, 4), squeeze=False)
     for ax, (name, key, quantity) in zip(axes[0], panels):
         for label, rows in runs:
             rows = [r for r in rows if name is None or r["object"] == name]
