@@ -202,7 +202,14 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     run = tmp_path / "run"
     policy_dir = train_policy(cfg, run)
     assert (policy_dir / "policy.safetensors").is_file()
-    assert len(list((run / "checkpoints").glob("sac_*_steps.zip"))) == 1
+    # The periodic checkpoint at 20 steps and the final one at 30, after the last gradient step.
+    assert sorted(p.name for p in (run / "checkpoints").glob("sac_*_steps.zip")) == [
+        "sac_20_steps.zip", "sac_30_steps.zip"]  # fmt: skip
+    from drake_tactile.rl.train import export_checkpoint
+
+    final = load_policy(export_checkpoint(run, tmp_path / "at30", steps=30))
+    observation = np.linspace(-1, 1, 40)
+    assert np.array_equal(final(observation), load_policy(policy_dir)(observation))
     assert (run / "logs" / "progress.csv").is_file() and (run / "learning_curve.png").is_file()
     assert "contact_points" in (run / "episodes.csv").read_text().splitlines()[0]
     from drake_tactile.rl.train import plot_learning_curves
@@ -216,17 +223,16 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     with pytest.raises(ValueError, match="2 labels for 1 runs"):
         plot_learning_curves([run], tmp_path / "curves.png", labels=["seed 0", "seed 1"])
     cfg.total_steps = 40
-    train_policy(cfg, run)  # resumes from the 20-step checkpoint
-    # Checkpoints at 20 and 40 steps; only the newest replay buffer is kept.
-    assert len(list((run / "checkpoints").glob("sac_*_steps.zip"))) == 2
-    # The episode logged at 30 steps, after the 20-step checkpoint, was run again: logged once.
+    train_policy(cfg, run)  # resumes from the final 30-step checkpoint
+    # Checkpoints at 20, 30 and 40 steps; only the newest replay buffer is kept.
+    assert len(list((run / "checkpoints").glob("sac_*_steps.zip"))) == 3
     logged = [int(line.split(",")[0]) for line in (run / "episodes.csv").read_text().splitlines()[1:]]
     assert logged == [10, 20, 30, 40]
     assert [p.name for p in (run / "checkpoints").glob("sac_replay_buffer_*.pkl")] == ["sac_replay_buffer_40_steps.pkl"]
     policy = load_policy(policy_dir)
     assert policy.config["total_steps"] == 40
     timing = json.loads((run / "timing.json").read_text())
-    assert [s["start_steps"] for s in timing["sessions"]] == [0, 20]
+    assert [s["start_steps"] for s in timing["sessions"]] == [0, 30]
     action = policy(np.zeros(40))
     assert action.shape == (7,) and np.all(np.abs(action) <= 1)
 
@@ -270,16 +276,16 @@ def test_a_killed_session_keeps_its_time_up_to_its_last_checkpoint(tmp_path, mon
 
     from drake_tactile.rl import train
 
-    class KillAt25(BaseCallback):
+    class KillAt35(BaseCallback):
         def _on_step(self) -> bool:
-            if self.num_timesteps == 25:
+            if self.num_timesteps == 35:
                 raise KeyboardInterrupt
             return True
 
     callbacks = train._callbacks
-    monkeypatch.setattr(train, "_callbacks", lambda *a: callbacks(*a) + [KillAt25()])
+    monkeypatch.setattr(train, "_callbacks", lambda *a: callbacks(*a) + [KillAt35()])
     cfg = train.TrainConfig(variant="single", object="box", total_steps=40, episode_steps=10, learning_starts=10,
-                            batch_size=8, net_arch=[16, 16], checkpoint_every=10, buffer_size=1000)  # fmt: skip
+                            batch_size=8, net_arch=[16, 16], checkpoint_every=20, buffer_size=1000)  # fmt: skip
     run = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
         train.train_policy(cfg, run)
@@ -287,6 +293,9 @@ def test_a_killed_session_keeps_its_time_up_to_its_last_checkpoint(tmp_path, mon
     assert [(s["start_steps"], s["end_steps"], s.get("complete")) for s in sessions] == [(0, 20, False)]
     monkeypatch.setattr(train, "_callbacks", callbacks)
     train.train_policy(cfg, run)  # resumes from the 20-step checkpoint
+    # The episode logged at 30 steps, after that checkpoint, was run again: logged once.
+    logged = [int(line.split(",")[0]) for line in (run / "episodes.csv").read_text().splitlines()[1:]]
+    assert logged == [10, 20, 30, 40]
     timing = json.loads((run / "timing.json").read_text())
     assert [(s["start_steps"], s["end_steps"], s.get("complete")) for s in timing["sessions"]] == [
         (0, 20, False), (20, 40, None)]  # fmt: skip
@@ -426,10 +435,9 @@ def test_warm_start_from_another_run(tmp_path):
     assert newest.config["name"] == "dr@40" and newest.config["total_steps"] == 40
     exported = load_policy(export_checkpoint(tmp_path / "base", tmp_path / "at20", steps=20, name="base20"))
     assert exported.config["name"] == "base20" and exported.config["total_steps"] == 20
-    # SB3 saves a checkpoint before the gradient step of its env step, so the final policy
-    # is one Adam step (lr 3e-4) past it: close, but not bit-equal.
+    # The final checkpoint is saved after the last gradient step: it is the final policy.
     base = load_policy(tmp_path / "base" / "policy")
-    assert np.allclose(exported(observation), base(observation), atol=0.01)
+    assert np.array_equal(exported(observation), base(observation))
     assert not np.allclose(exported(observation), newest(observation), atol=1e-4)
     with pytest.raises(ValueError, match="no checkpoint at 30 steps; it has 40"):
         export_checkpoint(tmp_path / "tuned", tmp_path / "at30", steps=30)

@@ -377,7 +377,7 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
         transitions, is 340 MB). Each file is written under a ``.partial`` name and
         renamed when whole, the buffer before the model, so a run killed while saving
         leaves its previous checkpoint intact and the newest ``sac_N_steps.zip`` always
-        has its buffer."""
+        has its buffer. A run that reaches its total steps also checkpoints its last step."""
 
         def _on_step(self) -> bool:
             if self.n_calls % self.save_freq == 0:
@@ -407,6 +407,13 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
             super()._on_training_start()
             self.t0 = time.monotonic()
             self.last_saved = None
+
+        def _on_training_end(self) -> None:
+            # The run's final state, after its last gradient step, so that resuming with
+            # more steps or --init-from this run goes on from exactly where it ended (a
+            # periodic checkpoint can be up to checkpoint_every steps before it).
+            if stop.received is None:
+                self.save()
 
     checkpoints = LatestBufferCheckpoint(
         save_freq=max(1, cfg.checkpoint_every // cfg.n_envs),
