@@ -338,12 +338,7 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
             path = run_dir / "episodes.csv"
             if start_steps > 0 and path.exists():
                 # Resuming from a checkpoint: episodes logged after it are run again now.
-                with path.open(newline="") as f:
-                    rows = list(csv.reader(f))
-                kept = rows[:1] + [r for r in rows[1:] if float(r[0]) <= start_steps]
-                if len(kept) < len(rows):
-                    with path.open("w", newline="") as f:
-                        csv.writer(f).writerows(kept)
+                _write_episode_rows(path, *_episode_rows(path, up_to=start_steps))
             new = not path.exists()
             self.file = path.open("a", newline="")
             self.writer = csv.writer(self.file)
@@ -568,6 +563,21 @@ def _write_timing(path: Path, sessions: list) -> None:
     path.write_text(json.dumps(record, indent=2))
 
 
+def _episode_rows(path: Path, up_to: Optional[int] = None,
+                  after: Optional[int] = None) -> "tuple[list[str], list[list[str]]]":  # fmt: skip
+    """The header of an ``episodes.csv`` and its rows, those logged at up to ``up_to``
+    and after ``after`` steps where given (the first column is the step count)."""
+    with path.open(newline="") as f:
+        header, *rows = list(csv.reader(f))
+    return header, [r for r in rows if (up_to is None or float(r[0]) <= up_to)
+                    and (after is None or float(r[0]) > after)]  # fmt: skip
+
+
+def _write_episode_rows(path: Path, header: "list[str]", rows: "list[list[str]]") -> None:
+    with path.open("w", newline="") as f:
+        csv.writer(f).writerows([header] + rows)
+
+
 def inherit_history(base_dir: "str | Path", run_dir: "str | Path", start_steps: int) -> None:
     """Puts a warm start's history first in its run: the base run's ``episodes.csv`` rows
     up to ``start_steps`` before the run's own, and the base's ``timing.json`` sessions
@@ -576,16 +586,9 @@ def inherit_history(base_dir: "str | Path", run_dir: "str | Path", start_steps: 
     base_dir, run_dir = Path(base_dir), Path(run_dir)
     episodes, base_episodes = run_dir / "episodes.csv", base_dir / "episodes.csv"
     if base_episodes.exists():
-        with base_episodes.open(newline="") as f:
-            base_rows = list(csv.reader(f))
-        own = []
-        if episodes.exists():
-            with episodes.open(newline="") as f:
-                own = list(csv.reader(f))[1:]
-        inherited = [r for r in base_rows[1:] if float(r[0]) <= start_steps]
-        own = [r for r in own if float(r[0]) > start_steps]
-        with episodes.open("w", newline="") as f:
-            csv.writer(f).writerows(base_rows[:1] + inherited + own)
+        header, inherited = _episode_rows(base_episodes, up_to=start_steps)
+        own = _episode_rows(episodes, after=start_steps)[1] if episodes.exists() else []
+        _write_episode_rows(episodes, header, inherited + own)
     timing, base_timing = run_dir / "timing.json", base_dir / "timing.json"
     if base_timing.exists():
         sessions = [dict(s, **{"from": str(base_dir)}) for s in json.loads(base_timing.read_text())["sessions"]
@@ -650,10 +653,7 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
         if (run_dir / "timing.json").exists():
             shutil.copyfile(run_dir / "timing.json", out_dir / "timing.json")
         if (run_dir / "episodes.csv").exists():
-            with (run_dir / "episodes.csv").open(newline="") as f:
-                rows = list(csv.reader(f))
-            with (out_dir / "episodes.csv").open("w", newline="") as f:
-                csv.writer(f).writerows(rows[:1] + [r for r in rows[1:] if float(r[0]) <= steps])
+            _write_episode_rows(out_dir / "episodes.csv", *_episode_rows(run_dir / "episodes.csv", up_to=steps))
     return policy_dir
 
 
