@@ -150,7 +150,7 @@ def cmd_evaluate(args) -> int:
 
     old = ev.load_results_for_update(args.out, args.objects, args.trials) if args.update else {}
     results = ev.evaluate(args.policies, args.objects, args.trials, args.seed, args.episode_steps,
-                          args.policies_dir, progress=not args.json, workers=args.workers,
+                          args.policies_dir, workers=args.workers,
                           stochastic=args.stochastic)  # fmt: skip
     if old:
         results = ev.merge_results(old, results)
@@ -236,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS), help="library objects or mesh paths")
     ev.add_argument("--trials", type=int, default=10)
     ev.add_argument("--seed", type=int, default=0)
-    ev.add_argument("--workers", type=int, default=1, help="processes to spread the policies over")
+    ev.add_argument("--workers", type=int, default=1, help="processes to spread the (policy, object) pairs over (the results do not depend on it)")
     ev.add_argument("--stochastic", action="store_true",
                     help="trained policies sample their actions (seeded per trial) instead of the mean action")  # fmt: skip
     ev.add_argument("--episode-steps", type=int, default=120)

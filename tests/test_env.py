@@ -469,6 +469,21 @@ def test_policy_weights_that_do_not_match_their_config(tmp_path):
         load_policy(tmp_path / "nowhere")
 
 
+def test_evaluate_spreads_policy_object_pairs_over_workers_with_the_same_results():
+    from drake_tactile.rl import evaluate as ev
+
+    kwargs = dict(trials=2, episode_steps=3, progress=False)
+    one = ev.evaluate(["random", "sdp"], ["ball", "diamond"], **kwargs)
+    two = ev.evaluate(["random", "sdp"], ["ball", "diamond"], workers=2, **kwargs)
+    assert two == one and list(two["contact_points"]) == ["ball", "diamond"]
+    assert list(two["contact_points"]["ball"]) == ["random", "sdp"]
+    # One policy on two objects uses both workers; the same episodes again.
+    assert ev.evaluate(["sdp"], ["ball", "diamond"], workers=2, **kwargs)["contact_points"] == {
+        o: {"sdp": row["sdp"]} for o, row in one["contact_points"].items()}  # fmt: skip
+    with pytest.raises(ValueError, match="trials = 0 must be >= 1"):
+        ev.evaluate(["random"], ["ball", "box"], trials=0, workers=2, progress=False)
+
+
 def test_random_policy_is_seeded():
     a, b = RandomPolicy(seed=3), RandomPolicy(seed=3)
     np.testing.assert_array_equal(a(None), b(None))

@@ -110,26 +110,36 @@ def evaluate(
     workers: int = 1,
     stochastic: bool = False,
 ) -> dict:
-    """Runs every policy on every object ``trials`` times (policies spread over
-    ``workers`` processes; ``stochastic``: see ``resolve_policy``). Returns
-    ``{metric: {obj: {policy: [values]}}}`` for each of METRICS and ``belief_top1``
-    (which holds only the policies with a belief, on the training objects)."""
+    """Runs every policy on every object ``trials`` times (``stochastic``: see
+    ``resolve_policy``). Returns ``{metric: {obj: {policy: [values]}}}`` for each of
+    METRICS and ``belief_top1`` (which holds only the policies with a belief, on the
+    training objects).
+
+    ``workers`` > 1 spreads the (policy, object) pairs over that many processes, so one
+    policy's evaluation uses them too. Each (object, trial) episode is seeded on its own
+    (``seed`` + trial), so the results are the same for any ``workers``."""
     import dataclasses
 
     from tqdm import tqdm
 
-    if workers > 1 and len(policies) > 1:
+    if workers > 1 and len(policies) * len(objects) > 1:
         import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
+        from concurrent.futures import ProcessPoolExecutor, as_completed
 
         _check_objects(objects)
+        if trials < 1:
+            raise ValueError(f"trials = {trials!r} must be >= 1")
         for p in policies:
             resolve_policy(p, policies_dir)  # fail before any simulation
-        args = [([p], objects, trials, seed, episode_steps, policies_dir, False, 1, stochastic) for p in policies]
+        args = [([p], [o], trials, seed, episode_steps, policies_dir, False, 1, stochastic)
+                for p in policies for o in objects]  # fmt: skip
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            parts = list(tqdm(pool.map(_evaluate_star, args), total=len(args), desc="policies",
-                              disable=not progress))  # fmt: skip
-        return merge_results(*parts)
+            futures = [pool.submit(_evaluate_star, a) for a in args]
+            with tqdm(total=len(args) * trials, desc="evaluating", unit="episode", disable=not progress) as bar:
+                for done in as_completed(futures):
+                    done.result()
+                    bar.update(trials)
+        return merge_results(*(f.result() for f in futures))
 
     from drake_tactile.config import StationConfig
     from drake_tactile.rl.env import TactileExploreEnv
