@@ -122,13 +122,13 @@ def evaluate(
 
     from tqdm import tqdm
 
+    if trials < 1:
+        raise ValueError(f"trials = {trials!r} must be >= 1")
+    _check_objects(objects)
     if workers > 1 and len(policies) * len(objects) > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        _check_objects(objects)
-        if trials < 1:
-            raise ValueError(f"trials = {trials!r} must be >= 1")
         for p in policies:
             resolve_policy(p, policies_dir)  # fail before any simulation
         args = [([p], [o], trials, seed, episode_steps, policies_dir, False, 1, stochastic)
@@ -144,9 +144,6 @@ def evaluate(
     from drake_tactile.config import StationConfig
     from drake_tactile.rl.env import TactileExploreEnv
 
-    if trials < 1:
-        raise ValueError(f"trials = {trials!r} must be >= 1")
-    _check_objects(objects)
     specs = [resolve_policy(p, policies_dir, stochastic) for p in policies]  # fail before any simulation
     library = [o for o in objects if o in LIBRARY_OBJECTS]
     meshes = [o for o in objects if o not in LIBRARY_OBJECTS]
