@@ -482,6 +482,10 @@ def test_evaluate_spreads_policy_object_pairs_over_workers_with_the_same_results
         o: {"sdp": row["sdp"]} for o, row in one["contact_points"].items()}  # fmt: skip
     with pytest.raises(ValueError, match="trials = 0 must be >= 1"):
         ev.evaluate(["random"], ["ball", "box"], trials=0, workers=2, progress=False)
+    with pytest.raises(ValueError, match="unknown object 'teapot'; valid are box, ball"):
+        ev.evaluate(["random"], ["ball", "teapot"], workers=2, progress=False)
+    with pytest.raises(FileNotFoundError, match="object mesh 'nowhere.obj' does not exist"):
+        ev.evaluate(["random"], ["nowhere.obj"], progress=False)
 
 
 def test_random_policy_is_seeded():
