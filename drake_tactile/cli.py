@@ -148,13 +148,22 @@ def cmd_evaluate(args) -> int:
 
     from drake_tactile.rl import evaluate as ev
 
+    import shutil
+    from pathlib import Path
+
     old = ev.load_results_for_update(args.out, args.objects, args.trials) if args.update else {}
+    parts = Path(args.out) / "parts"  # finished cells, kept until the table is written
+    if args.no_resume and parts.is_dir():
+        shutil.rmtree(parts)
+    elif parts.is_dir():
+        print(f"resuming: reusing the finished cells in {parts} that match these settings", file=sys.stderr)
     results = ev.evaluate(args.policies, args.objects, args.trials, args.seed, args.episode_steps,
-                          args.policies_dir, workers=args.workers,
-                          stochastic=args.stochastic)  # fmt: skip
+                          args.policies_dir, workers=args.workers, stochastic=args.stochastic,
+                          parts_dir=parts)  # fmt: skip
     if old:
         results = ev.merge_results(old, results)
     paths = ev.write_table3(results, args.out)
+    shutil.rmtree(parts, ignore_errors=True)
     summary = ev.summarize(results)
     if "sdp" in args.policies and args.belief_plot and "box" in args.objects:
         paths["belief"] = ev.belief_plot("sdp", "box", args.seed, f"{args.out}/belief_box.png", args.episode_steps,
@@ -247,6 +256,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--update", action="store_true",
                     help="merge into the results.json in --out: these policies' columns are replaced, "
                          "the others kept (same objects and --trials required)")  # fmt: skip
+    ev.add_argument("--no-resume", action="store_true",
+                    help="run every (policy, object) cell again, even those a stopped evaluation saved in OUT/parts")
     ev.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     ev.set_defaults(func=cmd_evaluate)
 

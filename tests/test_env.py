@@ -265,6 +265,7 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     assert main(base[:5] + base[6:] + ["--trials", "2"]) == 2  # objects differ
     assert json.loads(paths["json"].read_text()) == saved  # nothing lost
     assert main(base + ["--trials", "2"]) == 0
+    assert not (tmp_path / "eval" / "parts").exists()  # the finished cells go once the table is written
     merged = json.loads(paths["json"].read_text())
     assert merged["contact_points"]["ball"]["random"] == results["contact_points"]["ball"]["random"]
     assert merged["contact_points"]["ball"]["sdp"] == results["contact_points"]["ball"]["sdp"]
@@ -486,6 +487,88 @@ def test_evaluate_spreads_policy_object_pairs_over_workers_with_the_same_results
         ev.evaluate(["random"], ["ball", "teapot"], workers=2, progress=False)
     with pytest.raises(FileNotFoundError, match="object mesh 'nowhere.obj' does not exist"):
         ev.evaluate(["random"], ["nowhere.obj"], progress=False)
+
+
+def test_a_stopped_evaluation_goes_on_from_its_finished_cells(tmp_path, monkeypatch):
+    import shutil
+
+    from drake_tactile.rl import evaluate as ev
+
+    kwargs = dict(trials=2, episode_steps=3, progress=False)
+    policy = tmp_path / "dr"
+    shutil.copytree(ev.MODELS_POLICIES / "dr", policy)
+    policies, objects = ["random", str(policy)], ["ball", "diamond"]
+    episodes = []
+    run_episode = ev.run_episode
+
+    def counted(*args, **kw):
+        episodes.append(args[2])
+        if len(episodes) == 5:  # stop in the first trial of the third cell
+            raise KeyboardInterrupt
+        return run_episode(*args, **kw)
+
+    monkeypatch.setattr(ev, "run_episode", counted)
+    parts = tmp_path / "parts"
+    with pytest.raises(KeyboardInterrupt):
+        ev.evaluate(policies, objects, parts_dir=parts, **kwargs)
+    assert len(list(parts.glob("*.json"))) == 2  # random on ball and on diamond
+    episodes.clear()
+    resumed = ev.evaluate(policies, objects, parts_dir=parts, **kwargs)
+    assert len(episodes) == 4  # only dr's two cells ran again
+    monkeypatch.setattr(ev, "run_episode", run_episode)
+    assert resumed == ev.evaluate(policies, objects, **kwargs)
+    assert list(resumed["contact_points"]["ball"]) == ["random", "dr"]
+
+    # Other settings, or other weights under the same name, are not taken from the parts.
+    monkeypatch.setattr(ev, "run_episode", counted)
+    episodes.clear()
+    ev.evaluate(["random"], ["ball"], parts_dir=parts, trials=1, episode_steps=3, progress=False)
+    assert len(episodes) == 1
+    (policy / "policy.json").write_text((policy / "policy.json").read_text() + "\n")
+    episodes.clear()
+    ev.evaluate([str(policy)], ["ball"], parts_dir=parts, **kwargs)
+    assert len(episodes) == 2
+    # A part cut short by a kill is run again, not trusted.
+    for part in parts.glob("*.json"):
+        part.write_text(part.read_text()[:10])
+    episodes.clear()
+    ev.evaluate(["random"], ["ball"], parts_dir=parts, **kwargs)
+    assert len(episodes) == 2
+
+
+def test_evaluate_workers_reuse_the_finished_cells(tmp_path):
+    from drake_tactile.rl import evaluate as ev
+
+    kwargs = dict(trials=2, episode_steps=3, progress=False)
+    parts = tmp_path / "parts"
+    first = ev.evaluate(["random"], ["ball"], parts_dir=parts, **kwargs)
+    (saved,) = parts.glob("*.json")
+    written = saved.stat().st_mtime_ns
+    both = ev.evaluate(["random"], ["ball", "diamond"], parts_dir=parts, workers=2, **kwargs)
+    assert saved.stat().st_mtime_ns == written and len(list(parts.glob("*.json"))) == 2
+    assert both["contact_points"]["ball"] == first["contact_points"]["ball"]
+    assert both == ev.evaluate(["random"], ["ball", "diamond"], **kwargs)
+
+
+def test_evaluate_cli_resumes_from_out_parts_unless_no_resume(tmp_path, capsys):
+    from drake_tactile.cli import main
+    from drake_tactile.rl import evaluate as ev
+
+    out = tmp_path / "eval"
+    ev.evaluate(["random"], ["ball"], trials=1, episode_steps=3, progress=False, parts_dir=out / "parts")
+    (part,) = (out / "parts").glob("*.json")
+    record = json.loads(part.read_text())
+    record["results"]["contact_points"]["ball"]["random"] = [-1]  # marks the saved cell
+    part.write_text(json.dumps(record))
+    args = ["evaluate", "--policies", "random", "--objects", "ball", "--trials", "1", "--episode-steps", "3",
+            "--out", str(out), "--json"]  # fmt: skip
+    assert main(args) == 0
+    assert "resuming" in capsys.readouterr().err
+    assert json.loads((out / "results.json").read_text())["contact_points"]["ball"]["random"] == [-1]
+    (out / "parts").mkdir()
+    part.write_text(json.dumps(record))
+    assert main(args + ["--no-resume"]) == 0
+    assert json.loads((out / "results.json").read_text())["contact_points"]["ball"]["random"] != [-1]
 
 
 def test_random_policy_is_seeded():

@@ -18,7 +18,9 @@ every policy uses the same seed, so the policies see the same sensor noise draws
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
@@ -41,6 +43,8 @@ class PolicySpec:
     make_act: Callable[[int], Callable[[np.ndarray], np.ndarray]]  # seed -> act
     observation: str
     encoder: Path | None = None
+    fingerprint: str = ""
+    """sha256 of the files that fix its actions (weights, config, encoder); "" for random."""
 
 
 def resolve_policy(name: str, policies_dir: str | Path = MODELS_POLICIES, stochastic: bool = False) -> PolicySpec:
@@ -61,7 +65,20 @@ def resolve_policy(name: str, policies_dir: str | Path = MODELS_POLICIES, stocha
     policy = load_policy(directory)
     encoder = directory / policy.config["encoder"] if policy.config.get("encoder") else None
     make_act = (lambda seed: policy.stochastic(seed)) if stochastic else (lambda seed: policy)
-    return PolicySpec(policy.config.get("name", directory.name), make_act, policy.config["observation"], encoder)
+    files = [directory / "policy.json", directory / "policy.safetensors"] + ([encoder] if encoder else [])
+    return PolicySpec(policy.config.get("name", directory.name), make_act, policy.config["observation"], encoder,
+                      _sha256(*files))  # fmt: skip
+
+
+def _sha256(*paths: Path) -> str:
+    """One digest of the files, the files under directories included (in name order)."""
+    digest = hashlib.sha256()
+    for path in map(Path, paths):
+        for f in sorted(path.rglob("*")) if path.is_dir() else [path]:
+            if f.is_file():
+                digest.update(f.relative_to(path).as_posix().encode() if path.is_dir() else b"")
+                digest.update(f.read_bytes())
+    return digest.hexdigest()
 
 
 def _object_key(obj: str) -> str:
@@ -99,6 +116,54 @@ def run_episode(env, act, object_name: str, seed: int, record_belief: bool = Fal
     return out
 
 
+class _PartCache:
+    """Finished (policy, object) cells of an evaluation, one JSON file each in
+    ``directory``, so that an evaluation stopped partway goes on where it stopped.
+
+    A part is reused only when everything that fixes its episodes matches: the policy's
+    files (by sha256), the object (a mesh by sha256), trials, seed, episode steps and
+    whether the actions are sampled."""
+
+    def __init__(self, directory: str | Path | None, trials: int, seed: int, episode_steps: int, stochastic: bool):
+        self.directory = Path(directory) if directory is not None else None
+        self.settings = {"trials": trials, "seed": seed, "episode_steps": episode_steps, "stochastic": stochastic}
+
+    def _key(self, spec: PolicySpec, obj: str) -> dict:
+        is_mesh = obj not in LIBRARY_OBJECTS
+        return {"policy": spec.name, "policy_sha256": spec.fingerprint, "object": _object_key(obj),
+                "object_sha256": _sha256(Path(obj)) if is_mesh else "", **self.settings}  # fmt: skip
+
+    def _path(self, key: dict) -> Path:
+        return self.directory / (hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:20] + ".json")
+
+    def load(self, spec: PolicySpec, obj: str) -> dict | None:
+        """The cell's results (``{metric: {obj: {policy: [values]}}}``), or None."""
+        if self.directory is None:
+            return None
+        key = self._key(spec, obj)
+        try:
+            part = json.loads(self._path(key).read_text())
+        except (OSError, ValueError):
+            return None  # absent, or cut short by a kill: run it again
+        return part["results"] if part.get("key") == key else None
+
+    def save(self, spec: PolicySpec, obj: str, results: dict) -> None:
+        if self.directory is None:
+            return
+        self.directory.mkdir(parents=True, exist_ok=True)
+        key = self._key(spec, obj)
+        path = self._path(key)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps({"key": key, "results": results}))
+        os.replace(tmp, path)  # atomic: a kill leaves the old part or the new one, never half of one
+
+
+def _cell(results: dict, policy: str, obj: str) -> dict:
+    """The (policy, object) cell of a results dict, as a results dict of its own."""
+    key = _object_key(obj)
+    return {m: {key: ({policy: table[key][policy]} if policy in table[key] else {})} for m, table in results.items()}
+
+
 def evaluate(
     policies: Sequence[str] = POLICY_NAMES,
     objects: Sequence[str] = LIBRARY_OBJECTS,
@@ -109,6 +174,7 @@ def evaluate(
     progress: bool = True,
     workers: int = 1,
     stochastic: bool = False,
+    parts_dir: str | Path | None = None,
 ) -> dict:
     """Runs every policy on every object ``trials`` times (``stochastic``: see
     ``resolve_policy``). Returns ``{metric: {obj: {policy: [values]}}}`` for each of
@@ -117,7 +183,11 @@ def evaluate(
 
     ``workers`` > 1 spreads the (policy, object) pairs over that many processes, so one
     policy's evaluation uses them too. Each (object, trial) episode is seeded on its own
-    (``seed`` + trial), so the results are the same for any ``workers``."""
+    (``seed`` + trial), so the results are the same for any ``workers``.
+
+    ``parts_dir``: each finished (policy, object) cell is saved there at once, and cells
+    already there from an earlier call with the same settings are loaded, not run again
+    (see ``_PartCache``); an evaluation that is stopped loses only its unfinished cells."""
     import dataclasses
 
     from tqdm import tqdm
@@ -129,27 +199,39 @@ def evaluate(
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        for p in policies:
-            resolve_policy(p, policies_dir)  # fail before any simulation
-        args = [([p], [o], trials, seed, episode_steps, policies_dir, False, 1, stochastic)
-                for p in policies for o in objects]  # fmt: skip
+        specs = [resolve_policy(p, policies_dir, stochastic) for p in policies]  # fail before any simulation
+        cache = _PartCache(parts_dir, trials, seed, episode_steps, stochastic)
+        cells = {(p, o): cache.load(spec, o) for p, spec in zip(policies, specs) for o in objects}
+        todo = [pair for pair, part in cells.items() if part is None]
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(_evaluate_star, a) for a in args]
-            with tqdm(total=len(args) * trials, desc="evaluating", unit="episode", disable=not progress) as bar:
+            futures = {pool.submit(_evaluate_star, ([p], [o], trials, seed, episode_steps, policies_dir, False, 1,
+                                                    stochastic, parts_dir)): (p, o) for p, o in todo}  # fmt: skip
+            with tqdm(total=len(cells) * trials, initial=(len(cells) - len(todo)) * trials, desc="evaluating",
+                      unit="episode", disable=not progress) as bar:  # fmt: skip
                 for done in as_completed(futures):
-                    done.result()
+                    cells[futures[done]] = done.result()
                     bar.update(trials)
-        return merge_results(*(f.result() for f in futures))
+        return merge_results(*cells.values())
 
     from drake_tactile.config import StationConfig
     from drake_tactile.rl.env import TactileExploreEnv
 
     specs = [resolve_policy(p, policies_dir, stochastic) for p in policies]  # fail before any simulation
-    library = [o for o in objects if o in LIBRARY_OBJECTS]
-    meshes = [o for o in objects if o not in LIBRARY_OBJECTS]
+    cache = _PartCache(parts_dir, trials, seed, episode_steps, stochastic)
     results = {k: {_object_key(o): {} for o in objects} for k in METRICS + ("belief_top1",)}
     bar = tqdm(total=len(specs) * len(objects) * trials, desc="evaluating", unit="episode", disable=not progress)
     for spec in specs:
+        todo = []
+        for obj in objects:
+            part = cache.load(spec, obj)
+            if part is None:
+                todo.append(obj)
+                continue
+            for metric, table in part.items():
+                results[metric][_object_key(obj)].update(table[_object_key(obj)])
+            bar.update(trials)
+        library = [o for o in todo if o in LIBRARY_OBJECTS]
+        meshes = [o for o in todo if o not in LIBRARY_OBJECTS]
         envs = []
         if library:
             envs.append((TactileExploreEnv(library, spec.observation, episode_steps, encoder=spec.encoder,
@@ -175,6 +257,7 @@ def evaluate(
                         top1 = float(b[k] > np.delete(b, k).max())
                         results["belief_top1"][obj].setdefault(spec.name, []).append(top1)
                     bar.update()
+                cache.save(spec, obj, _cell(results, spec.name, obj))
             env.close()
     bar.close()
     return results
