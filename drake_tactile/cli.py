@@ -145,11 +145,10 @@ def cmd_export_checkpoint(args) -> int:
 def cmd_evaluate(args) -> int:
     """Runs the Table III analogue and writes CSV, Markdown and a heatmap."""
     import json
-
-    from drake_tactile.rl import evaluate as ev
-
     import shutil
     from pathlib import Path
+
+    from drake_tactile.rl import evaluate as ev
 
     old = ev.load_results_for_update(args.out, args.objects, args.trials) if args.update else {}
     parts = Path(args.out) / "parts"  # finished cells, kept until the table is written
