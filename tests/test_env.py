@@ -487,6 +487,8 @@ def test_evaluate_spreads_policy_object_pairs_over_workers_with_the_same_results
         ev.evaluate(["random"], ["ball", "teapot"], workers=2, progress=False)
     with pytest.raises(FileNotFoundError, match="object mesh 'nowhere.obj' does not exist"):
         ev.evaluate(["random"], ["nowhere.obj"], progress=False)
+    with pytest.raises(ValueError, match="policies 'sdp' and '.*/sdp' are both named 'sdp'"):
+        ev.evaluate(["sdp", str(ev.MODELS_POLICIES / "sdp")], ["ball"], workers=2, progress=False)
 
 
 def test_a_stopped_evaluation_goes_on_from_its_finished_cells(tmp_path, monkeypatch):

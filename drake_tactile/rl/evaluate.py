@@ -94,6 +94,19 @@ def _check_objects(objects: Sequence[str]) -> None:
             raise ValueError(f"unknown object {obj!r}; valid are {', '.join(LIBRARY_OBJECTS)} or a mesh path")
 
 
+def _check_policy_names(policies: Sequence[str], policies_dir: str | Path) -> None:
+    """Each policy's column is named by its ``policy.json`` name: two with one name would
+    pour their episodes into one column."""
+    names: dict[str, str] = {}
+    for p in policies:
+        name = resolve_policy(p, policies_dir).name
+        if name in names:
+            raise ValueError(f"policies {names[name]!r} and {p!r} are both named {name!r}, so their results would "
+                             "share a column; evaluate them in separate calls, or give one another name with "
+                             "drake-tactile export-checkpoint RUN OUT --name NAME")  # fmt: skip
+        names[name] = p
+
+
 def run_episode(env, act, object_name: str, seed: int, record_belief: bool = False) -> dict:
     """One episode on ``object_name``; returns the METRICS (plus ``final_belief`` when the
     env has a belief, and the belief after every step when ``record_belief``)."""
@@ -195,6 +208,7 @@ def evaluate(
     if trials < 1:
         raise ValueError(f"trials = {trials!r} must be >= 1")
     _check_objects(objects)
+    _check_policy_names(policies, policies_dir)
     if workers > 1 and len(policies) * len(objects) > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
