@@ -94,12 +94,12 @@ def _check_objects(objects: Sequence[str]) -> None:
             raise ValueError(f"unknown object {obj!r}; valid are {', '.join(LIBRARY_OBJECTS)} or a mesh path")
 
 
-def _check_policy_names(policies: Sequence[str], policies_dir: str | Path) -> None:
+def _check_policy_names(policies: Sequence[str], specs: Sequence[PolicySpec]) -> None:
     """Each policy's column is named by its ``policy.json`` name: two with one name would
     pour their episodes into one column."""
     names: dict[str, str] = {}
-    for p in policies:
-        name = resolve_policy(p, policies_dir).name
+    for p, spec in zip(policies, specs):
+        name = spec.name
         if name in names:
             raise ValueError(f"policies {names[name]!r} and {p!r} are both named {name!r}, so their results would "
                              "share a column; evaluate them in separate calls, or give one another name with "
@@ -208,12 +208,12 @@ def evaluate(
     if trials < 1:
         raise ValueError(f"trials = {trials!r} must be >= 1")
     _check_objects(objects)
-    _check_policy_names(policies, policies_dir)
+    specs = [resolve_policy(p, policies_dir, stochastic) for p in policies]  # fail before any simulation
+    _check_policy_names(policies, specs)
     if workers > 1 and len(policies) * len(objects) > 1:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        specs = [resolve_policy(p, policies_dir, stochastic) for p in policies]  # fail before any simulation
         cache = _PartCache(parts_dir, trials, seed, episode_steps, stochastic)
         cells = {(p, o): cache.load(spec, o) for p, spec in zip(policies, specs) for o in objects}
         todo = [pair for pair, part in cells.items() if part is None]
@@ -230,7 +230,6 @@ def evaluate(
     from drake_tactile.config import StationConfig
     from drake_tactile.rl.env import TactileExploreEnv
 
-    specs = [resolve_policy(p, policies_dir, stochastic) for p in policies]  # fail before any simulation
     cache = _PartCache(parts_dir, trials, seed, episode_steps, stochastic)
     results = {k: {_object_key(o): {} for o in objects} for k in METRICS + ("belief_top1",)}
     bar = tqdm(total=len(specs) * len(objects) * trials, desc="evaluating", unit="episode", disable=not progress)
