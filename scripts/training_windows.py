@@ -8,6 +8,8 @@ does), as a Markdown table: one row per run and window, one column per object.
         --windows 40000:50000 90000:100000
 
 A run is LABEL=DIR (DIR holds episodes.csv) or just DIR (labelled by its name).
+``--completion true`` keeps only the episodes that saw their true z' throughout, ``false``
+only those in which ``--false-completion`` showed a wrong one (runs without it have none).
 """
 
 import argparse
@@ -15,6 +17,7 @@ import csv
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from drake_tactile.objects import TRAINING_OBJECTS
 
@@ -29,10 +32,28 @@ def window(text: str) -> tuple[int, int]:
     return low, high
 
 
+def completion_filter(rows: list[dict], directory: Path, completion: str) -> list[dict]:
+    """The rows whose episode saw the true z' (``completion`` "true"), a false one
+    ("false"), or all of them ("all")."""
+    if completion == "all":
+        return rows
+    if rows and "false_completion" not in rows[0]:
+        config = directory / "config.yaml"
+        probability = yaml.safe_load(config.read_text()).get("false_completion_probability", 0) if config.is_file() else None
+        if probability != 0:  # fmt: skip
+            raise ValueError(f"{directory}/episodes.csv has no false_completion column (it predates it) and "
+                             f"{'its config.yaml has false_completion_probability ' + str(probability) if config.is_file() else 'there is no config.yaml'}"
+                             f", so its episodes with a false z' cannot be told apart; use --completion all")  # fmt: skip
+        return rows if completion == "true" else []
+    return [r for r in rows if (r["false_completion"] == "") == (completion == "true")]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", help="LABEL=DIR or DIR")
     parser.add_argument("--windows", nargs="+", type=window, default=[(40000, 50000)])
+    parser.add_argument("--completion", choices=("all", "true", "false"), default="all",
+                        help="episodes with the true z' only, a false z' only, or all (default)")
     args = parser.parse_args()
     runs = []
     for spec in args.runs:
@@ -40,7 +61,11 @@ def main() -> None:
         path = Path(path) / "episodes.csv"
         if not path.is_file():
             parser.error(f"{path} does not exist (give LABEL=DIR with DIR/episodes.csv)")
-        runs.append((label or path.parent.name, list(csv.DictReader(path.open()))))
+        try:
+            rows = completion_filter(list(csv.DictReader(path.open())), path.parent, args.completion)
+        except ValueError as error:
+            parser.error(str(error))
+        runs.append((label or path.parent.name, rows))
     print("| run | env steps | " + " | ".join(TRAINING_OBJECTS) + " | all | episodes |")
     print("|---" * (len(TRAINING_OBJECTS) + 4) + "|")
     for label, rows in runs:

@@ -222,8 +222,14 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     assert Image.open(plot_learning_curves([run], tmp_path / "ball.png", by_object=True)).size == (400, 400)
     with pytest.raises(ValueError, match="2 labels for 1 runs"):
         plot_learning_curves([run], tmp_path / "curves.png", labels=["seed 0", "seed 1"])
+    # A run from before the false_completion column goes on in its own header.
+    episodes = run / "episodes.csv"
+    old_header = episodes.read_text().splitlines()[0].removesuffix(",false_completion")
+    episodes.write_text("\n".join([old_header] + [r.removesuffix(",") for r in episodes.read_text().splitlines()[1:]]) + "\n")
     cfg.total_steps = 40
     train_policy(cfg, run)  # resumes from the final 30-step checkpoint
+    assert {len(r.split(",")) for r in episodes.read_text().splitlines()} == {7}
+    assert episodes.read_text().splitlines()[0] == old_header
     # Checkpoints at 20, 30 and 40 steps; only the newest replay buffer is kept.
     assert len(list((run / "checkpoints").glob("sac_*_steps.zip"))) == 3
     logged = [int(line.split(",")[0]) for line in (run / "episodes.csv").read_text().splitlines()[1:]]

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from drake_tactile.config import ConfigError
+from drake_tactile.objects import TRAINING_OBJECTS
 from drake_tactile.rl.env import TactileExploreEnv
 from drake_tactile.rl.false_completion import FalseCompletion
 from drake_tactile.rl.train import TrainConfig, _make_monitored_env
@@ -99,3 +100,19 @@ def test_training_env_wraps_only_when_asked():
     finally:
         plain.close()
         wrapped.close()
+
+
+def test_training_logs_which_episodes_saw_a_false_completion(tmp_path):
+    import csv
+
+    from drake_tactile.rl.train import EPISODE_COLUMNS, train_policy
+
+    cfg = TrainConfig(variant="sdp", total_steps=20, episode_steps=10, learning_starts=10, batch_size=8,
+                      net_arch=[16, 16], checkpoint_every=20, buffer_size=1000,
+                      false_completion_probability=1.0, false_completion_points=30)  # fmt: skip
+    train_policy(cfg, tmp_path / "fc")
+    with (tmp_path / "fc" / "episodes.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert tuple(rows[0]) == EPISODE_COLUMNS
+    # Every episode showed the z' of another training object than its own.
+    assert len(rows) == 2 and all(r["false_completion"] in set(TRAINING_OBJECTS) - {r["object"]} for r in rows)

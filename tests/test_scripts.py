@@ -58,3 +58,22 @@ def test_merge_columns_refuses_columns_that_do_not_fit(tmp_path, columns, messag
     done = run("merge_columns.py", tmp_path / "out", *(c.format(tmp=tmp_path, **paths) for c in columns))
     assert done.returncode == 2 and message in done.stderr, done.stderr
     assert not (tmp_path / "out").exists()  # nothing written
+
+
+def test_training_windows_tells_false_completion_episodes_apart(tmp_path):
+    from drake_tactile.rl.train import EPISODE_COLUMNS
+
+    new, old = tmp_path / "new", tmp_path / "old"
+    new.mkdir(), old.mkdir()
+    (new / "episodes.csv").write_text(",".join(EPISODE_COLUMNS) + "\n10,box,1,1,0,1,100,\n20,box,1,1,0,1,300,ball\n")
+    (old / "episodes.csv").write_text(",".join(EPISODE_COLUMNS[:-1]) + "\n10,box,1,1,0,1,100\n")
+    (old / "config.yaml").write_text("variant: sdp\nfalse_completion_probability: 0.3\n")
+    table = {c: run("training_windows.py", new, "--windows", "0:20", "--completion", c).stdout
+             for c in ("all", "true", "false")}  # fmt: skip
+    assert "| new | 0-20 | 200 (2) |" in table["all"]
+    assert "| new | 0-20 | 100 (1) |" in table["true"] and "| new | 0-20 | 300 (1) |" in table["false"]
+    # An old false-completion run cannot be split; without false completion it has only true episodes.
+    refused = run("training_windows.py", old, "--windows", "0:20", "--completion", "true")
+    assert refused.returncode == 2 and "has no false_completion column" in refused.stderr
+    (old / "config.yaml").write_text("variant: sdp\nfalse_completion_probability: 0.0\n")
+    assert "| old | 0-20 | 100 (1) |" in run("training_windows.py", old, "--windows", "0:20", "--completion", "true").stdout

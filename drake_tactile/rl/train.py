@@ -9,7 +9,8 @@ The paper's policies are variants of one recipe:
 A run directory holds ``config.yaml`` (the TrainConfig), ``checkpoints/`` (SB3 model
 zips and replay buffers every ``checkpoint_every`` steps, for resuming), ``logs/``
 (SB3's CSV and TensorBoard logs), ``episodes.csv`` (one row per episode: object,
-information gain, explored cells, simulator failures), ``learning_curve.png``, and
+information gain, explored cells, simulator failures, contact points, and the wrong
+object whose z' ``false_completion`` showed, if any), ``learning_curve.png``, and
 ``policy/`` (the final actor as safetensors + JSON, which is what gets committed, with
 its critics in ``training_state.safetensors`` so that a committed policy can be trained
 on without the run: ``init_from``).
@@ -35,6 +36,11 @@ from drake_tactile.config import ConfigError, dump_config
 from drake_tactile.objects import LIBRARY_OBJECTS, TRAINING_OBJECTS
 
 VARIANTS: tuple[str, ...] = ("sdp", "dr", "single")
+
+EPISODE_COLUMNS: tuple[str, ...] = ("timesteps", "object", "information_gain", "explored_cells",
+                                    "simulator_failures", "wall_seconds", "contact_points", "false_completion")  # fmt: skip
+"""The columns of ``episodes.csv``, one row per training episode. Runs from before the
+last two were added (``contact_points``, ``false_completion``) go on in their own header."""
 
 
 @dataclass
@@ -339,22 +345,28 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
             if start_steps > 0 and path.exists():
                 # Resuming from a checkpoint: episodes logged after it are run again now.
                 _write_episode_rows(path, *_episode_rows(path, up_to=start_steps))
+            # A run resumed from before a column was added goes on in its own header.
+            header = _episode_rows(path)[0] if path.exists() else list(EPISODE_COLUMNS)
             new = not path.exists()
             self.file = path.open("a", newline="")
-            self.writer = csv.writer(self.file)
+            self.writer = csv.DictWriter(self.file, fieldnames=header, extrasaction="ignore")
             if new:
-                self.writer.writerow(["timesteps", "object", "information_gain", "explored_cells",
-                                      "simulator_failures", "wall_seconds", "contact_points"])  # fmt: skip
+                self.writer.writeheader()
             self.t0 = time.monotonic()
 
         def _on_step(self) -> bool:
             self.bar.update(self.training_env.num_envs)
             for done, info in zip(self.locals["dones"], self.locals["infos"]):
                 if done:
-                    self.writer.writerow([self.num_timesteps, info.get("object"), info.get("cumulative_gain"),
-                                          info.get("explored_cells"), info.get("simulator_failures"),
-                                          round(time.monotonic() - self.t0, 1),
-                                          info.get("contact_points")])  # fmt: skip
+                    self.writer.writerow({
+                        "timesteps": self.num_timesteps, "object": info.get("object"),
+                        "information_gain": info.get("cumulative_gain"), "explored_cells": info.get("explored_cells"),
+                        "simulator_failures": info.get("simulator_failures"),
+                        "wall_seconds": round(time.monotonic() - self.t0, 1),
+                        "contact_points": info.get("contact_points"),
+                        # The wrong object FalseCompletion showed as z' (empty: the true z' throughout).
+                        "false_completion": info.get("false_completion") or "",
+                    })  # fmt: skip
                     self.file.flush()
                     self.logger.record("episode/information_gain", info.get("cumulative_gain"))
                     self.logger.record("episode/explored_cells", info.get("explored_cells"))
@@ -573,6 +585,12 @@ def _episode_rows(path: Path, up_to: Optional[int] = None,
                     and (after is None or float(r[0]) > after)]  # fmt: skip
 
 
+def _in_header(header: "list[str]", old_header: "list[str]", rows: "list[list[str]]") -> "list[list[str]]":
+    """Rows written under ``old_header`` as rows of ``header``: columns it lacks are empty."""
+    index = [old_header.index(c) if c in old_header else None for c in header]
+    return [["" if i is None else r[i] for i in index] for r in rows]
+
+
 def _write_episode_rows(path: Path, header: "list[str]", rows: "list[list[str]]") -> None:
     with path.open("w", newline="") as f:
         csv.writer(f).writerows([header] + rows)
@@ -586,9 +604,10 @@ def inherit_history(base_dir: "str | Path", run_dir: "str | Path", start_steps: 
     base_dir, run_dir = Path(base_dir), Path(run_dir)
     episodes, base_episodes = run_dir / "episodes.csv", base_dir / "episodes.csv"
     if base_episodes.exists():
-        header, inherited = _episode_rows(base_episodes, up_to=start_steps)
-        own = _episode_rows(episodes, after=start_steps)[1] if episodes.exists() else []
-        _write_episode_rows(episodes, header, inherited + own)
+        base_header, inherited = _episode_rows(base_episodes, up_to=start_steps)
+        header, own = _episode_rows(episodes, after=start_steps) if episodes.exists() else (base_header, [])
+        # In the run's own header (a base from before a column was added has it empty).
+        _write_episode_rows(episodes, header, _in_header(header, base_header, inherited) + own)
     timing, base_timing = run_dir / "timing.json", base_dir / "timing.json"
     if base_timing.exists():
         sessions = [dict(s, **{"from": str(base_dir)}) for s in json.loads(base_timing.read_text())["sessions"]
