@@ -39,6 +39,8 @@ def main() -> None:
     parser.add_argument("--metric", default="contact_points")
     parser.add_argument("--alpha", type=float, default=0.05, help="Welch p below which a seed's gap counts")
     parser.add_argument("--png", help="also draw the differences into this PNG")
+    parser.add_argument("--title", help="the PNG's title (default: A − B per training seed ...); "
+                        "for results.json files that are other runs than seeds")
     args = parser.parse_args()
     seeds = [load(s, parser) for s in args.seeds]
     comparisons, means = [], []
@@ -85,7 +87,7 @@ def main() -> None:
         ax.axhline(0, color="grey", lw=0.8)
         ax.set_xticks(range(len(objects)), objects)
         ax.set_ylabel(f"{a} − {b}, {args.metric.replace('_', ' ')}")
-        ax.set_title(f"{a} − {b} per training seed (difference of means, 95% interval)")
+        ax.set_title(args.title or f"{a} − {b} per training seed (difference of means, 95% interval)")
         ax.legend()
         fig.tight_layout()
         Path(args.png).parent.mkdir(parents=True, exist_ok=True)
