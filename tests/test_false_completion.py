@@ -116,3 +116,9 @@ def test_training_logs_which_episodes_saw_a_false_completion(tmp_path):
     assert tuple(rows[0]) == EPISODE_COLUMNS
     # Every episode showed the z' of another training object than its own.
     assert len(rows) == 2 and all(r["false_completion"] in set(TRAINING_OBJECTS) - {r["object"]} for r in rows)
+    # A run killed before its file had a line goes on with a header (not a crash or a headless CSV).
+    (tmp_path / "fc" / "episodes.csv").write_text("")
+    cfg.total_steps = 30
+    train_policy(cfg, tmp_path / "fc")
+    with (tmp_path / "fc" / "episodes.csv").open(newline="") as f:
+        assert [r["timesteps"] for r in csv.DictReader(f)] == ["30"]

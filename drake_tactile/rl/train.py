@@ -342,16 +342,18 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
         def _on_training_start(self) -> None:
             self.bar = tqdm(total=cfg.total_steps, initial=start_steps, desc=f"SAC {cfg.name}", unit="step")
             path = run_dir / "episodes.csv"
-            if start_steps > 0 and path.exists():
+            # An empty file (a run killed before its first episode ended) starts afresh.
+            new = not path.exists() or path.stat().st_size == 0
+            if start_steps > 0 and not new:
                 # Resuming from a checkpoint: episodes logged after it are run again now.
                 _write_episode_rows(path, *_episode_rows(path, up_to=start_steps))
             # A run resumed from before a column was added goes on in its own header.
-            header = _episode_rows(path)[0] if path.exists() else list(EPISODE_COLUMNS)
-            new = not path.exists()
+            header = list(EPISODE_COLUMNS) if new else _episode_rows(path)[0]
             self.file = path.open("a", newline="")
             self.writer = csv.DictWriter(self.file, fieldnames=header, extrasaction="ignore")
             if new:
                 self.writer.writeheader()
+                self.file.flush()
             self.t0 = time.monotonic()
 
         def _on_step(self) -> bool:
