@@ -81,7 +81,7 @@ def plot(traces: dict, objects: list[str], out: Path) -> None:
     import matplotlib.pyplot as plt
 
     colours = dict(zip(traces, ["tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange"]))
-    fig, axes = plt.subplots(1, len(objects), figsize=(4.2 * len(objects), 3.6), squeeze=False, sharey=True)
+    fig, axes = plt.subplots(1, len(objects), figsize=(max(4.2 * len(objects), 6.5), 3.6), squeeze=False, sharey=True)
     for ax, obj in zip(axes[0], objects):
         for name, episodes in traces.items():
             for i, ep in enumerate(e for e in episodes if e["object"] == obj):
