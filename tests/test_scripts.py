@@ -77,3 +77,20 @@ def test_training_windows_tells_false_completion_episodes_apart(tmp_path):
     assert refused.returncode == 2 and "has no false_completion column" in refused.stderr
     (old / "config.yaml").write_text("variant: sdp\nfalse_completion_probability: 0.0\n")
     assert "| old | 0-20 | 100 (1) |" in run("training_windows.py", old, "--windows", "0:20", "--completion", "true").stdout
+
+
+def test_opening_swap_reproduces_both_policies_at_its_ends(tmp_path):
+    from drake_tactile.rl.evaluate import evaluate
+
+    # Switch at 0 points: SDP alone; at more points than an episode gets: DR alone.
+    alone = evaluate(["dr", "sdp"], ["box"], trials=2, episode_steps=15, stochastic=True, progress=False)
+    done = run("opening_swap.py", "dr", "sdp", "--objects", "box", "--switch-points", "0", "20", "100000",
+               "--trials", "2", "--episode-steps", "15", "--json", tmp_path / "swap.json")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    episodes = json.loads((tmp_path / "swap.json").read_text())["episodes"]
+    points = {n: [e["contact_points"] for e in episodes if e["switch_points"] == n] for n in (0, 20, 100000)}
+    assert points[0] == alone["contact_points"]["box"]["sdp"]
+    assert points[100000] == alone["contact_points"]["box"]["dr"] and min(points[100000]) > 20
+    # At 20 points the switch comes after the first touches, and is recorded.
+    assert all(e["switched_at_step"] > 0 for e in episodes if e["switch_points"] == 20)
+    assert "| box | " in done.stdout
