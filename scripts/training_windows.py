@@ -38,13 +38,17 @@ def completion_filter(rows: list[dict], directory: Path, completion: str) -> lis
     if completion == "all":
         return rows
     if rows and "false_completion" not in rows[0]:
+        # A run from before the column: all its episodes are true only if it had no false completion.
         config = directory / "config.yaml"
-        probability = yaml.safe_load(config.read_text()).get("false_completion_probability", 0) if config.is_file() else None
-        if probability != 0:  # fmt: skip
-            raise ValueError(f"{directory}/episodes.csv has no false_completion column (it predates it) and "
-                             f"{'its config.yaml has false_completion_probability ' + str(probability) if config.is_file() else 'there is no config.yaml'}"
-                             f", so its episodes with a false z' cannot be told apart; use --completion all")  # fmt: skip
-        return rows if completion == "true" else []
+        if not config.is_file():
+            why = "there is no config.yaml to say whether it trained with false completion"
+        else:
+            probability = yaml.safe_load(config.read_text()).get("false_completion_probability", 0)
+            if probability == 0:
+                return rows if completion == "true" else []
+            why = f"its config.yaml has false_completion_probability {probability}"
+        raise ValueError(f"{directory}/episodes.csv has no false_completion column (it predates it) and {why}, "
+                         "so its episodes with a false z' cannot be told apart; use --completion all")  # fmt: skip
     return [r for r in rows if (r["false_completion"] == "") == (completion == "true")]
 
 
