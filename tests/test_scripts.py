@@ -94,3 +94,31 @@ def test_opening_swap_reproduces_both_policies_at_its_ends(tmp_path):
     # At 20 points the switch comes after the first touches, and is recorded.
     assert all(e["switched_at_step"] > 0 for e in episodes if e["switch_points"] == 20)
     assert "| box | " in done.stdout
+
+
+def test_opening_swap_hold_shape_is_sdp_without_its_first_codes(tmp_path):
+    import importlib.util
+
+    from drake_tactile.rl.env import TactileExploreEnv
+    from drake_tactile.rl.evaluate import evaluate, resolve_policy, run_episode
+
+    alone = evaluate(["sdp"], ["box"], trials=2, episode_steps=15, stochastic=True, progress=False)
+    done = run("opening_swap.py", "sdp", "sdp", "--hold-shape", "--objects", "box", "--switch-points", "0", "100000",
+               "--trials", "2", "--episode-steps", "15", "--json", tmp_path / "held.json")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    episodes = json.loads((tmp_path / "held.json").read_text())["episodes"]
+    points = {n: [e["contact_points"] for e in episodes if e["switch_points"] == n] for n in (0, 100000)}
+    assert points[0] == alone["contact_points"]["box"]["sdp"]
+    # Never switched: z and z' held at reset all episode, which is sdp_shape_ablation.py's "frozen".
+    spec_file = importlib.util.spec_from_file_location("ablation", SCRIPTS / "sdp_shape_ablation.py")
+    ablation = importlib.util.module_from_spec(spec_file)
+    spec_file.loader.exec_module(ablation)
+    sdp = resolve_policy("sdp", stochastic=True)
+    env = TactileExploreEnv(["box"], sdp.observation, 15, encoder=sdp.encoder)
+    robot_size = env.exploration.observation_assembler.robot_size
+    frozen = [run_episode(env, ablation.frozen_shape(sdp.make_act(k), robot_size), "box", k)["contact_points"]
+              for k in range(2)]  # fmt: skip
+    env.close()
+    assert points[100000] == frozen
+    refused = run("opening_swap.py", "dr", "sdp", "--hold-shape", "--trials", "1")
+    assert refused.returncode == 2 and "takes the robot state only" in refused.stderr
