@@ -12,12 +12,14 @@ argmax during that stall.
 
 writes OUT.json (every per-step trace) and OUT.png (contact points over the episode, one
 panel per object, one line per policy and seed). A policy is a name under
-models/policies/ or a policy directory. ``--seed-ids 4 5`` traces only those trials;
+models/policies/ or a policy directory, or LABEL=DIRECTORY to name its traces LABEL
+(checkpoints of one run share their policy.json name). ``--seed-ids 4 5`` traces only those trials;
 ``--completion-steps 1`` computes z' with that many steps of Eq. 1 instead of iterating
 to convergence (``sdp_shape_ablation.py --ablation one-step``'s change).
 """
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
@@ -54,6 +56,16 @@ def longest_stall(points: list[int]) -> tuple[int, int]:
     return best, best_start
 
 
+def labelled_policy(arg: str):
+    """The stochastic PolicySpec of ``arg``: a policy name or directory, or LABEL=DIRECTORY."""
+    label, sep, name = arg.partition("=")
+    if not sep:
+        return resolve_policy(arg, stochastic=True)
+    if not label:
+        raise ValueError(f"policy {arg!r}: the label before '=' is empty")
+    return dataclasses.replace(resolve_policy(name, stochastic=True), name=label)
+
+
 def trace(env: TactileExploreEnv, act, obj: str, seed: int) -> dict:
     observation, info = env.reset(seed=seed, options={"object": obj})
     points, belief = [], []
@@ -80,7 +92,10 @@ def plot(traces: dict, objects: list[str], out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colours = dict(zip(traces, ["tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange"]))
+    palette = ["tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange"]
+    if len(traces) > len(palette):  # more policies than distinct named colours: a sequential map
+        palette = [plt.get_cmap("viridis")(x) for x in np.linspace(0, 0.9, len(traces))]
+    colours = dict(zip(traces, palette))
     fig, axes = plt.subplots(1, len(objects), figsize=(max(4.2 * len(objects), 6.5), 3.6), squeeze=False, sharey=True)
     for ax, obj in zip(axes[0], objects):
         for name, episodes in traces.items():
@@ -107,22 +122,29 @@ def main() -> None:
     parser.add_argument("--seed-ids", type=int, nargs="+", default=None, help="trace these trials instead")
     parser.add_argument("--completion-steps", type=int, default=None,
                         help="steps of Eq. 1 for z' (default: the model's, to convergence)")
+    parser.add_argument("--episode-steps", type=int, default=120, help="steps per episode (default 120)")
     parser.add_argument("--out", default="results/table3/stalls")
     args = parser.parse_args()
     if args.seeds < 1:
         parser.error(f"--seeds {args.seeds} must be >= 1")
+    if args.episode_steps < 1:
+        parser.error(f"--episode-steps {args.episode_steps} must be >= 1")
     if args.completion_steps is not None and args.completion_steps < 1:
         parser.error(f"--completion-steps {args.completion_steps} must be >= 1")
     seeds = list(range(args.seeds)) if args.seed_ids is None else args.seed_ids
     if any(seed < 0 for seed in seeds):
         parser.error(f"--seed-ids {seeds} must be >= 0")
-    specs = [resolve_policy(name, stochastic=True) for name in args.policies]  # fail before simulating
+    specs = [labelled_policy(arg) for arg in args.policies]  # fail before simulating
+    labels = [spec.name for spec in specs]
+    if len(set(labels)) < len(labels):
+        parser.error(f"policies {args.policies} have the names {labels}; give each its own as LABEL=DIRECTORY")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     traces, belief_names = {}, None
     bar = tqdm(total=len(specs) * len(args.objects) * len(seeds), desc="episodes", unit="episode")
     for spec in specs:
-        env = TactileExploreEnv(args.objects, spec.observation, encoder=spec.encoder, with_belief=True)
+        env = TactileExploreEnv(args.objects, spec.observation, args.episode_steps, encoder=spec.encoder,
+                                with_belief=True)
         if args.completion_steps is not None:
             env.exploration.shape_belief.model.memory.max_iter = args.completion_steps
         belief_names = env.exploration.reference_names

@@ -122,3 +122,21 @@ def test_opening_swap_hold_shape_is_sdp_without_its_first_codes(tmp_path):
     assert points[100000] == frozen
     refused = run("opening_swap.py", "dr", "sdp", "--hold-shape", "--trials", "1")
     assert refused.returncode == 2 and "takes the robot state only" in refused.stderr
+
+
+def test_stall_trace_labels_checkpoints_of_one_run(tmp_path):
+    """Two copies of one policy share their policy.json name: unlabelled they are refused
+    (their traces would share one key), labelled they trace the same seeded episodes."""
+    from drake_tactile.rl.evaluate import MODELS_POLICIES
+
+    dr = MODELS_POLICIES / "dr"
+    refused = run("stall_trace.py", dr, dr, "--objects", "box", "--seeds", "1", "--out", tmp_path / "x")
+    assert refused.returncode == 2 and "LABEL=DIRECTORY" in refused.stderr
+    done = run("stall_trace.py", f"early={dr}", f"late={dr}", "--objects", "box", "--seeds", "1",
+               "--episode-steps", "8", "--out", tmp_path / "trace")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    traces = json.loads((tmp_path / "trace.json").read_text())["traces"]
+    assert list(traces) == ["early", "late"]
+    assert len(traces["early"][0]["points_per_step"]) == 8
+    assert traces["early"][0]["points_per_step"] == traces["late"][0]["points_per_step"]
+    assert (tmp_path / "trace.png").is_file()
