@@ -86,7 +86,20 @@ def trace(env: TactileExploreEnv, act, obj: str, seed: int) -> dict:
             "points_per_step": points, "belief_per_step": belief}  # fmt: skip
 
 
-def plot(traces: dict, objects: list[str], out: Path) -> None:
+def opening(episodes: list[dict]) -> dict:
+    """Means over the episodes: the first-contact step (an episode that touched nothing
+    counts as its length + 1) and the contact points after steps 10, 20, 40 and at the end
+    (an episode shorter than a step counts its last value)."""
+    points = [e["points_per_step"] for e in episodes]
+    first = [e["first_contact_step"] or len(e["points_per_step"]) + 1 for e in episodes]
+    at = {k: float(np.mean([p[min(k, len(p)) - 1] for p in points])) for k in (10, 20, 40)}
+    return {"first_contact_step": float(np.mean(first)), **{f"points_at_{k}": v for k, v in at.items()},
+            "points_at_end": float(np.mean([p[-1] for p in points]))}  # fmt: skip
+
+
+def plot(traces: dict, objects: list[str], out: Path, mean: bool = False) -> None:
+    """Contact points over the episode, one panel per object: a line per policy and seed,
+    or with ``mean`` the mean over the seeds per policy, shaded by one standard deviation."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -96,19 +109,27 @@ def plot(traces: dict, objects: list[str], out: Path) -> None:
     if len(traces) > len(palette):  # more policies than distinct named colours: a sequential map
         palette = [plt.get_cmap("viridis")(x) for x in np.linspace(0, 0.9, len(traces))]
     colours = dict(zip(traces, palette))
-    fig, axes = plt.subplots(1, len(objects), figsize=(max(4.2 * len(objects), 6.5), 3.6), squeeze=False, sharey=True)
+    fig, axes = plt.subplots(1, len(objects), figsize=(max(4.2 * len(objects), 7.5), 3.8), squeeze=False, sharey=True)
     for ax, obj in zip(axes[0], objects):
         for name, episodes in traces.items():
-            for i, ep in enumerate(e for e in episodes if e["object"] == obj):
-                steps = np.arange(1, len(ep["points_per_step"]) + 1)
-                ax.plot(steps, ep["points_per_step"], color=colours[name], alpha=0.6, lw=1,
-                        label=name if i == 0 else None)  # fmt: skip
+            points = [e["points_per_step"] for e in episodes if e["object"] == obj]
+            if mean:
+                points = np.array(points, dtype=float)
+                steps = np.arange(1, points.shape[1] + 1)
+                mu, sd = points.mean(axis=0), points.std(axis=0)
+                ax.plot(steps, mu, color=colours[name], lw=1.5, label=name)
+                ax.fill_between(steps, mu - sd, mu + sd, color=colours[name], alpha=0.12, lw=0)
+                continue
+            for i, per_step in enumerate(points):
+                steps = np.arange(1, len(per_step) + 1)
+                ax.plot(steps, per_step, color=colours[name], alpha=0.6, lw=1, label=name if i == 0 else None)
         ax.set_title(obj)
         ax.set_xlabel("step")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("contact points")
     axes[0][0].legend()
-    fig.suptitle("Contact points over the episode (sampled actions, one line per seed)")
+    fig.suptitle("Contact points over the episode (sampled actions, "
+                 + ("mean ± std over the seeds)" if mean else "one line per seed)"))
     fig.tight_layout()
     fig.savefig(out, dpi=100)
     plt.close(fig)
@@ -116,12 +137,16 @@ def plot(traces: dict, objects: list[str], out: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("policies", nargs="+")
+    parser.add_argument("policies", nargs="*")
+    parser.add_argument("--replot", action="store_true",
+                        help="simulate nothing: redraw OUT.png from OUT.json (with --mean or without)")
     parser.add_argument("--objects", nargs="+", choices=LIBRARY_OBJECTS, default=["tetrahedron", "cone", "box"])
     parser.add_argument("--seeds", type=int, default=10, help="trace trials 0 .. SEEDS-1")
     parser.add_argument("--seed-ids", type=int, nargs="+", default=None, help="trace these trials instead")
     parser.add_argument("--completion-steps", type=int, default=None,
                         help="steps of Eq. 1 for z' (default: the model's, to convergence)")
+    parser.add_argument("--mean", action="store_true",
+                        help="plot each policy's mean over the seeds instead of one line per seed")
     parser.add_argument("--episode-steps", type=int, default=120, help="steps per episode (default 120)")
     parser.add_argument("--out", default="results/table3/stalls")
     args = parser.parse_args()
@@ -131,6 +156,16 @@ def main() -> None:
         parser.error(f"--episode-steps {args.episode_steps} must be >= 1")
     if args.completion_steps is not None and args.completion_steps < 1:
         parser.error(f"--completion-steps {args.completion_steps} must be >= 1")
+    out = Path(args.out)
+    if args.replot:
+        if not out.with_suffix(".json").is_file():
+            parser.error(f"--replot: {out.with_suffix('.json')} does not exist (run without --replot first)")
+        record = json.loads(out.with_suffix(".json").read_text())
+        plot(record["traces"], record["objects"], out.with_suffix(".png"), args.mean)
+        print(f"wrote {out.with_suffix('.png')}")
+        return
+    if not args.policies:
+        parser.error("give at least one policy (or --replot)")
     seeds = list(range(args.seeds)) if args.seed_ids is None else args.seed_ids
     if any(seed < 0 for seed in seeds):
         parser.error(f"--seed-ids {seeds} must be >= 0")
@@ -138,7 +173,6 @@ def main() -> None:
     labels = [spec.name for spec in specs]
     if len(set(labels)) < len(labels):
         parser.error(f"policies {args.policies} have the names {labels}; give each its own as LABEL=DIRECTORY")
-    out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     traces, belief_names = {}, None
     bar = tqdm(total=len(specs) * len(args.objects) * len(seeds), desc="episodes", unit="episode")
@@ -160,12 +194,18 @@ def main() -> None:
             eps = [e for e in episodes if e["object"] == obj]
             print(f"{name} {obj}: points {[e['contact_points'] for e in eps]}; longest stall "
                   f"{[e['longest_stall'] for e in eps]}; belief then {[e['belief_during_stall'] for e in eps]}")  # fmt: skip
+    for name, episodes in traces.items():
+        for obj in args.objects:
+            o = opening([e for e in episodes if e["object"] == obj])
+            print(f"{name} {obj} opening: first contact at step {o['first_contact_step']:.1f}, points at steps "
+                  f"10/20/40/end {o['points_at_10']:.0f}/{o['points_at_20']:.0f}/{o['points_at_40']:.0f}/"
+                  f"{o['points_at_end']:.0f}")  # fmt: skip
     record = {"policies": args.policies, "objects": args.objects, "seeds": seeds if args.seed_ids else args.seeds,
               "belief_names": belief_names, "traces": traces}  # fmt: skip
     if args.completion_steps is not None:
         record["completion_steps"] = args.completion_steps
     out.with_suffix(".json").write_text(json.dumps(record))
-    plot(traces, args.objects, out.with_suffix(".png"))
+    plot(traces, args.objects, out.with_suffix(".png"), args.mean)
     print(f"wrote {out.with_suffix('.json')} and {out.with_suffix('.png')}")
 
 

@@ -140,3 +140,22 @@ def test_stall_trace_labels_checkpoints_of_one_run(tmp_path):
     assert len(traces["early"][0]["points_per_step"]) == 8
     assert traces["early"][0]["points_per_step"] == traces["late"][0]["points_per_step"]
     assert (tmp_path / "trace.png").is_file()
+    assert "early box opening: first contact at step" in done.stdout
+    (tmp_path / "trace.png").unlink()
+    replot = run("stall_trace.py", "--replot", "--mean", "--out", tmp_path / "trace")
+    assert replot.returncode == 0, replot.stderr
+    assert (tmp_path / "trace.png").is_file()
+    missing = run("stall_trace.py", "--replot", "--out", tmp_path / "nothing")
+    assert missing.returncode == 2 and "nothing.json does not exist" in missing.stderr
+
+
+def test_stall_trace_opening_summary():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("stall_trace", SCRIPTS / "stall_trace.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    episodes = [{"points_per_step": [0, 0, 5] + [9] * 37, "first_contact_step": 3},
+                {"points_per_step": [0] * 12, "first_contact_step": None}]  # touched nothing, ended early
+    assert module.opening(episodes) == {"first_contact_step": 8.0, "points_at_10": 4.5, "points_at_20": 4.5,
+                                        "points_at_40": 4.5, "points_at_end": 4.5}  # fmt: skip
