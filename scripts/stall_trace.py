@@ -11,11 +11,14 @@ argmax during that stall.
         --seeds 10 --out results/table3/stalls
 
 writes OUT.json (every per-step trace) and OUT.png (contact points over the episode, one
-panel per object, one line per policy and seed). A policy is a name under
-models/policies/ or a policy directory, or LABEL=DIRECTORY to name its traces LABEL
-(checkpoints of one run share their policy.json name). ``--seed-ids 4 5`` traces only those trials;
-``--completion-steps 1`` computes z' with that many steps of Eq. 1 instead of iterating
-to convergence (``sdp_shape_ablation.py --ablation one-step``'s change).
+panel per object, one line per policy and seed; ``--mean``: the mean over the seeds),
+and prints each policy's opening (first contact, points at steps 10, 20, 40 and at the
+end). A policy is a name under models/policies/ or a policy directory, or
+LABEL=DIRECTORY to name its traces LABEL (checkpoints of one run share their
+policy.json name). ``--seed-ids 4 5`` traces only those trials; ``--completion-steps 1``
+computes z' with that many steps of Eq. 1 instead of iterating to convergence
+(``sdp_shape_ablation.py --ablation one-step``'s change); ``--replot`` redraws OUT.png
+from OUT.json without simulating.
 """
 
 import argparse
