@@ -64,8 +64,6 @@ def labelled_policy(arg: str):
     label, sep, name = arg.partition("=")
     if not sep:
         return resolve_policy(arg, stochastic=True)
-    if not label:
-        raise ValueError(f"policy {arg!r}: the label before '=' is empty")
     return dataclasses.replace(resolve_policy(name, stochastic=True), name=label)
 
 
@@ -172,6 +170,8 @@ def main() -> None:
     seeds = list(range(args.seeds)) if args.seed_ids is None else args.seed_ids
     if any(seed < 0 for seed in seeds):
         parser.error(f"--seed-ids {seeds} must be >= 0")
+    if any(arg.startswith("=") for arg in args.policies):
+        parser.error(f"policies {args.policies}: a LABEL=DIRECTORY needs a label before '='")
     specs = [labelled_policy(arg) for arg in args.policies]  # fail before simulating
     labels = [spec.name for spec in specs]
     if len(set(labels)) < len(labels):

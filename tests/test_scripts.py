@@ -132,6 +132,8 @@ def test_stall_trace_labels_checkpoints_of_one_run(tmp_path):
     dr = MODELS_POLICIES / "dr"
     refused = run("stall_trace.py", dr, dr, "--objects", "box", "--seeds", "1", "--out", tmp_path / "x")
     assert refused.returncode == 2 and "LABEL=DIRECTORY" in refused.stderr
+    unlabelled = run("stall_trace.py", f"={dr}", "--objects", "box", "--out", tmp_path / "x")
+    assert unlabelled.returncode == 2 and "needs a label before '='" in unlabelled.stderr
     done = run("stall_trace.py", f"early={dr}", f"late={dr}", "--objects", "box", "--seeds", "1",
                "--episode-steps", "8", "--out", tmp_path / "trace")  # fmt: skip
     assert done.returncode == 0, done.stderr
