@@ -5,7 +5,7 @@ from then on, seeded as ``evaluate --stochastic`` (trial k: reset seed k, each p
 action seed k), and prints the mean contact points per object and switch point as a
 Markdown table. ``--switch-points 0`` is the second policy alone (its evaluate column).
 
-    .venv/bin/python scripts/opening_swap.py dr models/fc_scratch/sdp_nofc \
+    .venv/bin/python scripts/opening_swap.py dr models/policies/sdp \
         --objects cone box --switch-points 0 30 100 --trials 10 --json results/fc_scratch/opening_swap.json
 
 A diagnostic, not a policy of the paper: the hybrid sees SDP's shape input only after

@@ -14,5 +14,7 @@ net_arch: [256, 256]
 reward_scale: 0.05
 contact_reward: 10.0
 object_weights: [1.0, 1.0, 1.0, 1.0, 3.0]
-init_from: runs/v2/sdp
+init_from: runs/fc_scratch/base_sdp_nofc
+false_completion_probability: 0.0
+false_completion_points: 30
 checkpoint_every: 2000
