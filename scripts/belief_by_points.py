@@ -7,7 +7,9 @@ are left out).
     .venv/bin/python scripts/belief_by_points.py results/table3/stalls.json
 
 prints one Markdown table per object: rows the policies and count bins, columns the
-training objects the belief can name.
+training objects the belief can name. ``--per-episode`` prints instead one row per
+episode (policy, seed, final contact points, steps by the belief's argmax), which shows
+whether an episode's outcome goes with what the belief read the object as.
 """
 
 import argparse
@@ -48,6 +50,15 @@ def belief_counts(episodes: list[dict], obj: str, bins, n_names: int) -> np.ndar
     return counts
 
 
+def episode_belief_steps(episode: dict, n_names: int) -> np.ndarray:
+    """(n_names,) counts of one episode's touched steps by the belief's argmax."""
+    counts = np.zeros(n_names, dtype=int)
+    for n, belief in zip(episode["points_per_step"], episode["belief_per_step"]):
+        if n > 0 and max(belief) != min(belief):
+            counts[int(np.argmax(belief))] += 1
+    return counts
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("traces", help="a stall_trace.py OUT.json")
@@ -55,6 +66,8 @@ def main() -> None:
     parser.add_argument("--names", nargs="+", default=list(TRAINING_OBJECTS),
                         help="the belief's objects, in order, for traces that do not name them "
                              "(default the five training objects)")  # fmt: skip
+    parser.add_argument("--per-episode", action="store_true",
+                        help="one row per episode instead of per contact-point bin")  # fmt: skip
     args = parser.parse_args()
     try:
         bins = parse_bins(args.bins)
@@ -65,6 +78,17 @@ def main() -> None:
         parser.error(f"{path} does not exist (give the .json that stall_trace.py --out wrote)")
     record = json.loads(path.read_text())
     names = record.get("belief_names") or args.names
+    if args.per_episode:
+        for obj in record["objects"]:
+            print(f"\n{obj}: each episode's touched steps by the belief's argmax\n")
+            print("| policy | seed | contact points | " + " | ".join(names) + " |")
+            print("|---" * (len(names) + 3) + "|")
+            for policy, episodes in record["traces"].items():
+                for episode in (e for e in episodes if e["object"] == obj):
+                    row = episode_belief_steps(episode, len(names))
+                    print(f"| {policy} | {episode['seed']} | {episode['contact_points']} | "
+                          + " | ".join(str(c) for c in row) + " |")  # fmt: skip
+        return
     for obj in record["objects"]:
         print(f"\n{obj}: steps by the belief's argmax\n")
         print("| policy | contact points | " + " | ".join(names) + " |")

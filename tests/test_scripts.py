@@ -161,3 +161,20 @@ def test_stall_trace_opening_summary():
                 {"points_per_step": [0] * 12, "first_contact_step": None}]  # touched nothing, ended early
     assert module.opening(episodes) == {"first_contact_step": 8.0, "points_at_10": 4.5, "points_at_20": 4.5,
                                         "points_at_40": 4.5, "points_at_end": 4.5}  # fmt: skip
+
+
+def test_belief_by_points_per_episode_counts_touched_steps(tmp_path):
+    # Two episodes: steps before the first touch (uniform belief) are not counted.
+    uniform, on_box, on_cone = [0.2] * 5, [0.9, 0.1, 0, 0, 0], [0, 0, 0.1, 0, 0.9]
+    traces = {"belief_names": ["box", "ball", "cylinder", "bell", "cone"], "objects": ["diamond"],
+              "traces": {"sdp": [
+                  {"object": "diamond", "seed": 0, "contact_points": 7, "points_per_step": [0, 3, 7],
+                   "belief_per_step": [uniform, on_box, on_cone]},
+                  {"object": "diamond", "seed": 1, "contact_points": 2, "points_per_step": [0, 0, 2],
+                   "belief_per_step": [uniform, uniform, on_cone]}]}}  # fmt: skip
+    path = tmp_path / "stalls.json"
+    path.write_text(json.dumps(traces))
+    done = run("belief_by_points.py", path, "--per-episode")
+    assert done.returncode == 0, done.stderr
+    assert "| sdp | 0 | 7 | 1 | 0 | 0 | 0 | 1 |" in done.stdout
+    assert "| sdp | 1 | 2 | 0 | 0 | 0 | 0 | 1 |" in done.stdout
