@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The committed Table III / Fig. 11 analogues under results/ were made by exactly this
-# script from the committed policies in models/policies/.
+# The committed Table III / Fig. 11 analogues in results/table3*/ were made with exactly
+# these settings from the committed policies in models/policies/ (in parts merged with
+# `evaluate --update`, which gives the same table; their READMEs list the calls).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DT=.venv/bin/drake-tactile

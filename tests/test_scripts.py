@@ -178,3 +178,10 @@ def test_belief_by_points_per_episode_counts_touched_steps(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "| sdp | 0 | 7 | 1 | 0 | 0 | 0 | 1 |" in done.stdout
     assert "| sdp | 1 | 2 | 0 | 0 | 0 | 0 | 1 |" in done.stdout
+
+
+@pytest.mark.parametrize("args", [("--read-as", "ball"), ("--ablation", "read-as")])
+def test_sdp_shape_ablation_read_as_needs_its_object(args):
+    done = run("sdp_shape_ablation.py", *args)
+    assert done.returncode == 2
+    assert "--read-as OBJECT goes with --ablation read-as" in done.stderr
