@@ -37,25 +37,30 @@ def parse_bins(text: str) -> list[tuple[int, float]]:
     return bins
 
 
+def touched_steps(episode: dict):
+    """(contact points, the belief's argmax) of each step after the first touch (before
+    it the belief is uniform)."""
+    for n, belief in zip(episode["points_per_step"], episode["belief_per_step"]):
+        if n > 0 and max(belief) != min(belief):
+            yield n, int(np.argmax(belief))
+
+
 def belief_counts(episodes: list[dict], obj: str, bins, n_names: int) -> np.ndarray:
     """(len(bins), n_names) step counts by the belief's argmax, for ``obj``'s episodes."""
     counts = np.zeros((len(bins), n_names), dtype=int)
     for episode in (e for e in episodes if e["object"] == obj):
-        for n, belief in zip(episode["points_per_step"], episode["belief_per_step"]):
-            if n == 0 or max(belief) == min(belief):
-                continue
+        for n, named in touched_steps(episode):
             for i, (low, high) in enumerate(bins):
                 if low <= n <= high:
-                    counts[i, int(np.argmax(belief))] += 1
+                    counts[i, named] += 1
     return counts
 
 
 def episode_belief_steps(episode: dict, n_names: int) -> np.ndarray:
     """(n_names,) counts of one episode's touched steps by the belief's argmax."""
     counts = np.zeros(n_names, dtype=int)
-    for n, belief in zip(episode["points_per_step"], episode["belief_per_step"]):
-        if n > 0 and max(belief) != min(belief):
-            counts[int(np.argmax(belief))] += 1
+    for _, named in touched_steps(episode):
+        counts[named] += 1
     return counts
 
 
