@@ -115,10 +115,8 @@ def main() -> None:
     if args.ablation == "one-step":
         memory.max_iter = 1  # z' from one step of Eq. 1
     if args.ablation == "read-as":
-        with torch.inference_mode():
-            completed, _ = memory.retrieve(memory.patterns)  # each stored object's own z'
         k = memory.names.index(args.read_as)
-        codes = memory.patterns[k].numpy().astype(float), completed[k].numpy().astype(float)
+        codes = memory.patterns[k].numpy().astype(float), memory.completed_patterns()[args.read_as].numpy().astype(float)
 
     def changed(act):
         if args.ablation == "frozen":

@@ -142,6 +142,19 @@ def test_hopfield_retrieves_stored_pattern_from_noisy_query():
     assert b.argmax().item() == 2 and math.isclose(b.sum().item(), 1.0, rel_tol=1e-6)
 
 
+def test_hopfield_completed_patterns_are_each_objects_own_z_completed():
+    g = torch.Generator().manual_seed(1)
+    Z = torch.randn(4, 8, generator=g)
+    mem = HopfieldMemory(Z, similarity="cosine", names=["a", "b", "c", "d"])
+    completed = mem.completed_patterns()
+    assert list(completed) == ["a", "b", "c", "d"]
+    for k, name in enumerate(mem.names):
+        expected, _ = mem.retrieve(Z[k:k + 1])
+        torch.testing.assert_close(completed[name], expected[0])
+        # With the automatic beta each stored code is nearly a fixed point of Eq. 1.
+        assert torch.nn.functional.cosine_similarity(completed[name], Z[k], dim=0) > 0.95
+
+
 def test_hopfield_bad_arguments():
     with pytest.raises(ValueError, match="shape"):
         HopfieldMemory(torch.zeros(3))

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-import torch
 
 
 def _wrapper_rng(seed: int | None) -> np.random.Generator:
@@ -51,9 +50,7 @@ class FalseCompletion(gym.Wrapper):
         start = exploration.observation_assembler.robot_size + latent
         self._z_completed = slice(start, start + latent)
         memory = exploration.shape_belief.model.memory
-        with torch.inference_mode():
-            completed, _ = memory.retrieve(memory.patterns)  # each stored object's own z'
-        self.codes = dict(zip(memory.names, completed.numpy().astype(float)))
+        self.codes = {name: code.numpy().astype(float) for name, code in memory.completed_patterns().items()}
         self._rng = _wrapper_rng(seed)
         self.false_object: str | None = None
         """The object whose z' this episode shows (None: the true z' throughout)."""

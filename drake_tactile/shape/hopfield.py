@@ -114,3 +114,13 @@ class HopfieldMemory:
             if bool((delta < self.tol).all()):
                 return cur, it
         return cur, self.max_iter
+
+    def completed_patterns(self) -> dict[str, torch.Tensor]:
+        """Each stored object's own z': ``retrieve`` started from its stored code.
+
+        Returns a map from pattern name to its completed code (D,), in ``names`` order.
+        These are the z' that the memory gives when it reads an object as that object.
+        """
+        with torch.inference_mode():
+            completed, _ = self.retrieve(self.patterns)
+        return dict(zip(self.names, completed))
