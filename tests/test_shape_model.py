@@ -160,7 +160,7 @@ def test_committed_station_weights_recognise_eighth_clouds():
 @pytest.mark.skipif(not (STATION_WEIGHTS / "model.safetensors").is_file(), reason="station weights not trained")
 def test_shape_belief_system_completes_with_its_models_memory():
     """The LeafSystem's z' is its model's Hopfield retrieval, so changing ``model.memory``
-    (as ``scripts/sdp_shape_ablation.py --ablation one-step`` does) changes the port."""
+    (e.g. to ablate the completion) changes the port."""
     from pydrake.common.value import AbstractValue
     from pydrake.perception import PointCloud
 
