@@ -1,0 +1,242 @@
+"""The plant's time step, chosen by a measured study (docs/time_step_study.md).
+
+For every library object and every trial, the committed DR policy (``models/policies/dr``,
+actions sampled from its squashed Gaussian with the trial's seed, as Table III's sampled
+trials) runs one 120-step episode at each time step: the reference 0.01 s (main at
+56b974d, ``configs/station/main_56b974d.yaml``) and the candidates. Everything else in
+the StationConfig is the reference's. Per episode it records
+
+* ``contact_points``: Table III's measure (cloud points above the table);
+* ``touch_samples``: the (sample, pad) pairs whose touch flag was set (every one is
+  added to, merged into or dropped by the cloud: points + merged + dropped);
+* the distance of every object point of the cloud to the object's surface (mm);
+* the first contact point of the episode (the cloud's first point) and the distance
+  between it and the reference's first point of the same trial (mm);
+* simulator failures, and the CPU time of the episode.
+
+The acceptance rule is fixed in docs/time_step_study.md before any result and applied
+by ``verdict()`` below; the script prints the verdict and writes the numbers to
+``results/time_step_study/results.json`` and the plots to ``docs/img/time_step_*.png``.
+
+Usage: python benchmarks/time_step_study.py [--trials 8] [--time-steps 0.02 0.025] [--jobs 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+BASELINE_CONFIG = ROOT / "configs" / "station" / "main_56b974d.yaml"
+REFERENCE_TIME_STEP = 0.01
+TABLE_HEIGHT = 0.005  # points at or below this z are table contacts (as ExplorationReward)
+
+
+def run_trial(args) -> dict:
+    """One episode: (object, time_step, trial) -> its measures."""
+    obj, time_step, trial, policy_dir, episode_steps = args
+    import torch
+    import trimesh
+
+    from drake_tactile.config import load_config
+    from drake_tactile.objects import load_object_mesh
+    from drake_tactile.rl.env import TactileExploreEnv
+    from drake_tactile.rl.policy_io import load_policy
+
+    torch.set_num_threads(1)
+    cfg = load_config(BASELINE_CONFIG)
+    cfg.plant.time_step = time_step  # MultibodyPlantConfig is a pybind class, not a dataclass
+    cfg.validate()
+    env = TactileExploreEnv(objects=[obj], observation="robot", with_belief=False, station_config=cfg,
+                            episode_steps=episode_steps)  # fmt: skip
+    act = load_policy(policy_dir).stochastic(trial)
+    start = time.process_time()
+    observation, info = env.reset(seed=trial, options={"object": obj})
+    failures = 0
+    for _ in range(episode_steps):
+        observation, _, terminated, truncated, info = env.step(act(observation))
+        failures += int(info["simulator_failure"])
+        if terminated or truncated:
+            break
+    cpu = time.process_time() - start
+    context = env.simulator.get_context()
+    state = env.exploration.perception.cloud.cloud_state(context)
+    points = state.points
+    p_WO = np.asarray(cfg.object_position, dtype=float)
+    on_object = points[points[:, 2] > TABLE_HEIGHT]
+    mesh = load_object_mesh(obj)
+    if len(on_object):
+        _, dist, _ = trimesh.proximity.closest_point(mesh, on_object - p_WO)
+    else:
+        dist = np.zeros(0)
+    env.close()
+    return {
+        "object": obj,
+        "time_step": time_step,
+        "trial": trial,
+        "contact_points": int(info["contact_points"]),
+        "touch_samples": int(len(points) + state.merged + state.dropped),
+        "surface_distance_mm": (1e3 * dist).tolist(),
+        "first_point": points[0].tolist() if len(points) else None,
+        "simulator_failures": failures,
+        "cpu_s": cpu,
+    }
+
+
+def two_sample_se(a, b) -> float:
+    """Standard error of mean(a) - mean(b) for independent samples."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return math.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+
+
+def verdict(rows: list[dict], objects, candidate: float) -> dict:
+    """The acceptance rule of docs/time_step_study.md for one candidate time step."""
+    ref = [r for r in rows if r["time_step"] == REFERENCE_TIME_STEP]
+    cand = [r for r in rows if r["time_step"] == candidate]
+    checks = {}
+    per_object = {}
+    for obj in objects:
+        a = [r["contact_points"] for r in cand if r["object"] == obj]
+        b = [r["contact_points"] for r in ref if r["object"] == obj]
+        se = two_sample_se(a, b)
+        diff = float(np.mean(a) - np.mean(b))
+        per_object[obj] = {"ref_mean": float(np.mean(b)), "cand_mean": float(np.mean(a)), "diff": diff, "se": se,
+                           "within_3se": abs(diff) <= 3 * se}  # fmt: skip
+    checks["per_object_contact_points_within_3se"] = all(v["within_3se"] for v in per_object.values())
+    pooled = {}
+    for measure in ("contact_points", "touch_samples"):
+        total_ref = sum(r[measure] for r in ref)
+        total_cand = sum(r[measure] for r in cand)
+        change = (total_cand - total_ref) / total_ref if total_ref else float("inf")
+        pooled[measure] = {"ref_total": total_ref, "cand_total": total_cand, "relative_change": change}
+        checks[f"pooled_{measure}_within_15pct"] = abs(change) <= 0.15
+    d_ref = np.concatenate([r["surface_distance_mm"] for r in ref] or [np.zeros(0)])
+    d_cand = np.concatenate([r["surface_distance_mm"] for r in cand] or [np.zeros(0)])
+    dist = {
+        "ref_median": float(np.median(d_ref)), "cand_median": float(np.median(d_cand)),
+        "ref_p95": float(np.percentile(d_ref, 95)), "cand_p95": float(np.percentile(d_cand, 95)),
+    }  # fmt: skip
+    checks["median_surface_distance_within_0.5mm"] = dist["cand_median"] <= dist["ref_median"] + 0.5
+    checks["p95_surface_distance_within_1mm"] = dist["cand_p95"] <= dist["ref_p95"] + 1.0
+    checks["no_simulator_failures"] = sum(r["simulator_failures"] for r in cand) == 0
+    first = []
+    by_key = {(r["object"], r["trial"]): r for r in ref}
+    for r in cand:
+        other = by_key.get((r["object"], r["trial"]))
+        if other and r["first_point"] and other["first_point"]:
+            first.append(1e3 * float(np.linalg.norm(np.subtract(r["first_point"], other["first_point"]))))
+    cpu_ref = sum(r["cpu_s"] for r in ref)
+    cpu_cand = sum(r["cpu_s"] for r in cand)
+    return {
+        "time_step": candidate,
+        "accepted": all(checks.values()),
+        "checks": checks,
+        "per_object": per_object,
+        "pooled": pooled,
+        "surface_distance_mm": dist,
+        "first_point_shift_mm": {"median": float(np.median(first)) if first else None,
+                                 "p90": float(np.percentile(first, 90)) if first else None, "n": len(first)},
+        "cpu_ratio_ref_over_cand": cpu_ref / cpu_cand if cpu_cand else None,
+    }  # fmt: skip
+
+
+def plot(rows: list[dict], objects, time_steps, out_dir: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    fig, ax = plt.subplots(figsize=(9, 4))
+    width = 0.8 / len(time_steps)
+    for j, dt in enumerate(time_steps):
+        means, errs = [], []
+        for obj in objects:
+            v = np.array([r["contact_points"] for r in rows if r["object"] == obj and r["time_step"] == dt], float)
+            means.append(v.mean())
+            errs.append(v.std(ddof=1) / math.sqrt(len(v)))
+        ax.bar(np.arange(len(objects)) + (j - (len(time_steps) - 1) / 2) * width, means, width, yerr=errs,
+               capsize=2, label=f"time_step {dt} s")  # fmt: skip
+    ax.set_xticks(np.arange(len(objects)), objects)
+    ax.set_ylabel("contact points (mean ± SE)")
+    ax.set_title("DR policy, sampled actions: contact points per object")
+    ax.legend()
+    fig.tight_layout()
+    paths.append(out_dir / "time_step_contact_points.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    bins = np.linspace(0, 6, 61)
+    for dt in time_steps:
+        d = np.concatenate([r["surface_distance_mm"] for r in rows if r["time_step"] == dt])
+        axes[0].hist(d, bins=bins, histtype="step", density=True, label=f"{dt} s")
+        t = np.array([r["touch_samples"] for r in rows if r["time_step"] == dt], float)
+        ref = np.array([r["touch_samples"] for r in rows if r["time_step"] == REFERENCE_TIME_STEP], float)
+        if dt != REFERENCE_TIME_STEP:
+            axes[1].scatter(ref, t, s=10, label=f"{dt} s")
+    lim = max(r["touch_samples"] for r in rows) * 1.05
+    axes[1].plot([0, lim], [0, lim], "k:", lw=1)
+    axes[0].set_xlabel("distance of a cloud point to the object surface (mm)")
+    axes[0].set_ylabel("density")
+    axes[0].legend()
+    axes[1].set_xlabel("touch samples at 0.01 s (same trial)")
+    axes[1].set_ylabel("touch samples at candidate")
+    axes[1].legend()
+    fig.tight_layout()
+    paths.append(out_dir / "time_step_points_touch.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths
+
+
+def main() -> None:
+    from drake_tactile.objects import LIBRARY_OBJECTS
+
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--trials", type=int, default=8, help="sampled DR trials per object and time step")
+    parser.add_argument("--time-steps", type=float, nargs="+", default=[0.02, 0.025], help="candidate time steps (s)")
+    parser.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS))
+    parser.add_argument("--episode-steps", type=int, default=120)
+    parser.add_argument("--policy", default=str(ROOT / "models" / "policies" / "dr"))
+    parser.add_argument("--jobs", type=int, default=2, help="worker processes")
+    parser.add_argument("--out", default=str(ROOT / "results" / "time_step_study"))
+    parser.add_argument("--img", default=str(ROOT / "docs" / "img"))
+    args = parser.parse_args()
+    if args.trials < 2:
+        parser.error(f"--trials {args.trials}: need at least 2 for a standard error")
+    time_steps = [REFERENCE_TIME_STEP] + [dt for dt in args.time_steps if dt != REFERENCE_TIME_STEP]
+    jobs = [(obj, dt, trial, args.policy, args.episode_steps)
+            for trial in range(args.trials) for obj in args.objects for dt in time_steps]  # fmt: skip
+    start = time.perf_counter()
+    with ProcessPoolExecutor(args.jobs) as pool:
+        rows = list(pool.map(run_trial, jobs))
+    verdicts = [verdict(rows, args.objects, dt) for dt in time_steps[1:]]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    result = {
+        "command": "python benchmarks/time_step_study.py " + " ".join(
+            [f"--trials {args.trials}", "--time-steps " + " ".join(map(str, args.time_steps)),
+             f"--episode-steps {args.episode_steps}"]),
+        "objects": args.objects, "time_steps": time_steps, "trials": args.trials, "policy": args.policy,
+        "wall_s": time.perf_counter() - start, "verdicts": verdicts, "rows": rows,
+    }  # fmt: skip
+    (out / "results.json").write_text(json.dumps(result, indent=1))
+    plot(rows, args.objects, time_steps, Path(args.img))
+    for v in verdicts:
+        print(json.dumps({k: v[k] for k in ("time_step", "accepted", "checks", "pooled", "surface_distance_mm",
+                                            "first_point_shift_mm", "cpu_ratio_ref_over_cand")}))  # fmt: skip
+        for obj, p in v["per_object"].items():
+            print(f"  {obj:12s} ref {p['ref_mean']:7.1f}  cand {p['cand_mean']:7.1f}  diff {p['diff']:+7.1f}  "
+                  f"3SE {3 * p['se']:6.1f}  {'ok' if p['within_3se'] else 'FAIL'}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
