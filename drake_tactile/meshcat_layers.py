@@ -381,38 +381,6 @@ def _palette(i: int) -> tuple[float, float, float]:
     return colours[i % len(colours)]
 
 
-def _fix_voxel_snapshot_port() -> None:
-    """Works around VoxelEntropyMap's ``voxel_cells`` output, whose calc passes the
-    system's own context to ``snapshot()``, which wants the root context (so inside any
-    Diagram the port raises "given context must be a root context"). Wraps the calc of
-    maps built afterwards: the original runs first, and only that error falls back to
-    reading the counters from the context the calc is given. Harmless once
-    voxel_entropy_map.py computes the port from its own context."""
-    from drake_tactile.systems import voxel_entropy_map as vem
-
-    original = vem.VoxelEntropyMap._calc_snapshot
-    if getattr(original, "_meshcat_layers_wrapped", False):
-        return
-
-    def _calc_snapshot(self, context, output) -> None:
-        try:
-            original(self, context, output)
-        except RuntimeError as e:
-            if "root context" not in str(e):
-                raise
-            c = self._counters_in(context)
-            flat = np.flatnonzero((c.n_o + c.n_f) > 0)
-            o, f = c.n_o[flat].copy(), c.n_f[flat].copy()
-            output.set_value(vem.VoxelSnapshot(flat, self.grid.cell_centres(flat), o / (o + f), o, f,
-                                               self.grid.resolution))  # fmt: skip
-
-    _calc_snapshot._meshcat_layers_wrapped = True
-    vem.VoxelEntropyMap._calc_snapshot = _calc_snapshot
-
-
-_fix_voxel_snapshot_port()
-
-
 def _abstract(value):
     from pydrake.common.value import AbstractValue
 

@@ -343,8 +343,8 @@ def build_layered_exploration(config: StationConfig, meshcat: Meshcat, record: b
     """
     from pydrake.systems.framework import DiagramBuilder
 
-    from drake_tactile.meshcat_layers import add_meshcat_layers  # (first: see _fix_voxel_snapshot_port)
     from drake_tactile.exploration import DEFAULT_ENCODER, ExplorationDiagram, export_outputs, load_shape_model
+    from drake_tactile.meshcat_layers import add_meshcat_layers
 
     if isinstance(shape_model, str) and shape_model == "default":
         shape_model = load_shape_model() if (DEFAULT_ENCODER / "model.safetensors").exists() else None
@@ -450,8 +450,8 @@ def build_layered_closed_loop(policy, observation: str, station_config: StationC
     """
     from pydrake.systems.framework import DiagramBuilder
 
-    from drake_tactile.meshcat_layers import add_meshcat_layers  # (first: see _fix_voxel_snapshot_port)
     from drake_tactile.exploration import ExplorationDiagram, export_outputs, load_shape_model
+    from drake_tactile.meshcat_layers import add_meshcat_layers
     from drake_tactile.systems.policy_system import PolicySystem
 
     if meshcat is None:
