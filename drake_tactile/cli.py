@@ -107,9 +107,20 @@ def cmd_train_policy(args) -> int:
     from drake_tactile.rl.train import TrainConfig, TrainingInterrupted, train_policy
 
     cfg = load_config(args.config, TrainConfig) if args.config else TrainConfig()
-    changes = {"variant": args.variant, "object": args.object, "seed": args.seed}
+    # A flag overrides the config only when it is given (every default is None).
+    changes = {}
+    if args.variant is not None:
+        changes["variant"] = args.variant
+        if args.variant != "single" and args.object is None:
+            changes["object"] = None  # e.g. --config configs/train/box.yaml --variant dr
+    if args.object is not None:
+        changes["object"] = args.object
+    if args.seed is not None:
+        changes["seed"] = args.seed
     if args.steps is not None:
         changes["total_steps"] = args.steps
+        if cfg.stages:  # the run's total is where its last stage ends
+            changes["stages"] = cfg.stages[:-1] + [dataclasses.replace(cfg.stages[-1], total_steps=args.steps)]
     if args.n_envs is not None:
         changes["n_envs"] = args.n_envs
     if args.contact_reward is not None:
@@ -123,6 +134,11 @@ def cmd_train_policy(args) -> int:
     if args.false_completion_points is not None:
         changes["false_completion_points"] = args.false_completion_points
     cfg = dataclasses.replace(cfg, **changes).validate()
+    if args.print_config:
+        from drake_tactile.config import dump_config
+
+        print(dump_config(cfg), end="")
+        return 0
     out = args.out or f"runs/{cfg.name}"
     try:
         policy = train_policy(cfg, out, resume=not args.no_resume)
@@ -202,10 +218,12 @@ def build_parser() -> argparse.ArgumentParser:
     demo.set_defaults(func=cmd_demo)
 
     train = sub.add_parser("train-policy", help="train an exploration policy with SAC (resumes by default)")
-    train.add_argument("--variant", choices=("sdp", "dr", "single"), default="sdp")
+    train.add_argument("--variant", choices=("sdp", "dr", "single"), default=None,
+                       help="policy variant (default: the config's; without --config sdp)")
     train.add_argument("--object", default=None, help="the object of a single-object policy")
-    train.add_argument("--steps", type=int, default=None, help="total env steps (default: the config's)")
-    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--steps", type=int, default=None,
+                       help="total env steps (default: the config's; of a staged config: where its last stage ends)")
+    train.add_argument("--seed", type=int, default=None, help="training seed (default: the config's; without 0)")
     train.add_argument("--n-envs", type=int, default=None, help="parallel envs (SubprocVecEnv)")
     train.add_argument("--contact-reward", type=float, default=None,
                        help="extra reward in nats per new contact point (default: the config's, 0 = Eq. 7 alone)")
@@ -219,7 +237,10 @@ def build_parser() -> argparse.ArgumentParser:
                             "--false-completion-points contact points (default 0: off)")
     train.add_argument("--false-completion-points", type=int, default=None, metavar="N",
                        help="the wrong z' is shown below N contact points (default 30)")
-    train.add_argument("--config", default=None, help="TrainConfig YAML file")
+    train.add_argument("--config", default=None,
+                       help="TrainConfig YAML file, e.g. configs/train/sdp.yaml (the committed SDP's recipe); "
+                            "the flags given override it")  # fmt: skip
+    train.add_argument("--print-config", action="store_true", help="print the resolved config (YAML) and exit")
     train.add_argument("--out", default=None, help="run directory (default runs/NAME)")
     train.add_argument("--no-resume", action="store_true", help="start over even if checkpoints exist")
     train.set_defaults(func=cmd_train_policy)

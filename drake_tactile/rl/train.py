@@ -44,8 +44,24 @@ last two were added (``contact_points``, ``false_completion``) go on in their ow
 
 
 @dataclass
+class TrainStage:
+    """One stage of a staged run (``TrainConfig.stages``): training goes on from the end
+    of the previous stage, its model and its replay buffer, with this stage's settings;
+    the fields left out (None) keep the run's."""
+
+    total_steps: int = 0
+    """The run's step count at the end of this stage, counting all earlier stages."""
+
+    object_weights: Optional[list[float]] = None
+    """Draw weights of the objects in this stage (None: the run's ``object_weights``)."""
+
+    contact_reward: Optional[float] = None
+    """Extra reward per new contact point in this stage (None: the run's ``contact_reward``)."""
+
+
+@dataclass
 class TrainConfig:
-    """A SAC training run."""
+    """A SAC training run, of one stage or of several (``stages``)."""
 
     variant: str = "sdp"
     """"sdp" (shape-dependent, all training objects), "dr" (all training objects, no
@@ -126,6 +142,13 @@ class TrainConfig:
     The run copies it into ``policy/encoder`` so that the policy keeps the exact
     encoder whose codes it was trained on."""
 
+    stages: list[TrainStage] = field(default_factory=list)
+    """Empty: one stage of ``total_steps``. Otherwise the run trains stage by stage, each
+    in its own folder ``stageN/`` of the run directory, the first from scratch (or from
+    ``init_from``), each next one from the end of the one before; the last stage ends at
+    ``total_steps``. E.g. the committed SDP: uniform draws to 130,000 steps, then the cone
+    drawn 3x as often to 230,000."""
+
     def validate(self) -> "TrainConfig":
         """Checks every field; raises ConfigError naming the bad value."""
         if self.variant not in VARIANTS:
@@ -167,7 +190,37 @@ class TrainConfig:
             raise ConfigError(f"false_completion_points = {self.false_completion_points!r} must be an integer >= 2")
         if not self.net_arch or any(int(n) != n or n < 1 for n in self.net_arch):
             raise ConfigError(f"net_arch = {self.net_arch!r} must be a non-empty list of positive integers")
+        if self.stages:
+            ends = [stage.total_steps for stage in self.stages]
+            if any(b <= a for a, b in zip([0] + ends, ends)):
+                raise ConfigError(f"stages end at total_steps {ends}; each must be above the one before (and 0)")
+            if ends[-1] != self.total_steps:
+                raise ConfigError(f"the last stage ends at {ends[-1]} steps but total_steps = {self.total_steps}; "
+                                  "they must agree (total_steps is the run's total)")  # fmt: skip
+            for i, stage_cfg in enumerate(self.stage_configs("run")):
+                try:
+                    stage_cfg.validate()
+                except ConfigError as e:
+                    raise ConfigError(f"stages[{i}]: {e}") from None
         return self
+
+    def stage_configs(self, run_dir: "str | Path") -> "list[TrainConfig]":
+        """The one-stage config of each stage of this run in ``run_dir`` (one, the config
+        itself, without ``stages``); stage N trains in ``run_dir/stageN``, from the end of
+        stage N-1 (``init_from``)."""
+        if not self.stages:
+            return [self]
+        configs = []
+        for i, stage in enumerate(self.stages):
+            changes = {"stages": [], "total_steps": stage.total_steps}
+            if stage.object_weights is not None:
+                changes["object_weights"] = list(stage.object_weights)
+            if stage.contact_reward is not None:
+                changes["contact_reward"] = stage.contact_reward
+            if i > 0:
+                changes["init_from"] = str(Path(run_dir) / f"stage{i}")
+            configs.append(dataclasses.replace(self, **changes))
+        return configs
 
     @property
     def name(self) -> str:
@@ -433,15 +486,50 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
     return [ProgressAndEpisodes(), checkpoints]
 
 
+def _train_stages(cfg: TrainConfig, run_dir: Path, resume: bool) -> Path:
+    """``train_policy`` of a staged config: each stage in ``run_dir/stageN`` (resumed
+    from its own checkpoints, or started from the end of the stage before); returns the
+    last stage's ``policy/``. ``run_dir/config.yaml`` records the whole staged config."""
+    from drake_tactile.config import load_config
+
+    run_dir.mkdir(parents=True, exist_ok=True)
+    config_path = run_dir / "config.yaml"
+    if resume and config_path.exists():
+        previous = load_config(config_path, TrainConfig)
+
+        def comparable(c: TrainConfig) -> TrainConfig:  # the last stage may be extended
+            last = dataclasses.replace(c.stages[-1], total_steps=0) if c.stages else None
+            return dataclasses.replace(c, total_steps=0, stages=c.stages[:-1] + [last] if last else [])
+
+        if comparable(previous) != comparable(cfg):
+            raise ConfigError(f"{run_dir} holds a run with a different config ({config_path}); "
+                              "use another --out directory or --no-resume")  # fmt: skip
+    config_path.write_text(dump_config(cfg))
+    policy = None
+    for stage_dir, stage_cfg in zip((run_dir / f"stage{i + 1}" for i in range(len(cfg.stages))),
+                                    cfg.stage_configs(run_dir)):  # fmt: skip
+        finished = stage_dir / "policy" / "policy.json"
+        if (resume and finished.is_file() and json.loads(finished.read_text()).get("total_steps", 0) >= stage_cfg.total_steps
+                and load_config(stage_dir / "config.yaml", TrainConfig) == stage_cfg):  # fmt: skip
+            policy = finished.parent  # done: no need to load its replay buffer again
+            continue
+        policy = train_policy(stage_cfg, stage_dir, resume=resume)
+    return policy
+
+
 def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     """Trains (or resumes) a SAC policy; returns the path of the saved ``policy/``.
 
+    A staged config (``cfg.stages``) trains its stages one after the other, in
+    ``run_dir/stage1``, ``run_dir/stage2``, ...; the path returned is the last stage's.
     Ctrl+C (SIGINT) or SIGTERM stops it at the end of the current env step with a
     checkpoint of that step and raises TrainingInterrupted; calling it again resumes."""
     import torch
     from stable_baselines3.common.logger import configure
 
     cfg.validate()
+    if cfg.stages:
+        return _train_stages(cfg, Path(run_dir), resume)
     start_policy = None
     if cfg.init_from is not None:
         if _is_policy_dir(cfg.init_from):
@@ -670,7 +758,13 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
         shutil.copytree(run_dir / "policy" / "encoder", out_dir / "encoder", dirs_exist_ok=True)
     policy_dir = _save_actor(model, cfg, out_dir, name or f"{cfg.name}@{steps}")
     if with_history:
-        shutil.copyfile(run_dir / "config.yaml", out_dir / "config.yaml")
+        # A stage of a staged run is recorded by the run's staged config (its recipe), not
+        # by the stage's own, whose init_from names the run's previous stage folder.
+        staged = run_dir.parent / "config.yaml"
+        if run_dir.name.startswith("stage") and staged.is_file() and load_config(staged, TrainConfig).stages:
+            shutil.copyfile(staged, out_dir / "config.yaml")
+        else:
+            shutil.copyfile(run_dir / "config.yaml", out_dir / "config.yaml")
         if (run_dir / "timing.json").exists():
             shutil.copyfile(run_dir / "timing.json", out_dir / "timing.json")
         if (run_dir / "episodes.csv").exists():

@@ -1,17 +1,7 @@
+# How this policy was trained: its recipe configs/train/bell.yaml (this file is a copy of it;
+# tests/test_configs.py checks that the two agree).
 variant: single
 object: bell
-total_steps: 10000
 seed: 0
-episode_steps: 120
-n_envs: 1
-learning_rate: 0.0003
-buffer_size: 200000
-batch_size: 256
-learning_starts: 1000
-gamma: 0.98
-tau: 0.005
-gradient_steps: 1
-net_arch: [256, 256]
-reward_scale: 0.05
 contact_reward: 10.0
-checkpoint_every: 2000
+total_steps: 10000

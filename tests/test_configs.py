@@ -1,0 +1,130 @@
+"""configs/ as the recipe of every committed model: ``train-policy --config`` and its
+flags, staged training, and the committed models' records against their recipes."""
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+from drake_tactile.cli import main
+from drake_tactile.config import ConfigError, StationConfig, dump_config, load_config
+from drake_tactile.rl.policy_io import load_policy
+from drake_tactile.rl.train import TrainConfig, TrainStage, train_policy
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "configs"
+POLICIES = ("sdp", "dr", "box", "ball", "cylinder", "bell", "cone")
+RUN_SPECIFIC = ("encoder",)
+"""TrainConfig fields that name a run's own files, not part of a recipe."""
+
+
+def _print_config(capsys, *argv) -> TrainConfig:
+    assert main(["train-policy", *argv, "--print-config"]) == 0
+    return load_config(capsys.readouterr().out, TrainConfig, from_string=True)
+
+
+def test_print_config_keeps_the_yaml_variant_and_seed(capsys, tmp_path):
+    cfg = _print_config(capsys, "--config", str(CONFIGS / "train" / "dr.yaml"))
+    assert (cfg.variant, cfg.seed, cfg.total_steps) == ("dr", 0, 230000)
+    assert [s.total_steps for s in cfg.stages] == [100000, 230000]
+    seeded = tmp_path / "dr7.yaml"
+    seeded.write_text((CONFIGS / "train" / "dr.yaml").read_text().replace("seed: 0", "seed: 7"))
+    assert _print_config(capsys, "--config", str(seeded)).seed == 7
+    single = _print_config(capsys, "--config", str(CONFIGS / "train" / "cone.yaml"))
+    assert (single.variant, single.object) == ("single", "cone")
+
+
+def test_flags_given_override_the_config(capsys):
+    dr = str(CONFIGS / "train" / "dr.yaml")
+    cfg = _print_config(capsys, "--config", dr, "--seed", "3", "--steps", "250000", "--contact-reward", "2")
+    assert (cfg.variant, cfg.seed, cfg.contact_reward, cfg.total_steps) == ("dr", 3, 2.0, 250000)
+    assert [s.total_steps for s in cfg.stages] == [100000, 250000]  # the last stage ends at --steps
+    assert _print_config(capsys, "--config", dr, "--variant", "sdp").variant == "sdp"
+    box = _print_config(capsys, "--config", str(CONFIGS / "train" / "box.yaml"), "--object", "bell")
+    assert (box.variant, box.object) == ("single", "bell")
+    assert _print_config(capsys, "--config", str(CONFIGS / "train" / "box.yaml"), "--variant", "dr").object is None
+    assert _print_config(capsys).variant == "sdp"  # no config: TrainConfig's defaults
+
+
+def test_bad_configs_are_named(capsys, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("variant: dr\ntotal_step: 5\n")
+    assert main(["train-policy", "--config", str(bad), "--print-config"]) == 2
+    assert "total_step" in capsys.readouterr().err
+    bad.write_text("variant: dr\ntotal_steps: 300\nstages:\n  - total_steps: 200\n  - total_steps: 100\n")
+    with pytest.raises(ConfigError, match=r"stages end at total_steps \[200, 100\]"):
+        load_config(bad, TrainConfig)
+    bad.write_text("variant: dr\ntotal_steps: 300\nstages:\n  - total_steps: 200\n")
+    with pytest.raises(ConfigError, match="the last stage ends at 200 steps but total_steps = 300"):
+        load_config(bad, TrainConfig)
+    bad.write_text("variant: dr\ntotal_steps: 300\nstages:\n  - total_steps: 300\n    object_weights: [1, 2]\n")
+    with pytest.raises(ConfigError, match=r"stages\[0\]: .*weights"):
+        load_config(bad, TrainConfig)
+
+
+def _recipe(name: str) -> TrainConfig:
+    return load_config(CONFIGS / "train" / f"{name}.yaml", TrainConfig)
+
+
+@pytest.mark.parametrize("name", POLICIES)
+def test_committed_policies_were_made_by_their_recipe(name):
+    """models/policies/NAME/config.yaml is the recipe (all but run-specific paths), and the
+    settings recorded in its policy.json are those of the recipe's last stage."""
+    recipe = _recipe(name)
+    committed = load_config(ROOT / "models" / "policies" / name / "config.yaml", TrainConfig)
+    blank = dict.fromkeys(RUN_SPECIFIC)
+    assert dataclasses.replace(committed, **blank) == dataclasses.replace(recipe, **blank)
+    policy = load_policy(ROOT / "models" / "policies" / name)
+    assert policy.config["total_steps"] == recipe.total_steps
+    assert policy.config["seed"] == recipe.seed
+    last = dataclasses.asdict(recipe.stage_configs("run")[-1])
+    recorded = policy.config["train_config"]
+    # Policies from before a field existed record no value for it; init_from named the run
+    # folder the last stage went on from.
+    for key in set(recorded) & set(last) - {"init_from", "stages", *RUN_SPECIFIC}:
+        assert recorded[key] == last[key], key
+
+
+@pytest.mark.parametrize("name", ("station", "full_only"))
+def test_committed_encoders_were_made_by_their_recipe(name):
+    from drake_tactile.shape.config import EncoderConfig
+
+    recipe = EncoderConfig.load(CONFIGS / "encoder" / f"{name}.yaml").to_dict()
+    recorded = json.loads((ROOT / "models" / "encoder" / name / "config.json").read_text())["encoder_config"]
+    # hopfield_beta 0 asks for the automatic value, which training writes back.
+    assert recipe["hopfield_beta"] == 0 and recorded["hopfield_beta"] > 0
+    for key in set(recorded) - {"hopfield_beta"}:
+        assert recorded[key] == recipe[key], key
+
+
+def test_station_config_is_the_default():
+    assert dump_config(load_config(CONFIGS / "station" / "default.yaml")) == dump_config(StationConfig())
+
+
+TINY = dict(variant="dr", episode_steps=10, learning_starts=10, batch_size=8, net_arch=[16, 16],
+            checkpoint_every=10, buffer_size=1000)  # fmt: skip
+
+
+def test_staged_training_goes_on_from_each_stage_and_resumes(tmp_path):
+    cfg = TrainConfig(total_steps=40, stages=[TrainStage(total_steps=20), TrainStage(40, [1, 1, 1, 1, 3])], **TINY)
+    run = tmp_path / "run"
+    policy = train_policy(cfg, run)
+    assert policy == run / "stage2" / "policy"
+    assert load_policy(policy).config["total_steps"] == 40
+    assert load_policy(policy).config["train_config"]["object_weights"] == [1, 1, 1, 1, 3]
+    assert load_config(run / "config.yaml", TrainConfig) == cfg
+    # Stage 2 started from stage 1's end, and its history covers both.
+    rows = (run / "stage2" / "episodes.csv").read_text().splitlines()[1:]
+    assert [int(r.split(",")[0]) for r in rows] == [10, 20, 30, 40]
+    timing = json.loads((run / "stage2" / "timing.json").read_text())
+    assert [(s["start_steps"], "from" in s) for s in timing["sessions"]] == [(0, True), (20, False)]
+    # Done: running it again trains nothing; a longer last stage goes on from its end.
+    mtime = (policy / "policy.safetensors").stat().st_mtime_ns
+    assert train_policy(cfg, run) == policy and (policy / "policy.safetensors").stat().st_mtime_ns == mtime
+    longer = dataclasses.replace(cfg, total_steps=50, stages=[cfg.stages[0], TrainStage(50, [1, 1, 1, 1, 3])])
+    assert load_policy(train_policy(longer, run)).config["total_steps"] == 50
+    assert not (run / "stage1" / "checkpoints" / "sac_50_steps.zip").exists()
+    other = dataclasses.replace(longer, seed=1)
+    with pytest.raises(ConfigError, match="holds a run with a different config"):
+        train_policy(other, run)
