@@ -26,6 +26,10 @@ ARM_JOINTS: tuple[str, ...] = (
 )
 
 
+MESH_SLOT = "mesh"
+"""Name of the mesh slot's object (see ``StationConfig.mesh_slot``)."""
+
+
 class ConfigError(ValueError):
     """A config value out of range, named together with what would be valid."""
 
@@ -88,6 +92,11 @@ class StationConfig:
     user_mesh_size: Optional[float] = None
     """Scale ``user_mesh`` so that its largest extent is this many metres."""
 
+    mesh_slot: bool = False
+    """Add the mesh slot: one more object body, named ``"mesh"``, whose shape each Context
+    sets (``TactileStation.set_object_mesh``), so that any number of corpus or user meshes
+    can be explored at reset without a rebuild and without one body per mesh."""
+
     object_position: list[float] = field(default_factory=lambda: [0.45, 0.0, 0.0])
     """p_WO: where the object frame (footprint centre, on the table) sits, in m."""
 
@@ -138,7 +147,10 @@ class StationConfig:
 
     def validate(self) -> "StationConfig":
         """Checks every field; raises ConfigError naming the bad value. Returns self."""
-        if self.object != "user":
+        if self.object == MESH_SLOT:
+            if not self.mesh_slot:
+                raise ConfigError(f'StationConfig.object is "{MESH_SLOT}" but mesh_slot is false')
+        elif self.object != "user":
             try:
                 check_object_name(self.object)
             except ValueError as e:
@@ -149,8 +161,10 @@ class StationConfig:
                 )
         elif self.user_mesh is None:
             raise ConfigError('StationConfig.object is "user" but no user_mesh is given')
-        if not self.objects and self.user_mesh is None:
-            raise ConfigError("StationConfig.objects is empty and there is no user_mesh: nothing to explore")
+        if not self.objects and self.user_mesh is None and not self.mesh_slot:
+            raise ConfigError(
+                "StationConfig.objects is empty and there is neither a user_mesh nor the mesh_slot: nothing to explore"
+            )
         for name in self.objects:
             try:
                 check_object_name(name)
@@ -204,8 +218,9 @@ class StationConfig:
 
     @property
     def object_names(self) -> list[str]:
-        """Names of all objects in the plant, in plant order (``"user"`` last)."""
-        return list(self.objects) + (["user"] if self.user_mesh is not None else [])
+        """Names of all objects in the plant, in plant order (``"user"``, then the mesh slot, last)."""
+        return (list(self.objects) + (["user"] if self.user_mesh is not None else [])
+                + ([MESH_SLOT] if self.mesh_slot else []))  # fmt: skip
 
 
 def _finite(name: str, value) -> float:

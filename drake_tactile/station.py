@@ -7,6 +7,15 @@ prismatic joint along world z that is locked: the chosen object sits at
 ``object_position`` (joint value 0) and the others are parked below the floor. So an
 episode switches objects at reset by setting and re-locking joints, without a rebuild.
 
+Any other mesh (a shape corpus of thousands, a folder of user meshes) goes through the
+*mesh slot* (``StationConfig.mesh_slot``): one more such body whose collision and visual
+geometry each Context replaces with ``SceneGraph.ChangeShape`` on that Context
+(``set_object_mesh``). The mesh travels in memory (``InMemoryMesh``: no file per reset),
+keeps the slot's rigid-hydroelastic proximity properties, and MeshcatVisualizer redraws
+it because the change bumps the Context's illustration version. ``SetDefaultContext``
+restores the slot's placeholder, so a mesh is set after every reset (``reset(context,
+shape)`` does both); it costs a few milliseconds (``benchmarks/bench_station.py``).
+
 Diagram::
 
     action ─► JointDeltaCommander ─► arm / gripper desired_state ─► MultibodyPlant ◄─► SceneGraph
@@ -19,10 +28,13 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from pydrake.common import MemoryFile
 from pydrake.geometry import (
     Box,
     CollisionFilterDeclaration,
     GeometrySet,
+    InMemoryMesh,
+    Mesh,
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
@@ -34,12 +46,12 @@ from pydrake.geometry import AddContactMaterial, AddCompliantHydroelasticPropert
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction
-from pydrake.multibody.tree import PdControllerGains, PrismaticJoint
+from pydrake.multibody.tree import PdControllerGains, PrismaticJoint, SpatialInertia
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 import airo_models
 
-from drake_tactile.config import ARM_JOINTS, StationConfig
+from drake_tactile.config import ARM_JOINTS, MESH_SLOT, StationConfig
 from drake_tactile.objects import (
     OBJECTS_DIR,
     USER_OBJECT_COLOR,
@@ -59,6 +71,8 @@ X_FP = RigidTransform([0.0, 0.0, 0.085])
 """Pose of the pad geometry frame P in its finger body frame F."""
 PARK_DEPTH = 2.0
 """Parked objects sit this far (m) below the floor, each one further down."""
+MAX_OBJECT_SIZE = 0.3
+"""Largest extent (m) of an object: a larger one does not fit the arm's workspace."""
 
 
 class TactileStation(Diagram):
@@ -103,6 +117,8 @@ class TactileStation(Diagram):
         for name in config.object_names:
             if name == "user":
                 model = self._add_user_object(parser, config)
+            elif name == MESH_SLOT:
+                model = self._add_mesh_slot()
             else:
                 (model,) = parser.AddModels(str(OBJECTS_DIR / f"{name}.sdf"))
             body = plant.GetBodyByName(name, model)
@@ -216,6 +232,22 @@ class TactileStation(Diagram):
         )
         return model
 
+    def _add_mesh_slot(self):
+        plant = self._plant
+        model = plant.AddModelInstance(MESH_SLOT)
+        # The body is locked and weightless: its inertia only has to be valid.
+        body = plant.AddRigidBody(MESH_SLOT, model, SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
+        props = ProximityProperties()
+        AddRigidHydroelasticProperties(props)  # as the library SDFs: rigid, the pads are the compliant side
+        AddContactMaterial(friction=CoulombFriction(0.6, 0.5), properties=props)
+        placeholder = Box(0.01, 0.01, 0.01)  # parked below the floor until a Context sets a mesh
+        rgba = [float(c) for c in USER_OBJECT_COLOR.split()]
+        self._slot_geometry_ids = (
+            plant.RegisterCollisionGeometry(body, RigidTransform(), placeholder, f"{MESH_SLOT}_collision", props),
+            plant.RegisterVisualGeometry(body, RigidTransform(), placeholder, f"{MESH_SLOT}_visual", rgba),
+        )
+        return model
+
     def _set_pad_properties(self) -> None:
         pad = self.config.pad
         inspector = self._scene_graph.model_inspector()
@@ -250,7 +282,9 @@ class TactileStation(Diagram):
 
     def _park_default_objects(self, chosen: str) -> None:
         for i, (name, joint) in enumerate(self._object_joints.items()):
-            joint.set_default_translation(0.0 if name == chosen else -(PARK_DEPTH + i))
+            # The mesh slot's placeholder stays parked: only set_object_mesh brings the slot up.
+            at_centre = name == chosen and name != MESH_SLOT
+            joint.set_default_translation(0.0 if at_centre else -(PARK_DEPTH + i))
 
     # ---- accessors ------------------------------------------------------------------
 
@@ -305,8 +339,14 @@ class TactileStation(Diagram):
             raise ValueError(f"unknown object {name!r}; this station holds {', '.join(self._object_joints)}")
         return name
 
-    def set_object(self, context, name: str) -> None:
-        """Moves object ``name`` to the workspace centre, parks the others, locks all."""
+    def set_object(self, context, name) -> None:
+        """Moves object ``name`` to the workspace centre, parks the others, locks all.
+
+        ``name`` may also be a mesh (anything ``set_object_mesh`` takes), which then goes
+        into the mesh slot."""
+        if not isinstance(name, str):
+            self.set_object_mesh(context, name)
+            return
         self._check_object(name)
         plant_context = self._plant.GetMyMutableContextFromRoot(context)
         for i, (other, joint) in enumerate(self._object_joints.items()):
@@ -314,6 +354,28 @@ class TactileStation(Diagram):
             joint.set_translation(plant_context, 0.0 if other == name else -(PARK_DEPTH + i))
             joint.set_translation_rate(plant_context, 0.0)
             joint.Lock(plant_context)
+
+    def set_object_mesh(self, context, mesh, name: str | None = None) -> None:
+        """Puts ``mesh`` into the mesh slot of ``context`` and the slot at the workspace
+        centre (the other objects parked, all locked). No rebuild and no file written.
+
+        Args:
+          mesh: a ``trimesh.Trimesh`` in frame O (footprint centred on the origin, base
+            on z = 0, metres), an object with such a ``.mesh`` (a ``CorpusShape``), or a
+            Drake ``Mesh`` already made by ``mesh_shape``.
+          name: for error messages (default: the shape's ``name`` if it has one).
+
+        The shape lasts until the next ``SetDefaultContext`` (so: set it after every
+        reset; ``reset(context, shape)`` does). Raises ValueError if the station has no
+        mesh slot or the mesh is not a valid object in frame O."""
+        if MESH_SLOT not in self._object_joints:
+            raise ValueError("this station has no mesh slot; build it with StationConfig(mesh_slot=True)")
+        name = name or getattr(mesh, "name", None) or "mesh"
+        shape = mesh if isinstance(mesh, Mesh) else mesh_shape(getattr(mesh, "mesh", mesh), name)
+        sg_context = self._scene_graph.GetMyMutableContextFromRoot(context)
+        for gid in self._slot_geometry_ids:
+            self._scene_graph.ChangeShape(sg_context, self._plant.get_source_id(), gid, shape)
+        self.set_object(context, MESH_SLOT)
 
     def current_object(self, context) -> str:
         """Name of the object at the workspace centre."""
@@ -336,11 +398,14 @@ class TactileStation(Diagram):
             w = self.config.gripper_open_width if gripper_open else 0.0
             self._plant.SetPositions(plant_context, self._gripper, [w, w])
 
-    def reset(self, context, object_name: str | None = None) -> None:
+    def reset(self, context, object_name=None) -> None:
         """Start pose, targets at the start pose, ``object_name`` (default: the
-        configured one) at the centre and every object locked."""
+        configured one) at the centre and every object locked. ``object_name`` may be a
+        library name, ``"user"``, or a mesh / ``CorpusShape`` for the mesh slot."""
         self.SetDefaultContext(context)
-        self.set_object(context, object_name or self.config.object)
+        if object_name is None and self.config.object == MESH_SLOT:
+            raise ValueError('the configured object is the mesh slot: give reset() a mesh or a CorpusShape')
+        self.set_object(context, self.config.object if object_name is None else object_name)
 
     def set_action(self, context, action) -> None:
         """Fixes the ``action`` input to a checked action (see ``check_action``)."""
@@ -354,6 +419,32 @@ class TactileStation(Diagram):
         """Pose of pad ``side``'s geometry frame in the world."""
         plant_context = self._plant.GetMyContextFromRoot(context)
         return self._plant.EvalBodyPoseInWorld(plant_context, self._finger_bodies[side]) @ X_FP
+
+
+def mesh_shape(mesh, name: str = "mesh") -> Mesh:
+    """A Drake ``Mesh`` held in memory (an OBJ in an ``InMemoryMesh``) from a
+    ``trimesh.Trimesh`` in frame O, checked to be an object the station can hold.
+    Converting costs about a millisecond per thousand faces: reuse the result for a
+    shape that comes back often."""
+    import trimesh
+
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise TypeError(f"object mesh {name!r} is a {type(mesh).__name__}, not a trimesh.Trimesh")
+    if len(mesh.faces) == 0 or not np.all(np.isfinite(mesh.vertices)):
+        raise ValueError(f"object mesh {name!r} has no triangles or non-finite vertices")
+    lo, hi = mesh.bounds
+    extent = float(np.max(hi - lo))
+    if not 0 < extent <= MAX_OBJECT_SIZE:
+        raise ValueError(f"object mesh {name!r} has largest extent {extent:.3f} m; valid is (0, {MAX_OBJECT_SIZE}] m "
+                         "(fit it with drake_tactile.objects.fit_user_mesh)")  # fmt: skip
+    # Frame O, loosely (a footprint centred by area rather than by bounds passes): base on
+    # the table, the object over the origin.
+    if abs(lo[2]) > 1e-3 + 0.01 * extent or np.any(np.abs(lo[:2] + hi[:2]) / 2 > 0.25 * extent):
+        raise ValueError(f"object mesh {name!r} is not in frame O (bounds {np.round(mesh.bounds, 4).tolist()} m): "
+                         "its footprint must be centred on the origin and its base on z = 0; "
+                         "fit it with drake_tactile.objects.fit_user_mesh")  # fmt: skip
+    text = trimesh.exchange.obj.export_obj(mesh, include_normals=False, include_texture=False)
+    return Mesh(InMemoryMesh(mesh_file=MemoryFile(text, ".obj", f"{name}.obj")))
 
 
 def _fixed_frame(name, parent, X_PF):

@@ -1,0 +1,133 @@
+"""The station's mesh slot: any mesh at reset in one Context, without a rebuild."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+import trimesh
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator
+
+from drake_tactile import scripted
+from drake_tactile.config import MESH_SLOT, ConfigError, StationConfig
+from drake_tactile.station import TactileStation, mesh_shape
+
+
+@dataclasses.dataclass
+class Shape:
+    """The attributes of a corpus shape that the station and the env use."""
+
+    name: str
+    family: str
+    mesh: trimesh.Trimesh
+
+
+def tall_box() -> Shape:
+    mesh = trimesh.creation.box(extents=(0.06, 0.06, 0.14))
+    mesh.apply_translation((0, 0, 0.07))
+    return Shape("tall_box", "box", mesh)
+
+
+def flat_cylinder() -> Shape:
+    mesh = trimesh.creation.cylinder(radius=0.05, height=0.06, sections=32)
+    mesh.apply_translation((0, 0, 0.03))
+    return Shape("flat_cylinder", "cylinder", mesh)
+
+
+@pytest.fixture(scope="module")
+def station():
+    return TactileStation(dataclasses.replace(StationConfig(), objects=["box"], mesh_slot=True))
+
+
+def slot_contact_heights(station, context) -> list[float]:
+    """z of every hydroelastic contact between a pad and the mesh slot's geometry."""
+    pads = set(station.pad_geometry_ids().values())
+    slot = set(station.plant().GetCollisionGeometriesForBody(station.object_body(MESH_SLOT)))
+    results = station.GetOutputPort("contact_results").Eval(context)
+    heights = []
+    for i in range(results.num_hydroelastic_contacts()):
+        s = results.hydroelastic_contact_info(i).contact_surface()
+        if {s.id_M(), s.id_N()} & pads and {s.id_M(), s.id_N()} & slot:
+            heights.append(float(s.centroid()[2]))
+    return heights
+
+
+def touch_top(station, context, simulator, top: float) -> list[float]:
+    p_W = np.asarray(station.config.object_position) + [0.0, 0.0, top]
+    waypoints = scripted.touch_waypoints(station, [scripted.Touch("left", p_W, dwell=8)], station.arm_positions(context))
+    seen: list[float] = []
+    scripted.track(simulator, station, waypoints, 0.05, lambda c: seen.extend(slot_contact_heights(station, c)))
+    return seen
+
+
+def test_two_meshes_in_one_context_are_each_felt_by_the_pads(station):
+    context = station.CreateDefaultContext()
+    simulator = Simulator(station, context)
+    for shape in (tall_box(), flat_cylinder()):
+        station.reset(context, shape)
+        simulator.Initialize()
+        assert station.current_object(context) == MESH_SLOT
+        top = float(shape.mesh.bounds[1, 2])
+        heights = touch_top(station, context, simulator, top)
+        assert len(heights) >= 3, f"the pad never touched {shape.name}"
+        # On this shape's top face: the other shape's top is 8 cm away.
+        np.testing.assert_allclose(heights, top, atol=3e-3)
+
+
+def test_library_objects_still_switch_in_a_context_that_held_a_mesh(station):
+    context = station.CreateDefaultContext()
+    station.reset(context, tall_box())
+    station.reset(context, "box")
+    assert station.current_object(context) == "box"
+    plant = station.plant()
+    X_WS = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), station.object_body(MESH_SLOT))
+    assert X_WS.translation()[2] < -1.0  # the slot is parked again
+    # SetDefaultContext restored the placeholder shape.
+    inspector = station.GetOutputPort("query_object").Eval(context).inspector()
+    (gid,) = plant.GetCollisionGeometriesForBody(station.object_body(MESH_SLOT))
+    assert type(inspector.GetShape(gid)).__name__ == "Box"
+
+
+def test_the_slot_keeps_its_rigid_hydroelastic_properties(station):
+    context = station.CreateDefaultContext()
+    station.reset(context, flat_cylinder())
+    inspector = station.GetOutputPort("query_object").Eval(context).inspector()
+    (gid,) = station.plant().GetCollisionGeometriesForBody(station.object_body(MESH_SLOT))
+    assert type(inspector.GetShape(gid)).__name__ == "Mesh"
+    props = inspector.GetProximityProperties(gid)
+    assert props.HasProperty("hydroelastic", "compliance_type")
+    friction = props.GetProperty("material", "coulomb_friction")
+    assert (friction.static_friction(), friction.dynamic_friction()) == (0.6, 0.5)
+
+
+def test_meshcat_redraws_the_new_shape():
+    meshcat = Meshcat()
+    station = TactileStation(dataclasses.replace(StationConfig(), objects=["box"], mesh_slot=True), meshcat)
+    context = station.CreateDefaultContext()
+    station.reset(context, "box")
+    station.ForcedPublish(context)
+    path = f"/drake/station/{MESH_SLOT}/{MESH_SLOT}/{MESH_SLOT}/{MESH_SLOT}_visual"
+    placeholder = meshcat._GetPackedObject(path)
+    station.reset(context, flat_cylinder())
+    station.ForcedPublish(context)
+    cylinder = meshcat._GetPackedObject(path)
+    assert placeholder and cylinder and cylinder != placeholder
+    assert len(cylinder) > 2 * len(placeholder)  # a 128-face mesh, not the 12-face box
+
+
+def test_bad_meshes_and_a_station_without_slot_are_named():
+    with pytest.raises(ValueError, match=re.escape("largest extent 0.500 m; valid is (0, 0.3] m")):
+        mesh_shape(trimesh.creation.box(extents=(0.5, 0.1, 0.1)), "big")
+    off_origin = trimesh.creation.box(extents=(0.1, 0.1, 0.1))  # centred on the origin: base at z = -0.05
+    with pytest.raises(ValueError, match="'cube' is not in frame O"):
+        mesh_shape(off_origin, "cube")
+    with pytest.raises(TypeError, match="not a trimesh.Trimesh"):
+        mesh_shape("box.obj")
+    plain = TactileStation(dataclasses.replace(StationConfig(), objects=["box"]))
+    with pytest.raises(ValueError, match="no mesh slot; build it with StationConfig"):
+        plain.set_object_mesh(plain.CreateDefaultContext(), tall_box())
+    with pytest.raises(ConfigError, match="mesh_slot is false"):
+        dataclasses.replace(StationConfig(), object=MESH_SLOT).validate()
