@@ -284,6 +284,9 @@ def build_parser() -> argparse.ArgumentParser:
     from drake_tactile.shape import commands as shape_commands
 
     shape_commands.register(sub)
+    from drake_tactile.shapes import commands as corpus_commands
+
+    corpus_commands.register(sub)
     return parser
 
 

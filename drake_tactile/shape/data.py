@@ -7,7 +7,6 @@ centred on the origin, base on z = 0, sizes about 0.08-0.16 m). Nothing is downl
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,12 +15,22 @@ import torch
 import trimesh
 from scipy.spatial import cKDTree
 
-from drake_tactile.objects import MESH_SUFFIXES, LIBRARY_OBJECTS, fit_user_mesh, load_mesh_file, load_object_mesh
+from drake_tactile.objects import LIBRARY_OBJECTS, load_object_mesh
 
-FAMILIES: tuple[str, ...] = (
-    "box", "sphere", "cylinder", "cone", "bell", "screw", "tetrahedron", "diamond", "torus", "capsule",
-    "composition",
+# The procedural families live in drake_tactile.shapes; these names stay for the encoder's callers.
+from drake_tactile.shapes import CLASSIC_FAMILIES as FAMILIES
+from drake_tactile.shapes import (
+    load_fitted_mesh,
+    make_family_shape,
+    mesh_category,
+    mesh_files,
+    procedural_shapes,
 )
+
+__all__ = [
+    "FAMILIES", "CloudSampler", "Shape", "contact_like", "make_family_shape", "make_partial", "mesh_folder_shapes",
+    "pad_clouds", "procedural_shapes", "random_subset", "sample_surface", "station_shapes", "surface_patch",
+]  # fmt: skip
 
 
 @dataclass
@@ -111,109 +120,9 @@ def mesh_folder_shapes(folder: str | Path, target_size: float | None = 0.14, lim
     the mesh's parent folder relative to ``folder`` (the file stem for files directly in
     it), so ShapeNet/ModelNet-style ``category/instance.off`` trees work unchanged."""
     folder = Path(folder)
-    if not folder.is_dir():
-        raise FileNotFoundError(f"mesh folder {str(folder)!r} does not exist")
-    files = sorted(p for p in folder.rglob("*") if p.is_file() and p.suffix.lower() in MESH_SUFFIXES)
-    if not files:
-        raise ValueError(f"mesh folder {str(folder)!r} holds no {', '.join(MESH_SUFFIXES)} files")
-    if limit is not None:
-        files = files[:limit]
-    out = []
-    for p in files:
-        rel = p.relative_to(folder)
-        category = rel.parts[0] if len(rel.parts) > 1 else p.stem
-        mesh = fit_user_mesh(load_mesh_file(p), target_size=target_size)  # scale None: size kept
-        out.append(Shape(str(rel.with_suffix("")), category, mesh))
-    return out
-
-
-def _place(mesh: trimesh.Trimesh, rng: np.random.Generator, size_range=(0.08, 0.16), yaw: bool = True) -> trimesh.Trimesh:
-    if yaw:
-        mesh.apply_transform(trimesh.transformations.rotation_matrix(rng.uniform(0, 2 * math.pi), (0, 0, 1)))
-    return fit_user_mesh(mesh, target_size=float(rng.uniform(*size_range)))
-
-
-def _revolve(profile: np.ndarray, sections: int = 40) -> trimesh.Trimesh:
-    m = trimesh.creation.revolve(profile, sections=sections)
-    m.merge_vertices()
-    m.fix_normals()
-    return m
-
-
-def make_family_shape(family: str, rng: np.random.Generator) -> trimesh.Trimesh:
-    """One random member of a procedural shape family (random size and proportions)."""
-    u = rng.uniform
-    if family == "box":
-        m = trimesh.creation.box(extents=u(0.4, 1.0, size=3))
-    elif family == "sphere":
-        m = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
-        m.apply_scale(np.array([1.0, u(0.7, 1.0), u(0.7, 1.0)]))
-    elif family == "cylinder":
-        m = trimesh.creation.cylinder(radius=u(0.2, 0.6), height=u(0.5, 1.4), sections=40)
-    elif family == "cone":
-        m = _revolve(np.array([[0, 0], [u(0.3, 0.7), 0], [0, u(0.6, 1.4)]]))
-    elif family == "bell":
-        h = u(0.8, 1.2)
-        z = np.linspace(0, h, 20)
-        r0, r1 = u(0.25, 0.4), u(0.15, 0.35)
-        r = r0 + r1 * np.exp(-z / (u(0.1, 0.3) * h))
-        t = np.linspace(0, np.pi / 2, 7)[1:]
-        crown = np.column_stack([r[-1] * np.cos(t), h + u(0.1, 0.3) * np.sin(t)])
-        prof = np.vstack([[0, 0], np.column_stack([r, z]), crown, [0, crown[-1, 1]]])
-        m = _revolve(prof)
-    elif family == "screw":
-        # Ridged shaft (rings) with a round head.
-        r_core, depth, head_r = u(0.15, 0.25), u(0.03, 0.06), u(0.3, 0.4)
-        shaft, pitch = u(0.7, 1.0), u(0.08, 0.14)
-        z = np.linspace(0, shaft, 80)
-        phase = (z / pitch) % 1.0
-        r = r_core + depth * (1 - 2 * np.abs(phase - 0.5))
-        hh = u(0.15, 0.25)
-        prof = np.vstack([[0, 0], np.column_stack([r, z]), [head_r, shaft], [head_r, shaft + hh], [0, shaft + hh]])
-        m = _revolve(prof, sections=32)
-    elif family == "tetrahedron":
-        base = [(math.cos(t), math.sin(t), 0.0) for t in (0, 2 * math.pi / 3, 4 * math.pi / 3)]
-        v = np.array(base + [(u(-0.2, 0.2), u(-0.2, 0.2), u(0.8, 1.6))]) * np.array([1, u(0.7, 1.0), 1])
-        m = trimesh.Trimesh(v, [(0, 2, 1), (0, 1, 3), (1, 2, 3), (2, 0, 3)])
-        m.fix_normals()
-    elif family == "diamond":
-        rg, hp, hc = u(0.4, 0.6), u(0.4, 0.8), u(0.1, 0.3)
-        prof = np.array([[0, 0], [rg, hp], [rg, hp + 0.05], [rg * u(0.5, 0.7), hp + 0.05 + hc], [0, hp + 0.05 + hc]])
-        m = _revolve(prof, sections=int(rng.integers(6, 12)))
-    elif family == "torus":
-        R = u(0.4, 0.6)
-        m = trimesh.creation.torus(major_radius=R, minor_radius=R * u(0.25, 0.5))
-        if rng.random() < 0.5:  # standing up
-            m.apply_transform(trimesh.transformations.rotation_matrix(math.pi / 2, (1, 0, 0)))
-    elif family == "capsule":
-        m = trimesh.creation.capsule(height=u(0.3, 1.0), radius=u(0.2, 0.4), count=[24, 24])
-        if rng.random() < 0.5:  # lying down
-            m.apply_transform(trimesh.transformations.rotation_matrix(math.pi / 2, (1, 0, 0)))
-    elif family == "composition":
-        # A box base with a cylinder or sphere on top (surfaces concatenated).
-        a = trimesh.creation.box(extents=(u(0.5, 1.0), u(0.5, 1.0), u(0.2, 0.5)))
-        a.apply_translation((0, 0, a.extents[2] / 2))
-        if rng.random() < 0.5:
-            b = trimesh.creation.cylinder(radius=u(0.15, 0.3), height=u(0.3, 0.8), sections=32)
-            b.apply_translation((0, 0, a.extents[2] + b.extents[2] / 2))
-        else:
-            r = u(0.2, 0.35)
-            b = trimesh.creation.icosphere(subdivisions=2, radius=r)
-            b.apply_translation((0, 0, a.extents[2] + r))
-        m = trimesh.util.concatenate([a, b])
-    else:
-        raise ValueError(f"shape family {family!r} must be one of {', '.join(FAMILIES)}")
-    return _place(m, rng)
-
-
-def procedural_shapes(n: int, seed: int = 0, families: tuple[str, ...] = FAMILIES) -> list[Shape]:
-    """``n`` random shapes cycling through ``families`` (deterministic given ``seed``)."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for i in range(n):
-        fam = families[i % len(families)]
-        out.append(Shape(f"{fam}_{i:04d}", fam, make_family_shape(fam, rng)))
-    return out
+    files = mesh_files(folder)[:limit]
+    return [Shape(str(p.relative_to(folder).with_suffix("")), mesh_category(p, folder), load_fitted_mesh(p, target_size))
+            for p in files]  # fmt: skip
 
 
 # ----------------------------------------------------------------------------------------

@@ -1,0 +1,58 @@
+"""A gallery image of corpus shapes (matplotlib 3-D, headless), all panels at one scale."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from drake_tactile.shapes.corpus import CorpusShape
+
+
+def render_gallery(shapes: Sequence[CorpusShape], path: str | Path, cols: int = 6, panel_size: float = 2.0,
+                   extent: float | None = 0.16, dpi: int = 80) -> Path:
+    """Draws every shape shaded on a grid of 3-D panels and writes the image to ``path``.
+
+    Every panel spans the same ``extent`` (m) in x, y and z (None: each panel fits its
+    shape), so the panels compare sizes; the title gives the name and largest extent.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    if not shapes:
+        raise ValueError("a gallery needs at least one shape")
+    if cols < 1:
+        raise ValueError(f"gallery columns {cols!r} must be >= 1")
+    cols = min(cols, len(shapes))
+    rows = math.ceil(len(shapes) / cols)
+    fig = plt.figure(figsize=(cols * panel_size, rows * panel_size * 1.05))
+    light = np.array([-0.3, -0.6, 0.75])  # from the viewer's upper left
+    light /= np.linalg.norm(light)
+    base = np.array(matplotlib.colors.to_rgb("tab:blue"))
+    for k, s in enumerate(shapes):
+        ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
+        m = s.mesh
+        shade = 0.25 + 0.75 * np.clip(m.face_normals @ light, 0, 1)
+        rgb = shade[:, None] * base + (1 - shade[:, None]) * 0.08
+        # Edges drawn in the face colour hide the seams that antialiasing leaves between triangles.
+        ax.add_collection3d(Poly3DCollection(m.triangles, facecolors=rgb, edgecolors=rgb, linewidths=0.2))
+        half = extent / 2 if extent is not None else m.extents.max() / 2
+        ax.set_xlim(-half, half)
+        ax.set_ylim(-half, half)
+        ax.set_zlim(0, 2 * half)
+        ax.set_box_aspect((1, 1, 1), zoom=1.3)
+        ax.view_init(elev=22, azim=-55)
+        ax.set_axis_off()
+        ax.text2D(0.5, 0.97, f"{s.name}\n{100 * m.extents.max():.1f} cm", transform=ax.transAxes, ha="center",
+                  va="top", fontsize=7)  # fmt: skip
+    fig.subplots_adjust(left=0, right=1, bottom=0.03, top=0.97, wspace=0, hspace=0.1)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
