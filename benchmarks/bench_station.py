@@ -2,8 +2,16 @@
 
   rtf_free:    a 120 s episode of uniformly random actions (1 s action steps).
   rtf_contact: a fingertip pad pressed onto the box's top face and swept across it.
+  reset_ms_*:  wall time of one ``station.reset`` (median of many, one station holding the
+               8 library objects and the mesh slot): ``library`` switches between the parked
+               library objects (the Table III path); ``slot_library`` puts the same 8 meshes
+               into the mesh slot; ``slot_corpus`` puts corpus test shapes there, converting
+               each trimesh at every reset; ``slot_corpus_cached`` reuses the converted shape
+               (as the env does); ``default_context`` is SetDefaultContext alone, which
+               every reset does. ``build_s`` is one station build: what a rebuild per shape
+               would cost instead.
 
-Usage: python benchmarks/bench_station.py [--json] [--object box]
+Usage: python benchmarks/bench_station.py [--json] [--resets-only]
 With --json the last line printed is one JSON object.
 """
 
@@ -68,21 +76,60 @@ def bench_contact(station, object_name: str = "box") -> tuple[float, float, floa
     return sim_seconds / wall, sim_seconds, float(np.mean(touching))
 
 
+def bench_resets(n_corpus: int = 20, repeats: int = 7) -> dict:
+    """Median ms per reset for each way of changing the object (see the module docstring).
+    The variants take turns within each repeat, so that the machine's load falls on all alike."""
+    from drake_tactile.objects import LIBRARY_OBJECTS, load_object_mesh
+    from drake_tactile.shapes import load_objects_spec
+    from drake_tactile.station import mesh_shape
+
+    start = time.perf_counter()
+    station = TactileStation(StationConfig(mesh_slot=True))
+    build_s = time.perf_counter() - start
+    context = station.CreateDefaultContext()
+    corpus = load_objects_spec(f"corpus:test:{n_corpus}")
+    variants = {
+        "library": (lambda obj: station.reset(context, obj), list(LIBRARY_OBJECTS)),
+        "slot_library": (lambda obj: station.reset(context, obj), [load_object_mesh(n) for n in LIBRARY_OBJECTS]),
+        "slot_corpus": (lambda obj: station.reset(context, obj), corpus),
+        "slot_corpus_cached": (lambda obj: station.reset(context, obj), [mesh_shape(s.mesh, s.name) for s in corpus]),
+        "default_context": (lambda _: station.SetDefaultContext(context), [None] * 8),
+    }
+    times: dict[str, list[float]] = {k: [] for k in variants}
+    for _ in range(repeats):
+        for key, (fn, items) in variants.items():
+            station.reset(context, "box")  # every variant starts from the same state
+            for item in items:
+                start = time.perf_counter()
+                fn(item)
+                times[key].append(time.perf_counter() - start)
+    result = {f"reset_ms_{k}": round(1e3 * float(np.median(v)), 2) for k, v in times.items()}
+    result["slot_corpus_cached_over_library"] = round(result["reset_ms_slot_corpus_cached"]
+                                                      / result["reset_ms_library"], 2)  # fmt: skip
+    result["corpus_faces_median"] = int(np.median([len(s.mesh.faces) for s in corpus]))
+    result["build_s"] = round(build_s, 2)
+    return result
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    parser.add_argument("--resets-only", action="store_true", help="only the reset timings (seconds, not minutes)")
     args = parser.parse_args()
-    station = TactileStation(StationConfig())
-    rtf_free = bench_free(station)
-    rtf_contact, contact_seconds, contact_fraction = bench_contact(station)
-    result = {
-        "rtf_free": round(rtf_free, 1),
-        "rtf_contact": round(rtf_contact, 1),
-        "contact_sweep_sim_seconds": round(contact_seconds, 2),
-        "contact_fraction": round(contact_fraction, 3),
-        "time_step": station.config.plant.time_step,
-        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {platform.python_version()}",
-    }
+    result = {}
+    if not args.resets_only:
+        station = TactileStation(StationConfig())
+        rtf_free = bench_free(station)
+        rtf_contact, contact_seconds, contact_fraction = bench_contact(station)
+        result = {
+            "rtf_free": round(rtf_free, 1),
+            "rtf_contact": round(rtf_contact, 1),
+            "contact_sweep_sim_seconds": round(contact_seconds, 2),
+            "contact_fraction": round(contact_fraction, 3),
+            "time_step": station.config.plant.time_step,
+        }
+    result.update(bench_resets())
+    result["machine"] = f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {platform.python_version()}"
     if args.json:
         print(json.dumps(result))
     else:
