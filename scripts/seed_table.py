@@ -4,8 +4,8 @@ means with Welch's p (``compare_policies``) and the mean over seeds, from one
 ``evaluate`` results.json per seed. Prints a Markdown table and, with ``--png``, draws
 each seed's difference with its 95% interval per object.
 
-    .venv/bin/python scripts/seed_table.py "seed 0=results/seeds/seed0_180k/results.json" \
-        "seed 1=results/seeds/seed1_180k/results.json" --png results/seeds/sdp_minus_dr_180k.png
+    .venv/bin/python scripts/seed_table.py "seed 0=results/table3/results.json" \
+        "seed 1=results/seeds/seed1_same_230k/results.json" --png results/seeds/sdp_minus_dr_230k.png
 
 A seed is LABEL=results.json or just results.json (labelled by its folder's name).
 """
