@@ -5,9 +5,8 @@ heatmap) into OUT. For comparing a run's policy with committed columns without
 evaluating those again; the files must hold the same objects and trial counts (the
 same seeded trials, if their ``--seed`` and ``--stochastic`` were the same).
 
-    .venv/bin/python scripts/merge_columns.py results/fc_scratch_130k \
-        "results/table3/results.json:dr" "sdp (230k)=results/table3/results.json:sdp" \
-        "sdp_fc (130k)=runs/fc_scratch/eval/sdp_fc_130k/results.json:sdp"
+    .venv/bin/python scripts/merge_columns.py results/seeds/seed1_same_230k \
+        "sdp=runs/seed1/eval/sdp/results.json:sdp_seed1" "dr=runs/seed1/eval/dr/results.json:dr_seed1"
 
 A column is [NEW NAME=]results.json:POLICY.
 """
