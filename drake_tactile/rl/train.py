@@ -306,12 +306,12 @@ def _warm_start_policy(cfg: TrainConfig) -> dict:
     if not (directory / POLICY_WEIGHTS).is_file():
         raise ConfigError(f"init_from = {cfg.init_from!r} has {POLICY_CONFIG} but no {POLICY_WEIGHTS}")
     if not (directory / TRAINING_STATE).is_file():
-        # Tried on the committed SDP and DR: new critics, even after 10,000 steps with the
-        # actor held, drove both actors to ~10 contact points within 1,000 updates.
+        # New critics, even after 10,000 steps with the actor held, drove the SDP and DR
+        # actors to ~10 contact points within 1,000 updates.
         raise ConfigError(
-            f"init_from = {cfg.init_from!r} has no {TRAINING_STATE} (the critics): policies exported before "
-            "2026-12-14 hold only the actor, and SAC started from an actor with new critics collapsed "
-            "(results/matched_280k/README.md); start from a run directory or a policy exported since"
+            f"init_from = {cfg.init_from!r} has no {TRAINING_STATE} (the critics), and SAC started from an "
+            "actor with new critics collapses; start from a run directory, or a policy directory written by "
+            "train-policy or export-checkpoint (they hold the critics)"
         )
     config = json.loads((directory / POLICY_CONFIG).read_text())
     ours = cfg.env_kwargs()
