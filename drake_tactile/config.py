@@ -6,15 +6,20 @@ and by the builders, so a bad value is reported by name before Drake sees it.
 
 
 import dataclasses
+import functools
 import math
+import re
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+import yaml
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_data, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 
-from drake_tactile.objects import LIBRARY_OBJECTS, MESH_SUFFIXES, check_object_name
+from drake_tactile.errors import InputError
+from drake_tactile.objects import LIBRARY_OBJECTS, MAX_OBJECT_SIZE, MESH_SUFFIXES, check_object_name
 
 ARM_JOINTS: tuple[str, ...] = (
     "shoulder_pan_joint",
@@ -30,7 +35,7 @@ MESH_SLOT = "mesh"
 """Name of the mesh slot's object (see ``StationConfig.mesh_slot``)."""
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """A config value out of range, named together with what would be valid."""
 
 
@@ -184,10 +189,21 @@ class StationConfig:
             _positive("user_mesh_scale", self.user_mesh_scale)
         if self.user_mesh_size is not None:
             _positive("user_mesh_size", self.user_mesh_size)
+            if self.user_mesh_size > MAX_OBJECT_SIZE:
+                raise ConfigError(
+                    f"user_mesh_size = {self.user_mesh_size!r} m is larger than the workspace; valid sizes are "
+                    f"> 0 and <= {MAX_OBJECT_SIZE} m (drake_tactile.objects.MAX_OBJECT_SIZE)"
+                )
         if self.user_mesh_scale is not None and self.user_mesh_size is not None:
             raise ConfigError("give user_mesh_scale or user_mesh_size, not both")
         _vector("object_position", self.object_position, 3)
         _positive("plant.time_step", self.plant.time_step)
+        _positive("plant.penetration_allowance", self.plant.penetration_allowance)
+        _positive("plant.stiction_tolerance", self.plant.stiction_tolerance)
+        for name in ("contact_model", "contact_surface_representation"):
+            value, valid = getattr(self.plant, name), drake_plant_choices(name)
+            if value not in valid:
+                raise ConfigError(f"plant.{name} {value!r}: valid are {', '.join(map(repr, valid))}")
         if self.plant.discrete_contact_approximation not in ("sap", "similar", "lagged"):
             raise ConfigError(
                 f"plant.discrete_contact_approximation {self.plant.discrete_contact_approximation!r}: "
@@ -244,29 +260,145 @@ def _nonnegative(name: str, value) -> None:
 
 
 def _vector(name: str, value, n: int) -> None:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise ConfigError(f"{name} = {value!r} must be a list of {n} numbers")
     if len(value) != n:
         raise ConfigError(f"{name} has {len(value)} values; it needs {n}")
     for i, v in enumerate(value):
         _finite(f"{name}[{i}]", v)
 
 
+@functools.lru_cache(maxsize=None)
+def drake_plant_choices(field_name: str) -> tuple[str, ...]:
+    """The strings Drake accepts for ``MultibodyPlantConfig.<field_name>``
+    (``contact_model`` or ``contact_surface_representation``): the snake-case names of
+    the Drake enum behind it, each one kept only if Drake's ``AddMultibodyPlant`` takes it."""
+    from pydrake.geometry import HydroelasticContactRepresentation
+    from pydrake.multibody.plant import AddMultibodyPlant, ContactModel
+    from pydrake.systems.framework import DiagramBuilder
+
+    enum = {"contact_model": ContactModel, "contact_surface_representation": HydroelasticContactRepresentation}
+    valid = []
+    for member in enum[field_name].__members__:
+        name = re.sub(r"(?<!^)(?=[A-Z])", "_", member[1:]).lower()  # kHydroelasticWithFallback -> hydroelastic_with_fallback
+        try:
+            AddMultibodyPlant(MultibodyPlantConfig(time_step=0.01, **{field_name: name}), DiagramBuilder())
+        except RuntimeError:  # an alias whose snake-case name Drake does not parse
+            continue
+        valid.append(name)
+    return tuple(valid)
+
+
+def _schema_fields(schema) -> "dict[str, typing.Any] | None":
+    """Field name -> type of a config dataclass or of a Drake struct (``__fields__``)."""
+    if dataclasses.is_dataclass(schema):
+        return typing.get_type_hints(schema)
+    if hasattr(schema, "__fields__"):
+        return {f.name: f.type for f in schema.__fields__}
+    return None
+
+
+_SCALAR_NAMES = {float: ("a number", "numbers"), int: ("an integer", "integers"), bool: ("true or false", "booleans"),
+                 str: ("a string", "strings")}
+
+
+def _type_name(t, plural: bool = False) -> str:
+    args = typing.get_args(t)
+    if typing.get_origin(t) is typing.Union:
+        inner = [a for a in args if a is not type(None)]
+        return f"{_type_name(inner[0], plural)} or null" if len(inner) == 1 else " or ".join(map(_type_name, inner))
+    if typing.get_origin(t) in (list, tuple):
+        return ("lists" if plural else "a list") + f" of {_type_name(args[0], True) if args else 'values'}"
+    if _schema_fields(t) is not None:
+        return ("mappings" if plural else "a mapping") + f" of {t.__name__} fields"
+    return _SCALAR_NAMES.get(t, (getattr(t, "__name__", str(t)),) * 2)[plural]
+
+
+def _check_yaml_value(value, t, name: str) -> None:
+    """Raises ConfigError naming field ``name`` when YAML ``value`` cannot be of type ``t``
+    (before pydrake's loader, whose TypeErrors and ValueErrors name no field)."""
+    origin, args = typing.get_origin(t), typing.get_args(t)
+    if origin is typing.Union:
+        if value is None and type(None) in args:
+            return
+        inner = [a for a in args if a is not type(None)]
+        if len(inner) == 1:
+            return _check_yaml_value(value, inner[0], name)
+        return
+    fields = _schema_fields(t)
+    ok = True
+    if origin in (list, tuple):
+        ok = isinstance(value, list)
+        if ok and args:
+            for i, v in enumerate(value):
+                _check_yaml_value(v, args[0], f"{name}[{i}]")
+    elif fields is not None:
+        ok = isinstance(value, dict)
+        if ok:
+            _check_yaml_mapping(value, t, f"{name}.")
+    elif t is float:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if isinstance(value, str):  # pydrake converts strings such as "1e-3"
+            try:
+                float(value)
+                ok = True
+            except ValueError:
+                pass
+    elif t is int:
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif t is bool:
+        ok = isinstance(value, bool)
+    elif t is str:
+        ok = isinstance(value, str)
+    if not ok:
+        raise ConfigError(f"{name} = {value!r} must be {_type_name(t)}")
+
+
+def _check_yaml_mapping(data: dict, schema, prefix: str = "") -> None:
+    fields = _schema_fields(schema)
+    for key, value in data.items():
+        if key not in fields:
+            raise ConfigError(f"unknown field {prefix + str(key)!r}; the fields of {schema.__name__} are {', '.join(fields)}")
+        _check_yaml_value(value, fields[key], f"{prefix}{key}")
+
+
 def load_config(path_or_text: str | Path, schema=StationConfig, *, from_string: bool = False):
     """Loads a config dataclass from a YAML file (or a YAML string) and validates it.
 
-    Unknown fields are errors (pydrake's typed YAML loader rejects them).
+    Every problem is a ConfigError naming the file and the field: YAML syntax (with its
+    line), unknown fields (with the valid ones), values of the wrong type (with the type
+    wanted) and, from ``validate()``, values out of range.
     """
+    if from_string:
+        source, text = "config", str(path_or_text)
+    else:
+        path = Path(path_or_text)
+        source = f"config file {str(path)!r}"
+        if not path.is_file():
+            raise ConfigError(f"{source} does not exist")
+        try:
+            text = path.read_text()
+        except (OSError, UnicodeDecodeError) as e:
+            raise ConfigError(f"{source} could not be read as text: {e}") from None
     try:
-        if from_string:
-            cfg = yaml_load_typed(schema=schema, data=str(path_or_text))
-        else:
-            path = Path(path_or_text)
-            if not path.is_file():
-                raise ConfigError(f"config file {str(path)!r} does not exist")
-            cfg = yaml_load_typed(schema=schema, filename=str(path))
-    except RuntimeError as e:
-        raise ConfigError(f"invalid config: {e}") from None
-    if hasattr(cfg, "validate"):
-        cfg.validate()
+        data = yaml_load_data(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(e, "problem", None) or str(e)
+        raise ConfigError(f"{source} is not valid YAML{where}: {problem}") from None
+    if not isinstance(data, dict):
+        got = "nothing" if data is None else f"{data!r:.60}"
+        raise ConfigError(f"{source} must hold a mapping of {schema.__name__} fields; it holds {got}")
+    try:
+        _check_yaml_mapping(data, schema)
+        cfg = yaml_load_typed(schema=schema, data=text)
+        if hasattr(cfg, "validate"):
+            cfg.validate()
+    except ConfigError as e:
+        raise ConfigError(f"{source}: {e}") from None
+    except (RuntimeError, TypeError, ValueError, AssertionError, AttributeError) as e:  # what pydrake raises
+        raise ConfigError(f"{source}: invalid {schema.__name__}: {e}") from None
     return cfg
 
 

@@ -15,11 +15,14 @@ from __future__ import annotations
 
 import argparse
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import trimesh
+
+from drake_tactile.errors import InputError, MeshError, OpenMeshWarning
 
 TRAINING_OBJECTS: tuple[str, ...] = ("box", "ball", "cylinder", "bell", "cone")
 NOVEL_OBJECTS: tuple[str, ...] = ("screw", "tetrahedron", "diamond")
@@ -35,7 +38,12 @@ OBJECTS_DIR = MODELS_DIR / "objects"
 OBJECT_DENSITY = 500.0  # kg/m^3
 
 
-class UnknownObjectError(ValueError):
+MAX_OBJECT_SIZE = 0.2
+"""Largest extent (m) of an object: the edge of the shape encoder's workspace cube, and
+about the clearance between the table and the fingertips at the start pose."""
+
+
+class UnknownObjectError(InputError):
     """An object name that is neither a library object nor a mesh path."""
 
 
@@ -170,47 +178,90 @@ def load_object_mesh(name_or_path: str | Path) -> trimesh.Trimesh:
 
 
 def load_mesh_file(path: str | Path) -> trimesh.Trimesh:
-    """Loads a user mesh (OBJ, STL, PLY or OFF) as one triangle mesh, with clear errors."""
+    """Loads a user mesh (OBJ, STL, PLY or OFF) as one triangle mesh.
+
+    Raises MeshError (an InputError) naming the file for an unreadable file, one without
+    triangles, non-finite vertices or faces that index no vertex; FileNotFoundError for a
+    missing file. Warns (OpenMeshWarning) for a mesh that is not closed, which is legal
+    but gets a bounding-box inertia and may be touched from inside.
+    """
     path = Path(path)
     if path.suffix.lower() not in MESH_SUFFIXES:
-        raise ValueError(
+        raise MeshError(
             f"mesh file {str(path)!r} has suffix {path.suffix!r}; valid suffixes are "
             f"{', '.join(MESH_SUFFIXES)}"
         )
     if not path.is_file():
         raise FileNotFoundError(f"mesh file {str(path)!r} does not exist")
     try:
-        loaded = trimesh.load(path, force="mesh")
+        # Unprocessed: trimesh's vertex merge would drop a NaN vertex (and the faces that
+        # use it) before it could be seen, leaving a different shape without a word.
+        loaded = trimesh.load(path, force="mesh", process=False)
     except Exception as e:  # trimesh raises many types for unreadable files
-        raise ValueError(f"mesh file {str(path)!r} could not be read: {e}") from e
+        raise MeshError(f"mesh file {str(path)!r} could not be read as {path.suffix.lower()}: {e}") from e
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
-        raise ValueError(f"mesh file {str(path)!r} holds no triangles")
-    if not np.all(np.isfinite(loaded.vertices)):
-        raise ValueError(f"mesh file {str(path)!r} has non-finite vertices")
+        raise MeshError(f"mesh file {str(path)!r} holds no triangles; a mesh needs at least one face")
+    vertices, faces = np.asarray(loaded.vertices), np.asarray(loaded.faces)
+    bad = ~np.isfinite(vertices).all(axis=1) if vertices.ndim == 2 else np.ones(1, bool)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or bad.any():
+        i = int(np.argmax(bad))
+        raise MeshError(
+            f"mesh file {str(path)!r} has {int(bad.sum())} of {len(bad)} vertices with NaN or infinite "
+            f"coordinates (first: vertex {i + 1} = {vertices[i].tolist() if vertices.ndim == 2 else vertices!r}); "
+            "every vertex must be finite"
+        )
+    if faces.ndim != 2 or faces.shape[1] != 3 or faces.min() < 0 or faces.max() >= len(vertices):
+        raise MeshError(
+            f"mesh file {str(path)!r} has faces that index no vertex (indices {int(faces.min())}..{int(faces.max())} "
+            f"for {len(vertices)} vertices); every face needs three vertices of the file"
+        )
+    try:
+        loaded.process()  # the vertex merge a default load does, now on finite vertices
+        closed = bool(loaded.is_watertight)
+    except Exception as e:
+        raise MeshError(f"mesh file {str(path)!r} could not be processed as a triangle mesh: {e}") from e
+    if not closed:
+        warnings.warn(
+            OpenMeshWarning(
+                f"mesh file {str(path)!r} is not a closed surface ({len(loaded.faces)} triangles, some edges "
+                "belong to one face only): it is explored like any object, but its inertia is a bounding-box "
+                "estimate and a touch may reach its inside"
+            ),
+            stacklevel=2,
+        )
     return loaded
 
 
 def fit_user_mesh(
-    mesh: trimesh.Trimesh, scale: float | None = None, target_size: float | None = None
+    mesh: trimesh.Trimesh, scale: float | None = None, target_size: float | None = None,
+    max_size: float | None = None,
 ) -> trimesh.Trimesh:
     """Puts a user mesh in frame O: footprint centred on the origin, base on z = 0, and
-    scaled by ``scale`` or so that its largest extent equals ``target_size`` (m)."""
+    scaled by ``scale`` or so that its largest extent equals ``target_size`` (m).
+    ``max_size``: the largest extent (m) allowed after scaling (MeshError beyond it)."""
     if scale is not None and target_size is not None:
-        raise ValueError("give either a scale or a target size for a user mesh, not both")
+        raise MeshError("give either a scale or a target size for a user mesh, not both")
     mesh = mesh.copy()
     lo, hi = mesh.bounds
     mesh.apply_translation((-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]))
     extent = float(np.max(hi - lo))
-    if extent <= 0:
-        raise ValueError("user mesh is degenerate (zero extent)")
+    if not extent > 0:
+        raise MeshError("user mesh is degenerate (zero extent): all its vertices coincide")
     if target_size is not None:
         if not target_size > 0:
-            raise ValueError(f"target size {target_size!r} must be > 0 (m)")
+            raise MeshError(f"target size {target_size!r} must be > 0 (m)")
         mesh.apply_scale(target_size / extent)
     elif scale is not None:
         if not scale > 0:
-            raise ValueError(f"mesh scale {scale!r} must be > 0")
+            raise MeshError(f"mesh scale {scale!r} must be > 0")
         mesh.apply_scale(scale)
+    size = float(np.max(mesh.extents))
+    if max_size is not None and not size <= max_size:
+        how = f"scale {scale!r}" if scale is not None else f"size {target_size!r}" if target_size else "its own size"
+        raise MeshError(
+            f"user mesh is {size:.3g} m across at {how}; objects must be at most {max_size} m across "
+            "(the shape encoder's workspace cube, and the clearance under the start pose)"
+        )
     return mesh
 
 

@@ -10,6 +10,10 @@ exported before it lack it) holds what SAC needs besides the actor to go on trai
 the two critics, their target copies and the entropy coefficient. With it a policy
 directory is a warm start (``TrainConfig.init_from``) that needs neither the run's
 checkpoints nor its replay buffer; the optimizer moments are not kept.
+
+``policy.json`` records the SHA-256 of both weight files (``drake_tactile.checksums``),
+checked when they are loaded: a damaged file is a WeightsFileError naming it, where
+safetensors alone would load damaged data bytes as other weights.
 """
 
 from __future__ import annotations
@@ -18,6 +22,9 @@ import json
 from pathlib import Path
 
 import numpy as np
+
+from drake_tactile.checksums import CHECKSUM_KEY, checksums, load_safetensors, read_json, safetensors_shapes, verify
+from drake_tactile.errors import WeightsFileError
 
 POLICY_WEIGHTS = "policy.safetensors"
 POLICY_CONFIG = "policy.json"
@@ -41,6 +48,7 @@ def save_policy(model, directory: str | Path, **metadata) -> Path:
         "observation_low": np.asarray(model.observation_space.low, dtype=float).tolist(),
         "observation_high": np.asarray(model.observation_space.high, dtype=float).tolist(),
         **metadata,
+        CHECKSUM_KEY: checksums(directory, [POLICY_WEIGHTS, TRAINING_STATE]),
     }
     (directory / POLICY_CONFIG).write_text(json.dumps(config, indent=2))
     return directory
@@ -62,10 +70,11 @@ def load_training_state(model, directory: str | Path) -> None:
     (built with the same sizes). Raises FileNotFoundError for a directory without a
     training state: an actor alone is not enough to train on (``TrainConfig.init_from``)."""
     import torch
-    from safetensors.torch import load_file
 
     directory = Path(directory)
-    actor = load_file(str(directory / POLICY_WEIGHTS))
+    doc = read_json(directory / POLICY_CONFIG, "policy file")
+    actor = load_safetensors(directory / POLICY_WEIGHTS)
+    verify(doc, directory / POLICY_CONFIG, directory / POLICY_WEIGHTS)
     try:
         model.policy.actor.load_state_dict(actor)
     except RuntimeError as e:
@@ -73,7 +82,8 @@ def load_training_state(model, directory: str | Path) -> None:
     path = directory / TRAINING_STATE
     if not path.is_file():
         raise FileNotFoundError(f"{str(path)!r} does not exist: this policy directory holds only the actor")
-    state = load_file(str(path))
+    state = load_safetensors(path)
+    verify(doc, directory / POLICY_CONFIG, path)
     for name, module in (("critic", model.critic), ("critic_target", model.critic_target)):
         part = {k[len(name) + 1 :]: v for k, v in state.items() if k.startswith(name + ".")}
         try:
@@ -96,7 +106,6 @@ class SavedPolicy:
     def __init__(self, directory: str | Path):
         import gymnasium as gym
         import torch
-        from safetensors.torch import load_file
         from stable_baselines3.sac.policies import SACPolicy
 
         directory = Path(directory)
@@ -105,22 +114,23 @@ class SavedPolicy:
             if not p.is_file():
                 raise FileNotFoundError(f"policy file {str(p)!r} does not exist (a policy directory holds "
                                         f"{POLICY_CONFIG} and {POLICY_WEIGHTS})")  # fmt: skip
-        self.config = json.loads(config_path.read_text())
-        n_obs, n_act = self.config["observation_size"], self.config["action_size"]
-        obs_space = gym.spaces.Box(
-            np.asarray(self.config["observation_low"], np.float32),
-            np.asarray(self.config["observation_high"], np.float32),
-        )
+        self.config = read_json(config_path, "policy file")
+        n_obs, n_act, net_arch, low, high = _checked_sizes(self.config, config_path)
+        sizes = f"(observation_size={n_obs}, action_size={n_act}, net_arch={net_arch})"
+        n_params = sum(int(np.prod(s)) for s in safetensors_shapes(weights_path).values())
+        if n_params != _actor_parameters(n_obs, n_act, net_arch):  # before building a net of those sizes
+            raise WeightsFileError(f"weights {str(weights_path)!r} ({n_params} parameters) do not match "
+                                   f"{str(config_path)!r} {sizes}, whose actor has "
+                                   f"{_actor_parameters(n_obs, n_act, net_arch)}")  # fmt: skip
+        obs_space = gym.spaces.Box(low, high)
         act_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
-        policy = SACPolicy(obs_space, act_space, lambda _: 0.0, net_arch=self.config["net_arch"])
-        state = load_file(str(weights_path))
+        policy = SACPolicy(obs_space, act_space, lambda _: 0.0, net_arch=net_arch)
+        state = load_safetensors(weights_path)
         try:
             policy.actor.load_state_dict(state)
         except RuntimeError as e:
-            raise ValueError(
-                f"weights {str(weights_path)!r} do not match {str(config_path)!r} "
-                f"(observation_size={n_obs}, action_size={n_act}, net_arch={self.config['net_arch']}): {e}"
-            ) from None
+            raise WeightsFileError(f"weights {str(weights_path)!r} do not match {str(config_path)!r} {sizes}: {e}") from None
+        verify(self.config, config_path, weights_path)
         policy.set_training_mode(False)
         self._actor = policy.actor
         self._torch = torch
@@ -149,6 +159,44 @@ class SavedPolicy:
                 noise = torch.randn(mean.shape, generator=self._generator)
                 action = torch.tanh(mean + log_std.exp() * noise)
         return action.numpy().reshape(-1).astype(float)
+
+
+def _checked_sizes(config: dict, path: Path):
+    """(observation_size, action_size, net_arch, observation_low, observation_high) of a
+    policy.json, each checked; WeightsFileError naming the file and the field."""
+
+    def bad(field: str, want: str):
+        return WeightsFileError(f"policy file {str(path)!r}: {field} = {config.get(field)!r:.80} must be {want}")
+
+    def count(field: str) -> int:
+        value = config.get(field)
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise bad(field, "an integer >= 1")
+        return value
+
+    n_obs, n_act = count("observation_size"), count("action_size")
+    net_arch = config.get("net_arch")
+    if not isinstance(net_arch, list) or not net_arch or not all(
+        isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in net_arch
+    ):
+        raise bad("net_arch", "a non-empty list of integers >= 1")
+    bounds = []
+    for field in ("observation_low", "observation_high"):
+        value = config.get(field)
+        if not isinstance(value, list) or len(value) != n_obs or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and not np.isnan(v) for v in value
+        ):
+            raise bad(field, f"a list of observation_size = {n_obs} numbers (or +-Infinity)")
+        bounds.append(np.asarray(value, np.float32))
+    if not np.all(bounds[0] <= bounds[1]):
+        raise WeightsFileError(f"policy file {str(path)!r}: observation_low exceeds observation_high")
+    return n_obs, n_act, list(net_arch), bounds[0], bounds[1]
+
+
+def _actor_parameters(n_obs: int, n_act: int, net_arch: list[int]) -> int:
+    """Parameters of SB3's SAC actor: an MLP over ``net_arch``, then the mean and log-std layers."""
+    widths = [n_obs] + net_arch
+    return sum((a + 1) * b for a, b in zip(widths, widths[1:])) + 2 * (widths[-1] + 1) * n_act
 
 
 class RandomPolicy:

@@ -23,8 +23,10 @@ from typing import Any, Sequence
 
 import numpy as np
 import torch
-from safetensors.torch import load_file, save_file
+from safetensors.torch import save_file
 
+from drake_tactile.checksums import CHECKSUM_KEY, checksums, load_safetensors, read_json, safetensors_shapes, verify
+from drake_tactile.errors import InputError, WeightsFileError
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.encoder import ShapeVAE
 from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
@@ -36,8 +38,25 @@ WEIGHTS_FILE = "model.safetensors"
 CONFIG_FILE = "config.json"
 
 
-class WeightsMismatchError(ValueError):
+class WeightsMismatchError(InputError):
     """A weights file whose tensors do not match the model its config describes."""
+
+
+def _vae_for(cfg: EncoderConfig, file_shapes: dict) -> ShapeVAE:
+    """The VAE of ``cfg``, to compare its shapes with a file's. Built for
+    real when every layer of ``cfg`` is at most as wide as the file's widest tensor
+    dimension (so it is small); otherwise on the meta device, which allocates nothing
+    for a config of absurd sizes (but costs seconds on first use: it imports torch._dynamo)."""
+    widest = max((d for shape in file_shapes.values() for d in shape), default=0)
+    r = cfg.resolution
+    for _ in cfg.receptor_channels:
+        r = (r + 1) // 2  # each stride-2 3x3 convolution, padding 1
+    widths = (cfg.encoder_hidden, cfg.decoder_hidden, 2 * cfg.latent_dim, 10 * cfg.n_components,
+              cfg.n_maps * max(cfg.receptor_channels), cfg.n_maps * cfg.receptor_channels[-1] * r * r)
+    if max(widths) <= widest:
+        return ShapeVAE.from_config(cfg)
+    with torch.device("meta"):
+        return ShapeVAE.from_config(cfg)
 
 
 @dataclass
@@ -203,7 +222,7 @@ class ShapeBeliefModel:
             tensors["memory.patterns"] = self.memory.patterns.contiguous()
         save_file(tensors, str(d / WEIGHTS_FILE), metadata={"format": FORMAT})
         doc = {"format": FORMAT, "encoder_config": self.cfg.to_dict(), "memory_names": self.memory_names,
-               "meta": self.meta}
+               "meta": self.meta, CHECKSUM_KEY: checksums(d, [WEIGHTS_FILE])}
         (d / CONFIG_FILE).write_text(json.dumps(doc, indent=2) + "\n")
         return d
 
@@ -215,7 +234,20 @@ class ShapeBeliefModel:
             FileNotFoundError: missing files.
             WeightsMismatchError: tensors missing, unexpected or of the wrong shape for
                 the model that ``config.json`` describes.
+            WeightsFileError: ``config.json`` not valid JSON or not a valid config, the
+                weights file damaged, or its SHA-256 not the one ``config.json`` records.
         """
+        try:
+            return cls._load_pretrained(directory)
+        except (InputError, FileNotFoundError):
+            raise
+        except (KeyError, TypeError, ValueError, RuntimeError, AttributeError) as e:  # a config.json edited by hand
+            raise WeightsFileError(
+                f"encoder weights folder {str(directory)!r} could not be loaded: {type(e).__name__}: {e}"
+            ) from None
+
+    @classmethod
+    def _load_pretrained(cls, directory: str | Path) -> "ShapeBeliefModel":
         d = Path(directory)
         if d.is_file():
             d = d.parent
@@ -223,14 +255,18 @@ class ShapeBeliefModel:
         for p in (wpath, cpath):
             if not p.is_file():
                 raise FileNotFoundError(f"encoder weights folder {str(d)!r} lacks {p.name}")
-        doc = json.loads(cpath.read_text())
+        doc = read_json(cpath, "encoder config")
         if doc.get("format") != FORMAT:
             raise WeightsMismatchError(f"{str(cpath)!r} has format {doc.get('format')!r}, expected {FORMAT!r}")
-        cfg = EncoderConfig.from_dict(doc["encoder_config"])
-        vae = ShapeVAE.from_config(cfg)
-        tensors = load_file(str(wpath))
+        if not isinstance(doc.get("encoder_config"), dict):
+            raise WeightsFileError(f"{str(cpath)!r}: encoder_config must be a mapping of EncoderConfig fields")
+        try:
+            cfg = EncoderConfig.from_dict(doc["encoder_config"])
+        except (TypeError, ValueError) as e:
+            raise WeightsFileError(f"{str(cpath)!r}: encoder_config is not a valid EncoderConfig: {e}") from None
+        got = {k: s for k, s in safetensors_shapes(wpath).items() if k.startswith("vae.")}
+        vae = _vae_for(cfg, got)
         expected = {f"vae.{k}": tuple(v.shape) for k, v in vae.state_dict().items()}
-        got = {k: tuple(v.shape) for k, v in tensors.items() if k.startswith("vae.")}
         missing = sorted(set(expected) - set(got))
         unexpected = sorted(set(got) - set(expected))
         wrong = sorted(f"{k}: file {got[k]} vs config {expected[k]}" for k in set(got) & set(expected)
@@ -244,7 +280,11 @@ class ShapeBeliefModel:
                     f"wrong shapes {wrong[:5]}" if wrong else "",
                 ] if s)
             )
+        tensors = load_safetensors(wpath)
+        if next(vae.parameters()).is_meta:
+            vae = ShapeVAE.from_config(cfg)
         vae.load_state_dict({k[4:]: v for k, v in tensors.items() if k.startswith("vae.")})
+        verify(doc, cpath, wpath)
         model = cls(cfg, vae, meta=doc.get("meta"))
         names = doc.get("memory_names") or []
         if "memory.patterns" in tensors:
