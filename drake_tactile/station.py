@@ -52,7 +52,9 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 import airo_models
 
 from drake_tactile.config import ARM_JOINTS, MESH_SLOT, StationConfig
+from drake_tactile.errors import MeshError
 from drake_tactile.objects import (
+    MAX_OBJECT_SIZE,
     OBJECTS_DIR,
     USER_OBJECT_COLOR,
     fit_user_mesh,
@@ -71,8 +73,6 @@ X_FP = RigidTransform([0.0, 0.0, 0.085])
 """Pose of the pad geometry frame P in its finger body frame F."""
 PARK_DEPTH = 2.0
 """Parked objects sit this far (m) below the floor, each one further down."""
-MAX_OBJECT_SIZE = 0.3
-"""Largest extent (m) of an object: a larger one does not fit the arm's workspace."""
 
 
 class TactileStation(Diagram):
@@ -431,16 +431,16 @@ def mesh_shape(mesh, name: str = "mesh") -> Mesh:
     if not isinstance(mesh, trimesh.Trimesh):
         raise TypeError(f"object mesh {name!r} is a {type(mesh).__name__}, not a trimesh.Trimesh")
     if len(mesh.faces) == 0 or not np.all(np.isfinite(mesh.vertices)):
-        raise ValueError(f"object mesh {name!r} has no triangles or non-finite vertices")
+        raise MeshError(f"object mesh {name!r} has no triangles or non-finite vertices")
     lo, hi = mesh.bounds
     extent = float(np.max(hi - lo))
     if not 0 < extent <= MAX_OBJECT_SIZE:
-        raise ValueError(f"object mesh {name!r} has largest extent {extent:.3f} m; valid is (0, {MAX_OBJECT_SIZE}] m "
+        raise MeshError(f"object mesh {name!r} has largest extent {extent:.3f} m; valid is (0, {MAX_OBJECT_SIZE}] m "
                          "(fit it with drake_tactile.objects.fit_user_mesh)")  # fmt: skip
     # Frame O, loosely (a footprint centred by area rather than by bounds passes): base on
     # the table, the object over the origin.
     if abs(lo[2]) > 1e-3 + 0.01 * extent or np.any(np.abs(lo[:2] + hi[:2]) / 2 > 0.25 * extent):
-        raise ValueError(f"object mesh {name!r} is not in frame O (bounds {np.round(mesh.bounds, 4).tolist()} m): "
+        raise MeshError(f"object mesh {name!r} is not in frame O (bounds {np.round(mesh.bounds, 4).tolist()} m): "
                          "its footprint must be centred on the origin and its base on z = 0; "
                          "fit it with drake_tactile.objects.fit_user_mesh")  # fmt: skip
     text = trimesh.exchange.obj.export_obj(mesh, include_normals=False, include_texture=False)

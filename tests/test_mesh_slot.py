@@ -119,7 +119,7 @@ def test_meshcat_redraws_the_new_shape():
 
 
 def test_bad_meshes_and_a_station_without_slot_are_named():
-    with pytest.raises(ValueError, match=re.escape("largest extent 0.500 m; valid is (0, 0.3] m")):
+    with pytest.raises(ValueError, match=re.escape("largest extent 0.500 m; valid is (0, 0.2] m")):
         mesh_shape(trimesh.creation.box(extents=(0.5, 0.1, 0.1)), "big")
     off_origin = trimesh.creation.box(extents=(0.1, 0.1, 0.1))  # centred on the origin: base at z = -0.05
     with pytest.raises(ValueError, match="'cube' is not in frame O"):

@@ -375,10 +375,12 @@ def is_objects_spec(text: str) -> bool:
     return isinstance(text, str) and text.startswith("corpus:")
 
 
-def load_objects_spec(spec: str) -> list[CorpusShape]:
+def load_objects_spec(spec: str, lazy: bool = False) -> list[CorpusShape] | CorpusSplit:
     """The shapes a spec names: ``corpus:test:50`` is the first 50 test shapes of the
     default procedural corpus (seed 0), ``corpus:train`` the whole split and
-    ``corpus:val:10@seed=3`` the first 10 validation shapes of the corpus of seed 3."""
+    ``corpus:val:10@seed=3`` the first 10 validation shapes of the corpus of seed 3.
+    ``lazy``: a CorpusSplit that makes each shape when it is first indexed (an env that
+    draws from thousands of shapes), instead of a list of them all."""
     m = _SPEC.match(spec) if isinstance(spec, str) else None
     if m is None:
         raise ValueError(f"objects spec {spec!r} is not of the form {SPEC_FORMAT}")
@@ -390,11 +392,11 @@ def load_objects_spec(spec: str) -> list[CorpusShape]:
         seed = int(m["seed"])
     split = ShapeCorpus.procedural(seed=seed).split(m["split"])
     if m["n"] is None:
-        return list(split)
+        return split if lazy else list(split)
     if not m["n"].isdigit() or int(m["n"]) < 1:
         raise ValueError(f"shape count {m['n']!r} in objects spec {spec!r} must be an integer >= 1; "
                          f"form: {SPEC_FORMAT}")  # fmt: skip
     n = int(m["n"])
     if n > len(split):
         raise ValueError(f"objects spec {spec!r} asks for {n} shapes; split {m['split']!r} has {len(split)}")
-    return split[:n]
+    return CorpusSplit(f"{split.name}[:{n}]", n, split.__getitem__) if lazy else split[:n]
