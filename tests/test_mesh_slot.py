@@ -1,4 +1,5 @@
-"""The station's mesh slot: any mesh at reset in one Context, without a rebuild."""
+"""The station's mesh slot (any mesh at reset in one Context, without a rebuild), and the
+env and the evaluation on corpus shapes and user meshes through it."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from pydrake.systems.analysis import Simulator
 
 from drake_tactile import scripted
 from drake_tactile.config import MESH_SLOT, ConfigError, StationConfig
+from drake_tactile.rl.env import TactileExploreEnv
 from drake_tactile.station import TactileStation, mesh_shape
 
 
@@ -131,3 +133,50 @@ def test_bad_meshes_and_a_station_without_slot_are_named():
         plain.set_object_mesh(plain.CreateDefaultContext(), tall_box())
     with pytest.raises(ConfigError, match="mesh_slot is false"):
         dataclasses.replace(StationConfig(), object=MESH_SLOT).validate()
+
+
+# ---- the env ---------------------------------------------------------------------------
+
+LOWER = np.array([0, 1, 0, 0, 0, 0, 0])  # shoulder lift: the hand descends
+
+
+@pytest.fixture(scope="module")
+def mesh_env():
+    env = TactileExploreEnv([tall_box(), flat_cylinder(), "box"], "robot", episode_steps=3, with_belief=False)
+    yield env
+    env.close()
+
+
+def test_the_env_draws_from_a_list_of_meshes(mesh_env):
+    assert mesh_env.exploration.config.mesh_slot and mesh_env.exploration.config.objects == ["box"]
+    station = mesh_env.exploration.station()
+    drawn = set()
+    for seed in range(12):
+        _, info = mesh_env.reset(seed=seed)
+        drawn.add(info["object"])
+        expected = MESH_SLOT if info["object"] != "box" else "box"
+        assert station.current_object(mesh_env.simulator.get_context()) == expected
+    assert drawn == {"tall_box", "flat_cylinder", "box"}
+    for pick in ("flat_cylinder", tall_box()):  # by name, or any shape itself
+        _, info = mesh_env.reset(seed=0, options={"object": pick})
+        name = pick if isinstance(pick, str) else pick.name
+        assert info["object"] == name == mesh_env.current_object
+        assert mesh_env.current_mesh.bounds[1, 2] == pytest.approx(0.06 if name == "flat_cylinder" else 0.14)
+        for _ in range(3):
+            *_, truncated, info = mesh_env.step(LOWER)
+        assert truncated and info["simulator_failures"] == 0
+    with pytest.raises(ValueError, match="options\\['object'\\] = 'teapot'; this env draws from tall_box"):
+        mesh_env.reset(options={"object": "teapot"})
+
+
+def test_a_corpus_spec_stays_lazy_and_is_drawn_from():
+    env = TactileExploreEnv("corpus:test:4", "robot", episode_steps=2, with_belief=False)
+    assert type(env.objects).__name__ == "CorpusSplit" and len(env.objects) == 4
+    _, info = env.reset(seed=3)
+    assert info["object"].startswith("test_") and env.current_mesh is env.objects[int(info["object"][5:9])].mesh
+    env.close()
+    with pytest.raises(ValueError, match="no mesh slot"):
+        TactileExploreEnv(["box"], "robot", episode_steps=2, with_belief=False).reset(
+            options={"object": tall_box()})
+    with pytest.raises(ValueError, match="duplicate names \\['tall_box'\\]"):
+        TactileExploreEnv([tall_box(), tall_box()], "robot", with_belief=False)

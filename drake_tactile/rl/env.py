@@ -5,7 +5,10 @@
 ``contact_reward`` per new contact point if that is set. Episodes last
 ``episode_steps`` steps (120 by default) and then report ``truncated``. At every reset
 an object is drawn from ``objects`` and placed at the centre, the robot at its start
-pose (the paper re-spawns the object).
+pose (the paper re-spawns the object). ``objects`` may hold corpus shapes (a spec such
+as ``"corpus:train"``, a ``CorpusSplit``, or a list of ``CorpusShape``-like objects with
+``name`` and ``mesh``): they go through the station's mesh slot, so an env trains on
+thousands of shapes with one plant (see docs/own_objects.md).
 
 Drake 1.51's DrakeGymEnv ignores its ``info_handler`` argument, so this class fills
 ``info`` itself: ``reward``, ``information_gain``, ``cumulative_gain``,
@@ -22,6 +25,7 @@ Registered as ``drake_tactile/TactileExplore-v0``::
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from typing import Sequence
 
 import gymnasium as gym
@@ -29,7 +33,7 @@ import numpy as np
 from pydrake.gym import DrakeGymEnv
 from pydrake.systems.analysis import Simulator
 
-from drake_tactile.config import StationConfig
+from drake_tactile.config import MESH_SLOT, StationConfig
 from drake_tactile.exploration import OBSERVATIONS, ExplorationDiagram, load_shape_model
 from drake_tactile.objects import LIBRARY_OBJECTS, TRAINING_OBJECTS
 from drake_tactile.perception import PerceptionConfig
@@ -42,8 +46,11 @@ class TactileExploreEnv(DrakeGymEnv):
     """Active tactile exploration of one object per episode.
 
     Args:
-      objects: library objects (or "user" with ``station_config.user_mesh``), one drawn
-        at each reset (uniformly, or by ``object_weights``).
+      objects: what to draw from at each reset (uniformly, or by ``object_weights``):
+        library names (or "user" with ``station_config.user_mesh``), corpus shapes
+        (objects with ``name`` and a ``mesh`` in frame O, e.g. ``CorpusShape``), corpus
+        specs (``"corpus:train"``, ``"corpus:test:50"``), or one spec or ``CorpusSplit``
+        alone, which stays lazy: a shape is generated when it is drawn.
       observation: "shape" (robot state + z + z') or "robot" (robot state only).
       episode_steps: steps per episode (each ``station_config.action_period`` long).
       station_config, perception_config: the physical world and the sensing.
@@ -61,7 +68,7 @@ class TactileExploreEnv(DrakeGymEnv):
 
     def __init__(
         self,
-        objects: Sequence[str] = TRAINING_OBJECTS,
+        objects: Sequence | str = TRAINING_OBJECTS,
         observation: str = "shape",
         episode_steps: int = 120,
         station_config: StationConfig | None = None,
@@ -75,9 +82,10 @@ class TactileExploreEnv(DrakeGymEnv):
     ):
         if render_mode not in (None, "human", "ansi"):
             raise ValueError(f"render_mode {render_mode!r}; valid are None, 'human' (Meshcat) and 'ansi'")
-        objects = list(objects)
-        if not objects:
-            raise ValueError("objects is empty; give at least one of " + ", ".join(LIBRARY_OBJECTS))
+        objects = object_pool(objects)
+        if not len(objects):
+            raise ValueError("objects is empty; give at least one of " + ", ".join(LIBRARY_OBJECTS)
+                             + " or corpus shapes")  # fmt: skip
         self.object_probabilities = object_probabilities(objects, object_weights)
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
@@ -86,11 +94,17 @@ class TactileExploreEnv(DrakeGymEnv):
         station_config = station_config or StationConfig()
         import dataclasses
 
-        # Only the objects this env can draw are loaded into the plant: fewer bodies, faster steps.
+        # Only the objects this env can draw are loaded into the plant: fewer bodies, faster
+        # steps. Every shape shares the one mesh slot.
+        listed = objects if isinstance(objects, list) else []
+        library = [o for o in listed if isinstance(o, str) and o != "user"]
+        has_shapes = not isinstance(objects, list) or any(not isinstance(o, str) for o in objects)
+        first = objects[0]
         station_config = dataclasses.replace(
             station_config,
-            objects=[o for o in objects if o != "user"],
-            object=objects[0],
+            objects=library,
+            object=first if isinstance(first, str) else MESH_SLOT,
+            mesh_slot=has_shapes,
         ).validate()
         shape_model = None
         if observation == "shape" or with_belief:
@@ -99,10 +113,14 @@ class TactileExploreEnv(DrakeGymEnv):
             station_config, perception_config, observation, shape_model, meshcat, with_belief, contact_reward
         )
         self.objects = objects
+        """What the env draws from: a list of library names and shapes, or a lazy sequence."""
+        self._by_name = {_name(o): o for o in listed}
+        self._meshes: OrderedDict = OrderedDict()  # shape name -> Drake Mesh, the most recent few
         self.episode_steps = int(episode_steps)
         self.simulator_failures = 0
         self._steps = 0
-        self._object = objects[0]
+        self._entry = first
+        self._object = _name(first)
         self._forced_object = None  # set by reset(options={"object": ...}) for its handler
         simulator = Simulator(self.exploration)
         # DrakeGymEnv writes into self.metadata: give it an instance copy, not the class's.
@@ -126,20 +144,46 @@ class TactileExploreEnv(DrakeGymEnv):
     # DrakeGymEnv calls reset_handler(simulator, context, seed) after SetDefaultContext.
     def _reset_handler(self, simulator, context, seed) -> None:
         if self._forced_object is not None:  # reset(options={"object": ...}); draws no random number
-            self._object = self._forced_object
+            entry = self._forced_object
         elif self.object_probabilities is None:
-            self._object = self.objects[int(self.np_random.integers(len(self.objects)))]
+            entry = self.objects[int(self.np_random.integers(len(self.objects)))]
         else:
-            self._object = self.objects[int(self.np_random.choice(len(self.objects), p=self.object_probabilities))]
+            entry = self.objects[int(self.np_random.choice(len(self.objects), p=self.object_probabilities))]
+        self._entry, self._object = entry, _name(entry)
         noise_seed = int(self.np_random.integers(2**31 - 1))
-        self.exploration.reset(context, self._object, seed=noise_seed)
+        self.exploration.reset(context, entry if isinstance(entry, str) else self._mesh(entry), seed=noise_seed)
         simulator.Initialize()
 
+    def _mesh(self, shape):
+        """The Drake Mesh of ``shape``, converted once while it is among the most recent few."""
+        from drake_tactile.station import mesh_shape
+
+        key = (shape.name, id(shape.mesh))
+        mesh = self._meshes.pop(key, None)
+        if mesh is None:
+            mesh = mesh_shape(shape.mesh, shape.name)
+        self._meshes[key] = mesh
+        if len(self._meshes) > 64:
+            self._meshes.popitem(last=False)
+        return mesh
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Gymnasium reset; ``options={"object": NAME}`` picks the object instead of drawing it."""
+        """Gymnasium reset; ``options={"object": X}`` picks the object instead of drawing it:
+        the name of one of ``objects``, or a shape (``name`` and ``mesh``; an env with the
+        mesh slot, i.e. built with shapes, takes any shape)."""
         forced = (options or {}).get("object")
-        if forced is not None and forced not in self.objects:
-            raise ValueError(f"options['object'] = {forced!r}; this env draws from {', '.join(self.objects)}")
+        if isinstance(forced, str):
+            if forced not in self._by_name:
+                listed = ", ".join(self._by_name) if len(self._by_name) <= 20 else f"{len(self._by_name)} names"
+                raise ValueError(f"options['object'] = {forced!r}; this env draws from {listed or 'a lazy corpus'}"
+                                 " (pass a shape itself to pick one of a lazy corpus)")  # fmt: skip
+            forced = self._by_name[forced]
+        elif forced is not None:
+            if not (hasattr(forced, "mesh") and hasattr(forced, "name")):
+                raise ValueError(f"options['object'] = {forced!r}: give an object name or a shape with name and mesh")
+            if not self.exploration.config.mesh_slot:
+                raise ValueError(f"options['object'] = shape {forced.name!r}, but this env holds no mesh slot: "
+                                 "build it with at least one shape among its objects")  # fmt: skip
         self._steps = 0
         self._forced_object = forced
         try:
@@ -187,8 +231,53 @@ class TactileExploreEnv(DrakeGymEnv):
 
     @property
     def current_object(self) -> str:
-        """The object of the current episode."""
+        """The object of the current episode (a library name or the shape's name)."""
         return self._object
+
+    @property
+    def current_mesh(self):
+        """The current object's surface (trimesh) in its frame O."""
+        from drake_tactile.objects import load_object_mesh
+
+        if not isinstance(self._entry, str):
+            return self._entry.mesh
+        if self._entry == "user":
+            return self.exploration.station().user_mesh
+        return load_object_mesh(self._entry)
+
+
+def _name(entry) -> str:
+    return entry if isinstance(entry, str) else entry.name
+
+
+def object_pool(objects) -> list | Sequence:
+    """The env's objects: a spec string or a lazy ``Sequence`` of shapes (not a list or
+    tuple) stays lazy; a list is expanded (specs in it become their shapes) and checked
+    (library names, ``"user"``, shapes with ``name`` and ``mesh``; unique names)."""
+    from drake_tactile.objects import check_object_name
+    from drake_tactile.shapes import is_objects_spec, load_objects_spec
+
+    if isinstance(objects, str):
+        if is_objects_spec(objects):
+            return load_objects_spec(objects, lazy=True)
+        objects = [objects]
+    elif not isinstance(objects, (list, tuple)):
+        return objects  # e.g. a CorpusSplit: shapes made when drawn
+    pool = []
+    for item in objects:
+        if isinstance(item, str) and is_objects_spec(item):
+            pool.extend(load_objects_spec(item))
+        elif isinstance(item, str):
+            pool.append(item if item == "user" else check_object_name(item))
+        elif hasattr(item, "name") and hasattr(item, "mesh"):
+            pool.append(item)
+        else:
+            raise ValueError(f"object {item!r}: give a library name, 'user', a corpus spec or a shape with name and mesh")
+    names = [_name(o) for o in pool]
+    if len(set(names)) != len(names):
+        dup = sorted({n for n in names if names.count(n) > 1})
+        raise ValueError(f"objects have duplicate names {dup}; every object needs its own name")
+    return pool
 
 
 def object_probabilities(objects: Sequence[str], weights: Sequence[float] | None) -> np.ndarray | None:
@@ -197,9 +286,8 @@ def object_probabilities(objects: Sequence[str], weights: Sequence[float] | None
         return None
     weights = np.asarray(list(weights), dtype=float)
     if weights.shape != (len(objects),):
-        raise ValueError(
-            f"object_weights has {weights.size} values; give one per object ({', '.join(objects)})"
-        )
+        listed = ", ".join(map(_name, objects)) if len(objects) <= 20 else f"{len(objects)} objects"
+        raise ValueError(f"object_weights has {weights.size} values; give one per object ({listed})")
     if not np.all(np.isfinite(weights)) or np.any(weights < 0) or weights.sum() <= 0:
         raise ValueError(f"object_weights = {weights.tolist()} must be finite, >= 0 and not all 0")
     return weights / weights.sum()
