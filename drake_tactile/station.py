@@ -219,9 +219,8 @@ class TactileStation(Diagram):
         plant.RegisterVisualGeometry(plant.world_body(), X_WT, table, "table_visual", [0.55, 0.42, 0.3, 1.0])
 
     def _add_user_object(self, parser: Parser, config: StationConfig):
-        mesh = fit_user_mesh(
-            load_mesh_file(config.user_mesh), scale=config.user_mesh_scale, target_size=config.user_mesh_size
-        )
+        mesh = fit_user_mesh(load_mesh_file(config.user_mesh), scale=config.user_mesh_scale,
+                             target_size=config.user_mesh_size, max_size=MAX_OBJECT_SIZE)  # fmt: skip
         # Drake's rigid hydroelastic meshes are OBJ files: convert whatever we were given.
         cache = Path(tempfile.mkdtemp(prefix="drake_tactile_user_mesh_"))
         obj = cache / "user.obj"
