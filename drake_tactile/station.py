@@ -278,6 +278,14 @@ class TactileStation(Diagram):
         decl.ExcludeBetween(objects, world)  # objects rest on the table without contact cost
         decl.ExcludeBetween(base, world)  # the base stands on the table
         manager.Apply(decl)
+        if MESH_SLOT in self._object_bodies:
+            # ChangeShape on a Context drops the changed geometry's collision filters (Drake
+            # 1.51): set_object_mesh applies the slot's again, or the mesh would touch the table.
+            slot = GeometrySet(self._slot_geometry_ids[0])
+            others = plant.CollectRegisteredGeometries(
+                [b for n, b in self._object_bodies.items() if n != MESH_SLOT] + [plant.world_body()]
+            )
+            self._slot_filter = CollisionFilterDeclaration().ExcludeBetween(slot, others)
 
     def _park_default_objects(self, chosen: str) -> None:
         for i, (name, joint) in enumerate(self._object_joints.items()):
@@ -374,6 +382,7 @@ class TactileStation(Diagram):
         sg_context = self._scene_graph.GetMyMutableContextFromRoot(context)
         for gid in self._slot_geometry_ids:
             self._scene_graph.ChangeShape(sg_context, self._plant.get_source_id(), gid, shape)
+        self._scene_graph.collision_filter_manager(sg_context).Apply(self._slot_filter)
         self.set_object(context, MESH_SLOT)
 
     def current_object(self, context) -> str:

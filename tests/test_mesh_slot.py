@@ -105,6 +105,26 @@ def test_the_slot_keeps_its_rigid_hydroelastic_properties(station):
     assert (friction.static_friction(), friction.dynamic_friction()) == (0.6, 0.5)
 
 
+def test_a_mesh_on_the_table_is_filtered_against_it_as_the_library_objects_are(station):
+    """ChangeShape on a Context drops the geometry's collision filters; the slot re-applies
+    them, or a mesh resting on the table makes a rigid-rigid point contact with it."""
+    from drake_tactile.shapes import load_objects_spec
+
+    plant = station.plant()
+    (table,) = plant.GetCollisionGeometriesForBody(plant.world_body())
+    (slot,) = plant.GetCollisionGeometriesForBody(station.object_body(MESH_SLOT))
+    pad = station.pad_geometry_ids()["left"]
+    context = station.CreateDefaultContext()
+    station.reset(context, load_objects_spec("corpus:test:1")[0])  # a box whose base lies on z = 0
+    query = station.GetOutputPort("query_object").Eval(context)
+    assert query.inspector().CollisionFiltered(slot, table) and not query.inspector().CollisionFiltered(slot, pad)
+    assert query.ComputePointPairPenetration() == []
+    simulator = Simulator(station, context)
+    simulator.Initialize()
+    station.set_action(context, np.zeros(7))
+    simulator.AdvanceTo(0.5)
+
+
 def test_meshcat_redraws_the_new_shape():
     meshcat = Meshcat()
     station = TactileStation(dataclasses.replace(StationConfig(), objects=["box"], mesh_slot=True), meshcat)
