@@ -109,6 +109,13 @@ def test_corpus_placement_tilts_some_shapes():
     assert min(heights) < 0.99 and max(heights) > 0.99
 
 
+def test_corpus_pickles_for_worker_processes():
+    import pickle
+
+    corpus = pickle.loads(pickle.dumps(ShapeCorpus(seed=2, n_test=5)))
+    assert np.array_equal(corpus.split("test")[4].mesh.vertices, ShapeCorpus(seed=2).split("test")[4].mesh.vertices)
+
+
 def test_write_gives_a_loadable_obj(tmp_path):
     s = ShapeCorpus.procedural(seed=0).split("val")[4]
     path = s.write(tmp_path / "meshes")
@@ -118,6 +125,8 @@ def test_write_gives_a_loadable_obj(tmp_path):
 
 
 def test_folder_corpus(tmp_path):
+    import pickle
+
     box = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
     (tmp_path / "mugs").mkdir()
     box.export(tmp_path / "mugs" / "a.obj")
@@ -138,7 +147,7 @@ def test_folder_corpus(tmp_path):
     for split in ("train", "test"):
         (tmp_path / "split" / split).mkdir(parents=True)
         box.export(tmp_path / "split" / split / f"{split}_box.stl")
-    sc = ShapeCorpus.from_folder(tmp_path / "split", size=0.1)
+    sc = pickle.loads(pickle.dumps(ShapeCorpus.from_folder(tmp_path / "split", size=0.1)))
     assert sc.splits == ("train", "test") and sc.split("test")[0].name == "test_box"
 
 

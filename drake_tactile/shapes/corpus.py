@@ -14,6 +14,7 @@ origin, base on z = 0, metres).
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from collections import OrderedDict
@@ -54,6 +55,8 @@ class CorpusShape:
             for files directly in the folder).
         mesh: watertight (for procedural shapes) triangle mesh in frame O, metres.
         source: the mesh file of a folder shape, else None.
+
+    A split caches its recent shapes: copy ``mesh`` before changing it in place.
     """
 
     name: str
@@ -147,7 +150,7 @@ def corpus_shape_mesh(family: str, rng: np.random.Generator,
     return fit_user_mesh(m, target_size=float(rng.uniform(*size_range)))
 
 
-def _procedural_shape(seed: int, split: str, i: int, families: tuple[str, ...],
+def _procedural_shape(seed: int, split: str, i: int, *, families: tuple[str, ...],
                       size_range: tuple[float, float], width: int) -> CorpusShape:
     family = families[i % len(families)]
     problems = []
@@ -228,6 +231,11 @@ def _folder_names(files: list[Path], root: Path) -> list[str]:
     return out
 
 
+def _folder_shape(files: tuple[Path, ...], names: tuple[str, ...], root: Path, size: float | None,
+                  i: int) -> CorpusShape:
+    return CorpusShape(names[i], mesh_category(files[i], root), load_fitted_mesh(files[i], size), source=files[i])
+
+
 # ----------------------------------------------------------------------------------------
 # Corpus and splits
 # ----------------------------------------------------------------------------------------
@@ -302,10 +310,9 @@ class ShapeCorpus:
         self._splits = {}
         for split, n in sizes.items():
             width = max(4, len(str(max(int(n) - 1, 0))))
-            self._splits[split] = CorpusSplit(
-                split, int(n),
-                lambda i, split=split, width=width: _procedural_shape(self.seed, split, i, self.families,
-                                                                      self.size_range, width))  # fmt: skip
+            make = functools.partial(_procedural_shape, self.seed, split, families=self.families,
+                                     size_range=self.size_range, width=width)  # fmt: skip
+            self._splits[split] = CorpusSplit(split, int(n), make)
 
     @classmethod
     def procedural(cls, seed: int = 0, **kwargs) -> ShapeCorpus:
@@ -337,12 +344,7 @@ class ShapeCorpus:
         self._splits = {}
         for split, root in roots.items():
             in_split = [p for p in files if root in p.parents]
-            names = _folder_names(in_split, root)
-
-            def make(i, in_split=in_split, names=names, root=root):
-                p = in_split[i]
-                return CorpusShape(names[i], mesh_category(p, root), load_fitted_mesh(p, size), source=p)
-
+            make = functools.partial(_folder_shape, tuple(in_split), tuple(_folder_names(in_split, root)), root, size)
             self._splits[split] = CorpusSplit(split, len(in_split), make)
         if all(len(s) == 0 for s in self._splits.values()):
             raise ValueError(f"mesh folder {str(folder)!r}: its {', '.join(split_dirs)} sub-folders hold no "
