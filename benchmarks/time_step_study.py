@@ -38,9 +38,23 @@ REFERENCE_TIME_STEP = 0.01
 TABLE_HEIGHT = 0.005  # points at or below this z are table contacts (as ExplorationReward)
 
 
+def config_label(time_step: float, sampled: bool) -> str:
+    """"0.02" for a time step with sampled output ports (Drake's default), "0.02u" without."""
+    return f"{time_step:g}" + ("" if sampled else "u")
+
+
+def parse_label(label: str) -> tuple[float, bool]:
+    """Inverse of config_label."""
+    return (float(label[:-1]), False) if label.endswith("u") else (float(label), True)
+
+
+REFERENCE = config_label(REFERENCE_TIME_STEP, True)
+
+
 def run_trial(args) -> dict:
-    """One episode: (object, time_step, trial) -> its measures."""
-    obj, time_step, trial, policy_dir, episode_steps = args
+    """One episode: (object, config label, trial) -> its measures."""
+    obj, label, trial, policy_dir, episode_steps = args
+    time_step, sampled = parse_label(label)
     import torch
     import trimesh
 
@@ -52,6 +66,7 @@ def run_trial(args) -> dict:
     torch.set_num_threads(1)
     cfg = load_config(BASELINE_CONFIG)
     cfg.plant.time_step = time_step  # MultibodyPlantConfig is a pybind class, not a dataclass
+    cfg.plant.use_sampled_output_ports = sampled
     cfg.validate()
     env = TactileExploreEnv(objects=[obj], observation="robot", with_belief=False, station_config=cfg,
                             episode_steps=episode_steps)  # fmt: skip
@@ -78,8 +93,11 @@ def run_trial(args) -> dict:
     env.close()
     return {
         "object": obj,
+        "config": label,
         "time_step": time_step,
+        "sampled_output_ports": sampled,
         "trial": trial,
+        "episode_steps": episode_steps,
         "contact_points": int(info["contact_points"]),
         "touch_samples": int(len(points) + state.merged + state.dropped),
         "surface_distance_mm": (1e3 * dist).tolist(),
@@ -95,10 +113,14 @@ def two_sample_se(a, b) -> float:
     return math.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
 
 
-def verdict(rows: list[dict], objects, candidate: float) -> dict:
-    """The acceptance rule of docs/time_step_study.md for one candidate time step."""
-    ref = [r for r in rows if r["time_step"] == REFERENCE_TIME_STEP]
-    cand = [r for r in rows if r["time_step"] == candidate]
+def _label(row: dict) -> str:
+    return row.get("config") or config_label(row["time_step"], row.get("sampled_output_ports", True))
+
+
+def verdict(rows: list[dict], objects, candidate: str) -> dict:
+    """The acceptance rule of docs/time_step_study.md for one candidate configuration."""
+    ref = [r for r in rows if _label(r) == REFERENCE]
+    cand = [r for r in rows if _label(r) == candidate]
     checks = {}
     per_object = {}
     for obj in objects:
@@ -118,10 +140,10 @@ def verdict(rows: list[dict], objects, candidate: float) -> dict:
         checks[f"pooled_{measure}_within_15pct"] = abs(change) <= 0.15
     d_ref = np.concatenate([r["surface_distance_mm"] for r in ref] or [np.zeros(0)])
     d_cand = np.concatenate([r["surface_distance_mm"] for r in cand] or [np.zeros(0)])
-    dist = {
-        "ref_median": float(np.median(d_ref)), "cand_median": float(np.median(d_cand)),
-        "ref_p95": float(np.percentile(d_ref, 95)), "cand_p95": float(np.percentile(d_cand, 95)),
-    }  # fmt: skip
+    def q(d, p):  # NaN (so the check fails) without any object point
+        return float(np.percentile(d, p)) if d.size else float("nan")
+
+    dist = {"ref_median": q(d_ref, 50), "cand_median": q(d_cand, 50), "ref_p95": q(d_ref, 95), "cand_p95": q(d_cand, 95)}
     checks["median_surface_distance_within_0.5mm"] = dist["cand_median"] <= dist["ref_median"] + 0.5
     checks["p95_surface_distance_within_1mm"] = dist["cand_p95"] <= dist["ref_p95"] + 1.0
     checks["no_simulator_failures"] = sum(r["simulator_failures"] for r in cand) == 0
@@ -134,7 +156,7 @@ def verdict(rows: list[dict], objects, candidate: float) -> dict:
     cpu_ref = sum(r["cpu_s"] for r in ref)
     cpu_cand = sum(r["cpu_s"] for r in cand)
     return {
-        "time_step": candidate,
+        "config": candidate,
         "accepted": all(checks.values()),
         "checks": checks,
         "per_object": per_object,
@@ -146,7 +168,7 @@ def verdict(rows: list[dict], objects, candidate: float) -> dict:
     }  # fmt: skip
 
 
-def plot(rows: list[dict], objects, time_steps, out_dir: Path) -> list[Path]:
+def plot(rows: list[dict], objects, labels, out_dir: Path) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -154,47 +176,54 @@ def plot(rows: list[dict], objects, time_steps, out_dir: Path) -> list[Path]:
 
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    fig, ax = plt.subplots(figsize=(9, 4))
-    width = 0.8 / len(time_steps)
-    for j, dt in enumerate(time_steps):
+    fig, ax = plt.subplots(figsize=(10, 4))
+    width = 0.8 / len(labels)
+    for j, label in enumerate(labels):
         means, errs = [], []
         for obj in objects:
-            v = np.array([r["contact_points"] for r in rows if r["object"] == obj and r["time_step"] == dt], float)
+            v = np.array([r["contact_points"] for r in rows if r["object"] == obj and _label(r) == label], float)
             means.append(v.mean())
             errs.append(v.std(ddof=1) / math.sqrt(len(v)))
-        ax.bar(np.arange(len(objects)) + (j - (len(time_steps) - 1) / 2) * width, means, width, yerr=errs,
-               capsize=2, label=f"time_step {dt} s")  # fmt: skip
+        ax.bar(np.arange(len(objects)) + (j - (len(labels) - 1) / 2) * width, means, width, yerr=errs,
+               capsize=2, label=_legend(label))  # fmt: skip
     ax.set_xticks(np.arange(len(objects)), objects)
     ax.set_ylabel("contact points (mean ± SE)")
     ax.set_title("DR policy, sampled actions: contact points per object")
-    ax.legend()
+    ax.legend(fontsize=8)
     fig.tight_layout()
     paths.append(out_dir / "time_step_contact_points.png")
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
 
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     bins = np.linspace(0, 6, 61)
-    for dt in time_steps:
-        d = np.concatenate([r["surface_distance_mm"] for r in rows if r["time_step"] == dt])
-        axes[0].hist(d, bins=bins, histtype="step", density=True, label=f"{dt} s")
-        t = np.array([r["touch_samples"] for r in rows if r["time_step"] == dt], float)
-        ref = np.array([r["touch_samples"] for r in rows if r["time_step"] == REFERENCE_TIME_STEP], float)
-        if dt != REFERENCE_TIME_STEP:
-            axes[1].scatter(ref, t, s=10, label=f"{dt} s")
+    ref = {(r["object"], r["trial"]): r["touch_samples"] for r in rows if _label(r) == REFERENCE}
+    for label in labels:
+        sel = [r for r in rows if _label(r) == label]
+        d = np.concatenate([r["surface_distance_mm"] for r in sel])
+        axes[0].hist(d, bins=bins, histtype="step", density=True, label=_legend(label))
+        if label != REFERENCE:
+            axes[1].scatter([ref[(r["object"], r["trial"])] for r in sel], [r["touch_samples"] for r in sel], s=8,
+                            label=_legend(label))  # fmt: skip
     lim = max(r["touch_samples"] for r in rows) * 1.05
     axes[1].plot([0, lim], [0, lim], "k:", lw=1)
     axes[0].set_xlabel("distance of a cloud point to the object surface (mm)")
     axes[0].set_ylabel("density")
-    axes[0].legend()
+    axes[0].set_yscale("log")
+    axes[0].legend(fontsize=8)
     axes[1].set_xlabel("touch samples at 0.01 s (same trial)")
-    axes[1].set_ylabel("touch samples at candidate")
-    axes[1].legend()
+    axes[1].set_ylabel("touch samples at the candidate")
+    axes[1].legend(fontsize=8)
     fig.tight_layout()
     paths.append(out_dir / "time_step_points_touch.png")
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
     return paths
+
+
+def _legend(label: str) -> str:
+    dt, sampled = parse_label(label)
+    return f"{dt:g} s" + ("" if sampled else ", unsampled ports")
 
 
 def main() -> None:
@@ -206,32 +235,49 @@ def main() -> None:
     parser.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS))
     parser.add_argument("--episode-steps", type=int, default=120)
     parser.add_argument("--policy", default=str(ROOT / "models" / "policies" / "dr"))
+    parser.add_argument("--unsampled", action="store_true",
+                        help="also every time step (0.01 included) with use_sampled_output_ports false")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
     parser.add_argument("--out", default=str(ROOT / "results" / "time_step_study"))
     parser.add_argument("--img", default=str(ROOT / "docs" / "img"))
     args = parser.parse_args()
     if args.trials < 2:
         parser.error(f"--trials {args.trials}: need at least 2 for a standard error")
-    time_steps = [REFERENCE_TIME_STEP] + [dt for dt in args.time_steps if dt != REFERENCE_TIME_STEP]
-    jobs = [(obj, dt, trial, args.policy, args.episode_steps)
-            for trial in range(args.trials) for obj in args.objects for dt in time_steps]  # fmt: skip
-    start = time.perf_counter()
-    with ProcessPoolExecutor(args.jobs) as pool:
-        rows = list(pool.map(run_trial, jobs))
-    verdicts = [verdict(rows, args.objects, dt) for dt in time_steps[1:]]
+    labels = [REFERENCE] + [config_label(dt, True) for dt in args.time_steps if dt != REFERENCE_TIME_STEP]
+    if args.unsampled:
+        labels += [config_label(dt, False) for dt in [REFERENCE_TIME_STEP] + args.time_steps]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    # Episodes already run with the same key are reused (the study can be extended or resumed).
+    cache = out / "episodes.jsonl"
+    done = {}
+    if cache.is_file():
+        for line in cache.read_text().splitlines():
+            r = json.loads(line)
+            done[(r["object"], _label(r), r["trial"], r.get("episode_steps", 120))] = r
+    jobs = [(obj, label, trial, args.policy, args.episode_steps)
+            for trial in range(args.trials) for obj in args.objects for label in labels
+            if (obj, label, trial, args.episode_steps) not in done]  # fmt: skip
+    start = time.perf_counter()
+    with ProcessPoolExecutor(args.jobs) as pool, cache.open("a") as f:
+        for r in pool.map(run_trial, jobs):
+            f.write(json.dumps(r) + "\n")
+            f.flush()
+            done[(r["object"], r["config"], r["trial"], r["episode_steps"])] = r
+    rows = [done[(obj, label, trial, args.episode_steps)]
+            for trial in range(args.trials) for obj in args.objects for label in labels]  # fmt: skip
+    verdicts = [verdict(rows, args.objects, label) for label in labels[1:]]
     result = {
         "command": "python benchmarks/time_step_study.py " + " ".join(
             [f"--trials {args.trials}", "--time-steps " + " ".join(map(str, args.time_steps)),
-             f"--episode-steps {args.episode_steps}"]),
-        "objects": args.objects, "time_steps": time_steps, "trials": args.trials, "policy": args.policy,
-        "wall_s": time.perf_counter() - start, "verdicts": verdicts, "rows": rows,
+             f"--episode-steps {args.episode_steps}"] + (["--unsampled"] if args.unsampled else [])),
+        "objects": args.objects, "configs": labels, "trials": args.trials, "policy": args.policy,
+        "wall_s_new_episodes": time.perf_counter() - start, "verdicts": verdicts, "rows": rows,
     }  # fmt: skip
     (out / "results.json").write_text(json.dumps(result, indent=1))
-    plot(rows, args.objects, time_steps, Path(args.img))
+    plot(rows, args.objects, labels, Path(args.img))
     for v in verdicts:
-        print(json.dumps({k: v[k] for k in ("time_step", "accepted", "checks", "pooled", "surface_distance_mm",
+        print(json.dumps({k: v[k] for k in ("config", "accepted", "checks", "pooled", "surface_distance_mm",
                                             "first_point_shift_mm", "cpu_ratio_ref_over_cand")}))  # fmt: skip
         for obj, p in v["per_object"].items():
             print(f"  {obj:12s} ref {p['ref_mean']:7.1f}  cand {p['cand_mean']:7.1f}  diff {p['diff']:+7.1f}  "
