@@ -8,12 +8,22 @@ import sys
 import time
 
 from drake_tactile.config import ConfigError, StationConfig, load_config
+from drake_tactile.errors import InputError
 
 
 def _station_config(args) -> StationConfig:
+    from pathlib import Path
+
+    from drake_tactile.objects import MESH_SUFFIXES, check_object_name
     from drake_tactile.viz import station_config_for
 
     base = load_config(args.config) if args.config else None
+    if Path(args.object).suffix.lower() not in MESH_SUFFIXES:
+        check_object_name(args.object)
+        for flag, value in (("--size", args.size), ("--scale", args.scale)):
+            if value is not None:
+                raise InputError(f"{flag} {value:g} is for a mesh path (--object FILE.obj); the library object "
+                                 f"{args.object!r} has its own size")  # fmt: skip
     return station_config_for(args.object, base, size=args.size, scale=args.scale)
 
 
@@ -36,7 +46,13 @@ def cmd_view(args) -> int:
         path = record_scripted_exploration(config, args.html, n=2)
         print(f"wrote {path}")
         return 0
-    meshcat = start_meshcat(args.port)
+    try:
+        meshcat = start_meshcat(args.port)
+    except RuntimeError as e:  # Drake: "Meshcat failed to open a websocket port."
+        if args.port is None:
+            raise
+        raise InputError(f"--port {args.port}: Meshcat could not listen on it ({e}); it is probably in use: "
+                         "give another port in 1024..65535, or leave --port out to let Drake pick a free one") from None
     station = TactileStation(config, meshcat)
     context = station.CreateDefaultContext()
     station.reset(context, config.object)
@@ -166,7 +182,11 @@ def cmd_evaluate(args) -> int:
 
     from drake_tactile.rl import evaluate as ev
 
-    old = ev.load_results_for_update(args.out, args.objects, args.trials) if args.update else {}
+    try:
+        ev.check_mesh_size(args.size)
+    except ValueError as e:
+        raise ValueError(f"--size: {e}") from None
+    old = ev.load_results_for_update(args.out, args.objects, args.trials, args.size) if args.update else {}
     parts = Path(args.out) / "parts"  # finished cells, kept until the table is written
     if args.no_resume and parts.is_dir():
         shutil.rmtree(parts)
@@ -174,7 +194,7 @@ def cmd_evaluate(args) -> int:
         print(f"resuming: reusing the finished cells in {parts} that match these settings", file=sys.stderr)
     results = ev.evaluate(args.policies, args.objects, args.trials, args.seed, args.episode_steps,
                           args.policies_dir, workers=args.workers, stochastic=args.stochastic,
-                          parts_dir=parts)  # fmt: skip
+                          parts_dir=parts, size=args.size)  # fmt: skip
     if old:
         results = ev.merge_results(old, results)
     paths = ev.write_table3(results, args.out)
@@ -185,14 +205,37 @@ def cmd_evaluate(args) -> int:
                                          args.policies_dir, stochastic=args.stochastic)  # fmt: skip
     if args.json:
         means = {m: {o: {p: round(v[0], 3) for p, v in row.items()} for o, row in t.items()} for m, t in summary.items()}
-        keys = ("information_gain", "contact_points", "explored_cells")
-        out = {k: means[k] for k in keys}
+        keys = ("information_gain", "contact_points", "coverage", "explored_cells")
+        out = {k: means[k] for k in keys if k in means}  # results from before coverage lack it
         out["belief_top1"] = {o: row for o, row in means["belief_top1"].items() if row}
         print(json.dumps({**out, "trials": args.trials, "files": {k: str(v) for k, v in paths.items()}}))  # fmt: skip
     else:
         print(paths["md"].read_text())
         print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0
+
+
+def _port(text: str) -> int:
+    """argparse type of --port: a TCP port that Drake's Meshcat accepts."""
+    try:
+        port = int(text)
+    except ValueError:
+        port = None
+    if port is None or not 1024 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a port Meshcat can use: give an integer in 1024..65535 "
+                                         "(or leave --port out to let Drake pick a free one)")  # fmt: skip
+    return port
+
+
+def _count(text: str) -> int:
+    """argparse type of a count that must be at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: give an integer >= 1")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -202,17 +245,17 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="show the station with an object in Meshcat")
     _add_station_args(view)
     view.add_argument("--html", default=None, help="write a standalone HTML replay of a short scripted motion")
-    view.add_argument("--port", type=int, default=None, help="Meshcat port (default: Drake picks 7000+)")
+    view.add_argument("--port", type=_port, default=None, help="Meshcat port (default: Drake picks 7000+)")
     view.add_argument("--duration", type=float, default=None, help="seconds to serve (default: until Ctrl+C)")
     view.set_defaults(func=cmd_view)
 
     demo = sub.add_parser("demo", help="explore an object and write a Meshcat HTML replay")
     _add_station_args(demo)
     demo.add_argument("--html", default="out/demo.html", help="output HTML file")
-    demo.add_argument("--grid", type=int, default=3, help="touches per side of the scripted poke grid")
+    demo.add_argument("--grid", type=_count, default=3, help="touches per side of the scripted poke grid")
     demo.add_argument("--scripted", action="store_true", help="scripted poke grid instead of a trained policy")
     demo.add_argument("--policy", default=None, help="policy directory (default models/policies/sdp)")
-    demo.add_argument("--steps", type=int, default=120, help="action steps of the policy episode")
+    demo.add_argument("--steps", type=_count, default=120, help="action steps of the policy episode")
     demo.add_argument("--seed", type=int, default=0, help="seed of the policy's sampled actions")
     demo.add_argument("--mean-action", action="store_true", help="take the policy's mean action instead of sampling")
     demo.set_defaults(func=cmd_demo)
@@ -257,12 +300,17 @@ def build_parser() -> argparse.ArgumentParser:
     export.set_defaults(func=cmd_export_checkpoint)
 
     from drake_tactile.objects import LIBRARY_OBJECTS
-    from drake_tactile.rl.evaluate import MODELS_POLICIES, POLICY_NAMES
+    from drake_tactile.rl.evaluate import DEFAULT_MESH_SIZE, MODELS_POLICIES, POLICY_NAMES
 
     ev = sub.add_parser("evaluate", help="the Table III analogue: policies x objects")
     ev.add_argument("--policies", nargs="+", default=list(POLICY_NAMES),
                     help="policy names under --policies-dir, policy directories, or 'random'")  # fmt: skip
-    ev.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS), help="library objects or mesh paths")
+    ev.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS),
+                    help="library objects, mesh files (OBJ, STL, PLY, OFF), folders of them, or a corpus spec "
+                         "corpus:SPLIT[:N] (e.g. corpus:test:50); see docs/own_objects.md")  # fmt: skip
+    ev.add_argument("--size", type=float, default=DEFAULT_MESH_SIZE,
+                    help=f"largest extent (m) mesh files are fitted to (default {DEFAULT_MESH_SIZE}); "
+                         "library objects and corpus shapes keep their own sizes")  # fmt: skip
     ev.add_argument("--trials", type=int, default=10)
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--workers", type=int, default=1, help="processes to spread the (policy, object) pairs over (the results do not depend on it)")
@@ -295,7 +343,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ConfigError, ValueError, FileNotFoundError) as e:
+    except (InputError, ConfigError, ValueError, FileNotFoundError) as e:  # bad input: its message, no traceback
         print(f"drake-tactile {args.command}: error: {e}", file=sys.stderr)
         return 2
 

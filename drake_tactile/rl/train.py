@@ -397,8 +397,10 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
             path = run_dir / "episodes.csv"
             # An empty file (a run killed before its first episode ended) starts afresh.
             new = not path.exists() or path.stat().st_size == 0
-            if start_steps > 0 and not new:
-                # Resuming from a checkpoint: episodes logged after it are run again now.
+            if not new:
+                # Episodes logged after the step this session starts from (by a session
+                # killed after its last checkpoint, or before its first: start_steps 0)
+                # are run again now: dropped, so that none is logged twice.
                 _write_episode_rows(path, *_episode_rows(path, up_to=start_steps))
             # A run resumed from before a column was added goes on in its own header.
             header = list(EPISODE_COLUMNS) if new else _episode_rows(path)[0]
@@ -453,12 +455,16 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
         def save(self) -> None:
             buffer = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
             partial = buffer.with_suffix(".partial.pkl")
-            self.model.save_replay_buffer(partial)
-            os.replace(partial, buffer)
-            model = Path(self._checkpoint_path(extension="zip"))
-            partial = model.with_suffix(".partial.zip")
-            self.model.save(partial)
-            os.replace(partial, model)
+            try:
+                self.model.save_replay_buffer(partial)
+                os.replace(partial, buffer)
+                model = Path(self._checkpoint_path(extension="zip"))
+                partial = model.with_suffix(".partial.zip")
+                self.model.save(partial)
+                os.replace(partial, model)
+            except BaseException:  # e.g. a second Ctrl+C: the half-written file is of no use
+                partial.unlink(missing_ok=True)
+                raise
             self.last_saved = self.num_timesteps
             record_session(run_dir, start_steps, self.num_timesteps, time.monotonic() - self.t0, complete=False)
             buffers = sorted(Path(self.save_path).glob("sac_replay_buffer_*_steps.pkl"), key=_checkpoint_steps)
@@ -506,11 +512,15 @@ def _train_stages(cfg: TrainConfig, run_dir: Path, resume: bool) -> Path:
                               "use another --out directory or --no-resume")  # fmt: skip
     config_path.write_text(dump_config(cfg))
     policy = None
-    for stage_dir, stage_cfg in zip((run_dir / f"stage{i + 1}" for i in range(len(cfg.stages))),
-                                    cfg.stage_configs(run_dir)):  # fmt: skip
+    for i, stage_cfg in enumerate(cfg.stage_configs(run_dir)):
+        stage_dir = run_dir / f"stage{i + 1}"
         finished = stage_dir / "policy" / "policy.json"
-        if (resume and finished.is_file() and json.loads(finished.read_text()).get("total_steps", 0) >= stage_cfg.total_steps
-                and load_config(stage_dir / "config.yaml", TrainConfig) == stage_cfg):  # fmt: skip
+        if (
+            resume
+            and finished.is_file()
+            and json.loads(finished.read_text()).get("total_steps", 0) >= stage_cfg.total_steps
+            and load_config(stage_dir / "config.yaml", TrainConfig) == stage_cfg
+        ):
             policy = finished.parent  # done: no need to load its replay buffer again
             continue
         policy = train_policy(stage_cfg, stage_dir, resume=resume)
@@ -525,7 +535,6 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     Ctrl+C (SIGINT) or SIGTERM stops it at the end of the current env step with a
     checkpoint of that step and raises TrainingInterrupted; calling it again resumes."""
     import torch
-    from stable_baselines3.common.logger import configure
 
     cfg.validate()
     if cfg.stages:
@@ -539,6 +548,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
                               "checkpoints/sac_*_steps.zip nor a policy directory with policy.json")  # fmt: skip
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
+    remove_partial_checkpoints(run_dir)
     config_path = run_dir / "config.yaml"
     if resume and config_path.exists():
         from drake_tactile.config import load_config
@@ -606,7 +616,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
             if not (history / "episodes.csv").exists() and (history.parent / "config.yaml").exists():
                 history = history.parent
             inherit_history(history, run_dir, start)
-    model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
+    model.set_logger(_logger(run_dir / "logs", start))
     t0 = time.monotonic()
     stop = StopRequest()
     if start < cfg.total_steps:
@@ -625,6 +635,46 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     record_session(run_dir, start, int(model.num_timesteps), wall, complete=True)
     plot_learning_curve(run_dir)
     return policy_dir
+
+
+def remove_partial_checkpoints(run_dir: "str | Path") -> "list[Path]":
+    """Deletes the ``*.partial.*`` files in a run's ``checkpoints/``: saves cut short (a
+    kill, or a second Ctrl+C, while a checkpoint was written). A checkpoint file is
+    renamed from its partial name only when whole, so none of them holds anything that
+    a finished checkpoint does not. Returns the files removed."""
+    removed = sorted((Path(run_dir) / "checkpoints").glob("*.partial.*"))
+    for path in removed:
+        path.unlink()
+        print(f"removed {path}: a checkpoint save that was cut short", file=sys.stderr)
+    return removed
+
+
+def _logger(log_dir: Path, start_steps: int):
+    """SB3's logger of a run (``progress.csv`` and TensorBoard in ``log_dir``), whose
+    ``progress.csv`` keeps the rows of earlier sessions up to ``start_steps``: SB3's own
+    CSV writer opens the file with "w+", so a resumed run would erase its history, and a
+    row logged after the checkpoint this session resumes from would be logged twice."""
+    from stable_baselines3.common.logger import CSVOutputFormat, Logger, make_output_format
+
+    log_dir.mkdir(parents=True, exist_ok=True)
+    path = log_dir / "progress.csv"
+    lines = path.read_text().splitlines() if path.exists() and start_steps > 0 else []
+    header = next(csv.reader(lines[:1]), [])
+    kept = []
+    for line in lines[1:]:
+        row = next(csv.reader([line]), [])
+        try:
+            steps = float(row[header.index("time/total_timesteps")])
+        except (ValueError, IndexError):  # no step count to place it by: kept
+            steps = None
+        if steps is None or steps <= start_steps:
+            kept.append(line)
+    writer = CSVOutputFormat(str(path))
+    if header:
+        writer.keys = header  # SB3 widens the header (and pads these rows) when new keys come
+        writer.file.write("".join(line + "\n" for line in [",".join(header)] + kept))
+        writer.file.flush()
+    return Logger(folder=str(log_dir), output_formats=[writer, make_output_format("tensorboard", str(log_dir))])
 
 
 def _load_start_policy(model, cfg: TrainConfig, start_policy: dict) -> int:
