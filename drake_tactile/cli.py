@@ -300,7 +300,11 @@ def build_parser() -> argparse.ArgumentParser:
     export.set_defaults(func=cmd_export_checkpoint)
 
     from drake_tactile.objects import LIBRARY_OBJECTS
-    from drake_tactile.rl.evaluate import DEFAULT_MESH_SIZE, MODELS_POLICIES, POLICY_NAMES
+    from drake_tactile.rl.evaluate import (
+        DEFAULT_MESH_SIZE,
+        MODELS_POLICIES,
+        POLICY_NAMES,
+    )
 
     ev = sub.add_parser("evaluate", help="the Table III analogue: policies x objects")
     ev.add_argument("--policies", nargs="+", default=list(POLICY_NAMES),
@@ -332,6 +336,9 @@ def build_parser() -> argparse.ArgumentParser:
     from drake_tactile.shape import commands as shape_commands
 
     shape_commands.register(sub)
+    from drake_tactile import reproduce
+
+    reproduce.register(sub)
     from drake_tactile.shapes import commands as corpus_commands
 
     corpus_commands.register(sub)

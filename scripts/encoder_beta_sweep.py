@@ -17,11 +17,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from encoder_common import RESULTS, write_csv
-
 from drake_tactile.shape.data import make_partial, sample_surface, station_shapes
+from drake_tactile.shape.experiments import write_csv
 from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
 from drake_tactile.shape.model import ShapeBeliefModel
+
+RESULTS = Path(__file__).resolve().parents[1] / "results" / "encoder"
 
 
 def main() -> None:

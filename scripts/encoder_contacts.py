@@ -16,12 +16,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from encoder_common import RESULTS, write_csv
-
 from drake_tactile.shape.data import contact_like, sample_surface, station_shapes
+from drake_tactile.shape.experiments import write_csv
 from drake_tactile.shape.model import ShapeBeliefModel
 
 TOUCHES = (0, 1, 2, 4, 8, 16, 32)
+
+RESULTS = Path(__file__).resolve().parents[1] / "results" / "encoder"
 
 
 def main() -> None:

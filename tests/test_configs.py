@@ -102,8 +102,15 @@ def test_station_config_is_the_default():
     assert dump_config(load_config(CONFIGS / "station" / "default.yaml")) == dump_config(StationConfig())
 
 
-TINY = dict(variant="dr", episode_steps=10, learning_starts=10, batch_size=8, net_arch=[16, 16],
-            checkpoint_every=10, buffer_size=1000)  # fmt: skip
+TINY = dict(
+    variant="dr",
+    episode_steps=10,
+    learning_starts=10,
+    batch_size=8,
+    net_arch=[16, 16],
+    checkpoint_every=10,
+    buffer_size=1000,
+)
 
 
 def test_staged_training_goes_on_from_each_stage_and_resumes(tmp_path):

@@ -1,0 +1,393 @@
+"""``drake-tactile reproduce ARTEFACT``: the report's tables and figures from the committed configs.
+
+Each artefact (``ARTEFACTS``) trains what it needs and is missing, from the recipes in
+``configs/`` (resumable: rerun the same command to go on), evaluates, and writes its
+tables and figures, with a ``reproduce.json`` of the settings and the wall time, to
+``docs/results/<artefact>/`` (what ``docs/REPORT.md`` shows) or to ``out``:
+
+* ``encoder-tables``: the Table I/II, Fig. 7 and Fig. 8 analogues
+  (``drake_tactile.shape.experiments``) and their Markdown, ``tables.md``;
+* ``table3``: the Table III analogue (``drake_tactile.rl.evaluate``) of the committed
+  policies in ``models/policies`` (a policy missing there, or all with ``retrain``, is
+  trained from ``configs/train/NAME.yaml`` into ``runs/NAME``), with sampled actions over
+  10 trials, and with the mean actions in ``deterministic/``;
+* ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box.
+
+``quick`` runs a small version of each (``QUICK``: few objects, trials and steps; any
+training a few hundred steps, into ``out/runs``) that checks the whole path in minutes;
+its numbers mean nothing. See ``docs/reproduce.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import platform
+import subprocess
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from drake_tactile.objects import LIBRARY_OBJECTS
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIGS = ROOT / "configs"
+RESULTS = ROOT / "docs" / "results"
+"""Where the report's artefacts live: ``RESULTS / <artefact>``."""
+
+
+@dataclass(frozen=True)
+class PolicyBudget:
+    """How much of the Table III / Fig. 11 analogues to run."""
+
+    policies: tuple[str, ...] = ("box", "ball", "cylinder", "bell", "cone", "dr", "random", "sdp")
+    """Table III's columns: policy names (committed under models/policies, or "random")."""
+    objects: tuple[str, ...] = LIBRARY_OBJECTS
+    """Table III's rows."""
+    trials: int = 10
+    """Episodes per (policy, object), with sampled actions seeded per trial."""
+    episode_steps: int = 120
+    """Action steps per evaluation episode (the paper's 120 s)."""
+    deterministic: bool = True
+    """Also the table of the mean actions (one trial: policy and simulation are deterministic)."""
+    train_steps: int | None = None
+    """None: a policy that must be trained gets its recipe's steps; else this many (``quick_recipe``)."""
+    workers: int = 1
+    """Processes the evaluation is spread over (the results do not depend on it)."""
+
+
+@dataclass(frozen=True)
+class EncoderBudget:
+    """How much of the encoder experiments to run."""
+
+    table_budgets_s: tuple[float, ...] = (60.0, 300.0)
+    """Training wall time per model of each decoder table (Table I/II analogue)."""
+    train_per_family: int = 10
+    """Training instances per procedural shape family."""
+    test_per_family: int = 3
+    """Unseen test instances per family."""
+    fig7_trials: int = 20
+    """Partial clouds per object, kind and fraction in the Fig. 7 analogue."""
+    fig8_steps: int = 1800
+    """Training steps of each encoder in the Fig. 8 analogue."""
+    fig8_pair_steps: int | None = 600
+    """Steps of the per-object models of Fig. 8 (None: skip them)."""
+    encoder_steps: int | None = None
+    """None: an encoder that must be trained gets its recipe's steps; else this many."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    """The settings of every artefact."""
+
+    policy: PolicyBudget = PolicyBudget()
+    encoder: EncoderBudget = EncoderBudget()
+
+
+FULL = Budget()
+"""The report's settings."""
+
+QUICK = Budget(
+    PolicyBudget(objects=("box", "cone"), trials=2, episode_steps=30, deterministic=False, train_steps=300),
+    EncoderBudget(
+        table_budgets_s=(10.0,),
+        train_per_family=2,
+        test_per_family=1,
+        fig7_trials=3,
+        fig8_steps=40,
+        fig8_pair_steps=None,
+        encoder_steps=40,
+    ),
+)
+"""``--quick``: a check of the whole path in minutes; its numbers mean nothing."""
+
+ENCODERS: tuple[str, ...] = ("station", "full_only")
+"""The encoders of the Fig. 7 analogue: models/encoder/NAME, recipe configs/encoder/NAME.yaml."""
+
+
+def quick_recipe(cfg, total_steps: int, episode_steps: int | None = None):
+    """A TrainConfig shrunk to ``total_steps``: the same stages, their ends scaled in
+    proportion, SAC's warm-up, checkpoint period and buffer cut to fit, and episodes of
+    at most ``episode_steps``. For checking the training path, not for a policy."""
+    scale = total_steps / cfg.total_steps
+    stages, end = [], 0
+    for i, stage in enumerate(cfg.stages):
+        last = i == len(cfg.stages) - 1
+        end = total_steps if last else max(end + 1, round(stage.total_steps * scale))
+        stages.append(dataclasses.replace(stage, total_steps=end))
+    return dataclasses.replace(
+        cfg,
+        total_steps=total_steps,
+        stages=stages,
+        learning_starts=min(cfg.learning_starts, max(1, total_steps // 4)),
+        checkpoint_every=max(1, min(cfg.checkpoint_every, total_steps // 4)),
+        buffer_size=min(cfg.buffer_size, total_steps),
+        episode_steps=min(cfg.episode_steps, episode_steps or cfg.episode_steps),
+    ).validate()
+
+
+def train_recipe(name: str, runs: str | Path, total_steps: int | None = None, episode_steps: int | None = None) -> Path:
+    """Trains (or resumes) the policy ``name`` from ``configs/train/NAME.yaml`` in
+    ``runs/NAME``; returns its policy directory. ``total_steps``: ``quick_recipe``."""
+    from drake_tactile.config import load_config
+    from drake_tactile.rl.train import TrainConfig, train_policy
+
+    path = CONFIGS / "train" / f"{name}.yaml"
+    if not path.is_file():
+        known = sorted(p.stem for p in (CONFIGS / "train").glob("*.yaml"))
+        raise ValueError(f"no recipe for policy {name!r} ({path} missing); the recipes are {', '.join(known)}")
+    cfg = load_config(path, TrainConfig)
+    if total_steps is not None:
+        cfg = quick_recipe(cfg, total_steps, episode_steps)
+    return train_policy(cfg, Path(runs) / name)
+
+
+def _policy_dirs(budget: PolicyBudget, runs: Path, retrain: bool, log: Callable[[str], None]) -> dict[str, str]:
+    """The policy directory (or "random") of each of ``budget.policies``: the committed
+    one, or one trained now if it is missing or ``retrain``."""
+    from drake_tactile.rl.evaluate import MODELS_POLICIES
+
+    dirs = {}
+    for name in budget.policies:
+        committed = MODELS_POLICIES / name
+        if name == "random":
+            dirs[name] = name
+        elif not retrain and (committed / "policy.json").is_file():
+            dirs[name] = str(committed)
+        else:
+            log(f"training {name} from configs/train/{name}.yaml into {runs / name}")
+            dirs[name] = str(train_recipe(name, runs, budget.train_steps, budget.episode_steps))
+    return dirs
+
+
+def _record(out: Path, artefact: str, settings, started: float, **extra) -> Path:
+    """``reproduce.json``: what made the artefact (settings, commit, machine, wall time)."""
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, timeout=10
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    record = {
+        "artefact": artefact,
+        "commit": commit or None,
+        "settings": dataclasses.asdict(settings),
+        "wall_seconds": round(time.monotonic() - started, 1),
+        "machine": {"python": platform.python_version(), "processor": platform.machine()},
+        **extra,
+    }
+    path = out / "reproduce.json"
+    path.write_text(json.dumps(record, indent=1) + "\n")
+    return path
+
+
+def table3(
+    out: str | Path,
+    budget: PolicyBudget = FULL.policy,
+    runs: str | Path = "runs",
+    retrain: bool = False,
+    log: Callable[[str], None] = print,
+) -> dict[str, Path]:
+    """The Table III analogue in ``out`` (``table3.md``, ``table3.csv``, ``results.json``,
+    ``table3_heatmap.png``; the mean-action table in ``out/deterministic``). Resumable:
+    finished (policy, object) cells are kept in ``out/parts`` until the table is written."""
+    from drake_tactile.rl import evaluate as ev
+
+    started = time.monotonic()
+    out = Path(out)
+    dirs = _policy_dirs(budget, Path(runs), retrain, log)
+    runs_list = [(out, budget.trials, True)] + ([(out / "deterministic", 1, False)] if budget.deterministic else [])
+    paths = {}
+    for directory, trials, stochastic in runs_list:
+        log(
+            f"evaluating {', '.join(budget.policies)} on {', '.join(budget.objects)}, {trials} trials "
+            f"({'sampled' if stochastic else 'mean'} actions) into {directory}"
+        )
+        results = ev.evaluate(
+            list(dirs.values()),
+            budget.objects,
+            trials,
+            0,
+            budget.episode_steps,
+            workers=budget.workers,
+            stochastic=stochastic,
+            parts_dir=directory / "parts",
+        )
+        written = ev.write_table3(results, directory)
+        import shutil
+
+        shutil.rmtree(directory / "parts", ignore_errors=True)
+        paths.update({f"{key}{'' if stochastic else '_deterministic'}": p for key, p in written.items()})
+    paths["record"] = _record(out, "table3", budget, started, policies=dirs)
+    return paths
+
+
+def fig11(
+    out: str | Path,
+    budget: PolicyBudget = FULL.policy,
+    runs: str | Path = "runs",
+    retrain: bool = False,
+    log: Callable[[str], None] = print,
+) -> dict[str, Path]:
+    """The Fig. 11 analogue in ``out``: ``belief_box.png`` and ``.json``, the belief over
+    the reference objects during one SDP episode on the box (sampled actions, seed 0)."""
+    from drake_tactile.rl.evaluate import belief_plot
+
+    started = time.monotonic()
+    out = Path(out)
+    sdp = _policy_dirs(dataclasses.replace(budget, policies=("sdp",)), Path(runs), retrain, log)["sdp"]
+    png = belief_plot(sdp, "box", 0, out / "belief_box.png", budget.episode_steps, stochastic=True)
+    return {"png": png, "json": png.with_suffix(".json"), "record": _record(out, "fig11", budget, started, policy=sdp)}
+
+
+def _encoder_dirs(budget: EncoderBudget, runs: Path, retrain: bool, log: Callable[[str], None]) -> list[Path]:
+    """The weights folder of each of ``ENCODERS``: the committed one, or one trained now
+    from its recipe if it is missing or ``retrain`` (kept in ``runs/encoder/NAME``)."""
+    import torch
+
+    from drake_tactile.shape.config import EncoderConfig
+    from drake_tactile.shape.train import train_encoder
+
+    dirs = []
+    for name in ENCODERS:
+        committed = ROOT / "models" / "encoder" / name
+        trained = runs / "encoder" / name
+        if not retrain and (committed / "model.safetensors").is_file():
+            dirs.append(committed)
+            continue
+        cfg = EncoderConfig.load(CONFIGS / "encoder" / f"{name}.yaml")
+        if budget.encoder_steps is not None:
+            cfg = EncoderConfig.from_dict({**cfg.to_dict(), "steps": budget.encoder_steps})
+        saved = trained / "config.json"
+        if not (saved.is_file() and json.loads(saved.read_text()).get("encoder_config", {}).get("steps") == cfg.steps):
+            log(f"training encoder {name} from configs/encoder/{name}.yaml into {trained}")
+            torch.set_num_threads(1)
+            result = train_encoder(cfg, progress=False)
+            result.model.meta["command"] = f"drake-tactile reproduce encoder-tables (configs/encoder/{name}.yaml)"
+            result.model.save_pretrained(trained)
+            (trained / "history.json").write_text(json.dumps(result.history) + "\n")
+        dirs.append(trained)
+    return dirs
+
+
+def encoder_tables(
+    out: str | Path,
+    budget: EncoderBudget = FULL.encoder,
+    runs: str | Path = "runs",
+    retrain: bool = False,
+    log: Callable[[str], None] = print,
+) -> dict[str, Path]:
+    """The encoder experiments in ``out``: ``table_<budget>s*`` (Table I/II analogue),
+    ``fig7_*`` (with the committed station and full-clouds-only encoders), ``fig8*``, and
+    all their tables in ``tables.md``."""
+    import torch
+
+    from drake_tactile.shape import experiments as ex
+
+    started = time.monotonic()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(1)  # the protocol of every committed encoder number
+    for budget_s in budget.table_budgets_s:
+        log(f"decoder table: 4 models, {budget_s:g} s of training each")
+        ex.decoder_table(out, budget_s, budget.train_per_family, budget.test_per_family, progress=False)
+    weights = _encoder_dirs(budget, Path(runs), retrain, log)
+    log(f"Fig. 7: {', '.join(str(w) for w in weights)}, {budget.fig7_trials} trials")
+    ex.recognition_figure(out, weights, budget.fig7_trials, progress=False)
+    log(f"Fig. 8: 3 encoders, {budget.fig8_steps} steps each")
+    ex.encoder_comparison(out, budget.fig8_steps, pair_steps=budget.fig8_pair_steps, progress=False)
+    md = out / "tables.md"
+    md.write_text(
+        "# Encoder tables\n\nWritten by `drake-tactile reproduce encoder-tables` (settings and wall time: "
+        "`reproduce.json`).\n\n" + ex.markdown_tables(out)
+    )
+    return {"md": md, "record": _record(out, "encoder-tables", budget, started, encoders=[str(w) for w in weights])}
+
+
+ARTEFACTS: dict[str, tuple[Callable[..., dict], str]] = {
+    "encoder-tables": (encoder_tables, "encoder"),
+    "table3": (table3, "policy"),
+    "fig11": (fig11, "policy"),
+}
+"""Each artefact's function and the part of ``Budget`` it takes."""
+
+
+def reproduce(
+    artefact: str,
+    out: str | Path | None = None,
+    quick: bool = False,
+    budget: Budget | None = None,
+    runs: str | Path | None = None,
+    retrain: bool = False,
+    log: Callable[[str], None] = print,
+) -> dict[str, dict[str, Path]]:
+    """Makes ``artefact`` (a key of ``ARTEFACTS``, or "all") into ``out`` (default
+    ``docs/results/<artefact>``; for "all", ``out/<artefact>`` each). ``budget``: the
+    settings (default ``QUICK`` if ``quick`` else ``FULL``); ``runs``: where training
+    goes (default ``runs``, or ``out/runs`` when quick). Returns the files written."""
+    if artefact != "all" and artefact not in ARTEFACTS:
+        raise ValueError(f"unknown artefact {artefact!r}; valid are {', '.join(ARTEFACTS)}, all")
+    budget = budget or (QUICK if quick else FULL)
+    names = list(ARTEFACTS) if artefact == "all" else [artefact]
+    written = {}
+    for name in names:
+        if out is None:
+            target = RESULTS / name
+        else:
+            target = Path(out) / name if artefact == "all" else Path(out)
+        train_dir = Path(runs) if runs is not None else (target / "runs" if quick else Path("runs"))
+        function, part = ARTEFACTS[name]
+        log(f"== reproduce {name} -> {target}")
+        written[name] = function(target, getattr(budget, part), runs=train_dir, retrain=retrain, log=log)
+        record = json.loads(written[name]["record"].read_text())
+        flags = " --quick" * quick + " --retrain" * retrain + (f" --out {out}" if out is not None else "")
+        record["command"] = f"drake-tactile reproduce {artefact}{flags}"
+        record["budget"] = "quick" if budget == QUICK else "full" if budget == FULL else "custom"
+        written[name]["record"].write_text(json.dumps(record, indent=1) + "\n")
+    return written
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Adds the ``reproduce`` subcommand to the CLI."""
+    p = subparsers.add_parser(
+        "reproduce",
+        help="regenerate the report's tables and figures from the committed configs",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("artefact", help=f"one of {', '.join(ARTEFACTS)}, all")
+    p.add_argument(
+        "--quick", action="store_true", help="a small version in minutes (checks the path; numbers mean nothing)"
+    )
+    p.add_argument("--out", default=None, help="output folder (default docs/results/ARTEFACT; for all: OUT/ARTEFACT)")
+    p.add_argument(
+        "--retrain",
+        action="store_true",
+        help="train every policy and encoder from its recipe instead of using the committed one",
+    )
+    p.add_argument("--runs", default=None, help="training folder (default runs/, with --quick OUT/runs)")
+    p.add_argument("--workers", type=int, default=None, help="evaluation processes (default 1)")
+    p.set_defaults(func=cmd_reproduce)
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """``reproduce``: runs ``reproduce`` and lists what it wrote."""
+    budget = QUICK if args.quick else FULL
+    if args.workers is not None:
+        if args.workers < 1:
+            raise ValueError(f"--workers {args.workers} must be >= 1")
+        budget = dataclasses.replace(budget, policy=dataclasses.replace(budget.policy, workers=args.workers))
+    written = reproduce(
+        args.artefact,
+        args.out,
+        budget=budget,
+        quick=args.quick,
+        runs=args.runs,
+        retrain=args.retrain,
+        log=lambda s: print(s, flush=True),
+    )
+    for name, paths in written.items():
+        print(f"{name}: wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0

@@ -1,0 +1,82 @@
+"""``drake-tactile reproduce``: each artefact end to end, at settings far below ``--quick``."""
+
+import json
+
+import pytest
+
+from drake_tactile import reproduce as rp
+from drake_tactile.cli import main
+from drake_tactile.config import load_config
+from drake_tactile.rl.train import TrainConfig
+
+TINY = rp.Budget(
+    rp.PolicyBudget(
+        policies=("box", "random"), objects=("box",), trials=1, episode_steps=6, deterministic=True, train_steps=24
+    ),
+    rp.EncoderBudget(
+        table_budgets_s=(0.5,),
+        train_per_family=1,
+        test_per_family=1,
+        fig7_trials=1,
+        fig8_steps=2,
+        fig8_pair_steps=1,
+        encoder_steps=2,
+    ),
+)
+
+
+@pytest.fixture
+def tiny_quick(monkeypatch):
+    monkeypatch.setattr(rp, "QUICK", TINY)
+
+
+def test_quick_recipe_keeps_the_stages():
+    sdp = load_config(rp.CONFIGS / "train" / "sdp.yaml", TrainConfig)
+    quick = rp.quick_recipe(sdp, 300, episode_steps=30)
+    assert [s.total_steps for s in quick.stages] == [170, 300]  # 130k of 230k, then the end
+    assert quick.stages[1].object_weights == sdp.stages[1].object_weights
+    assert (quick.learning_starts, quick.checkpoint_every, quick.episode_steps) == (75, 75, 30)
+    assert (quick.variant, quick.seed, quick.contact_reward) == (sdp.variant, sdp.seed, sdp.contact_reward)
+
+
+def test_unknown_artefact_is_named(capsys):
+    assert main(["reproduce", "table4", "--quick"]) == 2
+    assert "unknown artefact 'table4'; valid are encoder-tables, table3, fig11, all" in capsys.readouterr().err
+
+
+def test_table3_retrains_from_the_recipes_and_evaluates(tiny_quick, tmp_path, capsys):
+    out = tmp_path / "table3"
+    assert main(["reproduce", "table3", "--quick", "--retrain", "--out", str(out)]) == 0
+    # The box policy was trained from configs/train/box.yaml, shrunk, in OUT/runs.
+    trained = load_config(out / "runs" / "box" / "config.yaml", TrainConfig)
+    assert (trained.variant, trained.object, trained.total_steps, trained.contact_reward) == ("single", "box", 24, 10)
+    table = (out / "table3.md").read_text()
+    assert "| object | box | random |" in table and "over 1 trials" in table
+    assert (out / "deterministic" / "table3.md").is_file() and not (out / "parts").exists()
+    record = json.loads((out / "reproduce.json").read_text())
+    assert record["command"] == f"drake-tactile reproduce table3 --quick --retrain --out {out}"
+    assert record["budget"] == "quick" and record["settings"]["trials"] == 1
+    assert record["policies"]["box"] == str(out / "runs" / "box" / "policy")
+    assert record["policies"]["random"] == "random"
+
+
+def test_fig11_uses_the_committed_sdp(tiny_quick, tmp_path):
+    written = rp.reproduce("fig11", tmp_path, quick=True, log=lambda s: None)["fig11"]
+    belief = json.loads(written["json"].read_text())
+    assert belief["policy"] == "sdp" and belief["object"] == "box" and len(belief["belief"]) == 7  # start + 6 steps
+    assert json.loads(written["record"].read_text())["policy"].endswith("models/policies/sdp")
+
+
+def test_encoder_tables_write_every_table(tiny_quick, tmp_path):
+    out = tmp_path / "enc"
+    written = rp.reproduce("encoder-tables", out, quick=True, retrain=True, log=lambda s: None)["encoder-tables"]
+    md = written["md"].read_text()
+    for heading in ("## Table I/II analogue", "## Fig. 7 analogue", "## Fig. 8 analogue", "Trained in pair"):
+        assert heading in md
+    for name in ("table_0.5s.csv", "table_0.5s.png", "fig7_station_patch.png", "fig7_full_only_subset.png", "fig8.png"):
+        assert (out / name).is_file(), name
+    # Retrained from the recipes, in OUT/runs/encoder, with the quick step count.
+    record = json.loads(written["record"].read_text())
+    assert record["encoders"] == [str(out / "runs" / "encoder" / n) for n in rp.ENCODERS]
+    saved = json.loads((out / "runs" / "encoder" / "full_only" / "config.json").read_text())["encoder_config"]
+    assert (saved["steps"], saved["min_fraction"], saved["patch_probability"]) == (2, 1.0, 0.0)
