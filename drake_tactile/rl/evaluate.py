@@ -1,18 +1,25 @@
 """Evaluation: the paper's Table III analogue and the Fig. 11 belief plot.
 
-Rows are objects (the 8 library objects, or mesh paths), columns are policies: the
-five single-object policies (``box`` ... ``cone``), ``dr``, ``random`` and ``sdp``.
+Rows are objects, columns are policies: the five single-object policies (``box`` ...
+``cone``), ``dr``, ``random`` and ``sdp``. Objects (``resolve_objects``) are the library
+objects (their own sizes), mesh files and folders of them (fitted to ``size``, rows named
+``mesh:STEM`` so that a ``box.obj`` is not the library box) and corpus specs
+(``corpus:test:50``; the shapes keep their sizes), all through the station's mesh slot.
 Each cell is the mean and standard deviation over N trials of
 
 * ``contact_points``: the explored area as the paper's Table III measures it, "the total
   number of non-overlapping contact points" (cloud points, merged at 2 mm, above the
   table);
+* ``coverage``: the fraction of the object's surface within 5 mm of one of those points
+  (``drake_tactile.coverage``), comparable across objects and sizes;
 * ``information_gain``: Eq. 7 summed over the episode (nats);
 * ``explored_cells``: distinct voxel cells holding a contact.
 
-For policies with a shape belief (SDP), ``belief_top1`` is the fraction of trials whose
-final belief puts strictly the most mass on the true object (training objects only). Trial i of
-every policy uses the same seed, so the policies see the same sensor noise draws.
+For policies with a shape belief (SDP), ``final_belief`` holds each trial's final belief
+over the reference objects (every row, meshes included) and ``belief_top1`` the fraction of
+trials whose final belief puts strictly the most mass on the true object (rows that are a
+training object only). Trial i of every policy uses the same seed, so the policies see the
+same sensor noise draws.
 """
 
 from __future__ import annotations
@@ -27,12 +34,21 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from drake_tactile.objects import LIBRARY_OBJECTS, MESH_SUFFIXES, TRAINING_OBJECTS
+from drake_tactile.objects import (
+    LIBRARY_OBJECTS,
+    MAX_OBJECT_SIZE,
+    MESH_SUFFIXES,
+    TRAINING_OBJECTS,
+)
 
 MODELS_POLICIES = Path(__file__).resolve().parent.parent.parent / "models" / "policies"
 POLICY_NAMES: tuple[str, ...] = TRAINING_OBJECTS + ("dr", "random", "sdp")
-METRICS: tuple[str, ...] = ("contact_points", "information_gain", "explored_cells", "simulator_failures")
-"""Per-episode metrics of every policy; ``belief_top1`` is added for policies with a belief."""
+METRICS: tuple[str, ...] = ("contact_points", "coverage", "information_gain", "explored_cells",
+                            "simulator_failures")  # fmt: skip
+"""Per-episode metrics of every policy; ``belief_top1`` and ``final_belief`` are added for
+policies with a belief. Results written before ``coverage`` existed lack it and still load."""
+DEFAULT_MESH_SIZE = 0.12
+"""Largest extent (m) mesh files are fitted to unless ``size`` says otherwise."""
 
 
 @dataclass
@@ -81,17 +97,96 @@ def _sha256(*paths: Path) -> str:
     return digest.hexdigest()
 
 
-def _object_key(obj: str) -> str:
-    return Path(obj).stem if Path(obj).suffix.lower() in MESH_SUFFIXES else obj
+@dataclass(frozen=True, eq=False)
+class EvalObject:
+    """One row of an evaluation.
+
+    Attributes:
+      row: the row's name, unique in the evaluation (a library name, ``mesh:STEM`` for a
+        mesh file, the shape's name for a corpus shape).
+      entry: what the env explores: a library name, or a shape with ``name`` and ``mesh``.
+      label: the library object it is (for the belief's top-1), None for meshes.
+      fingerprint: sha256 of what fixes its episodes besides the name ("" for library objects).
+    """
+
+    row: str
+    entry: object
+    label: str | None = None
+    fingerprint: str = ""
 
 
-def _check_objects(objects: Sequence[str]) -> None:
+def check_mesh_size(size: float) -> float:
+    """``size`` (m) if it is a valid largest extent for a mesh, else a ValueError naming it."""
+    try:
+        size = float(size)
+    except (TypeError, ValueError):
+        raise ValueError(f"mesh size {size!r} is not a number (m)") from None
+    if not 0 < size <= MAX_OBJECT_SIZE:
+        raise ValueError(f"mesh size {size!r} m is out of range: valid sizes are > 0 and <= {MAX_OBJECT_SIZE} m "
+                         "(a larger object does not fit the workspace)")  # fmt: skip
+    return size
+
+
+def _mesh_fingerprint(mesh) -> str:
+    digest = hashlib.sha256(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes())
+    digest.update(np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes())
+    return digest.hexdigest()
+
+
+def resolve_objects(objects: Sequence, size: float = DEFAULT_MESH_SIZE) -> list[EvalObject]:
+    """The rows of an evaluation of ``objects``: library names, mesh files (OBJ, STL, PLY,
+    OFF), folders of them (their mesh files, recursively), corpus specs
+    (``corpus:test:50``), shapes (``name`` and ``mesh``) or EvalObjects. Mesh files are
+    fitted to largest extent ``size`` (m); library objects and corpus shapes keep theirs.
+    Row names are unique: ``box.obj`` is ``mesh:box``, a second one ``mesh:box_2``.
+    Raises before any simulation for an unknown name, a missing file or a bad size."""
+    from drake_tactile.shapes import (
+        CorpusShape,
+        is_objects_spec,
+        load_fitted_mesh,
+        load_objects_spec,
+        mesh_files,
+    )
+
+    size = check_mesh_size(size)
+    found: list[tuple[str, object, str | None, str]] = []
+
+    def add_file(path: Path, row: str) -> None:
+        mesh = load_fitted_mesh(path, size)
+        found.append((row, CorpusShape(row, path.stem, mesh, source=path), None, _mesh_fingerprint(mesh)))
+
     for obj in objects:
-        if Path(obj).suffix.lower() in MESH_SUFFIXES:
+        if isinstance(obj, EvalObject):
+            found.append((obj.row, obj.entry, obj.label, obj.fingerprint))
+        elif hasattr(obj, "mesh") and hasattr(obj, "name"):
+            found.append((obj.name, obj, None, _mesh_fingerprint(obj.mesh)))
+        elif isinstance(obj, str) and is_objects_spec(obj):
+            found += [(s.name, s, None, _mesh_fingerprint(s.mesh)) for s in load_objects_spec(obj)]
+        elif isinstance(obj, str) and obj in LIBRARY_OBJECTS:
+            found.append((obj, obj, obj, ""))
+        elif Path(obj).is_dir():
+            root = Path(obj)
+            for path in mesh_files(root):
+                add_file(path, "mesh:" + path.relative_to(root).with_suffix("").as_posix())
+        elif Path(obj).suffix.lower() in MESH_SUFFIXES:
             if not Path(obj).is_file():
-                raise FileNotFoundError(f"object mesh {obj!r} does not exist")
-        elif obj not in LIBRARY_OBJECTS:
-            raise ValueError(f"unknown object {obj!r}; valid are {', '.join(LIBRARY_OBJECTS)} or a mesh path")
+                raise FileNotFoundError(f"object mesh {str(obj)!r} does not exist")
+            add_file(Path(obj), "mesh:" + Path(obj).stem)
+        else:
+            raise ValueError(f"unknown object {obj!r}; valid are {', '.join(LIBRARY_OBJECTS)}, a mesh path "
+                             f"({', '.join(MESH_SUFFIXES)}), a folder of meshes or a corpus spec (corpus:SPLIT[:N])")
+    rows: list[EvalObject] = []
+    used: set[str] = set()
+    for row, entry, label, fingerprint in found:
+        unique, k = row, 1
+        while unique in used:
+            k += 1
+            unique = f"{row}_{k}"
+        used.add(unique)
+        if unique != row and not isinstance(entry, str):  # the env tells shapes apart by name
+            entry = CorpusShape(unique, getattr(entry, "family", ""), entry.mesh, getattr(entry, "source", None))
+        rows.append(EvalObject(unique, entry, label, fingerprint))
+    return rows
 
 
 def _check_policy_names(policies: Sequence[str], specs: Sequence[PolicySpec]) -> None:
@@ -107,9 +202,12 @@ def _check_policy_names(policies: Sequence[str], specs: Sequence[PolicySpec]) ->
         names[name] = p
 
 
-def run_episode(env, act, object_name: str, seed: int, record_belief: bool = False) -> dict:
-    """One episode on ``object_name``; returns the METRICS (plus ``final_belief`` when the
-    env has a belief, and the belief after every step when ``record_belief``)."""
+def run_episode(env, act, object_name, seed: int, record_belief: bool = False) -> dict:
+    """One episode on ``object_name`` (a name among the env's objects, or a shape); returns
+    the METRICS (plus ``final_belief`` when the env has a belief, and the belief after
+    every step when ``record_belief``)."""
+    from drake_tactile.coverage import surface_coverage
+
     observation, info = env.reset(seed=seed, options={"object": object_name})
     beliefs = [info["belief"]] if record_belief else []
     failures = 0
@@ -120,8 +218,12 @@ def run_episode(env, act, object_name: str, seed: int, record_belief: bool = Fal
             beliefs.append(info["belief"])
         if terminated or truncated:
             break
+    e = env.exploration
+    xyz = e.GetOutputPort("point_cloud").Eval(env.simulator.get_context()).xyzs()
+    above_table = xyz[:, xyz[2] > e.reward.min_height]  # the points contact_points counts
     out = {"contact_points": info["contact_points"], "information_gain": info["cumulative_gain"],
-           "explored_cells": info["explored_cells"], "simulator_failures": failures}  # fmt: skip
+           "explored_cells": info["explored_cells"], "simulator_failures": failures,
+           "coverage": surface_coverage(env.current_mesh, above_table, e.config.object_position)}  # fmt: skip
     if "belief" in info:
         out["final_belief"] = np.asarray(info["belief"])
     if record_belief:
@@ -141,15 +243,14 @@ class _PartCache:
         self.directory = Path(directory) if directory is not None else None
         self.settings = {"trials": trials, "seed": seed, "episode_steps": episode_steps, "stochastic": stochastic}
 
-    def _key(self, spec: PolicySpec, obj: str) -> dict:
-        is_mesh = obj not in LIBRARY_OBJECTS
-        return {"policy": spec.name, "policy_sha256": spec.fingerprint, "object": _object_key(obj),
-                "object_sha256": _sha256(Path(obj)) if is_mesh else "", **self.settings}  # fmt: skip
+    def _key(self, spec: PolicySpec, obj: EvalObject) -> dict:
+        return {"policy": spec.name, "policy_sha256": spec.fingerprint, "object": obj.row,
+                "object_sha256": obj.fingerprint, **self.settings}  # fmt: skip
 
     def _path(self, key: dict) -> Path:
         return self.directory / (hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:20] + ".json")
 
-    def load(self, spec: PolicySpec, obj: str) -> dict | None:
+    def load(self, spec: PolicySpec, obj: EvalObject) -> dict | None:
         """The cell's results (``{metric: {obj: {policy: [values]}}}``), or None."""
         if self.directory is None:
             return None
@@ -160,7 +261,7 @@ class _PartCache:
             return None  # absent, or cut short by a kill: run it again
         return part["results"] if part.get("key") == key else None
 
-    def save(self, spec: PolicySpec, obj: str, results: dict) -> None:
+    def save(self, spec: PolicySpec, obj: EvalObject, results: dict) -> None:
         if self.directory is None:
             return
         self.directory.mkdir(parents=True, exist_ok=True)
@@ -171,9 +272,9 @@ class _PartCache:
         os.replace(tmp, path)  # atomic: a kill leaves the old part or the new one, never half of one
 
 
-def _cell(results: dict, policy: str, obj: str) -> dict:
+def _cell(results: dict, policy: str, obj: EvalObject) -> dict:
     """The (policy, object) cell of a results dict, as a results dict of its own."""
-    key = _object_key(obj)
+    key = obj.row
     return {m: {key: ({policy: table[key][policy]} if policy in table[key] else {})} for m, table in results.items()}
 
 
@@ -188,11 +289,14 @@ def evaluate(
     workers: int = 1,
     stochastic: bool = False,
     parts_dir: str | Path | None = None,
+    size: float = DEFAULT_MESH_SIZE,
 ) -> dict:
     """Runs every policy on every object ``trials`` times (``stochastic``: see
-    ``resolve_policy``). Returns ``{metric: {obj: {policy: [values]}}}`` for each of
-    METRICS and ``belief_top1`` (which holds only the policies with a belief, on the
-    training objects).
+    ``resolve_policy``). ``objects``: anything ``resolve_objects`` takes; mesh files are
+    fitted to largest extent ``size`` (m). Returns ``{metric: {row: {policy: [values]}}}``
+    for each of METRICS, ``belief_top1`` (only the policies with a belief, on the training
+    objects) and ``final_belief`` (those policies, every row: one ``{reference: mass}`` per
+    trial).
 
     ``workers`` > 1 spreads the (policy, object) pairs over that many processes, so one
     policy's evaluation uses them too. Each (object, trial) episode is seeded on its own
@@ -201,13 +305,11 @@ def evaluate(
     ``parts_dir``: each finished (policy, object) cell is saved there at once, and cells
     already there from an earlier call with the same settings are loaded, not run again
     (see ``_PartCache``); an evaluation that is stopped loses only its unfinished cells."""
-    import dataclasses
-
     from tqdm import tqdm
 
     if trials < 1:
         raise ValueError(f"trials = {trials!r} must be >= 1")
-    _check_objects(objects)
+    objects = resolve_objects(objects, size)
     specs = [resolve_policy(p, policies_dir, stochastic) for p in policies]  # fail before any simulation
     _check_policy_names(policies, specs)
     if workers > 1 and len(policies) * len(objects) > 1:
@@ -219,7 +321,7 @@ def evaluate(
         todo = [pair for pair, part in cells.items() if part is None]
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             futures = {pool.submit(_evaluate_star, ([p], [o], trials, seed, episode_steps, policies_dir, False, 1,
-                                                    stochastic, parts_dir)): (p, o) for p, o in todo}  # fmt: skip
+                                                    stochastic, parts_dir, size)): (p, o) for p, o in todo}  # fmt: skip
             with tqdm(total=len(cells) * trials, initial=(len(cells) - len(todo)) * trials, desc="evaluating",
                       unit="episode", disable=not progress) as bar:  # fmt: skip
                 for done in as_completed(futures):
@@ -227,11 +329,10 @@ def evaluate(
                     bar.update(trials)
         return merge_results(*cells.values())
 
-    from drake_tactile.config import StationConfig
     from drake_tactile.rl.env import TactileExploreEnv
 
     cache = _PartCache(parts_dir, trials, seed, episode_steps, stochastic)
-    results = {k: {_object_key(o): {} for o in objects} for k in METRICS + ("belief_top1",)}
+    results = {k: {o.row: {} for o in objects} for k in METRICS + ("belief_top1", "final_belief")}
     bar = tqdm(total=len(specs) * len(objects) * trials, desc="evaluating", unit="episode", disable=not progress)
     for spec in specs:
         todo = []
@@ -241,39 +342,44 @@ def evaluate(
                 todo.append(obj)
                 continue
             for metric, table in part.items():
-                results[metric][_object_key(obj)].update(table[_object_key(obj)])
+                results.setdefault(metric, {}).setdefault(obj.row, {}).update(table.get(obj.row, {}))
             bar.update(trials)
-        library = [o for o in todo if o in LIBRARY_OBJECTS]
-        meshes = [o for o in todo if o not in LIBRARY_OBJECTS]
+        # Library objects in a plant of their own, as for Table III; every mesh in one
+        # plant through its mesh slot (no rebuild per mesh).
+        library = [o for o in todo if isinstance(o.entry, str)]
+        meshes = [o for o in todo if not isinstance(o.entry, str)]
         envs = []
-        if library:
-            envs.append((TactileExploreEnv(library, spec.observation, episode_steps, encoder=spec.encoder,
-                                           with_belief=False), library))  # fmt: skip
-        for mesh in meshes:
-            cfg = dataclasses.replace(StationConfig(), objects=[], object="user", user_mesh=str(mesh),
-                                      user_mesh_size=0.12)  # fmt: skip
-            envs.append((TactileExploreEnv(["user"], spec.observation, episode_steps, station_config=cfg,
-                                           encoder=spec.encoder, with_belief=False), [mesh]))  # fmt: skip
+        for group in (library, meshes):
+            if group:
+                entries = list({_entry_name(o.entry): o.entry for o in group}.values())
+                envs.append((TactileExploreEnv(entries, spec.observation, episode_steps, encoder=spec.encoder,
+                                               with_belief=False), group))  # fmt: skip
         for env, objs in envs:
             for obj in objs:
                 for trial in range(trials):
                     act = spec.make_act(seed + trial)
-                    name = obj if obj in LIBRARY_OBJECTS else "user"
-                    ep = run_episode(env, act, name, seed + trial)
+                    ep = run_episode(env, act, obj.entry, seed + trial)
                     for k in METRICS:
-                        results[k][_object_key(obj)].setdefault(spec.name, []).append(ep[k])
+                        results[k][obj.row].setdefault(spec.name, []).append(ep[k])
                     names = env.exploration.reference_names
-                    if "final_belief" in ep and obj in names:
-                        # Strictly highest: a uniform belief (nothing touched) names no object.
+                    if "final_belief" in ep:
                         b = ep["final_belief"]
-                        k = names.index(obj)
-                        top1 = float(b[k] > np.delete(b, k).max())
-                        results["belief_top1"][obj].setdefault(spec.name, []).append(top1)
+                        belief = {n: round(float(v), 4) for n, v in zip(names, b)}
+                        results["final_belief"][obj.row].setdefault(spec.name, []).append(belief)
+                        if obj.label in names:
+                            # Strictly highest: a uniform belief (nothing touched) names no object.
+                            k = names.index(obj.label)
+                            top1 = float(b[k] > np.delete(b, k).max())
+                            results["belief_top1"][obj.row].setdefault(spec.name, []).append(top1)
                     bar.update()
                 cache.save(spec, obj, _cell(results, spec.name, obj))
             env.close()
     bar.close()
     return results
+
+
+def _entry_name(entry) -> str:
+    return entry if isinstance(entry, str) else entry.name
 
 
 def merge_results(*parts: dict) -> dict:
@@ -287,7 +393,8 @@ def merge_results(*parts: dict) -> dict:
     return merged
 
 
-def load_results_for_update(out_dir: str | Path, objects: Sequence[str], trials: int) -> dict:
+def load_results_for_update(out_dir: str | Path, objects: Sequence[str], trials: int,
+                            size: float = DEFAULT_MESH_SIZE) -> dict:  # fmt: skip
     """The results.json already in ``out_dir``, checked to be mergeable with a new
     evaluation of ``objects`` over ``trials`` (same objects, same trial count), so that a
     retrained policy's column can replace the old one without re-running the others.
@@ -300,7 +407,7 @@ def load_results_for_update(out_dir: str | Path, objects: Sequence[str], trials:
         rows = old["contact_points"]
     except (ValueError, KeyError, TypeError) as e:
         raise ValueError(f"{path} is not an evaluate results.json ({e!r}); use another --out") from None
-    keys = [_object_key(o) for o in objects]
+    keys = [o.row for o in resolve_objects(objects, size)]
     if sorted(rows) != sorted(keys):
         raise ValueError(f"{path} holds objects {sorted(rows)}, not the requested {sorted(keys)}; "
                          "evaluate the same objects or use another --out")  # fmt: skip
@@ -319,11 +426,26 @@ def _evaluate_star(args):
 
 
 def summarize(results: dict) -> dict:
-    """Means and standard deviations: {metric: {obj: {policy: (mean, std)}}}."""
+    """Means and standard deviations of the scalar metrics: {metric: {obj: {policy: (mean, std)}}}
+    (``final_belief``, one vector per trial, is left out: see ``belief_summary``)."""
     return {
         metric: {obj: {p: (float(np.mean(v)), float(np.std(v))) for p, v in row.items()} for obj, row in table.items()}
-        for metric, table in results.items()
+        for metric, table in results.items() if metric != "final_belief"
     }
+
+
+def belief_summary(results: dict) -> dict:
+    """{row: {policy: (reference object with the highest mean final belief, that mean)}}
+    for every row and policy with a belief ("uniform" when the belief never moved)."""
+    out = {}
+    for obj, row in results.get("final_belief", {}).items():
+        for policy, beliefs in row.items():
+            if beliefs:
+                names = list(beliefs[0])
+                mean = np.mean([[b[n] for n in names] for b in beliefs], axis=0)
+                top = names[int(np.argmax(mean))] if np.ptp(mean) > 1e-6 else "uniform"  # nothing touched
+                out.setdefault(obj, {})[policy] = (top, float(np.max(mean)))
+    return out
 
 
 def compare_policies(results: dict, a: str, b: str, metric: str = "contact_points") -> dict:
@@ -358,10 +480,11 @@ def compare_policies(results: dict, a: str, b: str, metric: str = "contact_point
 
 
 def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
-    """results.json, table3.csv, table3.md (contact points, information gain, explored
-    cells, the belief's top-1 rate where there is one, and SDP − DR with Welch's test
-    where both are there) and table3_heatmap.png
-    (contact points and information gain) in ``out_dir``."""
+    """results.json, table3.csv, table3.md (contact points, coverage, information gain,
+    explored cells, the belief's top-1 rate where there is one, the most believed
+    reference object per row, and SDP − DR with Welch's test where both are there) and
+    table3_heatmap.png (contact points, coverage and information gain) in ``out_dir``.
+    Results without coverage (written before it existed) give tables without it."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -372,7 +495,8 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
     summary = summarize(results)
     objects = list(summary["information_gain"])
     policies = list(next(iter(summary["information_gain"].values())))
-    metrics = [m for m in ("contact_points", "information_gain", "explored_cells") if m in summary]
+    metrics = [m for m in ("contact_points", "coverage", "information_gain", "explored_cells") if m in summary]
+    digits = {"coverage": 3}  # a fraction; the others are counts and nats
     paths = {"json": out_dir / "results.json"}
     paths["json"].write_text(json.dumps(results, indent=1))
     with (out_dir / "table3.csv").open("w", newline="") as f:
@@ -380,10 +504,12 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
         w.writerow(["metric", "object"] + [f"{p}_{s}" for p in policies for s in ("mean", "std")])
         for metric in metrics:
             for obj in objects:
-                w.writerow([metric, obj] + [f"{x:.2f}" for p in policies for x in summary[metric][obj][p]])
+                w.writerow([metric, obj] + [f"{x:.{digits.get(metric, 2)}f}" for p in policies
+                                            for x in summary[metric][obj][p]])  # fmt: skip
     paths["csv"] = out_dir / "table3.csv"
     lines = []
     titles = {"contact_points": "Explored area (non-overlapping contact points, the paper's Table III measure)",
+              "coverage": "Surface coverage (fraction of the object's surface within 5 mm of a contact point)",
               "information_gain": "Accumulated information gain (Eq. 7, nats)",
               "explored_cells": "Explored voxel cells (distinct cells with a contact)"}  # fmt: skip
     for metric in metrics:
@@ -393,8 +519,9 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
         for obj in objects:
             row = summary[metric][obj]
             best = max(row[p][0] for p in policies)
-            cells = [(f"**{row[p][0]:.1f}**" if row[p][0] == best else f"{row[p][0]:.1f}") + f" ± {row[p][1]:.1f}"
-                     for p in policies]  # fmt: skip
+            d = 3 if metric == "coverage" else 1
+            cells = [(f"**{row[p][0]:.{d}f}**" if row[p][0] == best else f"{row[p][0]:.{d}f}")
+                     + f" ± {row[p][1]:.{d}f}" for p in policies]  # fmt: skip
             lines.append(f"| {obj} | " + " | ".join(cells) + " |")
         lines.append("")
     belief = {o: row for o, row in results.get("belief_top1", {}).items() if row}
@@ -404,6 +531,15 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
                   "|---" * (len(next(iter(belief.values()))) + 1) + "|"]  # fmt: skip
         for obj, row in belief.items():
             lines.append(f"| {obj} | " + " | ".join(f"{np.mean(v):.2f}" for v in row.values()) + " |")
+        lines.append("")
+    believed = belief_summary(results)
+    if believed:
+        belief_policies = list(dict.fromkeys(p for row in believed.values() for p in row))
+        lines += ["### Belief: the reference object with the highest mean final belief, and that mean", "",
+                  "| object | " + " | ".join(belief_policies) + " |", "|---" * (len(belief_policies) + 1) + "|"]
+        for obj, row in believed.items():
+            lines.append(f"| {obj} | " + " | ".join(f"{row[p][0]} {row[p][1]:.2f}" if p in row else "–"
+                                                     for p in belief_policies) + " |")  # fmt: skip
         lines.append("")
     sdp_vs_dr = compare_policies(results, "sdp", "dr") if "contact_points" in results else {}
     if sdp_vs_dr:
@@ -417,7 +553,7 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
     (out_dir / "table3.md").write_text("\n".join(lines))
     paths["md"] = out_dir / "table3.md"
 
-    panels = [m for m in ("contact_points", "information_gain") if m in summary]
+    panels = [m for m in ("contact_points", "coverage", "information_gain") if m in summary]
     fig, axes = plt.subplots(1, len(panels), figsize=(len(panels) * (1.5 + 0.9 * len(policies)),
                                                       0.8 + 0.5 * len(objects)), squeeze=False)  # fmt: skip
     for ax, metric in zip(axes[0], panels):
@@ -427,11 +563,12 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
         ax.set_yticks(range(len(objects)), objects)
         for i in range(len(objects)):
             for j in range(len(policies)):
-                ax.text(j, i, f"{data[i, j]:.0f}", ha="center", va="center",
+                label = f"{data[i, j]:.2f}" if metric == "coverage" else f"{data[i, j]:.0f}"
+                ax.text(j, i, label, ha="center", va="center",
                         color="white" if data[i, j] < data.max() * 0.6 else "black", fontsize=8)  # fmt: skip
         ax.set_xlabel("policy")
         ax.set_ylabel("test object")
-        ax.set_title({"contact_points": "Contact points (Table III measure)",
+        ax.set_title({"contact_points": "Contact points (Table III measure)", "coverage": "Surface coverage (5 mm)",
                       "information_gain": "Information gain (nats)"}[metric])  # fmt: skip
         fig.colorbar(im, ax=ax)
     fig.tight_layout()
