@@ -182,7 +182,11 @@ def cmd_evaluate(args) -> int:
 
     from drake_tactile.rl import evaluate as ev
 
-    old = ev.load_results_for_update(args.out, args.objects, args.trials) if args.update else {}
+    try:
+        ev.check_mesh_size(args.size)
+    except ValueError as e:
+        raise ValueError(f"--size: {e}") from None
+    old = ev.load_results_for_update(args.out, args.objects, args.trials, args.size) if args.update else {}
     parts = Path(args.out) / "parts"  # finished cells, kept until the table is written
     if args.no_resume and parts.is_dir():
         shutil.rmtree(parts)
@@ -190,7 +194,7 @@ def cmd_evaluate(args) -> int:
         print(f"resuming: reusing the finished cells in {parts} that match these settings", file=sys.stderr)
     results = ev.evaluate(args.policies, args.objects, args.trials, args.seed, args.episode_steps,
                           args.policies_dir, workers=args.workers, stochastic=args.stochastic,
-                          parts_dir=parts)  # fmt: skip
+                          parts_dir=parts, size=args.size)  # fmt: skip
     if old:
         results = ev.merge_results(old, results)
     paths = ev.write_table3(results, args.out)
@@ -201,8 +205,8 @@ def cmd_evaluate(args) -> int:
                                          args.policies_dir, stochastic=args.stochastic)  # fmt: skip
     if args.json:
         means = {m: {o: {p: round(v[0], 3) for p, v in row.items()} for o, row in t.items()} for m, t in summary.items()}
-        keys = ("information_gain", "contact_points", "explored_cells")
-        out = {k: means[k] for k in keys}
+        keys = ("information_gain", "contact_points", "coverage", "explored_cells")
+        out = {k: means[k] for k in keys if k in means}  # results from before coverage lack it
         out["belief_top1"] = {o: row for o, row in means["belief_top1"].items() if row}
         print(json.dumps({**out, "trials": args.trials, "files": {k: str(v) for k, v in paths.items()}}))  # fmt: skip
     else:
@@ -296,12 +300,21 @@ def build_parser() -> argparse.ArgumentParser:
     export.set_defaults(func=cmd_export_checkpoint)
 
     from drake_tactile.objects import LIBRARY_OBJECTS
-    from drake_tactile.rl.evaluate import MODELS_POLICIES, POLICY_NAMES
+    from drake_tactile.rl.evaluate import (
+        DEFAULT_MESH_SIZE,
+        MODELS_POLICIES,
+        POLICY_NAMES,
+    )
 
     ev = sub.add_parser("evaluate", help="the Table III analogue: policies x objects")
     ev.add_argument("--policies", nargs="+", default=list(POLICY_NAMES),
                     help="policy names under --policies-dir, policy directories, or 'random'")  # fmt: skip
-    ev.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS), help="library objects or mesh paths")
+    ev.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS),
+                    help="library objects, mesh files (OBJ, STL, PLY, OFF), folders of them, or a corpus spec "
+                         "corpus:SPLIT[:N] (e.g. corpus:test:50); see docs/own_objects.md")  # fmt: skip
+    ev.add_argument("--size", type=float, default=DEFAULT_MESH_SIZE,
+                    help=f"largest extent (m) mesh files are fitted to (default {DEFAULT_MESH_SIZE}); "
+                         "library objects and corpus shapes keep their own sizes")  # fmt: skip
     ev.add_argument("--trials", type=int, default=10)
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--workers", type=int, default=1, help="processes to spread the (policy, object) pairs over (the results do not depend on it)")
