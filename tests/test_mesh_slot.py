@@ -4,6 +4,7 @@ env and the evaluation on corpus shapes and user meshes through it."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import re
 
 import numpy as np
@@ -200,3 +201,78 @@ def test_a_corpus_spec_stays_lazy_and_is_drawn_from():
             options={"object": tall_box()})
     with pytest.raises(ValueError, match="duplicate names \\['tall_box'\\]"):
         TactileExploreEnv([tall_box(), tall_box()], "robot", with_belief=False)
+
+
+def test_coverage_of_an_episode_that_touches_a_mesh():
+    from drake_tactile.rl import evaluate as ev
+
+    env = TactileExploreEnv([tall_box()], "robot", episode_steps=6, with_belief=False)
+    ep = ev.run_episode(env, lambda observation: LOWER, "tall_box", seed=0)
+    env.close()
+    assert ep["contact_points"] > 0
+    assert 0 < ep["coverage"] < 0.5  # a few touches on the top: some of the surface, far from all
+
+
+# ---- evaluate ----------------------------------------------------------------------------
+
+
+def test_evaluate_a_folder_with_a_box_obj_beside_the_library_box(tmp_path):
+    from drake_tactile.rl import evaluate as ev
+
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    trimesh.creation.box(extents=(0.3, 0.2, 0.25)).export(folder / "box.obj")  # not the library box
+    trimesh.creation.cylinder(radius=1.0, height=1.5).export(folder / "can.stl")  # in mm, say
+    objects = ["box", str(folder), str(folder / "box.obj")]
+    rows = ev.resolve_objects(objects, size=0.1)
+    assert [o.row for o in rows] == ["box", "mesh:box", "mesh:can", "mesh:box_2"]
+    assert [o.label for o in rows] == ["box", None, None, None]
+    for o in rows[1:]:
+        assert max(o.entry.mesh.extents) == pytest.approx(0.1) and o.entry.mesh.bounds[0, 2] == pytest.approx(0)
+
+    results = ev.evaluate(["random", "sdp"], objects, trials=1, episode_steps=3, progress=False, size=0.1)
+    assert list(results["contact_points"]) == ["box", "mesh:box", "mesh:can", "mesh:box_2"]
+    for row in results["coverage"].values():
+        assert set(row) == {"random", "sdp"} and all(0 <= v <= 1 for v in row["random"] + row["sdp"])
+    # The belief of SDP on every row; its top-1 only on the row that is a library object.
+    assert set(results["final_belief"]["mesh:can"]) == {"sdp"}
+    assert set(results["final_belief"]["mesh:can"]["sdp"][0]) == {"box", "ball", "cylinder", "bell", "cone"}
+    assert set(results["belief_top1"]["box"]) == {"sdp"} and results["belief_top1"]["mesh:box"] == {}
+    paths = ev.write_table3(results, tmp_path / "eval")
+    md = paths["md"].read_text()
+    assert "Surface coverage" in md and "| mesh:box_2 |" in md and "highest mean final belief" in md
+    assert "coverage,mesh:can," in paths["csv"].read_text()
+    assert json.loads(paths["json"].read_text())["coverage"]["mesh:box"]["sdp"] == results["coverage"]["mesh:box"]["sdp"]
+
+
+def test_results_from_before_coverage_still_load_and_tabulate(tmp_path):
+    from pathlib import Path
+
+    from drake_tactile.rl import evaluate as ev
+
+    committed = Path(ev.__file__).resolve().parents[2] / "results" / "table3" / "results.json"
+    old = json.loads(committed.read_text())
+    assert "coverage" not in old
+    md = ev.write_table3(old, tmp_path).get("md").read_text()
+    assert "Explored area" in md and "Surface coverage" not in md
+    assert ev.load_results_for_update(committed.parent, list(old["contact_points"]), 10)["contact_points"]
+
+
+@pytest.mark.parametrize("size", ["0", "-0.1", "0.5"])
+def test_evaluate_refuses_a_bad_size_naming_it_and_the_valid_range(size, capsys):
+    from drake_tactile.cli import main
+    from drake_tactile.objects import MAX_OBJECT_SIZE
+
+    assert main(["evaluate", "--policies", "random", "--objects", "box", "--size", size, "--no-belief-plot"]) == 2
+    err = capsys.readouterr().err
+    assert f"--size: mesh size {float(size)!r} m is out of range" in err
+    assert f"valid sizes are > 0 and <= {MAX_OBJECT_SIZE} m" in err
+
+
+def test_evaluate_names_bad_objects():
+    from drake_tactile.rl import evaluate as ev
+
+    with pytest.raises(ValueError, match="unknown object 'teapot'; valid are box, ball.*corpus spec"):
+        ev.resolve_objects(["teapot"])
+    with pytest.raises(ValueError, match="unknown corpus split .nope.; valid splits are train"):
+        ev.resolve_objects(["corpus:nope:3"])
