@@ -79,12 +79,28 @@ class EncoderConfig:
     """The iteration stops when ||z_{t+1} - z_t|| / ||z_t|| falls below this."""
     memory_objects: tuple[str, ...] = ("box", "ball", "cylinder", "bell", "cone")
     """Names of the reference objects whose codes form the memory Z (stored with the weights)."""
+    completion_patterns: int = 0
+    """Size of a separate shape-completion memory (0: none, z' comes from the reference
+    memory as in the paper). With P > 0 the memory holds P k-means centres of the codes
+    of the training shapes' full clouds, so on an unseen shape z' is a blend of the
+    nearest known shapes rather than one of the few reference objects; the belief stays
+    over ``memory_objects``."""
+    completion_beta: float = 0.0
+    """Inverse temperature of the completion memory (cosine similarity); 0 = chosen when
+    the memory is built, by the lowest code error ||z'(partial) - z(full)|| on held-out
+    partial clouds (written back here)."""
 
     # --- training ---
     train_objects: tuple[str, ...] = ("box", "ball", "cylinder", "bell", "cone")
     """Library objects (or mesh paths) trained on."""
     procedural_shapes: int = 0
     """Extra procedurally generated shapes (random families) added to the training set."""
+    train_corpus: str = ""
+    """A shape-corpus spec (``corpus:train:2000``, see ``drake_tactile.shapes``) whose
+    shapes are added to the training set ('' for none)."""
+    val_corpus: str = ""
+    """A corpus spec of held-out shapes that choose the completion memory's beta
+    (needed when ``completion_patterns`` > 0)."""
     pool_points: int = 4096
     """Surface samples drawn per training shape (inputs are subsets of this pool)."""
     points_per_cloud: int = 256
@@ -100,6 +116,18 @@ class EncoderConfig:
     max_contacts: int = 32
     contact_radius: float = 0.01
     """Radius of one touch (m)."""
+    reconstruction_target: str = "input"
+    """What the ELBO's likelihood term scores: 'input' (the partial cloud itself, an
+    auto-encoder of what was touched) or 'shape' (``target_points`` fresh samples of the
+    whole surface: the decoder learns to complete a partial cloud, as PCN-style
+    completion networks do)."""
+    target_points: int = 512
+    """Surface samples per cloud in the 'shape' reconstruction target."""
+    chamfer_weight: float = 0.0
+    """Weight of a Chamfer term (x1000, normalised units) between reparameterised GMM
+    samples and the reconstruction target, added to the ELBO (0: the paper's ELBO alone)."""
+    chamfer_points: int = 256
+    """GMM samples per cloud in the Chamfer term."""
     batch_size: int = 16
     steps: int = 1800
     """Optimiser steps."""
@@ -160,6 +188,20 @@ class EncoderConfig:
                              f"{self.contact_radius!r} > 0 (m)")
         if self.steps < 0 or self.procedural_shapes < 0:
             raise ValueError(f"steps {self.steps!r} and procedural_shapes {self.procedural_shapes!r} must be >= 0")
+        if self.completion_patterns > 0 and not self.val_corpus and self.completion_beta == 0:
+            raise ValueError("completion_patterns > 0 with an automatic completion_beta needs a val_corpus "
+                             "(e.g. 'corpus:val:100') to choose beta on")
+        if not isinstance(self.completion_patterns, int) or self.completion_patterns < 0:
+            raise ValueError(f"completion_patterns {self.completion_patterns!r} must be an integer >= 0")
+        if not self.completion_beta >= 0:
+            raise ValueError(f"completion_beta {self.completion_beta!r} must be > 0 (or 0 for automatic)")
+        if self.reconstruction_target not in ("input", "shape"):
+            raise ValueError(f"reconstruction_target {self.reconstruction_target!r} must be 'input' or 'shape'")
+        if not self.chamfer_weight >= 0 or not isinstance(self.chamfer_points, int) or self.chamfer_points < 1:
+            raise ValueError(f"chamfer_weight {self.chamfer_weight!r} must be >= 0 and chamfer_points "
+                             f"{self.chamfer_points!r} a positive integer")
+        if not isinstance(self.target_points, int) or self.target_points < 1:
+            raise ValueError(f"target_points {self.target_points!r} must be a positive integer")
         if not self.lr > 0:
             raise ValueError(f"lr {self.lr!r} must be > 0")
 

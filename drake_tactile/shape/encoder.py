@@ -59,9 +59,10 @@ class ProjectionEncoder(nn.Module):
 class ELBOTerms:
     """Scalar training terms of one batch."""
 
-    loss: torch.Tensor  # -(mean per-point log-likelihood) + w * KL
+    loss: torch.Tensor  # -(mean per-point log-likelihood) + w * KL (+ w_cd * Chamfer)
     nll: torch.Tensor  # mean per-point negative log-likelihood (normalised units)
     kl: torch.Tensor  # mean per-cloud KL(q(z|X) || N(0, I))
+    chamfer: torch.Tensor | None = None  # Chamfer x1000 of GMM samples vs the target (when weighted)
 
 
 class ShapeVAE(nn.Module):
@@ -90,11 +91,16 @@ class ShapeVAE(nn.Module):
         return self.decoder(z)
 
     def elbo(self, points: torch.Tensor, mask: torch.Tensor | None, kl_weight: float,
-             target: torch.Tensor | None = None, target_mask: torch.Tensor | None = None) -> ELBOTerms:
+             target: torch.Tensor | None = None, target_mask: torch.Tensor | None = None,
+             chamfer_weight: float = 0.0, chamfer_points: int = 256) -> ELBOTerms:
         """Negative ELBO of a batch (one reparameterised sample of z per cloud).
 
         The reconstruction term is the GMM log-likelihood of ``target`` (default: the
-        input points themselves), averaged over each cloud's valid points.
+        input points themselves), averaged over each cloud's valid points. With
+        ``chamfer_weight`` > 0 the loss adds that times the Chamfer distance (x1000,
+        normalised units) between ``chamfer_points`` reparameterised GMM samples and the
+        target: the likelihood alone tolerates components whose tails leave the surface,
+        and samples from those tails are what a reconstruction's Chamfer distance counts.
         """
         mu, logvar = self.encode(points, mask)
         z = mu + torch.randn_like(mu) * (0.5 * logvar).exp()
@@ -110,4 +116,25 @@ class ShapeVAE(nn.Module):
         kl = 0.5 * (mu.pow(2) + logvar.exp() - 1.0 - logvar).sum(-1)
         nll = -ll.mean()
         kl_mean = kl.mean()
-        return ELBOTerms(loss=nll + kl_weight * kl_mean, nll=nll, kl=kl_mean)
+        loss = nll + kl_weight * kl_mean
+        chamfer = None
+        if chamfer_weight > 0:
+            chamfer = masked_chamfer_x1000(gmm.sample(chamfer_points), target, target_mask)
+            loss = loss + chamfer_weight * chamfer
+        return ELBOTerms(loss=loss, nll=nll, kl=kl_mean, chamfer=chamfer)
+
+
+def masked_chamfer_x1000(pred: torch.Tensor, target: torch.Tensor, target_mask: torch.Tensor | None) -> torch.Tensor:
+    """Mean over the batch of the squared-L2 Chamfer distance x1000 between ``pred``
+    (B, M, 3) and the valid points of ``target`` (B, N, 3)."""
+    d = torch.cdist(pred, target).pow(2)  # (B, M, N)
+    if target_mask is not None:
+        d = d.masked_fill(~target_mask[:, None, :], float("inf"))
+    pred_to_target = d.min(-1).values.mean(-1)
+    target_to_pred = d.min(1).values
+    if target_mask is not None:
+        m = target_mask.to(d.dtype)
+        target_to_pred = (target_to_pred.masked_fill(~target_mask, 0.0) * m).sum(-1) / m.sum(-1).clamp_min(1.0)
+    else:
+        target_to_pred = target_to_pred.mean(-1)
+    return 1000.0 * (pred_to_target + target_to_pred).mean()

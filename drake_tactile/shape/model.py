@@ -96,6 +96,8 @@ class ShapeBeliefModel:
         self.cfg = EncoderConfig.from_dict(cfg.to_dict())  # own copy: build_memory may set beta
         self.vae = vae.eval()
         self.memory = memory
+        self.completion_memory: HopfieldMemory | None = None
+        """Optional many-pattern memory that gives z' (see ``EncoderConfig.completion_patterns``)."""
         self.meta = dict(meta or {})
         self._auto_beta = cfg.hopfield_beta == 0
 
@@ -139,6 +141,47 @@ class ShapeBeliefModel:
             self.meta["hopfield_beta_auto"] = True
         self.memory = self._make_memory(z, names)
 
+    def build_completion_memory(self, codes: np.ndarray, val_partial: np.ndarray, val_full: np.ndarray,
+                                betas: Sequence[float] = (1, 2, 5, 10, 20, 50, 100, 200, 500)) -> dict:
+        """Stores ``cfg.completion_patterns`` k-means centres of ``codes`` (the codes of
+        the training shapes' full clouds, (S, D)) as the completion memory.
+
+        Unless ``cfg.completion_beta`` is set, its inverse temperature is the one of
+        ``betas`` with the lowest mean ||z'(partial) - z(full)||^2 over the held-out pairs
+        (``val_partial``, ``val_full``: codes of partial and full clouds of the same
+        shapes, (V, D) each). Returns the error per beta and, as 'none', with z' = z.
+        """
+        from scipy.cluster.vq import kmeans2
+
+        k = self.cfg.completion_patterns
+        codes = np.asarray(codes, dtype=np.float64)
+        if k < 1:
+            raise ValueError("EncoderConfig.completion_patterns is 0: no completion memory to build")
+        if len(codes) < k:
+            raise ValueError(f"completion_patterns {k} needs at least that many training codes, got {len(codes)}")
+        centres, _ = kmeans2(codes, k, seed=self.cfg.seed, minit="++")
+        patterns = torch.as_tensor(centres, dtype=torch.float32)
+        zp = torch.as_tensor(np.asarray(val_partial), dtype=torch.float32)
+        zf = torch.as_tensor(np.asarray(val_full), dtype=torch.float32)
+        errors = {"none": float(((zp - zf) ** 2).sum(-1).mean())}
+        c = self.cfg
+        candidates = [c.completion_beta] if c.completion_beta > 0 else list(betas)
+        for beta in candidates:
+            mem = HopfieldMemory(patterns, beta=beta, similarity="cosine", max_iter=c.hopfield_max_iter,
+                                 tol=c.hopfield_tol)
+            zc, _ = mem.retrieve(zp)
+            errors[float(beta)] = float(((zc - zf) ** 2).sum(-1).mean())
+        if c.completion_beta == 0:
+            c.completion_beta = min((b for b in errors if b != "none"), key=errors.get)
+        self.completion_memory = self._make_completion_memory(patterns)
+        self.meta["completion_code_error"] = {str(b): round(e, 5) for b, e in errors.items()}
+        return errors
+
+    def _make_completion_memory(self, patterns: torch.Tensor) -> HopfieldMemory:
+        c = self.cfg
+        return HopfieldMemory(patterns, beta=c.completion_beta, similarity="cosine", max_iter=c.hopfield_max_iter,
+                              tol=c.hopfield_tol)
+
     # ------------------------------------------------------------------ inference
     def _normalised(self, clouds: Sequence[np.ndarray]) -> tuple[list[np.ndarray], list[int]]:
         prepared = [prepare_cloud(c, self.cfg) for c in clouds]
@@ -173,12 +216,13 @@ class ShapeBeliefModel:
         mu, _ = self.vae.encode(p, None)
         mem = self.memory
         P = mem.n_patterns
+        completion = self.completion_memory or mem
         if prep.points.shape[0] == 0:
             uniform = np.full(P, 1.0 / P)
-            zc = mem.patterns.mean(0)
+            zc = completion.patterns.mean(0)
             return BeliefOutput(mu[0].numpy(), zc.numpy(), uniform, uniform.copy(), 0, prep.n_dropped, 0)
         belief = mem.belief(mu)
-        zc, steps = mem.retrieve(mu)
+        zc, steps = completion.retrieve(mu)
         belief_c = mem.belief(zc)
         return BeliefOutput(mu[0].numpy(), zc[0].numpy(), belief[0].double().numpy(), belief_c[0].double().numpy(),
                             int(prep.points.shape[0]), prep.n_dropped, steps)
@@ -220,6 +264,8 @@ class ShapeBeliefModel:
         tensors = {f"vae.{k}": v.detach().contiguous() for k, v in self.vae.state_dict().items()}
         if self.memory is not None:
             tensors["memory.patterns"] = self.memory.patterns.contiguous()
+        if self.completion_memory is not None:
+            tensors["completion.patterns"] = self.completion_memory.patterns.contiguous()
         save_file(tensors, str(d / WEIGHTS_FILE), metadata={"format": FORMAT})
         doc = {"format": FORMAT, "encoder_config": self.cfg.to_dict(), "memory_names": self.memory_names,
                "meta": self.meta, CHECKSUM_KEY: checksums(d, [WEIGHTS_FILE])}
@@ -295,4 +341,12 @@ class ShapeBeliefModel:
                     f"({len(names)}, {cfg.latent_dim}) for memory_names {names}"
                 )
             model.memory = model._make_memory(pat, names)
+        if "completion.patterns" in tensors:
+            pat = tensors["completion.patterns"]
+            if pat.ndim != 2 or pat.shape[1] != cfg.latent_dim or pat.shape[0] != cfg.completion_patterns:
+                raise WeightsMismatchError(
+                    f"completion.patterns in {str(wpath)!r} has shape {tuple(pat.shape)}, expected "
+                    f"({cfg.completion_patterns}, {cfg.latent_dim}) for completion_patterns"
+                )
+            model.completion_memory = model._make_completion_memory(pat)
         return model

@@ -13,7 +13,14 @@ import torch
 from tqdm.auto import tqdm
 
 from drake_tactile.shape.config import EncoderConfig
-from drake_tactile.shape.data import CloudSampler, Shape, procedural_shapes, sample_surface, station_shapes
+from drake_tactile.shape.data import (
+    CloudSampler,
+    Shape,
+    contact_like,
+    procedural_shapes,
+    sample_surface,
+    station_shapes,
+)
 from drake_tactile.shape.encoder import ShapeVAE
 from drake_tactile.shape.model import ShapeBeliefModel
 from drake_tactile.shape.projection import normalize_points
@@ -43,9 +50,37 @@ def training_shapes(cfg: EncoderConfig) -> list[Shape]:
     shapes = station_shapes(cfg.train_objects) if cfg.train_objects else []
     if cfg.procedural_shapes:
         shapes += procedural_shapes(cfg.procedural_shapes, seed=cfg.seed + 1)
+    if cfg.train_corpus:
+        shapes += corpus_shapes(cfg.train_corpus)
     if not shapes:
         raise ValueError("the encoder config trains on no shapes (train_objects empty and procedural_shapes = 0)")
     return shapes
+
+
+def corpus_shapes(spec: str) -> list[Shape]:
+    """The shapes of a corpus spec (``drake_tactile.shapes.load_objects_spec``) as Shapes."""
+    from drake_tactile.shapes import load_objects_spec
+
+    return [Shape(s.name, s.family, s.mesh) for s in tqdm(load_objects_spec(spec), desc=f"shapes {spec}",
+                                                            mininterval=2.0)]
+
+
+def build_completion_memory(model: ShapeBeliefModel, shapes: list[Shape], val_shapes: list[Shape],
+                            seed: int = 0) -> dict:
+    """Builds ``model``'s completion memory from the full-cloud codes of ``shapes``; beta
+    is chosen on touch-like partial clouds of ``val_shapes`` (see
+    ``ShapeBeliefModel.build_completion_memory``). Returns its code errors per beta."""
+    rng = np.random.default_rng(seed)
+    codes = np.concatenate([model.encode_codes([sample_surface(s.mesh, MEMORY_POINTS, seed=seed + i)
+                                                for i, s in enumerate(shapes[j:j + 64], start=j)])
+                            for j in range(0, len(shapes), 64)])
+    partial, full = [], []
+    for i, s in enumerate(val_shapes):
+        pts = sample_surface(s.mesh, MEMORY_POINTS, seed=50_000 + seed + i)
+        for n_touches in (5, 20, 60):
+            partial.append(contact_like(pts, n_touches, rng))
+            full.append(pts)
+    return model.build_completion_memory(codes, model.encode_codes(partial), model.encode_codes(full))
 
 
 def shape_pools(shapes: list[Shape], n: int, cfg: EncoderConfig, seed: int = 0) -> np.ndarray:
@@ -71,6 +106,7 @@ def fit_vae(vae: ShapeVAE, cfg: EncoderConfig, sampler: CloudSampler, progress: 
         return cfg.lr * f
 
     history: list[dict] = []
+    target_rng = np.random.default_rng(cfg.seed + 7)
     vae.train()
     t0 = time.perf_counter()
     steps_iter = itertools.count() if schedule_by_time else range(steps)
@@ -78,8 +114,12 @@ def fit_vae(vae: ShapeVAE, cfg: EncoderConfig, sampler: CloudSampler, progress: 
     for step in bar:
         for g in opt.param_groups:
             g["lr"] = lr_at(step)
-        pts, mask, _ = sampler.batch(cfg.batch_size)
-        terms = vae.elbo(pts, mask, kl_weight_at(cfg, step))
+        pts, mask, ids = sampler.batch(cfg.batch_size)
+        target = None
+        if cfg.reconstruction_target == "shape":
+            target = torch.from_numpy(sampler.full_samples(ids, cfg.target_points, target_rng))
+        terms = vae.elbo(pts, mask, kl_weight_at(cfg, step), target=target,
+                         chamfer_weight=cfg.chamfer_weight, chamfer_points=cfg.chamfer_points)
         opt.zero_grad(set_to_none=True)
         terms.loss.backward()
         torch.nn.utils.clip_grad_norm_(vae.parameters(), 10.0)
@@ -126,6 +166,8 @@ def train_encoder(cfg: EncoderConfig, shapes: list[Shape] | None = None, progres
         clouds = [sample_surface(s.mesh, MEMORY_POINTS, seed=777 + i) for i, s in enumerate(memory_shapes)]
         model.build_memory(clouds, [s.name for s in memory_shapes])
         model.cfg.memory_objects = tuple(s.name for s in memory_shapes)
+    if cfg.completion_patterns:
+        build_completion_memory(model, shapes, corpus_shapes(cfg.val_corpus) if cfg.val_corpus else [], cfg.seed)
     train_s = time.perf_counter() - t0
     model.meta.update({"train_seconds": round(train_s, 2), "loop_seconds": round(loop_s, 2),
                        "steps_done": history[-1]["step"] + 1 if history else 0,

@@ -1,0 +1,111 @@
+"""The general encoder's parts: the Chamfer term, the completion target, the completion
+memory (k-means patterns, beta chosen on held-out shapes) and its weights files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from drake_tactile.shape.config import EncoderConfig
+from drake_tactile.shape.data import CloudSampler, contact_like, sample_surface, station_shapes
+from drake_tactile.shape.encoder import ShapeVAE, masked_chamfer_x1000
+from drake_tactile.shape.model import ShapeBeliefModel, WeightsMismatchError
+from drake_tactile.shape.train import shape_pools, train_encoder
+
+torch.set_num_threads(1)
+
+TINY = dict(resolution=8, receptor_channels=(4, 4), encoder_hidden=32, latent_dim=8, decoder_hidden=32,
+            n_components=6, pool_points=256, points_per_cloud=128, batch_size=8, steps=20, kl_warmup_steps=10,
+            train_objects=("box", "ball", "cone"), memory_objects=("box", "ball", "cone"))  # fmt: skip
+
+
+def test_masked_chamfer_ignores_padding_and_matches_a_hand_computed_value():
+    a = torch.tensor([[[0.0, 0, 0], [1.0, 0, 0]]])
+    b = torch.tensor([[[0.0, 0, 0], [1.0, 0.1, 0], [9.0, 9.0, 9.0]]])
+    mask = torch.tensor([[True, True, False]])
+    # a->b: 0 and 0.01; b->a (valid points only): 0 and 0.01; means 0.005 each way.
+    assert masked_chamfer_x1000(a, b, mask).item() == pytest.approx(10.0, rel=1e-5)
+    assert masked_chamfer_x1000(a, b[:, :2], None).item() == pytest.approx(10.0, rel=1e-5)
+    assert masked_chamfer_x1000(a, b, None).item() > 1000.0  # the padding point counts without the mask
+
+
+def test_chamfer_term_enters_the_loss_with_gradients_to_the_decoder():
+    cfg = EncoderConfig(**TINY)
+    sampler = CloudSampler(shape_pools(station_shapes(["box"]), 256, cfg), 64, 0.5, 0.0, seed=0)
+    torch.manual_seed(0)
+    vae = ShapeVAE.from_config(cfg)
+    pts, mask, _ = sampler.batch(4)
+    plain = vae.elbo(pts, mask, 0.0)
+    assert plain.chamfer is None
+    torch.manual_seed(0)
+    terms = vae.elbo(pts, mask, 0.0, chamfer_weight=2.0, chamfer_points=32)
+    assert terms.chamfer is not None and terms.chamfer.item() > 0
+    assert terms.loss.item() == pytest.approx(terms.nll.item() + 2.0 * terms.chamfer.item(), rel=1e-5)
+    terms.chamfer.backward()
+    grad = vae.decoder.net[-1].weight.grad
+    assert grad is not None and grad.abs().sum().item() > 0
+
+
+def test_shape_target_samples_the_whole_surface():
+    pools = np.random.default_rng(0).normal(size=(3, 100, 3)).astype(np.float32)
+    sampler = CloudSampler(pools, 50, 0.2, 0.0, seed=0)
+    full = sampler.full_samples(np.array([2, 0]), 40, np.random.default_rng(1))
+    assert full.shape == (2, 40, 3)
+    assert all(any(np.allclose(p, q) for q in pools[2]) for p in full[0])
+
+
+@pytest.mark.parametrize("field,value", [("reconstruction_target", "surface"), ("chamfer_weight", -1.0),
+                                         ("completion_patterns", -2), ("target_points", 0)])
+def test_bad_general_fields_are_named(field, value):
+    with pytest.raises(ValueError, match=field):
+        EncoderConfig(**{field: value})
+
+
+def test_completion_memory_needs_held_out_shapes_for_its_beta():
+    with pytest.raises(ValueError, match="val_corpus"):
+        EncoderConfig(completion_patterns=4)
+    EncoderConfig(completion_patterns=4, completion_beta=10.0)  # an explicit beta needs none
+
+
+@pytest.fixture(scope="module")
+def general_tiny(tmp_path_factory) -> ShapeBeliefModel:
+    cfg = EncoderConfig(**{**TINY, "train_objects": ("box", "ball", "cone", "cylinder", "bell"),
+                           "completion_patterns": 3, "val_corpus": "corpus:val:2",
+                           "reconstruction_target": "shape", "target_points": 64, "chamfer_weight": 0.5})
+    return train_encoder(cfg, progress=False).model
+
+
+def test_completion_memory_is_built_and_gives_z_prime(general_tiny):
+    m = general_tiny
+    assert m.completion_memory is not None and m.completion_memory.n_patterns == 3
+    assert m.cfg.completion_beta > 0  # chosen on the val shapes
+    errors = m.meta["completion_code_error"]
+    assert "none" in errors and str(m.cfg.completion_beta) in errors
+    assert errors[str(m.cfg.completion_beta)] == min(v for k, v in errors.items() if k != "none")
+    assert m.memory_names == ["box", "ball", "cone"]  # the belief stays over the references
+    pts = contact_like(sample_surface(station_shapes(["cone"])[0].mesh, 500, seed=1), 5, np.random.default_rng(0))
+    out = m.encode(pts)
+    zc, _ = m.completion_memory.retrieve(torch.as_tensor(out.z)[None])
+    np.testing.assert_allclose(out.z_completed, zc[0].numpy(), rtol=1e-5, atol=1e-6)
+    assert out.belief.shape == (3,)
+
+
+def test_completion_memory_round_trips_through_the_weights_files(general_tiny, tmp_path):
+    d = general_tiny.save_pretrained(tmp_path / "general")
+    back = ShapeBeliefModel.from_pretrained(d)
+    assert back.cfg.completion_beta == general_tiny.cfg.completion_beta
+    torch.testing.assert_close(back.completion_memory.patterns, general_tiny.completion_memory.patterns)
+    pts = sample_surface(station_shapes(["box"])[0].mesh, 200, seed=2)
+    np.testing.assert_allclose(back.encode(pts).z_completed, general_tiny.encode(pts).z_completed, rtol=1e-5)
+
+
+def test_completion_patterns_of_the_wrong_shape_are_refused(general_tiny, tmp_path):
+    from safetensors.torch import load_file, save_file
+
+    d = general_tiny.save_pretrained(tmp_path / "bad")
+    tensors = load_file(str(d / "model.safetensors"))
+    tensors["completion.patterns"] = torch.zeros(2, general_tiny.latent_dim)
+    save_file(tensors, str(d / "model.safetensors"), metadata={"format": "drake-tactile-shape-belief/1"})
+    with pytest.raises((WeightsMismatchError, ValueError), match="model.safetensors|completion"):
+        ShapeBeliefModel.from_pretrained(d)
