@@ -115,15 +115,15 @@ def _orient(mesh: trimesh.Trimesh, rng: np.random.Generator) -> None:
     elif u < 0.8:
         R = trimesh.transformations.rotation_matrix(math.pi, (1, 0, 0))
     else:
+        # The hull's flat faces: its facets (coplanar groups) and the triangles in none.
         hull = mesh.convex_hull
-        areas = hull.facets_area if len(hull.facets) else np.zeros(0)
-        if len(areas):
-            k = int(rng.choice(len(areas), p=areas / areas.sum()))
-            n = hull.facets_normal[k]
-        else:
-            k = int(rng.choice(len(hull.faces), p=hull.area_faces / hull.area))
-            n = hull.face_normals[k]
-        R = trimesh.geometry.align_vectors(n, (0.0, 0.0, -1.0))
+        alone = np.ones(len(hull.faces), dtype=bool)
+        for f in hull.facets:
+            alone[f] = False
+        normals = np.vstack([np.reshape(hull.facets_normal, (-1, 3)), hull.face_normals[alone]])
+        areas = np.concatenate([np.reshape(hull.facets_area, -1), hull.area_faces[alone]])
+        k = int(rng.choice(len(areas), p=areas / areas.sum()))
+        R = trimesh.geometry.align_vectors(normals[k], (0.0, 0.0, -1.0))
     mesh.apply_transform(R)
     mesh.apply_transform(trimesh.transformations.rotation_matrix(rng.uniform(0, 2 * math.pi), (0, 0, 1)))
 
