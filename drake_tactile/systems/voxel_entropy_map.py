@@ -69,17 +69,6 @@ _EMPTY = np.empty(0, dtype=np.int64)
 _EMPTY.flags.writeable = False
 
 
-def _cross_w(R: np.ndarray) -> np.ndarray:
-    """(3, 9): column 3 i + k is R[k, :] x e_i (see VoxelGrid._box_cells)."""
-    return np.column_stack([np.cross(R[k], np.eye(3)[i]) for i in range(3) for k in range(3)])
-
-
-# W is linear in R: _CROSS_W_OF_R @ R.reshape(9) gives it, flattened.
-_CROSS_W_OF_R = np.column_stack([_cross_w(np.eye(9)[j].reshape(3, 3)).reshape(27) for j in range(9)])
-# The radii of _radius_map are ordered 3 k + i for axis e_k x u_i; W's columns 3 i + k.
-_CROSS_ORDER = np.array([3 * k + i for i in range(3) for k in range(3)])
-
-
 def cell_entropy(n_o, n_f) -> np.ndarray:
     """H(c) of Eq. 6 (nats) for counters ``n_o``, ``n_f`` (arrays or scalars).
 
@@ -183,6 +172,7 @@ class VoxelGrid:
         self.upper = centre + 0.5 * resolution * n
         self._strides = np.array([self.shape[1] * self.shape[2], self.shape[2], 1], dtype=np.int64)
         self._radius_cache = {}
+        self._block_cache = {}
         self._lower_floats = self.lower.tolist()
         self._stride_ints = [int(v) for v in self._strides]
         self._centre_coords = [self.lower[k] + (np.arange(self.shape[k]) + 0.5) * resolution for k in range(3)]
@@ -281,6 +271,18 @@ class VoxelGrid:
             return cells[order], np.ones(cells.size, dtype=np.int64)
         return np.unique(np.concatenate(parts), return_counts=True)
 
+    def _block_cells(self, nx: int, ny: int, nz: int):
+        """(centre of each cell of an nx x ny x nz block relative to the block's lower
+        corner (m), (N, 3); its flat index relative to the corner's, (N,)), C order.
+        Cached per block shape (a pad meets a handful of shapes)."""
+        key = (nx, ny, nz)
+        cached = self._block_cache.get(key)
+        if cached is None:
+            ijk = np.indices(key).reshape(3, -1).T
+            cached = ((ijk + 0.5) * self.resolution, ijk @ self._strides)
+            self._block_cache[key] = cached
+        return cached
+
     def _box_cells(self, R: np.ndarray, c: np.ndarray, size: np.ndarray):
         """(sorted flat indices of the cells overlapping one box, its candidate block
         as per-axis index ranges).
@@ -288,9 +290,9 @@ class VoxelGrid:
         The separating-axis test of the box against each cell: a cell overlaps the
         box unless the two separate along one of the 15 axes (3 world axes, 3 box axes,
         9 cross products of a world and a box axis). The world axes give the candidate
-        block; the box axes are tested on the block (in the box frame); the cross
-        products only on the cells left, and only when no box axis is a world axis
-        (otherwise they are parallel to face axes and separate nothing new).
+        block; the other 12 are tested on every cell of the block in one matrix product
+        (a block holds at most a few dozen cells, so one product is cheaper than
+        testing the cross axes only on the cells the box axes leave).
         Strict inequalities with a relative tolerance of 1e-9: cells that only touch
         the box are not marked.
         """
@@ -311,27 +313,17 @@ class VoxelGrid:
                 return _EMPTY, None
             block.append((lo_k, hi_k))
         (x0, x1), (y0, y1), (z0, z1) = block
-        # Cell centres in the box frame, d_P = R^T (p_cell - c), as a sum of per-axis
-        # terms broadcast over the block; on box axis u_j a cell projects a half-width
-        # (s/2) sum_k |R[k, j]|.
-        cc = self._centre_coords
-        x = np.multiply.outer(cc[0][x0:x1] - c_f[0], R[0])
-        y = np.multiply.outer(cc[1][y0:y1] - c_f[1], R[1])
-        z = np.multiply.outer(cc[2][z0:z1] - c_f[2], R[2])
+        # The 12 other axes in one product: every candidate cell's centre relative to
+        # the box centre, projected on the 3 box axes u_i and the 9 cross products
+        # e_k x u_i (the rows of _AXES_OF_R @ R), against the closed-form radii.
+        offsets, flat_offsets = self._block_cells(x1 - x0, y1 - y0, z1 - z0)
+        corner = [l_k + i_k * s - c_k for l_k, i_k, c_k in zip(self._lower_floats, (x0, y0, z0), c_f)]
+        axes = (_AXES_OF_R @ R.reshape(9)).reshape(12, 3)
         L, r0 = self._radius_map(size)
-        limit = r0[:3] + M.sum(axis=0) * L[0, 0]  # h + (s/2) sum_k |R[k, j]|, less the tolerance
-        d_P = x[:, None, None, :] + y[None, :, None, :] + z[None, None, :, :]
-        inside = (np.abs(d_P) < limit).all(axis=3)
-        fc = self._flat_coords
-        flat = fc[0][x0:x1, None, None] + fc[1][None, y0:y1, None] + fc[2][None, None, z0:z1]
-        cells = flat[inside]
-        if cells.size:
-            # The cross-product axes e_k x u_i, on the cells that are left: with
-            # D = R d_P and u_i = R e_i, (e_k x u_i) . D = d_P . (R[k, :] x e_i), the
-            # columns of W (linear in R), ordered (i, k) like the radii.
-            W = (_CROSS_W_OF_R @ R.reshape(9)).reshape(3, 9)
-            radius = L[3:] @ M.reshape(9) + r0[3:]
-            cells = cells[(np.abs(d_P[inside] @ W) < radius[_CROSS_ORDER]).all(axis=1)]
+        radius = L @ M.reshape(9) + r0
+        inside = (np.abs((offsets + corner) @ axes.T) < radius).all(axis=1)
+        strides = self._stride_ints
+        cells = flat_offsets[inside] + (x0 * strides[0] + y0 * strides[1] + z0 * strides[2])
         return cells, block
 
 
@@ -466,7 +458,7 @@ class VoxelEntropyMap(LeafSystem):
                 )
         touch, p_WC, X_WP = self._read_inputs(context)
         entropy, explored, observed = float(x[_ENTROPY]), int(x[_EXPLORED]), int(x[_OBSERVED])
-        index = int(round(context.get_time() / self.sample_period))
+        index = round(context.get_time() / self.sample_period)
         step_start = entropy if index % self.samples_per_step == 0 else float(x[_ENTROPY_STEP_START])
         n_o, n_f = counters.n_o, counters.n_f
         free = []
