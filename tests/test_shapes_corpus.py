@@ -15,7 +15,6 @@ from drake_tactile.shapes import (
     SPLITS,
     CorpusShape,
     ShapeCorpus,
-    corpus_shape_mesh,
     load_objects_spec,
     solid_problem,
 )
@@ -100,13 +99,16 @@ def test_split_sequence_protocol():
     assert len(ShapeCorpus(seed=0, n_train=0).split("train")) == 0
 
 
-def test_corpus_placement_tilts_some_shapes():
-    # Some capsules lie on their side or on a hull facet, not only upright under a yaw.
-    heights = []
-    for k in range(12):
-        m = corpus_shape_mesh("cylinder", np.random.default_rng([3, k]))
-        heights.append(m.extents[2] / m.extents.max())
-    assert min(heights) < 0.99 and max(heights) > 0.99
+def test_corpus_poses_are_not_only_yaws():
+    from drake_tactile.shapes.corpus import _orient
+
+    # A 1 x 2 x 3 box keeps height 3 under a yaw; on its side or on a hull face it is 1 or 2 high.
+    heights = set()
+    for k in range(40):
+        m = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
+        _orient(m, np.random.default_rng([3, k]))
+        heights.add(round(float(m.extents[2]), 6))
+    assert {1.0, 2.0, 3.0} <= heights, heights
 
 
 def test_corpus_pickles_for_worker_processes():
