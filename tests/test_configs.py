@@ -10,7 +10,7 @@ import pytest
 from drake_tactile.cli import main
 from drake_tactile.config import ConfigError, StationConfig, dump_config, load_config
 from drake_tactile.rl.policy_io import load_policy
-from drake_tactile.rl.train import TrainConfig, TrainStage, train_policy
+from drake_tactile.rl.train import TrainConfig, TrainStage, export_checkpoint, train_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
@@ -132,6 +132,9 @@ def test_staged_training_goes_on_from_each_stage_and_resumes(tmp_path):
     longer = dataclasses.replace(cfg, total_steps=50, stages=[cfg.stages[0], TrainStage(50, [1, 1, 1, 1, 3])])
     assert load_policy(train_policy(longer, run)).config["total_steps"] == 50
     assert not (run / "stage1" / "checkpoints" / "sac_50_steps.zip").exists()
+    # Exported with its history, the last stage is recorded by the run's staged recipe.
+    export_checkpoint(run / "stage2", tmp_path / "exported", with_history=True)
+    assert load_config(tmp_path / "exported" / "config.yaml", TrainConfig) == longer
     other = dataclasses.replace(longer, seed=1)
     with pytest.raises(ConfigError, match="holds a run with a different config"):
         train_policy(other, run)
