@@ -473,6 +473,7 @@ def markdown_tables(out: str | Path) -> str:
     """The Markdown of every encoder experiment whose CSVs are in ``out``."""
     out = Path(out)
     parts = []
+
     def seconds(tag: str) -> float:  # "60s" -> 60 (other tags last)
         try:
             return float(tag.removesuffix("s"))
