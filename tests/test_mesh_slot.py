@@ -213,6 +213,25 @@ def test_coverage_of_an_episode_that_touches_a_mesh():
     assert 0 < ep["coverage"] < 0.5  # a few touches on the top: some of the surface, far from all
 
 
+def test_a_library_mesh_through_the_slot_gives_the_library_episode():
+    """The slot is the parked-object switch's equal: the box's own mesh in the slot gives the
+    library box's episode, observation for observation."""
+    from drake_tactile.objects import load_object_mesh
+
+    runs = []
+    for objects in (["box"], [Shape("slot_box", "box", load_object_mesh("box"))]):
+        env = TactileExploreEnv(objects, "robot", episode_steps=8, with_belief=False)
+        observations = [env.reset(seed=0)[0]]
+        for _ in range(8):
+            observation, _, _, _, info = env.step(LOWER)
+            observations.append(observation)
+        runs.append((np.array(observations), info["contact_points"]))
+        env.close()
+    assert runs[0][1] > 0  # the hand reached the box
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    assert runs[0][1] == runs[1][1]
+
+
 # ---- evaluate ----------------------------------------------------------------------------
 
 
