@@ -1,7 +1,7 @@
 """Speed of the gym env step, split by component, and of SAC's gradient step.
 
 Usage: python benchmarks/bench_env.py [--json] [--steps 120] [--baseline configs/station/main_56b974d.yaml]
-       [--old-tree DIR] [--policies] [--subproc] [--sac]
+       [--old-tree DIR] [--repeats 3] [--policies] [--subproc] [--sac]
 With --json the last line printed is one JSON object.
 
 What is measured (CPU time of the calling thread, ``time.thread_time``; torch runs with
@@ -37,6 +37,8 @@ one thread, so the whole step is on this thread):
   times is ``speedup_vs_old_tree`` (code and config together).
 * ``--policies``: one episode each of the committed SDP and DR policies (mean actions)
   on the cone, split as above: why SDP's evaluation episodes take longer than DR's.
+* ``--subproc``: env steps/s (total) of two SubprocVecEnv workers ("shape" observation);
+  ``--sac``: steps/s of ``SAC.learn`` on one env (env step + one gradient step).
 * ``cloud_cost``: the encoder and one cloud sample (two touching pads) at 100 and 1000
   points in the cloud: what growing clouds cost per step.
 """
@@ -44,6 +46,7 @@ one thread, so the whole step is on this thread):
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import platform
@@ -65,6 +68,7 @@ class Timer:
         self.total = {}
         self._stack = []
         self.contact = False  # set when a sensor reading had a pad in contact
+        self.readings = 0
 
     def wrap(self, fn, component: str):
         timer = self
@@ -86,6 +90,7 @@ class Timer:
     def reset(self):
         self.total = {}
         self.contact = False
+        self.readings = 0  # sensor readings (each evaluates contact results and pad poses once)
 
 
 TIMER = Timer()
@@ -101,6 +106,7 @@ def instrument() -> None:
     calc = sensor.FingertipTactileSensor._calc_reading
 
     def calc_and_flag(self, context, value):
+        TIMER.readings += 1
         calc(self, context, value)
         if value.get_value().in_contact.any():
             TIMER.contact = True
@@ -144,7 +150,7 @@ def split_episode(observation: str, steps: int, act=None, object_name: str | Non
     observation_vec, _ = env.reset(seed=seed)
     station, simulator, context = _bare_station(env)
     rng = np.random.default_rng(seed)
-    env_t, plant_t, contact_flags = [], [], []
+    env_t, plant_t, contact_flags, readings = [], [], [], 0
     parts = {"perception.sensor": 0.0, "perception.cloud": 0.0, "perception.voxel_map": 0.0, "encoder": 0.0}
     for k in range(steps):
         a = rng.uniform(-1, 1, 7) if act is None else act(observation_vec)
@@ -155,6 +161,7 @@ def split_episode(observation: str, steps: int, act=None, object_name: str | Non
         for name in parts:
             parts[name] += TIMER.total.get(name, 0.0)
         contact_flags.append(TIMER.contact)
+        readings += TIMER.readings
         station.set_action(context, a)
         start = time.thread_time()
         simulator.AdvanceTo((k + 1) * station.config.action_period)
@@ -179,6 +186,8 @@ def split_episode(observation: str, steps: int, act=None, object_name: str | Non
         "contact_steps": int(contact_flags.sum()),
         "contact_points": int(info["contact_points"]),
         "plant_trajectory_max_diff": diff,
+        "sensor_readings_per_sample": round(
+            readings / (n * round(station.config.action_period * env.exploration.perception_config.sample_rate)), 3),
     }
     for label, mask in (("free", ~contact_flags), ("contact", contact_flags)):
         if mask.any():
@@ -246,7 +255,10 @@ def old_tree_ratio(steps: int, old_tree: Path, repeats: int) -> dict:
             env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS="1")
             out = subprocess.run([sys.executable, __file__, "--episode-cpu", "--steps", str(steps)], cwd=tree,
                                  env=env, capture_output=True, text=True, check=True)  # fmt: skip
-            cpu[name].append(float(out.stdout.strip().splitlines()[-1]))
+            line = json.loads(out.stdout.strip().splitlines()[-1])
+            if not Path(line["module"]).resolve().is_relative_to(tree.resolve()):
+                raise RuntimeError(f"the {name} episode imported {line['module']}, not the code under {tree}")
+            cpu[name].append(line["cpu_s"])
     old, new = float(np.median(cpu["old"])), float(np.median(cpu["new"]))
     return {"old_tree": str(old_tree), "steps_per_s_old_tree": round(steps / old, 2),
             "steps_per_s_new_tree": round(steps / new, 2), "speedup_vs_old_tree": round(old / new, 3),
@@ -320,6 +332,41 @@ def cloud_cost() -> dict:
     return out
 
 
+def bench_subproc(steps: int) -> float:
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from drake_tactile.rl.env import make_env
+
+    venv = SubprocVecEnv([functools.partial(make_env, torch_threads=1, observation="shape")] * 2,
+                         start_method="spawn")  # fmt: skip
+    venv.reset()
+    rng = np.random.default_rng(0)
+    start = time.perf_counter()
+    for _ in range(steps // 2):
+        venv.step(rng.uniform(-1, 1, (2, 7)))
+    rate = 2 * (steps // 2) / (time.perf_counter() - start)
+    venv.close()
+    return rate
+
+
+def bench_sac(steps: int) -> float:
+    import torch
+    from stable_baselines3 import SAC
+
+    from drake_tactile.rl.env import TactileExploreEnv
+
+    torch.set_num_threads(1)
+    env = TactileExploreEnv(observation="shape")
+    model = SAC("MlpPolicy", env, learning_starts=256, batch_size=256, policy_kwargs={"net_arch": [256, 256]},
+                seed=0, device="cpu")  # fmt: skip
+    model.learn(300)  # fill past learning_starts
+    start = time.perf_counter()
+    model.learn(steps, reset_num_timesteps=False)
+    rate = steps / (time.perf_counter() - start)
+    env.close()
+    return rate
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
@@ -328,6 +375,8 @@ def main() -> None:
     parser.add_argument("--old-tree", default=None, help="checkout of an older commit to compare against")
     parser.add_argument("--repeats", type=int, default=3, help="episodes per side for --old-tree")
     parser.add_argument("--policies", action="store_true", help="also split committed SDP and DR policy episodes")
+    parser.add_argument("--subproc", action="store_true", help="also env steps/s of two SubprocVecEnv workers")
+    parser.add_argument("--sac", action="store_true", help="also SAC.learn steps/s on one env (env + gradient step)")
     parser.add_argument("--episode-cpu", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.steps < 1:
@@ -336,7 +385,9 @@ def main() -> None:
 
     torch.set_num_threads(1)
     if args.episode_cpu:  # the subprocess side of --old-tree
-        print(episode_cpu(args.steps, None))
+        import drake_tactile
+
+        print(json.dumps({"cpu_s": episode_cpu(args.steps, None), "module": drake_tactile.__file__}))
         return
     instrument()
     result = {"steps": args.steps}
@@ -357,6 +408,10 @@ def main() -> None:
         for name, observation in (("sdp", "shape"), ("dr", "robot")):
             act = load_policy(ROOT / "models" / "policies" / name)
             result[f"policy_{name}_cone"] = split_episode(observation, args.steps, act=act, object_name="cone")
+    if args.subproc:
+        result["env_steps_per_second_subproc2"] = round(bench_subproc(2 * args.steps), 2)
+    if args.sac:
+        result["sac_steps_per_second"] = round(bench_sac(args.steps), 2)
     result["machine"] = (f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
                          f"load average {os.getloadavg()[0]:.1f}")  # fmt: skip
     if args.json:

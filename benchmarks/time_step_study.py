@@ -18,7 +18,7 @@ The acceptance rule is fixed in docs/time_step_study.md before any result and ap
 by ``verdict()`` below; the script prints the verdict and writes the numbers to
 ``results/time_step_study/results.json`` and the plots to ``docs/img/time_step_*.png``.
 
-Usage: python benchmarks/time_step_study.py [--trials 8] [--time-steps 0.02 0.025] [--jobs 2]
+Usage: python benchmarks/time_step_study.py [--trials 5] [--time-steps 0.02 0.025] [--unsampled] [--jobs 2]
 """
 
 from __future__ import annotations
@@ -230,13 +230,13 @@ def main() -> None:
     from drake_tactile.objects import LIBRARY_OBJECTS
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--trials", type=int, default=8, help="sampled DR trials per object and time step")
+    parser.add_argument("--trials", type=int, default=5, help="sampled DR trials per object and time step")
     parser.add_argument("--time-steps", type=float, nargs="+", default=[0.02, 0.025], help="candidate time steps (s)")
     parser.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS))
     parser.add_argument("--episode-steps", type=int, default=120)
     parser.add_argument("--policy", default=str(ROOT / "models" / "policies" / "dr"))
     parser.add_argument("--unsampled", action="store_true",
-                        help="also every time step (0.01 included) with use_sampled_output_ports false")
+                        help="also every candidate time step with use_sampled_output_ports false")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
     parser.add_argument("--out", default=str(ROOT / "results" / "time_step_study"))
     parser.add_argument("--img", default=str(ROOT / "docs" / "img"))
@@ -245,7 +245,7 @@ def main() -> None:
         parser.error(f"--trials {args.trials}: need at least 2 for a standard error")
     labels = [REFERENCE] + [config_label(dt, True) for dt in args.time_steps if dt != REFERENCE_TIME_STEP]
     if args.unsampled:
-        labels += [config_label(dt, False) for dt in [REFERENCE_TIME_STEP] + args.time_steps]
+        labels += [config_label(dt, False) for dt in args.time_steps]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     # Episodes already run with the same key are reused (the study can be extended or resumed).
