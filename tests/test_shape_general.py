@@ -1,4 +1,4 @@
-"""The general encoder's parts: the Chamfer term, the completion target, the completion
+"""The general encoder's parts: the Chamfer term, the completion
 memory (k-means patterns, beta chosen on held-out shapes) and its weights files."""
 
 from __future__ import annotations
@@ -47,16 +47,8 @@ def test_chamfer_term_enters_the_loss_with_gradients_to_the_decoder():
     assert grad is not None and grad.abs().sum().item() > 0
 
 
-def test_shape_target_samples_the_whole_surface():
-    pools = np.random.default_rng(0).normal(size=(3, 100, 3)).astype(np.float32)
-    sampler = CloudSampler(pools, 50, 0.2, 0.0, seed=0)
-    full = sampler.full_samples(np.array([2, 0]), 40, np.random.default_rng(1))
-    assert full.shape == (2, 40, 3)
-    assert all(any(np.allclose(p, q) for q in pools[2]) for p in full[0])
-
-
-@pytest.mark.parametrize("field,value", [("reconstruction_target", "surface"), ("chamfer_weight", -1.0),
-                                         ("completion_patterns", -2), ("target_points", 0)])
+@pytest.mark.parametrize("field,value", [("chamfer_weight", -1.0), ("chamfer_points", 0),
+                                         ("completion_patterns", -2)])
 def test_bad_general_fields_are_named(field, value):
     with pytest.raises(ValueError, match=field):
         EncoderConfig(**{field: value})
@@ -72,7 +64,7 @@ def test_completion_memory_needs_held_out_shapes_for_its_beta():
 def general_tiny(tmp_path_factory) -> ShapeBeliefModel:
     cfg = EncoderConfig(**{**TINY, "train_objects": ("box", "ball", "cone", "cylinder", "bell"),
                            "completion_patterns": 3, "val_corpus": "corpus:val:2",
-                           "reconstruction_target": "shape", "target_points": 64, "chamfer_weight": 0.5})
+                           "chamfer_weight": 0.5, "chamfer_points": 32})
     return train_encoder(cfg, progress=False).model
 
 

@@ -12,6 +12,8 @@ All of them take (points (B, N, 3), mask (B, N)) in normalised workspace coordin
 
 from __future__ import annotations
 
+from typing import Callable
+
 import itertools
 import math
 import time
@@ -252,21 +254,23 @@ DECODER_BASELINES = {"FoldingNet": FoldingNet, "PCN": PCN, "TopNet": TopNet}
 
 def fit_pointset(model: nn.Module, sampler: CloudSampler, pools: np.ndarray, steps: int, batch_size: int = 16,
                  lr: float = 1e-3, target_points: int = 512, time_budget_s: float | None = None,
-                 progress: bool = True, seed: int = 0, schedule_by_time: bool = False) -> tuple[list[dict], float]:
+                 progress: bool = True, seed: int = 0, schedule_by_time: bool = False,
+                 clock: Callable[[], float] = time.perf_counter) -> tuple[list[dict], float]:
     """Trains a point-set decoder baseline by the Chamfer distance between each of its
     outputs and ``target_points`` samples of the full shape; returns (history, seconds).
     Cosine learning-rate decay to lr/10 over ``steps``, or over ``time_budget_s`` with
-    ``schedule_by_time`` (then ``steps`` is only an upper bound)."""
+    ``schedule_by_time`` (then ``steps`` is only an upper bound). ``clock`` measures the
+    budget (see ``drake_tactile.shape.train.fit_vae``)."""
     if schedule_by_time and time_budget_s is None:
         raise ValueError("schedule_by_time needs a time_budget_s")
     rng = np.random.default_rng(seed)
     opt = torch.optim.Adam(model.parameters(), lr=lr)
 
     def lr_at(step: int) -> float:
-        t = (time.perf_counter() - t0) / time_budget_s if schedule_by_time else step / max(1, steps)
+        t = (clock() - t0) / time_budget_s if schedule_by_time else step / max(1, steps)
         return lr * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(t, 1.0))))
     hist: list[dict] = []
-    t0 = time.perf_counter()
+    t0 = clock()
     model.train()
     steps_iter = itertools.count() if schedule_by_time else range(steps)
     for step in tqdm(steps_iter, desc=getattr(model, "name", "baseline"), disable=not progress, mininterval=1.0):
@@ -280,13 +284,13 @@ def fit_pointset(model: nn.Module, sampler: CloudSampler, pools: np.ndarray, ste
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
-        out_of_time = time_budget_s is not None and time.perf_counter() - t0 > time_budget_s
+        out_of_time = time_budget_s is not None and clock() - t0 > time_budget_s
         if step % 25 == 0 or step == steps - 1 or out_of_time:
-            hist.append({"step": step, "chamfer": loss.item(), "seconds": time.perf_counter() - t0})
+            hist.append({"step": step, "chamfer": loss.item(), "seconds": clock() - t0})
         if out_of_time:
             break
     model.eval()
-    return hist, time.perf_counter() - t0
+    return hist, clock() - t0
 
 
 @torch.inference_mode()

@@ -11,6 +11,7 @@ import json
 from pathlib import Path
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "encoder" / "station"
+GENERAL_WEIGHTS = DEFAULT_WEIGHTS.parent / "general"
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -45,6 +46,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     q.add_argument("--threads", type=int, default=1)
     q.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     q.set_defaults(func=cmd_eval)
+
+    t = subparsers.add_parser("encoder-corpus-table",
+                              help="the general encoder against TopNet, PCN and FoldingNet on unseen corpus shapes")
+    t.add_argument("--weights", type=Path, default=GENERAL_WEIGHTS, help=f"encoder folder (default {GENERAL_WEIGHTS})")
+    t.add_argument("--test", default="corpus:test:100", help="corpus spec of the test shapes (default corpus:test:100)")
+    t.add_argument("--models", nargs="+", default=None, help="subset of Ours TopNet PCN FoldingNet (default: all)")
+    t.add_argument("--budget", type=float, default=None,
+                   help="CPU seconds per baseline (default: the encoder's own optimisation CPU time)")
+    t.add_argument("--out", type=Path, default=Path("docs/results/general_encoder"), help="output folder")
+    t.set_defaults(func=cmd_corpus_table)
 
 
 def _train_command(args: argparse.Namespace) -> str:
@@ -122,4 +133,21 @@ def cmd_eval(args: argparse.Namespace) -> int:
         print(json.dumps(res))
     else:
         print(format_table(res))
+    return 0
+
+
+def cmd_corpus_table(args: argparse.Namespace) -> int:
+    """``encoder-corpus-table``: trains the baselines that are missing, writes the table."""
+    import torch
+
+    from drake_tactile.shape.general import BASELINES, corpus_table
+
+    torch.set_num_threads(1)
+    models = args.models or ["Ours", *BASELINES]
+    bad = [m for m in models if m not in ("Ours", *BASELINES)]
+    if bad:
+        raise ValueError(f"--models {bad} must be among Ours, {', '.join(BASELINES)}")
+    res = corpus_table(args.weights, args.out, test_spec=args.test, models=models, budget_s=args.budget)
+    print(json.dumps({"out": str(args.out), **({"missing": res["missing"]} if "missing" in res else
+                                               {"table": res["table"]})}))
     return 0

@@ -116,13 +116,6 @@ class EncoderConfig:
     max_contacts: int = 32
     contact_radius: float = 0.01
     """Radius of one touch (m)."""
-    reconstruction_target: str = "input"
-    """What the ELBO's likelihood term scores: 'input' (the partial cloud itself, an
-    auto-encoder of what was touched) or 'shape' (``target_points`` fresh samples of the
-    whole surface: the decoder learns to complete a partial cloud, as PCN-style
-    completion networks do)."""
-    target_points: int = 512
-    """Surface samples per cloud in the 'shape' reconstruction target."""
     chamfer_weight: float = 0.0
     """Weight of a Chamfer term (x1000, normalised units) between reparameterised GMM
     samples and the reconstruction target, added to the ELBO (0: the paper's ELBO alone)."""
@@ -195,13 +188,9 @@ class EncoderConfig:
             raise ValueError(f"completion_patterns {self.completion_patterns!r} must be an integer >= 0")
         if not self.completion_beta >= 0:
             raise ValueError(f"completion_beta {self.completion_beta!r} must be > 0 (or 0 for automatic)")
-        if self.reconstruction_target not in ("input", "shape"):
-            raise ValueError(f"reconstruction_target {self.reconstruction_target!r} must be 'input' or 'shape'")
         if not self.chamfer_weight >= 0 or not isinstance(self.chamfer_points, int) or self.chamfer_points < 1:
             raise ValueError(f"chamfer_weight {self.chamfer_weight!r} must be >= 0 and chamfer_points "
                              f"{self.chamfer_points!r} a positive integer")
-        if not isinstance(self.target_points, int) or self.target_points < 1:
-            raise ValueError(f"target_points {self.target_points!r} must be a positive integer")
         if not self.lr > 0:
             raise ValueError(f"lr {self.lr!r} must be > 0")
 

@@ -166,11 +166,6 @@ class CloudSampler:
         self.patch_probability = patch_probability
         self.rng = np.random.default_rng(seed)
 
-    def full_samples(self, ids: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
-        """``n`` pool points of each shape in ``ids`` (the whole surface) -> (B, n, 3) float32."""
-        P = self.pools.shape[1]
-        return np.stack([self.pools[s, rng.choice(P, min(n, P), replace=False)] for s in ids])
-
     def batch(self, batch_size: int) -> tuple[torch.Tensor, torch.Tensor, np.ndarray]:
         """-> points (B, n, 3), mask (B, n), shape indices (B,)."""
         rng = self.rng

@@ -61,7 +61,7 @@ def corpus_shapes(spec: str) -> list[Shape]:
     """The shapes of a corpus spec (``drake_tactile.shapes.load_objects_spec``) as Shapes."""
     from drake_tactile.shapes import load_objects_spec
 
-    return [Shape(s.name, s.family, s.mesh) for s in tqdm(load_objects_spec(spec), desc=f"shapes {spec}",
+    return [Shape(s.name, s.family, s.mesh) for s in tqdm(load_objects_spec(spec, lazy=True), desc=f"shapes {spec}",
                                                             mininterval=2.0)]
 
 
@@ -90,44 +90,43 @@ def shape_pools(shapes: list[Shape], n: int, cfg: EncoderConfig, seed: int = 0) 
 
 def fit_vae(vae: ShapeVAE, cfg: EncoderConfig, sampler: CloudSampler, progress: bool = True,
             time_budget_s: float | None = None, callback: Callable[[int, dict], None] | None = None,
-            log_every: int = 25, schedule_by_time: bool = False) -> tuple[list[dict], float]:
+            log_every: int = 25, schedule_by_time: bool = False,
+            clock: Callable[[], float] = time.perf_counter) -> tuple[list[dict], float]:
     """Optimises ``vae`` for ``cfg.steps`` steps (or until ``time_budget_s``); returns
     (history, seconds). With ``schedule_by_time`` (needs ``time_budget_s``) the cosine
     learning-rate decay follows the elapsed fraction of the time budget instead of the
-    step count, so that a run cut by the budget still ends at the final learning rate."""
+    step count, so that a run cut by the budget still ends at the final learning rate.
+    ``clock`` measures the budget: wall time by default, ``time.process_time`` for CPU
+    time (fair budgets on a machine shared with other jobs)."""
     if schedule_by_time and time_budget_s is None:
         raise ValueError("schedule_by_time needs a time_budget_s")
     opt = torch.optim.Adam(vae.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     steps = cfg.steps
 
     def lr_at(step: int) -> float:
-        t = (time.perf_counter() - t0) / time_budget_s if schedule_by_time else step / max(1, steps)
+        t = (clock() - t0) / time_budget_s if schedule_by_time else step / max(1, steps)
         f = cfg.lr_final_factor + (1 - cfg.lr_final_factor) * 0.5 * (1 + math.cos(math.pi * min(t, 1.0)))
         return cfg.lr * f
 
     history: list[dict] = []
-    target_rng = np.random.default_rng(cfg.seed + 7)
     vae.train()
-    t0 = time.perf_counter()
+    t0 = clock()
     steps_iter = itertools.count() if schedule_by_time else range(steps)
     bar = tqdm(steps_iter, desc="train-encoder", disable=not progress, mininterval=1.0)
     for step in bar:
         for g in opt.param_groups:
             g["lr"] = lr_at(step)
-        pts, mask, ids = sampler.batch(cfg.batch_size)
-        target = None
-        if cfg.reconstruction_target == "shape":
-            target = torch.from_numpy(sampler.full_samples(ids, cfg.target_points, target_rng))
-        terms = vae.elbo(pts, mask, kl_weight_at(cfg, step), target=target,
-                         chamfer_weight=cfg.chamfer_weight, chamfer_points=cfg.chamfer_points)
+        pts, mask, _ = sampler.batch(cfg.batch_size)
+        terms = vae.elbo(pts, mask, kl_weight_at(cfg, step), chamfer_weight=cfg.chamfer_weight,
+                         chamfer_points=cfg.chamfer_points)
         opt.zero_grad(set_to_none=True)
         terms.loss.backward()
         torch.nn.utils.clip_grad_norm_(vae.parameters(), 10.0)
         opt.step()
-        out_of_time = time_budget_s is not None and time.perf_counter() - t0 > time_budget_s
+        out_of_time = time_budget_s is not None and clock() - t0 > time_budget_s
         if step % log_every == 0 or step == steps - 1 or out_of_time:
             rec = {"step": step, "loss": terms.loss.item(), "nll": terms.nll.item(), "kl": terms.kl.item(),
-                   "seconds": time.perf_counter() - t0}
+                   "seconds": clock() - t0}
             history.append(rec)
             bar.set_postfix(nll=f"{rec['nll']:.3f}", kl=f"{rec['kl']:.1f}")
             if callback is not None:
@@ -135,7 +134,7 @@ def fit_vae(vae: ShapeVAE, cfg: EncoderConfig, sampler: CloudSampler, progress: 
         if out_of_time:
             break
     vae.eval()
-    return history, time.perf_counter() - t0
+    return history, clock() - t0
 
 
 def train_encoder(cfg: EncoderConfig, shapes: list[Shape] | None = None, progress: bool = True,
@@ -159,7 +158,9 @@ def train_encoder(cfg: EncoderConfig, shapes: list[Shape] | None = None, progres
                            contact_probability=cfg.contact_probability, max_contacts=cfg.max_contacts,
                            contact_radius=cfg.contact_radius / cfg.workspace_half_extent)
     model = ShapeBeliefModel.from_config(cfg)
+    cpu0 = time.process_time()
     history, loop_s = fit_vae(model.vae, cfg, sampler, progress=progress, time_budget_s=time_budget_s)
+    loop_cpu_s = time.process_time() - cpu0
     if memory_shapes is None:
         memory_shapes = station_shapes(cfg.memory_objects) if cfg.memory_objects else []
     if memory_shapes:
@@ -169,7 +170,7 @@ def train_encoder(cfg: EncoderConfig, shapes: list[Shape] | None = None, progres
     if cfg.completion_patterns:
         build_completion_memory(model, shapes, corpus_shapes(cfg.val_corpus) if cfg.val_corpus else [], cfg.seed)
     train_s = time.perf_counter() - t0
-    model.meta.update({"train_seconds": round(train_s, 2), "loop_seconds": round(loop_s, 2),
+    model.meta.update({"train_seconds": round(train_s, 2), "loop_seconds": round(loop_s, 2), "loop_cpu_seconds": round(loop_cpu_s, 2),
                        "steps_done": history[-1]["step"] + 1 if history else 0,
                        "final_nll": history[-1]["nll"] if history else None,
                        "train_shapes": [s.name for s in shapes][:50], "n_train_shapes": len(shapes)})

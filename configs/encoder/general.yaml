@@ -1,0 +1,18 @@
+# The general encoder (models/encoder/general): the station encoder's architecture trained
+# on 2,000 shapes of the procedural corpus (19 families, drake_tactile.shapes) and the five
+# station training objects, with touch-like inputs a quarter of the time and a Chamfer term
+# that keeps GMM samples on the surface; z' comes from a completion memory of 256 k-means
+# centres of the training shapes' codes (beta chosen on 50 validation shapes), the belief
+# stays over the five training objects (Fig. 11).
+#   drake-tactile train-encoder --config configs/encoder/general.yaml --out models/encoder/general
+seed: 0
+steps: 6000
+train_objects: [box, ball, cylinder, bell, cone]
+train_corpus: "corpus:train:2000"
+memory_objects: [box, ball, cylinder, bell, cone]
+completion_patterns: 256
+val_corpus: "corpus:val:50"
+min_fraction: 0.125
+patch_probability: 0.25
+contact_probability: 0.25
+chamfer_weight: 0.1

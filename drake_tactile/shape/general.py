@@ -1,0 +1,237 @@
+"""The general encoder on shapes it has never seen: the corpus table against the
+point-set baselines at equal CPU time, and the ablation of the completion memory.
+
+    drake-tactile general-encoder-table --out docs/results/general_encoder
+
+Protocol (as ``drake_tactile.shape.experiments.decoder_table``): inputs of 2,048 surface
+points, 1,024 predicted points, 16,384 ground-truth points, unit-sphere normalisation by
+the ground truth, Chamfer = squared L2 x1000, F-score at 0.01. Touch-like inputs are
+``contact_like`` clouds (touches of up to 8 points within 1 cm), as the pads give them.
+Every baseline trains on the encoder's own training shapes and input distribution for
+the CPU time that the encoder's optimisation took (``meta.loop_cpu_seconds``), so a
+machine shared with other jobs does not change the comparison. Each model's predictions
+are saved in ``OUT/parts/`` as soon as they exist, so a stopped run goes on from there.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from drake_tactile.shape.config import EncoderConfig
+from drake_tactile.shape.data import CloudSampler, Shape, contact_like, sample_surface, station_shapes
+from drake_tactile.shape.metrics import chamfer_and_fscore
+from drake_tactile.shape.model import ShapeBeliefModel
+from drake_tactile.shape.projection import denormalize_points, normalize_points
+
+PRED_POINTS = 1024
+INPUT_POINTS = 2048
+GT_POINTS = 16384
+TABLE_TOUCHES = 20
+"""Touches of the touch-like inputs in the corpus table."""
+ABLATION_TOUCHES: tuple[int, ...] = (5, 20, 60)
+"""Touch counts of the partial inputs in the memory ablation."""
+BASELINES: tuple[str, ...] = ("TopNet", "PCN", "FoldingNet")
+
+
+def evaluation_clouds(shapes: Sequence[Shape], seed: int = 0) -> dict[str, list[np.ndarray]]:
+    """Full inputs, touch-like inputs and ground truths of ``shapes`` (object frame, m)."""
+    rng = np.random.default_rng(seed)
+    full = [sample_surface(s.mesh, INPUT_POINTS, seed=seed + 3000 + i) for i, s in enumerate(shapes)]
+    return {"full": full, "touches": [contact_like(p, TABLE_TOUCHES, rng) for p in full],
+            "truth": [sample_surface(s.mesh, GT_POINTS, seed=seed + 4000 + i) for i, s in enumerate(shapes)]}
+
+
+def score(preds: Sequence[np.ndarray], truths: Sequence[np.ndarray]) -> tuple[list[float], list[float]]:
+    """Per-shape (Chamfer x1000, F-score@0.01) of predictions against ground truths."""
+    pairs = [chamfer_and_fscore(p, g) for p, g in zip(preds, truths)]
+    return [c for c, _ in pairs], [f for _, f in pairs]
+
+
+def encoder_predictions(model: ShapeBeliefModel, clouds: Sequence[np.ndarray], completed: bool = False,
+                        seed: int = 1) -> list[np.ndarray]:
+    """1,024-point reconstructions (object frame, m) from z, or from z' with ``completed``."""
+    out = []
+    for j in range(0, len(clouds), 32):
+        batch = list(clouds[j:j + 32])
+        z = np.stack([model.encode(c).z_completed for c in batch]) if completed else model.encode_codes(batch)
+        out += list(model.sample_from_codes(z, PRED_POINTS, seed=seed, truncate=0.0))
+    return out
+
+
+def train_baseline(name: str, cfg: EncoderConfig, pools: np.ndarray, budget_s: float, progress: bool = True):
+    """Trains baseline ``name`` for ``budget_s`` CPU seconds on ``pools`` (normalised)
+    with the encoder's input distribution (``cfg``); returns (network, info)."""
+    from drake_tactile.shape.baselines import DECODER_BASELINES, fit_pointset, n_parameters
+
+    if name not in DECODER_BASELINES:
+        raise ValueError(f"baseline {name!r} must be one of {', '.join(DECODER_BASELINES)}")
+    torch.manual_seed(cfg.seed)
+    sampler = CloudSampler(pools, cfg.points_per_cloud, cfg.min_fraction, cfg.patch_probability, seed=cfg.seed,
+                           contact_probability=cfg.contact_probability, max_contacts=cfg.max_contacts,
+                           contact_radius=cfg.contact_radius / cfg.workspace_half_extent)
+    net = DECODER_BASELINES[name]()
+    hist, secs = fit_pointset(net, sampler, pools, 0, batch_size=cfg.batch_size, time_budget_s=budget_s,
+                              seed=cfg.seed, schedule_by_time=True, progress=progress, clock=time.process_time)
+    return net, {"cpu_seconds": round(secs, 1), "steps": hist[-1]["step"] + 1, "params": n_parameters(net)}
+
+
+def baseline_predictions(net, cfg: EncoderConfig, inputs: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """A trained baseline's 1,024-point predictions (object frame, m) for ``inputs``."""
+    from drake_tactile.shape.baselines import predict_pointset
+
+    norm = [normalize_points(p, cfg).astype(np.float32) for p in inputs]
+    preds = []
+    for j in range(0, len(norm), 32):
+        preds += [denormalize_points(p, cfg) for p in predict_pointset(net, norm[j:j + 32])]
+    return preds
+
+
+def memory_ablation(model: ShapeBeliefModel, shapes: Sequence[Shape], seed: int = 0) -> list[dict]:
+    """Chamfer x1000 of reconstructions from touch-like partial clouds of ``shapes``: from
+    z alone, from z' of the completion memory, and from z' of the memory of the five
+    reference objects (the paper's memory, in the same encoder). One row per touch count."""
+    rng = np.random.default_rng(seed)
+    clouds = evaluation_clouds(shapes, seed)
+    memories = {"z (no memory)": None, "z' reference objects": model.memory}
+    if model.completion_memory is not None:
+        memories["z' completion memory"] = model.completion_memory
+    rows = []
+    for n in ABLATION_TOUCHES:
+        z = torch.as_tensor(model.encode_codes([contact_like(p, n, rng) for p in clouds["full"]]))
+        row: dict = {"touches": n}
+        for label, mem in memories.items():
+            zc = z if mem is None else mem.retrieve(z)[0]
+            preds = list(model.sample_from_codes(zc.numpy(), PRED_POINTS, seed=1, truncate=0.0))
+            row[label] = float(np.mean(score(preds, clouds["truth"])[0]))
+        rows.append(row)
+    return rows
+
+
+def _save_part(path: Path, preds: dict[str, list[np.ndarray]], info: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez_compressed(tmp, **{k: np.stack(v) for k, v in preds.items()}, info=json.dumps(info))
+    tmp.replace(path)
+
+
+def _load_part(path: Path) -> tuple[dict[str, np.ndarray], dict] | None:
+    if not path.is_file():
+        return None
+    with np.load(path) as f:
+        return {k: f[k] for k in f.files if k != "info"}, json.loads(str(f["info"]))
+
+
+def corpus_table(encoder_dir: str | Path, out: str | Path, test_spec: str = "corpus:test:100",
+                 models: Sequence[str] = ("Ours", *BASELINES), budget_s: float | None = None,
+                 progress: bool = True) -> dict:
+    """The general encoder (``encoder_dir``) against the baselines on ``test_spec``.
+
+    Writes ``OUT/parts/<model>.npz`` per model (reused when present) and, once every
+    model of ``models`` has its part, ``OUT/corpus_table.{json,md}`` with the memory
+    ablation and the five training objects (ours against the station encoder).
+    ``budget_s``: the baselines' CPU seconds (default: the encoder's own).
+    """
+    from drake_tactile.shape.train import corpus_shapes, shape_pools, training_shapes
+
+    out = Path(out)
+    model = ShapeBeliefModel.from_pretrained(encoder_dir)
+    cfg = model.cfg
+    if budget_s is None:
+        budget_s = model.meta.get("loop_cpu_seconds")
+        if budget_s is None:
+            raise ValueError(f"{str(encoder_dir)!r} records no loop_cpu_seconds; give budget_s")
+    test = corpus_shapes(test_spec)
+    clouds = evaluation_clouds(test)
+    pools = None
+    for name in models:
+        path = out / "parts" / f"{name}.npz"
+        if path.is_file():
+            continue
+        if name == "Ours":
+            preds = {"full": encoder_predictions(model, clouds["full"]),
+                     "touches": encoder_predictions(model, clouds["touches"]),
+                     "touches_completed": encoder_predictions(model, clouds["touches"], completed=True)}
+            info = {"cpu_seconds": model.meta.get("loop_cpu_seconds"), "steps": model.meta.get("steps_done"),
+                    "params": sum(p.numel() for p in model.vae.parameters())}
+        else:
+            if pools is None:
+                pools = shape_pools(training_shapes(cfg), cfg.pool_points, cfg, seed=cfg.seed * 1000)
+            net, info = train_baseline(name, cfg, pools, budget_s, progress=progress)
+            preds = {"full": baseline_predictions(net, cfg, clouds["full"]),
+                     "touches": baseline_predictions(net, cfg, clouds["touches"])}
+        _save_part(path, preds, info)
+    parts = {name: _load_part(out / "parts" / f"{name}.npz") for name in models}
+    missing = [n for n, p in parts.items() if p is None]
+    if missing:
+        return {"missing": missing}
+    oracle = [sample_surface(s.mesh, PRED_POINTS, seed=5000 + i) for i, s in enumerate(test)]
+    table = [{"model": "oracle (true 1,024-point sample)", **_scores({"full": oracle}, clouds["truth"])}]
+    for name, (preds, info) in parts.items():
+        table.append({"model": name, **_scores(preds, clouds["truth"]), **info})
+    families = sorted({s.family for s in test})
+    per_family = {}
+    for name, (preds, _) in parts.items():
+        cds, _ = score(list(preds["full"]), clouds["truth"])
+        per_family[name] = {f: float(np.mean([c for c, s in zip(cds, test) if s.family == f])) for f in families}
+    station = ShapeBeliefModel.from_pretrained(Path(encoder_dir).parent / "station")
+    training = station_shapes(cfg.memory_objects)
+    tc = evaluation_clouds(training, seed=1)
+    library = {label: float(np.mean(score(encoder_predictions(m, tc["full"]), tc["truth"])[0]))
+               for label, m in (("general", model), ("station", station))}
+    result = {"test_spec": test_spec, "n_test": len(test), "budget_cpu_seconds": budget_s, "table": table,
+              "per_family_chamfer_full": per_family, "memory_ablation": memory_ablation(model, test),
+              "training_objects_chamfer_full": library}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "corpus_table.json").write_text(json.dumps(result, indent=2) + "\n")
+    write_markdown(out / "corpus_table.md", result)
+    return result
+
+
+def _scores(preds: dict, truths: list[np.ndarray]) -> dict:
+    row = {}
+    for kind, p in preds.items():
+        cds, fs = score(list(p), truths)
+        row[f"chamfer_{kind}"] = float(np.mean(cds))
+        row[f"fscore_{kind}"] = float(np.mean(fs))
+    return row
+
+
+def write_markdown(path: str | Path, result: dict) -> Path:
+    """``corpus_table``'s result as Markdown tables."""
+    def cell(r, k, scale=1.0, fmt="{:.1f}"):
+        return fmt.format(scale * r[k]) if k in r and r[k] is not None else ""
+
+    lines = [f"Unseen corpus shapes ({result['n_test']}, `{result['test_spec']}`); baselines trained for "
+             f"{result['budget_cpu_seconds']:.0f} CPU s each on the encoder's training shapes.", "",
+             f"| model | CD full | F@0.01 x100 full | CD {TABLE_TOUCHES} touches | CD {TABLE_TOUCHES} touches, z' "
+             "| CPU s | steps | params |", "|---|---|---|---|---|---|---|---|"]
+    for r in result["table"]:
+        lines.append(f"| {r['model']} | {cell(r, 'chamfer_full')} | {cell(r, 'fscore_full', 100, '{:.2f}')} "
+                     f"| {cell(r, 'chamfer_touches')} | {cell(r, 'chamfer_touches_completed')} "
+                     f"| {r.get('cpu_seconds', '')} | {r.get('steps', '')} | {r.get('params', '')} |")
+    fam = result["per_family_chamfer_full"]
+    names = list(fam)
+    families = list(next(iter(fam.values())))
+    lines += ["", "Chamfer x1000 per family (full inputs):", "", "| family | " + " | ".join(names) + " |",
+              "|---" * (len(names) + 1) + "|"]
+    for f in families:
+        lines.append(f"| {f} | " + " | ".join(f"{fam[n][f]:.1f}" for n in names) + " |")
+    abl = result["memory_ablation"]
+    keys = [k for k in abl[0] if k != "touches"]
+    lines += ["", "Memory ablation: Chamfer x1000 of the reconstruction from touch-like partial clouds:", "",
+              "| touches | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
+    for r in abl:
+        lines.append(f"| {r['touches']} | " + " | ".join(f"{r[k]:.1f}" for k in keys) + " |")
+    lib = result["training_objects_chamfer_full"]
+    lines += ["", "Five training objects, Chamfer x1000 from full clouds: "
+              + ", ".join(f"{k} encoder {v:.1f}" for k, v in lib.items())]
+    path = Path(path)
+    path.write_text("\n".join(lines) + "\n")
+    return path
