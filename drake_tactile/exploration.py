@@ -158,7 +158,9 @@ class ExplorationDiagram(Diagram):
     def reset(self, context, object_name: str | None = None, seed: int | None = None) -> None:
         """Time 0, default state (start pose, empty cloud, fresh voxel map), object
         ``object_name`` placed and locked, and the sensor-noise seed if given, on this
-        diagram's root ``context`` (inside a closed loop: ``reset_closed_loop``)."""
+        diagram's root ``context`` (inside a closed loop: ``reset_closed_loop``).
+        ``object_name`` may also be a mesh or a shape for the station's mesh slot
+        (``TactileStation.set_object``)."""
         context.SetTime(0.0)
         self.SetDefaultContext(context)
         self._station.set_object(context, object_name or self.config.object)
