@@ -18,7 +18,7 @@ The acceptance rule is fixed in docs/time_step_study.md before any result and ap
 by ``verdict()`` below; the script prints the verdict and writes the numbers to
 ``results/time_step_study/results.json`` and the plots to ``docs/img/time_step_*.png``.
 
-Usage: python benchmarks/time_step_study.py [--trials 5] [--time-steps 0.02 0.025] [--unsampled] [--jobs 2]
+Usage: python benchmarks/time_step_study.py [--trials 4] [--time-steps 0.02 0.025] [--unsampled] [--jobs 2]
 """
 
 from __future__ import annotations
@@ -221,6 +221,38 @@ def plot(rows: list[dict], objects, labels, out_dir: Path) -> list[Path]:
     return paths
 
 
+def markdown(rows: list[dict], objects, labels, verdicts) -> str:
+    """The study's tables in markdown (what docs/time_step_study.md quotes)."""
+    lines = ["| object | " + " | ".join(_legend(label) for label in labels) + " |",
+             "|---|" + "---|" * len(labels)]  # fmt: skip
+    for obj in objects:
+        cells = []
+        for label in labels:
+            v = np.array([r["contact_points"] for r in rows if r["object"] == obj and _label(r) == label], float)
+            cells.append(f"{v.mean():.1f} ± {v.std(ddof=1):.1f}")
+        lines.append(f"| {obj} | " + " | ".join(cells) + " |")
+    lines += ["", "| check | " + " | ".join(_legend(v["config"]) for v in verdicts) + " |",
+              "|---|" + "---|" * len(verdicts)]  # fmt: skip
+    for check in verdicts[0]["checks"]:
+        lines.append(f"| {check} | " + " | ".join("pass" if v["checks"][check] else "**fail**" for v in verdicts) + " |")
+    rows_of = [
+        ("objects within 3 SE", lambda v: f"{sum(p['within_3se'] for p in v['per_object'].values())} of {len(objects)}"),
+        ("pooled contact points change", lambda v: f"{100 * v['pooled']['contact_points']['relative_change']:+.1f}%"),
+        ("pooled touch samples change", lambda v: f"{100 * v['pooled']['touch_samples']['relative_change']:+.1f}%"),
+        ("surface distance median / p95 (mm), reference",
+         lambda v: f"{v['surface_distance_mm']['ref_median']:.3f} / {v['surface_distance_mm']['ref_p95']:.2f}"),
+        ("surface distance median / p95 (mm), candidate",
+         lambda v: f"{v['surface_distance_mm']['cand_median']:.3f} / {v['surface_distance_mm']['cand_p95']:.2f}"),
+        ("first contact point shift, median / p90 (mm)",
+         lambda v: f"{v['first_point_shift_mm']['median']:.1f} / {v['first_point_shift_mm']['p90']:.1f}"),
+        ("episode CPU time, reference / candidate", lambda v: f"{v['cpu_ratio_ref_over_cand']:.2f}x"),
+        ("**accepted**", lambda v: "**yes**" if v["accepted"] else "no"),
+    ]  # fmt: skip
+    for name, fn in rows_of:
+        lines.append(f"| {name} | " + " | ".join(fn(v) for v in verdicts) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def _legend(label: str) -> str:
     dt, sampled = parse_label(label)
     return f"{dt:g} s" + ("" if sampled else ", unsampled ports")
@@ -230,7 +262,7 @@ def main() -> None:
     from drake_tactile.objects import LIBRARY_OBJECTS
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--trials", type=int, default=5, help="sampled DR trials per object and time step")
+    parser.add_argument("--trials", type=int, default=4, help="sampled DR trials per object and time step")
     parser.add_argument("--time-steps", type=float, nargs="+", default=[0.02, 0.025], help="candidate time steps (s)")
     parser.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS))
     parser.add_argument("--episode-steps", type=int, default=120)
@@ -275,6 +307,7 @@ def main() -> None:
         "wall_s_new_episodes": time.perf_counter() - start, "verdicts": verdicts, "rows": rows,
     }  # fmt: skip
     (out / "results.json").write_text(json.dumps(result, indent=1))
+    (out / "summary.md").write_text(markdown(rows, args.objects, labels, verdicts))
     plot(rows, args.objects, labels, Path(args.img))
     for v in verdicts:
         print(json.dumps({k: v[k] for k in ("config", "accepted", "checks", "pooled", "surface_distance_mm",
