@@ -67,15 +67,22 @@ def _recipe(name: str) -> TrainConfig:
     return load_config(CONFIGS / "train" / f"{name}.yaml", TrainConfig)
 
 
-@pytest.mark.parametrize("name", POLICIES)
-def test_committed_policies_were_made_by_their_recipe(name):
-    """models/policies/NAME/config.yaml is the recipe (all but run-specific paths), and the
+COMMITTED = [("policies", name, None) for name in POLICIES] + [("seed1", "sdp", 1), ("seed1", "dr", 1)]
+"""(models/ folder, recipe, the seed it was trained with instead of the recipe's)."""
+
+
+@pytest.mark.parametrize(("folder", "name", "seed"), COMMITTED)
+def test_committed_policies_were_made_by_their_recipe(folder, name, seed):
+    """models/FOLDER/NAME/config.yaml is the recipe (all but run-specific paths), and the
     settings recorded in its policy.json are those of the recipe's last stage."""
     recipe = _recipe(name)
-    committed = load_config(ROOT / "models" / "policies" / name / "config.yaml", TrainConfig)
+    if seed is not None:  # a seed replicate: the recipe with --seed
+        recipe = dataclasses.replace(recipe, seed=seed)
+    directory = ROOT / "models" / folder / name
+    committed = load_config(directory / "config.yaml", TrainConfig)
     blank = dict.fromkeys(RUN_SPECIFIC)
     assert dataclasses.replace(committed, **blank) == dataclasses.replace(recipe, **blank)
-    policy = load_policy(ROOT / "models" / "policies" / name)
+    policy = load_policy(directory)
     assert policy.config["total_steps"] == recipe.total_steps
     assert policy.config["seed"] == recipe.seed
     last = dataclasses.asdict(recipe.stage_configs("run")[-1])
@@ -133,8 +140,10 @@ def test_staged_training_goes_on_from_each_stage_and_resumes(tmp_path):
     assert load_policy(train_policy(longer, run)).config["total_steps"] == 50
     assert not (run / "stage1" / "checkpoints" / "sac_50_steps.zip").exists()
     # Exported with its history, the last stage is recorded by the run's staged recipe.
-    export_checkpoint(run / "stage2", tmp_path / "exported", with_history=True)
-    assert load_config(tmp_path / "exported" / "config.yaml", TrainConfig) == longer
+    for source in (run, run / "stage2"):  # the run or its last stage
+        exported = export_checkpoint(source, tmp_path / f"exported_{source.name}", with_history=True)
+        assert load_config(exported / "config.yaml", TrainConfig) == longer
+        assert load_policy(exported).config["total_steps"] == 50
     other = dataclasses.replace(longer, seed=1)
     with pytest.raises(ConfigError, match="holds a run with a different config"):
         train_policy(other, run)

@@ -786,7 +786,8 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
     the step count, e.g. "sdp@150000"). SDP's frozen encoder is copied along.
     ``with_history`` also copies the run's ``config.yaml``, ``timing.json`` and its
     ``episodes.csv`` up to the checkpoint, so that a run continued from the directory
-    has the whole learning curve and wall time.
+    has the whole learning curve and wall time. ``run_dir`` may be a staged run (its last
+    stage is exported) or one of its stages; either is recorded by the staged config.
     """
     import shutil
 
@@ -796,6 +797,9 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
 
     run_dir, out_dir = Path(run_dir), Path(out_dir)
     cfg = load_config(run_dir / "config.yaml", TrainConfig)
+    if cfg.stages:  # a staged run: its last stage's checkpoints
+        run_dir = run_dir / f"stage{len(cfg.stages)}"
+        cfg = load_config(run_dir / "config.yaml", TrainConfig)
     zips = {_checkpoint_steps(p): p for p in (run_dir / "checkpoints").glob("sac_*_steps.zip")}
     if not zips:
         raise FileNotFoundError(f"{run_dir / 'checkpoints'} holds no sac_*_steps.zip")
