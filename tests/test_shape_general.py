@@ -101,3 +101,32 @@ def test_completion_patterns_of_the_wrong_shape_are_refused(general_tiny, tmp_pa
     save_file(tensors, str(d / "model.safetensors"), metadata={"format": "drake-tactile-shape-belief/1"})
     with pytest.raises((WeightsMismatchError, ValueError), match="model.safetensors|completion"):
         ShapeBeliefModel.from_pretrained(d)
+
+
+def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, tmp_path):
+    from drake_tactile.shape.general import corpus_table
+
+    weights = general_tiny.save_pretrained(tmp_path / "general")
+    out = tmp_path / "table"
+    partial = corpus_table(weights, out, test_spec="corpus:test:2", models=["Ours"], budget_s=1.0,
+                           station_dir=weights, progress=False)
+    assert "table" in partial and (out / "parts" / "Ours.npz").is_file()
+    stamp = (out / "parts" / "Ours.npz").stat().st_mtime_ns
+    res = corpus_table(weights, out, test_spec="corpus:test:2", models=["Ours", "TopNet"], budget_s=1.0,
+                       station_dir=weights, progress=False)
+    assert (out / "parts" / "Ours.npz").stat().st_mtime_ns == stamp  # reused, not recomputed
+    names = [r["model"] for r in res["table"]]
+    assert names[1:] == ["Ours", "TopNet"] and names[0].startswith("oracle")
+    assert res["table"][2]["cpu_seconds"] >= 1.0
+    assert {r["touches"] for r in res["memory_ablation"]} == {5, 20, 60}
+    md = (out / "corpus_table.md").read_text()
+    assert "TopNet" in md and "Memory ablation" in md and "z' completion memory" in md
+
+
+def test_corpus_table_names_a_missing_budget(general_tiny, tmp_path):
+    from drake_tactile.shape.general import corpus_table
+
+    general_tiny.meta.pop("loop_cpu_seconds", None)
+    weights = general_tiny.save_pretrained(tmp_path / "general")
+    with pytest.raises(ValueError, match="loop_cpu_seconds"):
+        corpus_table(weights, tmp_path / "t", test_spec="corpus:test:2", station_dir=weights, progress=False)

@@ -38,6 +38,7 @@ TABLE_TOUCHES = 20
 ABLATION_TOUCHES: tuple[int, ...] = (5, 20, 60)
 """Touch counts of the partial inputs in the memory ablation."""
 BASELINES: tuple[str, ...] = ("TopNet", "PCN", "FoldingNet")
+STATION_ENCODER = Path(__file__).resolve().parents[2] / "models" / "encoder" / "station"
 
 
 def evaluation_clouds(shapes: Sequence[Shape], seed: int = 0) -> dict[str, list[np.ndarray]]:
@@ -78,7 +79,8 @@ def train_baseline(name: str, cfg: EncoderConfig, pools: np.ndarray, budget_s: f
                            contact_radius=cfg.contact_radius / cfg.workspace_half_extent)
     net = DECODER_BASELINES[name]()
     hist, secs = fit_pointset(net, sampler, pools, 0, batch_size=cfg.batch_size, time_budget_s=budget_s,
-                              seed=cfg.seed, schedule_by_time=True, progress=progress, clock=time.process_time)
+                              target_points=min(512, pools.shape[1]), seed=cfg.seed, schedule_by_time=True,
+                              progress=progress, clock=time.process_time)
     return net, {"cpu_seconds": round(secs, 1), "steps": hist[-1]["step"] + 1, "params": n_parameters(net)}
 
 
@@ -130,13 +132,14 @@ def _load_part(path: Path) -> tuple[dict[str, np.ndarray], dict] | None:
 
 def corpus_table(encoder_dir: str | Path, out: str | Path, test_spec: str = "corpus:test:100",
                  models: Sequence[str] = ("Ours", *BASELINES), budget_s: float | None = None,
-                 progress: bool = True) -> dict:
+                 station_dir: str | Path = STATION_ENCODER, progress: bool = True) -> dict:
     """The general encoder (``encoder_dir``) against the baselines on ``test_spec``.
 
     Writes ``OUT/parts/<model>.npz`` per model (reused when present) and, once every
     model of ``models`` has its part, ``OUT/corpus_table.{json,md}`` with the memory
     ablation and the five training objects (ours against the station encoder).
     ``budget_s``: the baselines' CPU seconds (default: the encoder's own).
+    ``station_dir``: the station encoder that the five training objects compare with.
     """
     from drake_tactile.shape.train import corpus_shapes, shape_pools, training_shapes
 
@@ -175,12 +178,12 @@ def corpus_table(encoder_dir: str | Path, out: str | Path, test_spec: str = "cor
     table = [{"model": "oracle (true 1,024-point sample)", **_scores({"full": oracle}, clouds["truth"])}]
     for name, (preds, info) in parts.items():
         table.append({"model": name, **_scores(preds, clouds["truth"]), **info})
-    families = sorted({s.family for s in test})
+    families = sorted({s.category for s in test})
     per_family = {}
     for name, (preds, _) in parts.items():
         cds, _ = score(list(preds["full"]), clouds["truth"])
-        per_family[name] = {f: float(np.mean([c for c, s in zip(cds, test) if s.family == f])) for f in families}
-    station = ShapeBeliefModel.from_pretrained(Path(encoder_dir).parent / "station")
+        per_family[name] = {f: float(np.mean([c for c, s in zip(cds, test) if s.category == f])) for f in families}
+    station = ShapeBeliefModel.from_pretrained(station_dir)
     training = station_shapes(cfg.memory_objects)
     tc = evaluation_clouds(training, seed=1)
     library = {label: float(np.mean(score(encoder_predictions(m, tc["full"]), tc["truth"])[0]))
