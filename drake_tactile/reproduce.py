@@ -11,7 +11,8 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   policies in ``models/policies`` (a policy missing there, or all with ``retrain``, is
   trained from ``configs/train/NAME.yaml`` into ``runs/NAME``), with sampled actions over
   10 trials, and with the mean actions in ``deterministic/``;
-* ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box.
+* ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
+* ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``).
 
 ``quick`` runs a small version of each (``QUICK``: few objects, trials and steps; any
 training a few hundred steps, into ``out/runs``) that checks the whole path in minutes;
@@ -128,9 +129,16 @@ def quick_recipe(cfg, total_steps: int, episode_steps: int | None = None):
     ).validate()
 
 
-def train_recipe(name: str, runs: str | Path, total_steps: int | None = None, episode_steps: int | None = None) -> Path:
+def train_recipe(
+    name: str,
+    runs: str | Path,
+    total_steps: int | None = None,
+    episode_steps: int | None = None,
+    seed: int | None = None,
+) -> Path:
     """Trains (or resumes) the policy ``name`` from ``configs/train/NAME.yaml`` in
-    ``runs/NAME``; returns its policy directory. ``total_steps``: ``quick_recipe``."""
+    ``runs/NAME``; returns its policy directory. ``total_steps``: ``quick_recipe``;
+    ``seed``: instead of the recipe's (a seed replicate)."""
     from drake_tactile.config import load_config
     from drake_tactile.rl.train import TrainConfig, train_policy
 
@@ -139,26 +147,37 @@ def train_recipe(name: str, runs: str | Path, total_steps: int | None = None, ep
         known = sorted(p.stem for p in (CONFIGS / "train").glob("*.yaml"))
         raise ValueError(f"no recipe for policy {name!r} ({path} missing); the recipes are {', '.join(known)}")
     cfg = load_config(path, TrainConfig)
+    if seed is not None:
+        cfg = dataclasses.replace(cfg, seed=seed)
     if total_steps is not None:
         cfg = quick_recipe(cfg, total_steps, episode_steps)
     return train_policy(cfg, Path(runs) / name)
 
 
-def _policy_dirs(budget: PolicyBudget, runs: Path, retrain: bool, log: Callable[[str], None]) -> dict[str, str]:
+def _policy_dirs(
+    budget: PolicyBudget,
+    runs: Path,
+    retrain: bool,
+    log: Callable[[str], None],
+    folder: Path | None = None,
+    seed: int | None = None,
+) -> dict[str, str]:
     """The policy directory (or "random") of each of ``budget.policies``: the committed
-    one, or one trained now if it is missing or ``retrain``."""
+    one in ``folder`` (default models/policies), or one trained now (with ``seed``
+    instead of the recipe's, if given) if it is missing or ``retrain``."""
     from drake_tactile.rl.evaluate import MODELS_POLICIES
 
     dirs = {}
     for name in budget.policies:
-        committed = MODELS_POLICIES / name
+        committed = (folder or MODELS_POLICIES) / name
         if name == "random":
             dirs[name] = name
         elif not retrain and (committed / "policy.json").is_file():
             dirs[name] = str(committed)
         else:
-            log(f"training {name} from configs/train/{name}.yaml into {runs / name}")
-            dirs[name] = str(train_recipe(name, runs, budget.train_steps, budget.episode_steps))
+            seeded = "" if seed is None else f" with seed {seed}"
+            log(f"training {name} from configs/train/{name}.yaml{seeded} into {runs / name}")
+            dirs[name] = str(train_recipe(name, runs, budget.train_steps, budget.episode_steps, seed))
     return dirs
 
 
@@ -306,10 +325,68 @@ def encoder_tables(
     return {"md": md, "record": _record(out, "encoder-tables", budget, started, encoders=[str(w) for w in weights])}
 
 
+SEED_REPLICATES: dict[int, str] = {0: "models/policies", 1: "models/seed1"}
+"""The committed SDP and DR of each training seed (the same recipes, ``seed`` changed)."""
+
+
+def seeds(
+    out: str | Path,
+    budget: PolicyBudget = FULL.policy,
+    runs: str | Path = "runs",
+    retrain: bool = False,
+    log: Callable[[str], None] = print,
+) -> dict[str, Path]:
+    """SDP − DR per training seed in ``out``: each seed's pair evaluated as Table III
+    (sampled actions) into ``out/seedN``, and ``seeds.md`` and ``sdp_minus_dr.png``
+    (``drake_tactile.rl.seeds``). A pair missing from ``SEED_REPLICATES`` (or with
+    ``retrain``) is trained from its recipe with that seed into ``runs`` (seed 0) or
+    ``runs/seedN``."""
+    import shutil
+
+    from drake_tactile.rl import evaluate as ev
+    from drake_tactile.rl.seeds import plot_seed_differences, rename_columns, seed_table
+
+    if budget.trials < 2:
+        raise ValueError(f"seeds needs at least 2 trials per cell for Welch's test; the budget has {budget.trials}")
+    started = time.monotonic()
+    out = Path(out)
+    pair = dataclasses.replace(budget, policies=("sdp", "dr"))
+    by_seed, used = {}, {}
+    for seed, folder in SEED_REPLICATES.items():
+        train_dir = Path(runs) / f"seed{seed}" if seed else Path(runs)
+        dirs = _policy_dirs(pair, train_dir, retrain, log, ROOT / folder, seed)
+        directory = out / f"seed{seed}"
+        log(f"evaluating seed {seed}'s SDP and DR on {', '.join(budget.objects)}, {budget.trials} trials")
+        results = ev.evaluate(
+            list(dirs.values()),
+            budget.objects,
+            budget.trials,
+            0,
+            budget.episode_steps,
+            workers=budget.workers,
+            stochastic=True,
+            parts_dir=directory / "parts",
+        )
+        ev.write_table3(results, directory)
+        shutil.rmtree(directory / "parts", ignore_errors=True)
+        columns = list(next(iter(results["contact_points"].values())))  # their policy.json names, e.g. sdp_seed1
+        by_seed[f"seed {seed}"] = rename_columns(results, dict(zip(columns, ("sdp", "dr"))))
+        used[f"seed{seed}"] = dirs
+    md = out / "seeds.md"
+    md.write_text(
+        "# SDP − DR per training seed\n\nWritten by `drake-tactile reproduce seeds`; contact points, "
+        f"{budget.trials} trials with sampled actions per cell; each seed's Table III in `seedN/`.\n\n"
+        + seed_table(by_seed)
+    )
+    png = plot_seed_differences(by_seed, out / "sdp_minus_dr.png")
+    return {"md": md, "png": png, "record": _record(out, "seeds", budget, started, policies=used)}
+
+
 ARTEFACTS: dict[str, tuple[Callable[..., dict], str]] = {
     "encoder-tables": (encoder_tables, "encoder"),
     "table3": (table3, "policy"),
     "fig11": (fig11, "policy"),
+    "seeds": (seeds, "policy"),
 }
 """Each artefact's function and the part of ``Budget`` it takes."""
 

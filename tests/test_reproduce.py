@@ -41,7 +41,7 @@ def test_quick_recipe_keeps_the_stages():
 
 def test_unknown_artefact_is_named(capsys):
     assert main(["reproduce", "table4", "--quick"]) == 2
-    assert "unknown artefact 'table4'; valid are encoder-tables, table3, fig11, all" in capsys.readouterr().err
+    assert "unknown artefact 'table4'; valid are encoder-tables, table3, fig11, seeds, all" in capsys.readouterr().err
 
 
 def test_table3_retrains_from_the_recipes_and_evaluates(tiny_quick, tmp_path, capsys):
@@ -80,3 +80,16 @@ def test_encoder_tables_write_every_table(tiny_quick, tmp_path):
     assert record["encoders"] == [str(out / "runs" / "encoder" / n) for n in rp.ENCODERS]
     saved = json.loads((out / "runs" / "encoder" / "full_only" / "config.json").read_text())["encoder_config"]
     assert (saved["steps"], saved["min_fraction"], saved["patch_probability"]) == (2, 1.0, 0.0)
+
+
+def test_seeds_compare_the_committed_pairs(monkeypatch, tmp_path):
+    import dataclasses
+
+    monkeypatch.setattr(rp, "QUICK", dataclasses.replace(TINY, policy=dataclasses.replace(TINY.policy, trials=2)))
+    written = rp.reproduce("seeds", tmp_path, quick=True, log=lambda s: None)["seeds"]
+    table = written["md"].read_text()
+    assert "| object | seed 0: SDP − DR (p) | seed 1: SDP − DR (p) |" in table and "\n| box | " in table
+    assert written["png"].is_file()
+    # Each seed's own Table III, under the committed policies' names.
+    assert "| object | sdp | dr |" in (tmp_path / "seed0" / "table3.md").read_text()
+    assert "| object | sdp_seed1 | dr_seed1 |" in (tmp_path / "seed1" / "table3.md").read_text()
