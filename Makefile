@@ -3,15 +3,24 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+TORCH := torch==2.13.0
+TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
+PYPI ?= https://pypi.org/simple
 
 .PHONY: setup browser demo test bench objects clean
 
+# torch's CPU build is installed first: PyPI's torch for Linux is the CUDA build, which
+# pulls about 3 GB of NVIDIA libraries. PyTorch's CPU wheel index (TORCH_INDEX) has the
+# CPU build, and PyPI, the extra index, torch's dependencies. Where that index cannot be
+# reached (an offline machine), plain `pip install torch==2.13.0` is run instead, which
+# finds a local CPU wheel where pip is configured with one (find-links) and otherwise
+# PyPI's build. The package's own install then keeps the torch already there.
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
-	# The CPU build of torch from this machine's disk, before the package (an
-	# unpinned torch would pull a multi-GB CUDA build).
-	$(PY) -m pip install torch==2.13.0
+	$(PY) -m pip install --timeout 20 --retries 2 --index-url $(TORCH_INDEX) --extra-index-url $(PYPI) $(TORCH) \
+		|| { echo "make: $(TORCH_INDEX) could not be used; installing $(TORCH) from pip's configured indexes" >&2; \
+		     $(PY) -m pip install $(TORCH); }
 	$(PY) -m pip install -e '.[test]'
 	touch $(STAMP)
 
