@@ -70,6 +70,11 @@ class TrainConfig:
     object: Optional[str] = None
     """The object of a "single" policy."""
 
+    objects: Optional[str] = None
+    """"sdp" and "dr": a shape-corpus spec to draw each episode's object from, e.g.
+    ``corpus:train`` (``drake_tactile.shapes``; a new shape at every reset, through the
+    station's mesh slot). None: the five training objects, as in the paper."""
+
     total_steps: int = 20000
     """Environment steps to train for (each is one 1 s action step)."""
 
@@ -160,6 +165,18 @@ class TrainConfig:
                 )
         elif self.object is not None:
             raise ConfigError(f"object {self.object!r} is only for variant 'single' (variant is {self.variant!r})")
+        if self.objects is not None:
+            from drake_tactile.shapes import is_objects_spec
+
+            if self.variant == "single":
+                raise ConfigError(f"objects {self.objects!r} is for variants 'sdp' and 'dr'; a 'single' policy "
+                                  "has one object")
+            if not isinstance(self.objects, str) or not is_objects_spec(self.objects):
+                raise ConfigError(f"objects {self.objects!r} must be a corpus spec such as 'corpus:train' or "
+                                  "'corpus:train:1000'")
+            if self.object_weights is not None:
+                raise ConfigError("object_weights weigh the five training objects; they do not apply to "
+                                  f"objects {self.objects!r}")
         for name in ("total_steps", "episode_steps", "n_envs", "buffer_size", "batch_size", "checkpoint_every",
                      "gradient_steps"):  # fmt: skip
             value = getattr(self, name)
@@ -230,10 +247,11 @@ class TrainConfig:
     def env_kwargs(self) -> dict:
         """Keyword arguments of TactileExploreEnv for this variant."""
         weights = None if self.object_weights is None else list(self.object_weights)
+        drawn = self.objects if self.objects is not None else list(TRAINING_OBJECTS)
         if self.variant == "sdp":
-            return dict(objects=list(TRAINING_OBJECTS), observation="shape", episode_steps=self.episode_steps,
+            return dict(objects=drawn, observation="shape", episode_steps=self.episode_steps,
                         encoder=self.encoder, contact_reward=self.contact_reward, object_weights=weights)  # fmt: skip
-        objects = list(TRAINING_OBJECTS) if self.variant == "dr" else [self.object]
+        objects = drawn if self.variant == "dr" else [self.object]
         return dict(objects=objects, observation="robot", episode_steps=self.episode_steps, with_belief=False,
                     contact_reward=self.contact_reward, object_weights=weights)  # fmt: skip
 
