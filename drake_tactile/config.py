@@ -280,7 +280,7 @@ def drake_plant_choices(field_name: str) -> tuple[str, ...]:
     enum = {"contact_model": ContactModel, "contact_surface_representation": HydroelasticContactRepresentation}
     valid = []
     for member in enum[field_name].__members__:
-        name = re.sub(r"(?<!^)(?=[A-Z])", "_", member[1:]).lower()  # kHydroelasticWithFallback -> hydroelastic_with_fallback
+        name = re.sub(r"(?<!^)(?=[A-Z])", "_", member[1:]).lower()  # kPointContact -> point_contact
         try:
             AddMultibodyPlant(MultibodyPlantConfig(time_step=0.01, **{field_name: name}), DiagramBuilder())
         except RuntimeError:  # an alias whose snake-case name Drake does not parse
@@ -358,7 +358,9 @@ def _check_yaml_mapping(data: dict, schema, prefix: str = "") -> None:
     fields = _schema_fields(schema)
     for key, value in data.items():
         if key not in fields:
-            raise ConfigError(f"unknown field {prefix + str(key)!r}; the fields of {schema.__name__} are {', '.join(fields)}")
+            raise ConfigError(
+                f"unknown field {prefix + str(key)!r}; the fields of {schema.__name__} are {', '.join(fields)}"
+            )
         _check_yaml_value(value, fields[key], f"{prefix}{key}")
 
 

@@ -98,7 +98,7 @@ def test_an_open_mesh_loads_with_a_warning(tmp_path):
     ("objects: box", "station", r"objects = 'box' must be a list of strings"),
     ("object: [box, ball\n", "station", r"not valid YAML at line 2, column 1"),
     ("object: box\n  bad indent: 1\n", "station", r"not valid YAML at line 2"),
-    ("plant:\n  bogus: 1\n", "station", r"unknown field 'plant.bogus'; the fields of MultibodyPlantConfig are time_step"),
+    ("plant:\n  bogus: 1\n", "station", r"unknown field 'plant.bogus'; the fields of MultibodyPlantConfig are time_st"),
 ])  # fmt: skip
 def test_yaml_type_and_syntax_errors_name_the_file_and_field(tmp_path, text, schema, message):
     from drake_tactile.rl.train import TrainConfig

@@ -129,7 +129,9 @@ class SavedPolicy:
         try:
             policy.actor.load_state_dict(state)
         except RuntimeError as e:
-            raise WeightsFileError(f"weights {str(weights_path)!r} do not match {str(config_path)!r} {sizes}: {e}") from None
+            raise WeightsFileError(
+                f"weights {str(weights_path)!r} do not match {str(config_path)!r} {sizes}: {e}"
+            ) from None
         verify(self.config, config_path, weights_path)
         policy.set_training_mode(False)
         self._actor = policy.actor
