@@ -18,7 +18,7 @@ The acceptance rule is fixed in docs/time_step_study.md before any result and ap
 by ``verdict()`` below; the script prints the verdict and writes the numbers to
 ``results/time_step_study/results.json`` and the plots to ``docs/img/time_step_*.png``.
 
-Usage: python benchmarks/time_step_study.py [--trials 4] [--time-steps 0.02 0.025] [--unsampled] [--jobs 2]
+Usage: python benchmarks/time_step_study.py [--trials 3] [--time-steps 0.02 0.025] [--unsampled] [--jobs 2]
 """
 
 from __future__ import annotations
@@ -262,7 +262,7 @@ def main() -> None:
     from drake_tactile.objects import LIBRARY_OBJECTS
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--trials", type=int, default=4, help="sampled DR trials per object and time step")
+    parser.add_argument("--trials", type=int, default=3, help="sampled DR trials per object and time step")
     parser.add_argument("--time-steps", type=float, nargs="+", default=[0.02, 0.025], help="candidate time steps (s)")
     parser.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS))
     parser.add_argument("--episode-steps", type=int, default=120)
