@@ -355,3 +355,12 @@ def test_station_config_replace_of_a_bad_type_is_named():
     with pytest.raises(ConfigError, match="object_position = 3 must be a list of 3 numbers"):
         dataclasses.replace(StationConfig(), object_position=3).validate()
     assert np.isfinite(MAX_OBJECT_SIZE)
+
+
+def test_a_warm_start_from_a_damaged_policy_json_names_it(tmp_path, capsys):
+    policy = Path(shutil.copytree(ROOT / "models" / "policies" / "dr", tmp_path / "dr",
+                                  ignore=shutil.ignore_patterns("*.png", "*.csv")))  # fmt: skip
+    (policy / "policy.json").write_text("{")
+    assert main(["train-policy", "--variant", "dr", "--init-from", str(policy), "--out", str(tmp_path / "run"),
+                 "--steps", "10"]) == 2  # fmt: skip
+    assert "policy.json' (1 bytes) is not valid JSON" in capsys.readouterr().err

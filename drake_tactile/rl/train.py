@@ -318,6 +318,7 @@ def _is_policy_dir(path: "str | Path") -> bool:
 def _warm_start_policy(cfg: TrainConfig) -> dict:
     """policy.json of ``cfg.init_from`` when it is a policy directory that this run can
     start from; raises ConfigError naming what does not match."""
+    from drake_tactile.checksums import read_json
     from drake_tactile.rl.policy_io import POLICY_CONFIG, POLICY_WEIGHTS, TRAINING_STATE
 
     directory = Path(cfg.init_from)
@@ -331,7 +332,7 @@ def _warm_start_policy(cfg: TrainConfig) -> dict:
             "actor with new critics collapses; start from a run directory, or a policy directory written by "
             "train-policy or export-checkpoint (they hold the critics)"
         )
-    config = json.loads((directory / POLICY_CONFIG).read_text())
+    config = read_json(directory / POLICY_CONFIG, "policy file")  # WeightsFileError naming it when damaged
     ours = cfg.env_kwargs()
     theirs = {"variant": config.get("variant"), "observation": config.get("observation"),
               "net_arch": config.get("net_arch")}  # fmt: skip
