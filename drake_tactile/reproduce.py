@@ -187,6 +187,15 @@ def _record(out: Path, artefact: str, settings, started: float, **extra) -> Path
         commit = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, timeout=10
         ).stdout.strip()
+        changed = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
+        if commit and changed:
+            commit += " with uncommitted changes"
     except (OSError, subprocess.SubprocessError):
         commit = ""
     record = {
