@@ -11,6 +11,8 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   policies in ``models/policies`` (a policy missing there, or all with ``retrain``, is
   trained from ``configs/train/NAME.yaml`` into ``runs/NAME``), with sampled actions over
   10 trials, and with the mean actions in ``deterministic/``;
+* ``general-encoder``: the encoder trained on the shape corpus, on unseen corpus shapes,
+  against the point-set baselines at equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
 * ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``).
 
@@ -77,6 +79,13 @@ class EncoderBudget:
     """Steps of the per-object models of Fig. 8 (None: skip them)."""
     encoder_steps: int | None = None
     """None: an encoder that must be trained gets its recipe's steps; else this many."""
+    general_test: str = "corpus:test:100"
+    """The unseen corpus shapes of the general encoder's table."""
+    general_budget_s: float | None = None
+    """CPU seconds of each baseline in the general encoder's table (None: the encoder's own)."""
+    general_corpus: dict | None = None
+    """None: the general encoder's recipe as it is; else fields that replace its corpus
+    (``train_corpus``, ``val_corpus``, ``completion_patterns``) for a small check."""
 
 
 @dataclass(frozen=True)
@@ -100,6 +109,9 @@ QUICK = Budget(
         fig8_steps=40,
         fig8_pair_steps=None,
         encoder_steps=40,
+        general_test="corpus:test:3",
+        general_budget_s=2.0,
+        general_corpus={"train_corpus": "corpus:train:12", "val_corpus": "corpus:val:2", "completion_patterns": 6},
     ),
 )
 """``--quick``: a check of the whole path in minutes; its numbers mean nothing."""
@@ -334,6 +346,47 @@ def encoder_tables(
     return {"md": md, "record": _record(out, "encoder-tables", budget, started, encoders=[str(w) for w in weights])}
 
 
+def general_encoder(
+    out: str | Path,
+    budget: EncoderBudget = FULL.encoder,
+    runs: str | Path = "runs",
+    retrain: bool = False,
+    log: Callable[[str], None] = print,
+) -> dict[str, Path]:
+    """The general encoder (``models/encoder/general``, recipe
+    ``configs/encoder/general.yaml``) on unseen corpus shapes against TopNet, PCN and
+    FoldingNet at equal CPU time, with the completion-memory ablation
+    (``drake_tactile.shape.general.corpus_table``): ``corpus_table.{md,json}``."""
+    import torch
+
+    from drake_tactile.shape.config import EncoderConfig
+    from drake_tactile.shape.general import corpus_table
+    from drake_tactile.shape.train import train_encoder
+
+    started = time.monotonic()
+    out = Path(out)
+    torch.set_num_threads(1)
+    weights = ROOT / "models" / "encoder" / "general"
+    small = budget.encoder_steps is not None or budget.general_corpus is not None
+    if retrain or small or not (weights / "model.safetensors").is_file():
+        weights = Path(runs) / "encoder" / "general"
+        cfg = EncoderConfig.load(CONFIGS / "encoder" / "general.yaml")
+        changes = dict(budget.general_corpus or {})
+        if budget.encoder_steps is not None:
+            changes["steps"] = budget.encoder_steps
+        cfg = EncoderConfig.from_dict({**cfg.to_dict(), **changes})
+        if not (weights / "model.safetensors").is_file() or retrain:
+            log(f"training the general encoder from configs/encoder/general.yaml into {weights}")
+            result = train_encoder(cfg, progress=False)
+            result.model.meta["command"] = "drake-tactile reproduce general-encoder (configs/encoder/general.yaml)"
+            result.model.save_pretrained(weights)
+            (weights / "history.json").write_text(json.dumps(result.history) + "\n")
+    log(f"general encoder table on {budget.general_test}")
+    corpus_table(weights, out, test_spec=budget.general_test, budget_s=budget.general_budget_s, progress=False)
+    return {"md": out / "corpus_table.md",
+            "record": _record(out, "general-encoder", budget, started, encoder=str(weights))}
+
+
 SEED_REPLICATES: dict[int, str] = {0: "models/policies", 1: "models/seed1"}
 """The committed SDP and DR of each training seed (the same recipes, ``seed`` changed)."""
 
@@ -393,6 +446,7 @@ def seeds(
 
 ARTEFACTS: dict[str, tuple[Callable[..., dict], str]] = {
     "encoder-tables": (encoder_tables, "encoder"),
+    "general-encoder": (general_encoder, "encoder"),
     "table3": (table3, "policy"),
     "fig11": (fig11, "policy"),
     "seeds": (seeds, "policy"),

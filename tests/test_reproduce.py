@@ -21,6 +21,9 @@ TINY = rp.Budget(
         fig8_steps=2,
         fig8_pair_steps=1,
         encoder_steps=2,
+        general_test="corpus:test:2",
+        general_budget_s=0.5,
+        general_corpus={"train_corpus": "corpus:train:3", "val_corpus": "corpus:val:1", "completion_patterns": 4},
     ),
 )
 
@@ -41,7 +44,7 @@ def test_quick_recipe_keeps_the_stages():
 
 def test_unknown_artefact_is_named(capsys):
     assert main(["reproduce", "table4", "--quick"]) == 2
-    assert "unknown artefact 'table4'; valid are encoder-tables, table3, fig11, seeds, all" in capsys.readouterr().err
+    assert "unknown artefact 'table4'; valid are encoder-tables, general-encoder, table3, fig11, seeds, all" in capsys.readouterr().err
 
 
 def test_table3_retrains_from_the_recipes_and_evaluates(tiny_quick, tmp_path, capsys):
@@ -80,6 +83,19 @@ def test_encoder_tables_write_every_table(tiny_quick, tmp_path):
     assert record["encoders"] == [str(out / "runs" / "encoder" / n) for n in rp.ENCODERS]
     saved = json.loads((out / "runs" / "encoder" / "full_only" / "config.json").read_text())["encoder_config"]
     assert (saved["steps"], saved["min_fraction"], saved["patch_probability"]) == (2, 1.0, 0.0)
+
+
+def test_general_encoder_trains_from_its_recipe_and_writes_the_corpus_table(tiny_quick, tmp_path):
+    out = tmp_path / "general"
+    written = rp.reproduce("general-encoder", out, quick=True, log=lambda s: None)["general-encoder"]
+    md = written["md"].read_text()
+    for model in ("Ours", "TopNet", "PCN", "FoldingNet", "Memory ablation"):
+        assert model in md
+    saved = json.loads((out / "runs" / "encoder" / "general" / "config.json").read_text())["encoder_config"]
+    assert (saved["steps"], saved["train_corpus"], saved["completion_patterns"]) == (2, "corpus:train:3", 4)
+    assert saved["chamfer_weight"] > 0  # the rest is the committed recipe
+    result = json.loads((out / "corpus_table.json").read_text())
+    assert result["n_test"] == 2 and result["budget_cpu_seconds"] == 0.5
 
 
 def test_seeds_compare_the_committed_pairs(monkeypatch, tmp_path):
