@@ -93,15 +93,17 @@ def test_committed_policies_were_made_by_their_recipe(folder, name, seed):
         assert recorded[key] == last[key], key
 
 
-@pytest.mark.parametrize("name", ("station", "full_only"))
+@pytest.mark.parametrize("name", ("station", "full_only", "general"))
 def test_committed_encoders_were_made_by_their_recipe(name):
     from drake_tactile.shape.config import EncoderConfig
 
     recipe = EncoderConfig.load(CONFIGS / "encoder" / f"{name}.yaml").to_dict()
     recorded = json.loads((ROOT / "models" / "encoder" / name / "config.json").read_text())["encoder_config"]
-    # hopfield_beta 0 asks for the automatic value, which training writes back.
-    assert recipe["hopfield_beta"] == 0 and recorded["hopfield_beta"] > 0
-    for key in set(recorded) - {"hopfield_beta"}:
+    # A beta of 0 asks for the automatic value, which training writes back.
+    chosen = {"hopfield_beta"} | ({"completion_beta"} if recipe["completion_patterns"] else set())
+    for key in chosen:
+        assert recipe[key] == 0 and recorded[key] > 0, key
+    for key in set(recorded) - chosen:
         assert recorded[key] == recipe[key], key
 
 
