@@ -268,7 +268,7 @@ def main() -> None:
     parser.add_argument("--episode-steps", type=int, default=120)
     parser.add_argument("--policy", default=str(ROOT / "models" / "policies" / "dr"))
     parser.add_argument("--unsampled", action="store_true",
-                        help="also every candidate time step with use_sampled_output_ports false")
+                        help="also every time step (0.01 included) with use_sampled_output_ports false")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
     parser.add_argument("--out", default=str(ROOT / "results" / "time_step_study"))
     parser.add_argument("--img", default=str(ROOT / "docs" / "img"))
@@ -277,7 +277,7 @@ def main() -> None:
         parser.error(f"--trials {args.trials}: need at least 2 for a standard error")
     labels = [REFERENCE] + [config_label(dt, True) for dt in args.time_steps if dt != REFERENCE_TIME_STEP]
     if args.unsampled:
-        labels += [config_label(dt, False) for dt in args.time_steps]
+        labels += [config_label(dt, False) for dt in [REFERENCE_TIME_STEP] + args.time_steps]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     # Episodes already run with the same key are reused (the study can be extended or resumed).
