@@ -16,7 +16,8 @@ the StationConfig is the reference's. Per episode it records
 
 The acceptance rule is fixed in docs/time_step_study.md before any result and applied
 by ``verdict()`` below; the script prints the verdict and writes the numbers to
-``results/time_step_study/results.json`` and the plots to ``docs/img/time_step_*.png``.
+``results/time_step_study/`` (``episodes.jsonl``: every episode; ``results.json``: the
+verdicts; ``summary.md``: the tables) and the plots to ``docs/img/time_step_*.png``.
 
 Usage: python benchmarks/time_step_study.py [--trials 3] [--time-steps 0.02 0.025] [--unsampled] [--jobs 2]
 """
@@ -304,7 +305,8 @@ def main() -> None:
             [f"--trials {args.trials}", "--time-steps " + " ".join(map(str, args.time_steps)),
              f"--episode-steps {args.episode_steps}"] + (["--unsampled"] if args.unsampled else [])),
         "objects": args.objects, "configs": labels, "trials": args.trials, "policy": args.policy,
-        "wall_s_new_episodes": time.perf_counter() - start, "verdicts": verdicts, "rows": rows,
+        "wall_s_new_episodes": time.perf_counter() - start, "verdicts": verdicts,
+        "episodes": str(cache.relative_to(ROOT) if cache.resolve().is_relative_to(ROOT) else cache),
     }  # fmt: skip
     (out / "results.json").write_text(json.dumps(result, indent=1))
     (out / "summary.md").write_text(markdown(rows, args.objects, labels, verdicts))
