@@ -40,10 +40,16 @@ class ConfigError(InputError):
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
+    # use_sampled_output_ports=False: the contact results are computed only when the
+    # sensor reads them (20 Hz) instead of being copied into the Context at every
+    # plant step; same physics, and the time-step study (docs/time_step_study.md) found
+    # the sensed contacts within trial noise of the sampled ports, while 0.02 s and
+    # 0.025 s time steps were not.
     return MultibodyPlantConfig(
         time_step=0.01,
         discrete_contact_approximation="sap",
         contact_model="hydroelastic_with_fallback",
+        use_sampled_output_ports=False,
     )
 
 
@@ -110,7 +116,8 @@ class StationConfig:
 
     plant: MultibodyPlantConfig = field(default_factory=_default_plant_config)
     """The MultibodyPlant's config: discrete time step, contact model and approximation.
-    0.01 s with SAP runs well above 30x real time with stable pad contacts."""
+    0.01 s with SAP runs well above 30x real time with stable pad contacts; larger steps
+    change what the pads feel (docs/time_step_study.md)."""
 
     action_period: float = 1.0
     """Duration of one action step (s): the joint targets change once per period."""

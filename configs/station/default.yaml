@@ -1,5 +1,7 @@
-# The station scenario every committed model was trained and evaluated in: StationConfig's
-# defaults (UR5e + tactile gripper, the eight library objects, 10 ms SAP steps, 1 s actions).
+# StationConfig's defaults (UR5e + tactile gripper, the eight library objects, 10 ms SAP
+# steps, 1 s actions), the scenario of every committed model except that those ran with
+# use_sampled_output_ports: true (configs/station/main_56b974d.yaml): the same physics,
+# and docs/time_step_study.md found the sensed contacts the same within trial noise.
 #   drake-tactile view --config configs/station/default.yaml
 object: box
 objects: [box, ball, cylinder, bell, cone, screw, tetrahedron, diamond]
@@ -7,7 +9,7 @@ object_position: [0.45, 0.0, 0.0]
 table: true
 plant:
   time_step: 0.01
-  use_sampled_output_ports: true
+  use_sampled_output_ports: false
   penetration_allowance: 0.001
   stiction_tolerance: 0.0001
   contact_model: hydroelastic_with_fallback
