@@ -18,8 +18,8 @@ one thread, so the whole step is on this thread):
   the env's plant cost.
 * ``perception_ms`` and ``encoder_ms``: the LeafSystem callbacks themselves, timed by
   wrapping them before the diagram is built: the sensor's reading (which evaluates the
-  contact results and the pad poses), the cloud's and the voxel map's samples (or the
-  fused perception update, where there is one), and ShapeBelief's encoding. Nested
+  contact results and the pad poses), the cloud's and the voxel map's samples, and
+  ShapeBelief's encoding; ``sensor_readings_per_sample`` counts the sensor's readings. Nested
   calls are counted once (exclusive time).
 * ``framework_ms``: the rest of ``env.step``: DrakeGymEnv and Simulator overhead, event
   dispatch, the observation assembler, the reward, info.
