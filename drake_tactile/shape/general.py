@@ -211,8 +211,9 @@ def write_markdown(path: str | Path, result: dict) -> Path:
     def cell(r, k, scale=1.0, fmt="{:.1f}"):
         return fmt.format(scale * r[k]) if k in r and r[k] is not None else ""
 
-    lines = [f"Unseen corpus shapes ({result['n_test']}, `{result['test_spec']}`); baselines trained for "
-             f"{result['budget_cpu_seconds']:.0f} CPU s each on the encoder's training shapes.", "",
+    lines = [f"Unseen corpus shapes ({result['n_test']}, `{result['test_spec']}`); every model trained on the "
+             "encoder's training shapes for the CPU seconds in its row (the encoder's optimisation: "
+             f"{result['budget_cpu_seconds']:.0f} s).", "",
              f"| model | CD full | F@0.01 x100 full | CD {TABLE_TOUCHES} touches | CD {TABLE_TOUCHES} touches, z' "
              "| CPU s | steps | params |", "|---|---|---|---|---|---|---|---|"]
     for r in result["table"]:
