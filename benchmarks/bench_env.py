@@ -19,7 +19,10 @@ one thread, so the whole step is on this thread):
 * ``perception_ms`` and ``encoder_ms``: the LeafSystem callbacks themselves, timed by
   wrapping them before the diagram is built: the sensor's reading (which evaluates the
   contact results and the pad poses), the cloud's and the voxel map's samples, and
-  ShapeBelief's encoding; ``sensor_readings_per_sample`` counts the sensor's readings. Nested
+  ShapeBelief's encoding; ``sensor_readings_per_sample`` counts the sensor's readings.
+  (A cache entry the plant and the sensor share, such as the pad poses, is charged to
+  whichever evaluates it first in the env, and to the plant in the bare station, so
+  perception is an upper bound and framework a lower bound.) Nested
   calls are counted once (exclusive time).
 * ``framework_ms``: the rest of ``env.step``: DrakeGymEnv and Simulator overhead, event
   dispatch, the observation assembler, the reward, info.
