@@ -7,7 +7,7 @@ TORCH := torch==2.13.0
 TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
 PYPI ?= https://pypi.org/simple
 
-.PHONY: setup browser demo test bench objects clean
+.PHONY: setup browser lint demo test bench objects clean
 
 # torch's CPU build is installed first: PyPI's torch for Linux is the CUDA build, which
 # pulls about 3 GB of NVIDIA libraries. PyTorch's CPU wheel index (TORCH_INDEX) has the
@@ -43,7 +43,11 @@ browser:
 		exit 1; \
 	fi
 
-test: setup browser
+lint: setup
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+test: setup browser lint
 	$(PY) -m pytest -q
 
 bench: setup

@@ -44,8 +44,13 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
 
-    out: dict = {"cpu": platform.processor() or platform.machine(), "torch": torch.__version__, "threads": 1,
-                 "load_avg_1min_at_start": round(os.getloadavg()[0], 2), "cpu_count": os.cpu_count()}
+    out: dict = {
+        "cpu": platform.processor() or platform.machine(),
+        "torch": torch.__version__,
+        "threads": 1,
+        "load_avg_1min_at_start": round(os.getloadavg()[0], 2),
+        "cpu_count": os.cpu_count(),
+    }
     if args.weights:
         model = ShapeBeliefModel.from_pretrained(args.weights)
         out["train_seconds"] = None
@@ -57,10 +62,14 @@ def main(argv: list[str] | None = None) -> int:
         out["train_cpu_seconds"] = round(time.process_time() - cpu0, 2)
         model = res.model
         h = res.history
-        tail = [r["nll"] for r in h[-len(h) // 10:]]
-        prev = [r["nll"] for r in h[-2 * len(h) // 10: -len(h) // 10]]
-        out.update(train_seconds=round(res.train_seconds, 2), train_steps=cfg.steps, final_nll=round(h[-1]["nll"], 4),
-                   nll_change_last_10pct=round(statistics.mean(tail) - statistics.mean(prev), 4))
+        tail = [r["nll"] for r in h[-len(h) // 10 :]]
+        prev = [r["nll"] for r in h[-2 * len(h) // 10 : -len(h) // 10]]
+        out.update(
+            train_seconds=round(res.train_seconds, 2),
+            train_steps=cfg.steps,
+            final_nll=round(h[-1]["nll"], 4),
+            nll_change_last_10pct=round(statistics.mean(tail) - statistics.mean(prev), 4),
+        )
     names = model.memory_names
     shapes = station_shapes(TRAINING_OBJECTS)
 
@@ -91,10 +100,14 @@ def main(argv: list[str] | None = None) -> int:
     out["recognition_top1_eighth_no_hopfield"] = round(float(np.mean(hits_raw)), 4)
 
     ev = evaluate_model(model, shapes, trials=3, seed=args.seed, progress=False, truncate=0.0)["summary"]
-    out.update(chamfer_x1000_full=round(ev["cd_full"], 3), fscore_full=round(ev["f_full"], 4),
-               chamfer_x1000_oracle=round(ev["cd_oracle"], 3), fscore_oracle=round(ev["f_oracle"], 4),
-               chamfer_x1000_eighth_hopfield=round(ev["cd_eighth_hopfield"], 3),
-               metric_points="2048 reconstructed vs 16384 ground truth, unit sphere, CD = squared L2 x1000, F@0.01")
+    out.update(
+        chamfer_x1000_full=round(ev["cd_full"], 3),
+        fscore_full=round(ev["f_full"], 4),
+        chamfer_x1000_oracle=round(ev["cd_oracle"], 3),
+        fscore_oracle=round(ev["f_oracle"], 4),
+        chamfer_x1000_eighth_hopfield=round(ev["cd_eighth_hopfield"], 3),
+        metric_points="2048 reconstructed vs 16384 ground truth, unit sphere, CD = squared L2 x1000, F@0.01",
+    )
     ev_t = evaluate_model(model, shapes, trials=3, seed=args.seed, progress=False, truncate=1.5)["summary"]
     out.update(chamfer_x1000_full_trunc1p5=round(ev_t["cd_full"], 3), fscore_full_trunc1p5=round(ev_t["f_full"], 4))
     out["hopfield_beta"] = round(model.cfg.hopfield_beta, 3)

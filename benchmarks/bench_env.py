@@ -176,7 +176,10 @@ def split_episode(observation: str, steps: int, act=None, object_name: str | Non
     env_t, plant_t, contact_flags = np.array(env_t), np.array(plant_t), np.array(contact_flags)
     n = len(env_t)
     perception = sum(v for name, v in parts.items() if name.startswith("perception."))
-    ms = lambda x: round(1e3 * float(x), 3)
+
+    def ms(x):
+        return round(1e3 * float(x), 3)
+
     out = {
         "object": env.current_object,
         "env_ms": ms(env_t.mean()),
@@ -190,7 +193,8 @@ def split_episode(observation: str, steps: int, act=None, object_name: str | Non
         "contact_points": int(info["contact_points"]),
         "plant_trajectory_max_diff": diff,
         "sensor_readings_per_sample": round(
-            readings / (n * round(station.config.action_period * env.exploration.perception_config.sample_rate)), 3),
+            readings / (n * round(station.config.action_period * env.exploration.perception_config.sample_rate)), 3
+        ),
     }
     for label, mask in (("free", ~contact_flags), ("contact", contact_flags)):
         if mask.any():
@@ -217,7 +221,7 @@ def lockstep_ratio(steps: int, baseline: Path, seed: int = 0) -> dict:
     cpu = dict.fromkeys(envs, 0.0)
     for k in range(steps):
         a = rng.uniform(-1, 1, 7)
-        for name in (list(envs) if k % 2 == 0 else list(envs)[::-1]):
+        for name in list(envs) if k % 2 == 0 else list(envs)[::-1]:
             start = time.thread_time()
             envs[name].step(a)
             cpu[name] += time.thread_time() - start
@@ -253,7 +257,7 @@ def old_tree_ratio(steps: int, old_tree: Path, repeats: int) -> dict:
     """Alternating subprocess episodes with the old tree's and this tree's code."""
     cpu = {"old": [], "new": []}
     for r in range(repeats):
-        for name in (("old", "new") if r % 2 == 0 else ("new", "old")):
+        for name in ("old", "new") if r % 2 == 0 else ("new", "old"):
             tree = old_tree if name == "old" else ROOT
             env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS="1")
             out = subprocess.run([sys.executable, __file__, "--episode-cpu", "--steps", str(steps)], cwd=tree,

@@ -139,7 +139,7 @@ def lockstep(bare, stack, **workload):
     Episodes with their accumulated wall and CPU times."""
     a, b = Episode(bare, **workload), Episode(stack, **workload)
     for k in range(1, a.steps + 1):
-        for episode in ((a, b) if k % 2 else (b, a)):
+        for episode in (a, b) if k % 2 else (b, a):
             episode.step(k)
     return a, b
 
@@ -193,9 +193,18 @@ def main(argv=None) -> dict:
             cpus["bare"].append(a.cpu)
             cpus["stack"].append(b.cpu)
             context = b.context
-            print(f"{label}: bare {a.wall:.2f} s, with perception {b.wall:.2f} s (wall), ratio {b.wall / a.wall:.3f}", flush=True)
+            print(
+                f"{label}: bare {a.wall:.2f} s, with perception {b.wall:.2f} s (wall), ratio {b.wall / a.wall:.3f}",
+                flush=True,
+            )
         ratios = np.array(walls["stack"]) / np.array(walls["bare"])
-        return min(walls["bare"]), min(walls["stack"]), float(np.median(ratios)), min(cpus["stack"]) / min(cpus["bare"]), context
+        return (
+            min(walls["bare"]),
+            min(walls["stack"]),
+            float(np.median(ratios)),
+            min(cpus["stack"]) / min(cpus["bare"]),
+            context,
+        )
 
     bare_wall, stack_wall, median_ratio, cpu_ratio, context = compare("scripted episode", waypoints=waypoints)
     results["bare_episode_wall_s"] = round(bare_wall, 3)

@@ -129,7 +129,9 @@ def main() -> None:
             "time_step": station.config.plant.time_step,
         }
     result.update(bench_resets())
-    result["machine"] = f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {platform.python_version()}"
+    result["machine"] = (
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {platform.python_version()}"
+    )
     if args.json:
         print(json.dumps(result))
     else:

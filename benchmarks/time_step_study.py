@@ -40,7 +40,7 @@ TABLE_HEIGHT = 0.005  # points at or below this z are table contacts (as Explora
 
 
 def config_label(time_step: float, sampled: bool) -> str:
-    """"0.02" for a time step with sampled output ports (Drake's default), "0.02u" without."""
+    """ "0.02" for a time step with sampled output ports (Drake's default), "0.02u" without."""
     return f"{time_step:g}" + ("" if sampled else "u")
 
 
@@ -141,10 +141,16 @@ def verdict(rows: list[dict], objects, candidate: str) -> dict:
         checks[f"pooled_{measure}_within_15pct"] = abs(change) <= 0.15
     d_ref = np.concatenate([r["surface_distance_mm"] for r in ref] or [np.zeros(0)])
     d_cand = np.concatenate([r["surface_distance_mm"] for r in cand] or [np.zeros(0)])
+
     def q(d, p):  # NaN (so the check fails) without any object point
         return float(np.percentile(d, p)) if d.size else float("nan")
 
-    dist = {"ref_median": q(d_ref, 50), "cand_median": q(d_cand, 50), "ref_p95": q(d_ref, 95), "cand_p95": q(d_cand, 95)}
+    dist = {
+        "ref_median": q(d_ref, 50),
+        "cand_median": q(d_cand, 50),
+        "ref_p95": q(d_ref, 95),
+        "cand_p95": q(d_cand, 95),
+    }
     checks["median_surface_distance_within_0.5mm"] = dist["cand_median"] <= dist["ref_median"] + 0.5
     checks["p95_surface_distance_within_1mm"] = dist["cand_p95"] <= dist["ref_p95"] + 1.0
     checks["no_simulator_failures"] = sum(r["simulator_failures"] for r in cand) == 0
@@ -235,7 +241,9 @@ def markdown(rows: list[dict], objects, labels, verdicts) -> str:
     lines += ["", "| check | " + " | ".join(_legend(v["config"]) for v in verdicts) + " |",
               "|---|" + "---|" * len(verdicts)]  # fmt: skip
     for check in verdicts[0]["checks"]:
-        lines.append(f"| {check} | " + " | ".join("pass" if v["checks"][check] else "**fail**" for v in verdicts) + " |")
+        lines.append(
+            f"| {check} | " + " | ".join("pass" if v["checks"][check] else "**fail**" for v in verdicts) + " |"
+        )
     rows_of = [
         ("objects within 3 SE", lambda v: f"{sum(p['within_3se'] for p in v['per_object'].values())} of {len(objects)}"),
         ("pooled contact points change", lambda v: f"{100 * v['pooled']['contact_points']['relative_change']:+.1f}%"),
@@ -268,8 +276,11 @@ def main() -> None:
     parser.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS))
     parser.add_argument("--episode-steps", type=int, default=120)
     parser.add_argument("--policy", default=str(ROOT / "models" / "policies" / "dr"))
-    parser.add_argument("--unsampled", action="store_true",
-                        help="also every time step (0.01 included) with use_sampled_output_ports false")
+    parser.add_argument(
+        "--unsampled",
+        action="store_true",
+        help="also every time step (0.01 included) with use_sampled_output_ports false",
+    )
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
     parser.add_argument("--out", default=str(ROOT / "results" / "time_step_study"))
     parser.add_argument("--img", default=str(ROOT / "docs" / "img"))

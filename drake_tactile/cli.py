@@ -51,8 +51,10 @@ def cmd_view(args) -> int:
     except RuntimeError as e:  # Drake: "Meshcat failed to open a websocket port."
         if args.port is None:
             raise
-        raise InputError(f"--port {args.port}: Meshcat could not listen on it ({e}); it is probably in use: "
-                         "give another port in 1024..65535, or leave --port out to let Drake pick a free one") from None
+        raise InputError(
+            f"--port {args.port}: Meshcat could not listen on it ({e}); it is probably in use: "
+            "give another port in 1024..65535, or leave --port out to let Drake pick a free one"
+        ) from None
     station = TactileStation(config, meshcat)
     context = station.CreateDefaultContext()
     station.reset(context, config.object)
@@ -98,7 +100,7 @@ def cmd_demo(args) -> int:
 
 
 def _parse_object_weights(text: str) -> list[float]:
-    """"box=1,cone=3" -> weights in TRAINING_OBJECTS order (unnamed objects weigh 1)."""
+    """ "box=1,cone=3" -> weights in TRAINING_OBJECTS order (unnamed objects weigh 1)."""
     from drake_tactile.objects import TRAINING_OBJECTS
 
     weights = dict.fromkeys(TRAINING_OBJECTS, 1.0)
@@ -204,7 +206,9 @@ def cmd_evaluate(args) -> int:
         paths["belief"] = ev.belief_plot("sdp", "box", args.seed, f"{args.out}/belief_box.png", args.episode_steps,
                                          args.policies_dir, stochastic=args.stochastic)  # fmt: skip
     if args.json:
-        means = {m: {o: {p: round(v[0], 3) for p, v in row.items()} for o, row in t.items()} for m, t in summary.items()}
+        means = {
+            m: {o: {p: round(v[0], 3) for p, v in row.items()} for o, row in t.items()} for m, t in summary.items()
+        }
         keys = ("information_gain", "contact_points", "coverage", "explored_cells")
         out = {k: means[k] for k in keys if k in means}  # results from before coverage lack it
         out["belief_top1"] = {o: row for o, row in means["belief_top1"].items() if row}
@@ -261,25 +265,55 @@ def build_parser() -> argparse.ArgumentParser:
     demo.set_defaults(func=cmd_demo)
 
     train = sub.add_parser("train-policy", help="train an exploration policy with SAC (resumes by default)")
-    train.add_argument("--variant", choices=("sdp", "dr", "single"), default=None,
-                       help="policy variant (default: the config's; without --config sdp)")
+    train.add_argument(
+        "--variant",
+        choices=("sdp", "dr", "single"),
+        default=None,
+        help="policy variant (default: the config's; without --config sdp)",
+    )
     train.add_argument("--object", default=None, help="the object of a single-object policy")
-    train.add_argument("--steps", type=int, default=None,
-                       help="total env steps (default: the config's; of a staged config: where its last stage ends)")
+    train.add_argument(
+        "--steps",
+        type=int,
+        default=None,
+        help="total env steps (default: the config's; of a staged config: where its last stage ends)",
+    )
     train.add_argument("--seed", type=int, default=None, help="training seed (default: the config's; without 0)")
     train.add_argument("--n-envs", type=int, default=None, help="parallel envs (SubprocVecEnv)")
-    train.add_argument("--contact-reward", type=float, default=None,
-                       help="extra reward in nats per new contact point (default: the config's, 0 = Eq. 7 alone)")
-    train.add_argument("--object-weights", default=None, metavar="NAME=W,...",
-                       help="draw weights of the training objects, e.g. cone=3 (others 1; default uniform)")
-    train.add_argument("--init-from", default=None, metavar="DIR",
-                       help="warm start from a run directory's newest checkpoint (model and replay buffer) or "
-                            "from a policy directory with its training_state.safetensors (empty replay buffer)")
-    train.add_argument("--false-completion", type=float, default=None, metavar="P",
-                       help="sdp only, not in the paper: show a wrong z' in this fraction of episodes until "
-                            "--false-completion-points contact points (default 0: off)")
-    train.add_argument("--false-completion-points", type=int, default=None, metavar="N",
-                       help="the wrong z' is shown below N contact points (default 30)")
+    train.add_argument(
+        "--contact-reward",
+        type=float,
+        default=None,
+        help="extra reward in nats per new contact point (default: the config's, 0 = Eq. 7 alone)",
+    )
+    train.add_argument(
+        "--object-weights",
+        default=None,
+        metavar="NAME=W,...",
+        help="draw weights of the training objects, e.g. cone=3 (others 1; default uniform)",
+    )
+    train.add_argument(
+        "--init-from",
+        default=None,
+        metavar="DIR",
+        help="warm start from a run directory's newest checkpoint (model and replay buffer) or "
+        "from a policy directory with its training_state.safetensors (empty replay buffer)",
+    )
+    train.add_argument(
+        "--false-completion",
+        type=float,
+        default=None,
+        metavar="P",
+        help="sdp only, not in the paper: show a wrong z' in this fraction of episodes until "
+        "--false-completion-points contact points (default 0: off)",
+    )
+    train.add_argument(
+        "--false-completion-points",
+        type=int,
+        default=None,
+        metavar="N",
+        help="the wrong z' is shown below N contact points (default 30)",
+    )
     train.add_argument("--config", default=None,
                        help="TrainConfig YAML file, e.g. configs/train/sdp.yaml (the committed SDP's recipe); "
                             "the flags given override it")  # fmt: skip
@@ -288,8 +322,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--no-resume", action="store_true", help="start over even if checkpoints exist")
     train.set_defaults(func=cmd_train_policy)
 
-    export = sub.add_parser("export-checkpoint",
-                            help="write a run's checkpoint as a policy directory, to evaluate it or go on from it")
+    export = sub.add_parser(
+        "export-checkpoint", help="write a run's checkpoint as a policy directory, to evaluate it or go on from it"
+    )
     export.add_argument("run", help="run directory (holds config.yaml and checkpoints/)")
     export.add_argument("out", help="policy directory to write")
     export.add_argument("--steps", type=int, default=None, help="the checkpoint's step count (default: the newest)")
@@ -317,7 +352,12 @@ def build_parser() -> argparse.ArgumentParser:
                          "library objects and corpus shapes keep their own sizes")  # fmt: skip
     ev.add_argument("--trials", type=int, default=10)
     ev.add_argument("--seed", type=int, default=0)
-    ev.add_argument("--workers", type=int, default=1, help="processes to spread the (policy, object) pairs over (the results do not depend on it)")
+    ev.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="processes to spread the (policy, object) pairs over (the results do not depend on it)",
+    )
     ev.add_argument("--stochastic", action="store_true",
                     help="trained policies sample their actions (seeded per trial) instead of the mean action")  # fmt: skip
     ev.add_argument("--episode-steps", type=int, default=120)
@@ -328,8 +368,11 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--update", action="store_true",
                     help="merge into the results.json in --out: these policies' columns are replaced, "
                          "the others kept (same objects and --trials required)")  # fmt: skip
-    ev.add_argument("--no-resume", action="store_true",
-                    help="run every (policy, object) cell again, even those a stopped evaluation saved in OUT/parts")
+    ev.add_argument(
+        "--no-resume",
+        action="store_true",
+        help="run every (policy, object) cell again, even those a stopped evaluation saved in OUT/parts",
+    )
     ev.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     ev.set_defaults(func=cmd_evaluate)
 

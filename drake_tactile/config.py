@@ -4,7 +4,6 @@ Every field has a docstring; ``validate()`` checks ranges and is called by the l
 and by the builders, so a bad value is reported by name before Drake sees it.
 """
 
-
 import dataclasses
 import functools
 import math
@@ -125,9 +124,7 @@ class StationConfig:
     max_joint_step: float = 0.1
     """Joint increment (rad) of a full action (|a_i| = 1) in one action step."""
 
-    q_start: list[float] = field(
-        default_factory=lambda: [-0.3007, -1.6955, 1.9129, -1.7881, -1.5708, 0.0]
-    )
+    q_start: list[float] = field(default_factory=lambda: [-0.3007, -1.6955, 1.9129, -1.7881, -1.5708, 0.0])
     """Start pose of the six arm joints (rad): the hand points down, about 0.12 m
     above the top of the tallest object at ``object_position`` (found by IK:
     the palm at (0.45, 0, 0.40) m, its z axis along -z_W)."""
@@ -305,8 +302,12 @@ def _schema_fields(schema) -> "dict[str, typing.Any] | None":
     return None
 
 
-_SCALAR_NAMES = {float: ("a number", "numbers"), int: ("an integer", "integers"), bool: ("true or false", "booleans"),
-                 str: ("a string", "strings")}
+_SCALAR_NAMES = {
+    float: ("a number", "numbers"),
+    int: ("an integer", "integers"),
+    bool: ("true or false", "booleans"),
+    str: ("a string", "strings"),
+}
 
 
 def _type_name(t, plural: bool = False) -> str:

@@ -191,9 +191,7 @@ def build_closed_loop(policy, observation: str, station_config=None, perception_
         "exploration", ExplorationDiagram(station_config, perception_config, observation, shape_model, meshcat)
     )
     n_obs = exploration.GetOutputPort("observation").size()
-    controller = builder.AddNamedSystem(
-        "policy", PolicySystem(policy, n_obs, 7, exploration.config.action_period)
-    )
+    controller = builder.AddNamedSystem("policy", PolicySystem(policy, n_obs, 7, exploration.config.action_period))
     builder.Connect(exploration.GetOutputPort("observation"), controller.GetInputPort("observation"))
     builder.Connect(controller.GetOutputPort("action"), exploration.GetInputPort("action"))
     export_outputs(builder, exploration)
@@ -215,4 +213,3 @@ def reset_closed_loop(diagram, exploration: ExplorationDiagram, context, object_
 def observation_size(observation: str, latent_size: int) -> int:
     """Size of the observation vector of a variant."""
     return 40 + (2 * latent_size if observation == "shape" else 0)
-

@@ -190,7 +190,7 @@ class ContactPointsLayer(_Layer):
         xyz = cloud.xyzs().T if cloud.size() else np.zeros((0, 3))
         if len(xyz) < len(self._points):
             self.clear()
-        new = np.asarray(xyz[len(self._points):], float)
+        new = np.asarray(xyz[len(self._points) :], float)
         if len(new) == 0 and self._count + len(self._points) > 0:
             return
         labels = self._label(context, new)
@@ -416,7 +416,7 @@ def add_meshcat_layers(builder, source, meshcat: Meshcat, record: bool = False, 
         added["voxels"] = layer
     slow = max(period, 0.25)
     if "shape" in wanted and shape_model is not None and has("z_completed"):
-        p_WO = getattr(source, "config").object_position
+        p_WO = source.config.object_position
         layer = builder.AddNamedSystem("shape_layer", ShapeLayer(meshcat, shape_model, p_WO, slow, record))
         builder.Connect(source.GetOutputPort("z_completed"), layer.GetInputPort("z"))
         added["shape"] = layer

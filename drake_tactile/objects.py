@@ -188,8 +188,7 @@ def load_mesh_file(path: str | Path) -> trimesh.Trimesh:
     path = Path(path)
     if path.suffix.lower() not in MESH_SUFFIXES:
         raise MeshError(
-            f"mesh file {str(path)!r} has suffix {path.suffix!r}; valid suffixes are "
-            f"{', '.join(MESH_SUFFIXES)}"
+            f"mesh file {str(path)!r} has suffix {path.suffix!r}; valid suffixes are {', '.join(MESH_SUFFIXES)}"
         )
     if not path.is_file():
         raise FileNotFoundError(f"mesh file {str(path)!r} does not exist")
@@ -233,7 +232,9 @@ def load_mesh_file(path: str | Path) -> trimesh.Trimesh:
 
 
 def fit_user_mesh(
-    mesh: trimesh.Trimesh, scale: float | None = None, target_size: float | None = None,
+    mesh: trimesh.Trimesh,
+    scale: float | None = None,
+    target_size: float | None = None,
     max_size: float | None = None,
 ) -> trimesh.Trimesh:
     """Puts a user mesh in frame O: footprint centred on the origin, base on z = 0, and
@@ -281,8 +282,8 @@ def mass_properties(mesh: trimesh.Trimesh, density: float = OBJECT_DENSITY) -> M
         return MassProperties(float(m.mass), np.array(m.center_mass), np.array(m.moment_inertia))
     ext = mesh.extents
     mass = density * float(np.prod(np.maximum(ext, 1e-3)))
-    I = mass / 12.0 * np.diag([ext[1] ** 2 + ext[2] ** 2, ext[0] ** 2 + ext[2] ** 2, ext[0] ** 2 + ext[1] ** 2])
-    return MassProperties(mass, np.array(mesh.bounds.mean(axis=0)), I)
+    I_SScm = mass / 12.0 * np.diag([ext[1] ** 2 + ext[2] ** 2, ext[0] ** 2 + ext[2] ** 2, ext[0] ** 2 + ext[1] ** 2])
+    return MassProperties(mass, np.array(mesh.bounds.mean(axis=0)), I_SScm)
 
 
 SDF_TEMPLATE = """<?xml version="1.0"?>
@@ -332,11 +333,11 @@ USER_OBJECT_COLOR = "0.75 0.75 0.75 1"
 def object_sdf(name: str, mesh: trimesh.Trimesh, mesh_file: str, rgba: str) -> str:
     """The SDF text of one object model whose link ``name`` carries ``mesh_file``."""
     mp = mass_properties(mesh)
-    I = mp.I_SScm_O
+    I_SScm_O = mp.I_SScm_O
     return SDF_TEMPLATE.format(
         name=name, mesh_file=mesh_file, rgba=rgba, mass=mp.mass,
         cx=mp.p_OScm[0], cy=mp.p_OScm[1], cz=mp.p_OScm[2],
-        ixx=I[0, 0], ixy=I[0, 1], ixz=I[0, 2], iyy=I[1, 1], iyz=I[1, 2], izz=I[2, 2],
+        ixx=I_SScm_O[0, 0], ixy=I_SScm_O[0, 1], ixz=I_SScm_O[0, 2], iyy=I_SScm_O[1, 1], iyz=I_SScm_O[1, 2], izz=I_SScm_O[2, 2],
     )  # fmt: skip
 
 

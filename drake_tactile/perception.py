@@ -287,7 +287,11 @@ class PerceptionStation(Diagram):
         builder.ExportInput(station.GetInputPort("action"), "action")
         for name in STATION_PORTS:
             builder.ExportOutput(station.GetOutputPort(name), name)
-        for system, names in ((systems.sensor, SENSOR_PORTS), (systems.cloud, CLOUD_PORTS), (systems.voxel_map, VOXEL_PORTS)):
+        for system, names in (
+            (systems.sensor, SENSOR_PORTS),
+            (systems.cloud, CLOUD_PORTS),
+            (systems.voxel_map, VOXEL_PORTS),
+        ):
             for name in names:
                 builder.ExportOutput(system.GetOutputPort(name), name)
         builder.BuildInto(self)

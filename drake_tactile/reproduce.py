@@ -383,8 +383,10 @@ def general_encoder(
             (weights / "history.json").write_text(json.dumps(result.history) + "\n")
     log(f"general encoder table on {budget.general_test}")
     corpus_table(weights, out, test_spec=budget.general_test, budget_s=budget.general_budget_s, progress=False)
-    return {"md": out / "corpus_table.md",
-            "record": _record(out, "general-encoder", budget, started, encoder=str(weights))}
+    return {
+        "md": out / "corpus_table.md",
+        "record": _record(out, "general-encoder", budget, started, encoder=str(weights)),
+    }
 
 
 SEED_REPLICATES: dict[int, str] = {0: "models/policies", 1: "models/seed1"}

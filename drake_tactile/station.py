@@ -27,9 +27,13 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
+import airo_models
 import numpy as np
 from pydrake.common import MemoryFile
 from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
     Box,
     CollisionFilterDeclaration,
     GeometrySet,
@@ -42,14 +46,11 @@ from pydrake.geometry import (
     Role,
     RoleAssign,
 )
-from pydrake.geometry import AddContactMaterial, AddCompliantHydroelasticProperties, AddRigidHydroelasticProperties
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction
 from pydrake.multibody.tree import PdControllerGains, PrismaticJoint, SpatialInertia
 from pydrake.systems.framework import Diagram, DiagramBuilder
-
-import airo_models
 
 from drake_tactile.config import ARM_JOINTS, MESH_SLOT, StationConfig
 from drake_tactile.errors import MeshError
@@ -104,9 +105,7 @@ class TactileStation(Diagram):
         (self._arm,) = parser.AddModels(airo_models.get_urdf_path("ur5e"))
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", self._arm))
         (self._gripper,) = parser.AddModels(str(GRIPPER_SDF))
-        plant.WeldFrames(
-            plant.GetFrameByName("tool0", self._arm), plant.GetFrameByName("palm", self._gripper)
-        )
+        plant.WeldFrames(plant.GetFrameByName("tool0", self._arm), plant.GetFrameByName("palm", self._gripper))
         if config.table:
             self._add_table()
 
@@ -158,9 +157,7 @@ class TactileStation(Diagram):
         plant.SetDefaultPositions(self._arm, np.clip(q_start, q_lower, q_upper))
         self._park_default_objects(config.object)
 
-        self._finger_bodies = {
-            side: plant.GetBodyByName(f"{side}_finger", self._gripper) for side in PAD_NAMES
-        }
+        self._finger_bodies = {side: plant.GetBodyByName(f"{side}_finger", self._gripper) for side in PAD_NAMES}
         self._pad_ids = {}
         for side, body in self._finger_bodies.items():
             (gid,) = [
@@ -412,7 +409,7 @@ class TactileStation(Diagram):
         library name, ``"user"``, or a mesh / ``CorpusShape`` for the mesh slot."""
         self.SetDefaultContext(context)
         if object_name is None and self.config.object == MESH_SLOT:
-            raise ValueError('the configured object is the mesh slot: give reset() a mesh or a CorpusShape')
+            raise ValueError("the configured object is the mesh slot: give reset() a mesh or a CorpusShape")
         self.set_object(context, self.config.object if object_name is None else object_name)
 
     def set_action(self, context, action) -> None:

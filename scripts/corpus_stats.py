@@ -53,8 +53,11 @@ def main(argv: list[str] | None = None) -> None:
             digests[split].add(hashlib.sha256(m.vertices.tobytes() + m.faces.tobytes()).hexdigest())
             per[shape.family].append((len(m.faces), m.extents.max(), m.extents.min()))
         # CPU time as well as wall time: on a shared machine the wall time measures the other load.
-        times[split] = {"shapes": n, "ms_per_shape": 1000 * (time.perf_counter() - t0) / max(n, 1),
-                        "cpu_ms_per_shape": 1000 * (time.process_time() - c0) / max(n, 1)}
+        times[split] = {
+            "shapes": n,
+            "ms_per_shape": 1000 * (time.perf_counter() - t0) / max(n, 1),
+            "cpu_ms_per_shape": 1000 * (time.process_time() - c0) / max(n, 1),
+        }
     rejected = {}
     for f in ALL_FAMILIES:
         problems = collections.Counter()
@@ -73,10 +76,18 @@ def main(argv: list[str] | None = None) -> None:
                        "largest_extent_cm": [float(100 * v[:, 1].min()), float(100 * v[:, 1].max())],
                        "smallest_extent_cm_min": float(100 * v[:, 2].min()),
                        "rejection_rate": rejected[f]["rate"], "rejection_reasons": rejected[f]["reasons"]}  # fmt: skip
-    shared = {f"{a}&{b}": len(digests[a] & digests[b]) for a, b in (("train", "val"), ("train", "test"), ("val", "test"))}
+    shared = {
+        f"{a}&{b}": len(digests[a] & digests[b]) for a, b in (("train", "val"), ("train", "test"), ("val", "test"))
+    }
     distinct = {split: len(d) for split, d in digests.items()}
-    out = {"seed": args.seed, "timing": times, "failed_checks": bad, "distinct_meshes": distinct,
-           "shared_between_splits": shared, "families": fam_rows}
+    out = {
+        "seed": args.seed,
+        "timing": times,
+        "failed_checks": bad,
+        "distinct_meshes": distinct,
+        "shared_between_splits": shared,
+        "families": fam_rows,
+    }
     print("| family | shapes | faces mean / max | largest extent (cm) | min thickness (cm) | draws rejected |")
     print("|---|---|---|---|---|---|")
     for f, r in fam_rows.items():
@@ -84,9 +95,13 @@ def main(argv: list[str] | None = None) -> None:
         print(f"| {f} | {r['shapes']} | {r['faces_mean']:.0f} / {r['faces_max']} | {lo:.1f}-{hi:.1f} | "
               f"{r['smallest_extent_cm_min']:.1f} | {100 * r['rejection_rate']:.0f}% |")  # fmt: skip
     for split, t in times.items():
-        print(f"{split}: {t['shapes']} shapes, {t['ms_per_shape']:.1f} ms wall, {t['cpu_ms_per_shape']:.1f} ms CPU per shape")
-    print(f"shapes failing the solid checks: {len(bad)}; distinct meshes per split {distinct}; "
-          f"shared between splits {shared}")
+        print(
+            f"{split}: {t['shapes']} shapes, {t['ms_per_shape']:.1f} ms wall, {t['cpu_ms_per_shape']:.1f} ms CPU per shape"
+        )
+    print(
+        f"shapes failing the solid checks: {len(bad)}; distinct meshes per split {distinct}; "
+        f"shared between splits {shared}"
+    )
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(out, indent=1) + "\n")

@@ -58,12 +58,19 @@ def main() -> None:
             centre = auto_beta(Z, "cosine", model.cfg.hopfield_retrieval_error) / float((Z * Z).sum(1).mean())
         betas = sorted(set([float(b) for b in np.geomspace(centre / 30, centre * 30, 13)] + [centre]))
         for beta in betas:
-            mem = HopfieldMemory(Z, beta=beta, similarity=sim, max_iter=model.cfg.hopfield_max_iter,
-                                 tol=model.cfg.hopfield_tol)
-            row = {"similarity": sim, "beta": beta, "is_auto": beta == auto, "beta_over_centre": beta / centre,
-                   # a stored pattern as the query: is the retrieved code nearest (L2) to itself?
-                   "stored_retrieved": float(torch.cdist(mem.retrieve(Z)[0], Z).argmin(1)
-                                             .eq(torch.arange(len(Z))).float().mean())}
+            mem = HopfieldMemory(
+                Z, beta=beta, similarity=sim, max_iter=model.cfg.hopfield_max_iter, tol=model.cfg.hopfield_tol
+            )
+            row = {
+                "similarity": sim,
+                "beta": beta,
+                "is_auto": beta == auto,
+                "beta_over_centre": beta / centre,
+                # a stored pattern as the query: is the retrieved code nearest (L2) to itself?
+                "stored_retrieved": float(
+                    torch.cdist(mem.retrieve(Z)[0], Z).argmin(1).eq(torch.arange(len(Z))).float().mean()
+                ),
+            }
             for kind, (z, lab) in queries.items():
                 b = mem.belief(z)
                 zc, steps = mem.retrieve(z)
@@ -84,8 +91,12 @@ def main() -> None:
     for ax, sim in zip(axes, ("cosine", "dot")):
         sel = [r for r in rows if r["similarity"] == sim]
         x = [r["beta"] for r in sel]
-        for key, style in (("subset_recog_hopfield", "-o"), ("patch_recog_hopfield", "-s"),
-                           ("subset_true_belief_z", "--"), ("patch_true_belief_z", ":")):
+        for key, style in (
+            ("subset_recog_hopfield", "-o"),
+            ("patch_recog_hopfield", "-s"),
+            ("subset_true_belief_z", "--"),
+            ("patch_true_belief_z", ":"),
+        ):
             ax.plot(x, [r[key] for r in sel], style, ms=3, label=key)
         if any(r["is_auto"] for r in sel):
             ax.axvline(next(r["beta"] for r in sel if r["is_auto"]), color="k", lw=0.8)

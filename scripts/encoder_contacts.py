@@ -40,7 +40,7 @@ def main() -> None:
         rng = np.random.default_rng(0)
         for n in TOUCHES:
             hits, hits_c, bel, npts = [], [], [], []
-            for i, s in enumerate(shapes):
+            for i in range(len(shapes)):
                 for _ in range(args.trials):
                     c = contact_like(fulls[i], n, rng) if n else np.zeros((0, 3))
                     o = m.encode(c)
@@ -48,9 +48,16 @@ def main() -> None:
                     hits_c.append(int(np.argmax(o.belief_completed)) == i)
                     bel.append(o.belief[i])
                     npts.append(len(c))
-            rows.append({"weights": w.name, "touches": n, "mean_points": float(np.mean(npts)),
-                         "recog_belief_z": float(np.mean(hits)), "recog_hopfield": float(np.mean(hits_c)),
-                         "true_belief_z": float(np.mean(bel))})
+            rows.append(
+                {
+                    "weights": w.name,
+                    "touches": n,
+                    "mean_points": float(np.mean(npts)),
+                    "recog_belief_z": float(np.mean(hits)),
+                    "recog_hopfield": float(np.mean(hits_c)),
+                    "true_belief_z": float(np.mean(bel)),
+                }
+            )
             print(rows[-1])
     write_csv(args.out / "contacts.csv", rows)
 

@@ -19,8 +19,13 @@ import trimesh
 
 from drake_tactile.cli import main
 from drake_tactile.config import ConfigError, StationConfig, drake_plant_choices, load_config
-from drake_tactile.errors import (InputError, MeshError, OpenMeshWarning, UnverifiedWeightsWarning,
-                                  WeightsFileError)  # fmt: skip
+from drake_tactile.errors import (
+    InputError,
+    MeshError,
+    OpenMeshWarning,
+    UnverifiedWeightsWarning,
+    WeightsFileError,  # fmt: skip
+)
 from drake_tactile.objects import MAX_OBJECT_SIZE, fit_user_mesh, load_mesh_file, load_object_mesh
 
 ROOT = Path(__file__).resolve().parent.parent

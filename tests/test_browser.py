@@ -72,7 +72,9 @@ def test_standalone_replay_renders_and_its_layers_grow(browser, tmp_path):
                                           camera_distance=0.3)  # fmt: skip
     text = html.read_text()
     assert "<script" in text
-    assert not re.search(r"<(script|link)[^>]+(src|href)=[\"']?(https?:)?//", text), "the replay fetches from the network"
+    assert not re.search(r"<(script|link)[^>]+(src|href)=[\"']?(https?:)?//", text), (
+        "the replay fetches from the network"
+    )
     browser.goto(html.resolve().as_uri())
     viz.wait_for_render(browser, timeout=40)
     chunks = {side: viz.meshcat_children(browser, f"/contact_points/{side}") or [] for side in ("left", "right")}

@@ -157,10 +157,11 @@ def test_simulator_failure_ends_the_episode_and_is_counted():
 
 
 def test_subproc_vec_env_with_two_workers():
+    import functools
+
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     from drake_tactile.rl.env import make_env
-    import functools
 
     fn = functools.partial(make_env, objects=["box"], observation="robot", episode_steps=3, with_belief=False)
     venv = SubprocVecEnv([fn, fn], start_method="spawn")
@@ -225,7 +226,9 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     # A run from before the false_completion column goes on in its own header.
     episodes = run / "episodes.csv"
     old_header = episodes.read_text().splitlines()[0].removesuffix(",false_completion")
-    episodes.write_text("\n".join([old_header] + [r.removesuffix(",") for r in episodes.read_text().splitlines()[1:]]) + "\n")
+    episodes.write_text(
+        "\n".join([old_header] + [r.removesuffix(",") for r in episodes.read_text().splitlines()[1:]]) + "\n"
+    )
     cfg.total_steps = 40
     train_policy(cfg, run)  # resumes from the final 30-step checkpoint
     assert {len(r.split(",")) for r in episodes.read_text().splitlines()} == {7}
@@ -458,13 +461,15 @@ def test_warm_start_from_another_run(tmp_path):
     assert (kept / TRAINING_STATE).exists() and (kept / "config.yaml").read_text() == \
         (tmp_path / "tuned" / "config.yaml").read_text()  # fmt: skip
     assert (kept / "episodes.csv").read_text() == (tmp_path / "tuned" / "episodes.csv").read_text()
-    assert json.loads((kept / "timing.json").read_text()) == json.loads((tmp_path / "tuned" / "timing.json").read_text())
+    assert json.loads((kept / "timing.json").read_text()) == json.loads(
+        (tmp_path / "tuned" / "timing.json").read_text()
+    )
     assert main(["export-checkpoint", str(tmp_path / "tuned"), str(tmp_path / "x"), "--steps", "30"]) == 2
 
 
 def test_policy_weights_that_do_not_match_their_config(tmp_path):
-    from safetensors.torch import save_file
     import torch
+    from safetensors.torch import save_file
 
     (tmp_path / "policy.json").write_text(json.dumps({
         "observation_size": 40, "action_size": 7, "net_arch": [16, 16],
@@ -607,7 +612,8 @@ def test_compare_policies_tells_a_real_difference_from_noise(tmp_path):
     assert ball["p_value"] < 1e-6 and 80 < ball["difference"] < 120 and ball["ci95"][0] > 0
     assert cone["p_value"] > 0.05 and cone["ci95"][0] < 0 < cone["ci95"][1]
     assert ev.compare_policies({"contact_points": {"box": {"sdp": [3, 3], "dr": [3, 3]}}}, "sdp", "dr") == {
-        "box": {"difference": 0.0, "ci95": (0.0, 0.0), "p_value": 1.0}}
+        "box": {"difference": 0.0, "ci95": (0.0, 0.0), "p_value": 1.0}
+    }
     with pytest.raises(KeyError, match="information_gain"):
         ev.compare_policies(results, "sdp", "dr", metric="information_gain")
     # write_table3 reports it whenever both SDP and DR are evaluated.

@@ -140,7 +140,7 @@ def test_fuzz_yaml_config_loader(tmp_path):
     valid = {StationConfig: dump_config(StationConfig()).encode(), TrainConfig: dump_config(TrainConfig()).encode()}
 
     def cases():
-        for i in range(CASES):
+        for _ in range(CASES):
             schema = StationConfig if rng.random() < 0.6 else TrainConfig
             if rng.random() < 0.7:  # random values of (mostly) real fields
                 fields = _STATION_FIELDS if schema is StationConfig else _TRAIN_FIELDS

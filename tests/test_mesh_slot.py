@@ -60,7 +60,9 @@ def slot_contact_heights(station, context) -> list[float]:
 
 def touch_top(station, context, simulator, top: float) -> list[float]:
     p_W = np.asarray(station.config.object_position) + [0.0, 0.0, top]
-    waypoints = scripted.touch_waypoints(station, [scripted.Touch("left", p_W, dwell=8)], station.arm_positions(context))
+    waypoints = scripted.touch_waypoints(
+        station, [scripted.Touch("left", p_W, dwell=8)], station.arm_positions(context)
+    )
     seen: list[float] = []
     scripted.track(simulator, station, waypoints, 0.05, lambda c: seen.extend(slot_contact_heights(station, c)))
     return seen
@@ -197,8 +199,7 @@ def test_a_corpus_spec_stays_lazy_and_is_drawn_from():
     assert info["object"].startswith("test_") and env.current_mesh is env.objects[int(info["object"][5:9])].mesh
     env.close()
     with pytest.raises(ValueError, match="no mesh slot"):
-        TactileExploreEnv(["box"], "robot", episode_steps=2, with_belief=False).reset(
-            options={"object": tall_box()})
+        TactileExploreEnv(["box"], "robot", episode_steps=2, with_belief=False).reset(options={"object": tall_box()})
     with pytest.raises(ValueError, match="duplicate names \\['tall_box'\\]"):
         TactileExploreEnv([tall_box(), tall_box()], "robot", with_belief=False)
 
@@ -261,7 +262,9 @@ def test_evaluate_a_folder_with_a_box_obj_beside_the_library_box(tmp_path):
     md = paths["md"].read_text()
     assert "Surface coverage" in md and "| mesh:box_2 |" in md and "highest mean final belief" in md
     assert "coverage,mesh:can," in paths["csv"].read_text()
-    assert json.loads(paths["json"].read_text())["coverage"]["mesh:box"]["sdp"] == results["coverage"]["mesh:box"]["sdp"]
+    assert (
+        json.loads(paths["json"].read_text())["coverage"]["mesh:box"]["sdp"] == results["coverage"]["mesh:box"]["sdp"]
+    )
 
 
 def test_results_from_before_coverage_still_load_and_tabulate(tmp_path):

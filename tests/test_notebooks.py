@@ -35,7 +35,9 @@ def execute(path: Path, small: bool = True, timeout: int = 600):
     old = os.environ.get(SMALL_ENV)
     os.environ[SMALL_ENV] = "1" if small else "0"
     try:
-        NotebookClient(nb, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(NOTEBOOKS)}}).execute()
+        NotebookClient(
+            nb, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(NOTEBOOKS)}}
+        ).execute()
     finally:
         if old is None:
             os.environ.pop(SMALL_ENV, None)

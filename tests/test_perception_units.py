@@ -13,8 +13,8 @@ from pydrake.geometry import (
     AddContactMaterial,
     AddRigidHydroelasticProperties,
     Box,
-    Sphere,
     ProximityProperties,
+    Sphere,
 )
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
@@ -65,8 +65,11 @@ def test_grid_geometry_and_pad_cells():
     pts_P = np.random.default_rng(0).uniform(-0.5, 0.5, (20000, 3)) * PAD
     hit = {grid.cell_of(X @ p) for p in pts_P}
     pts_dilated = np.random.default_rng(1).uniform(-0.5, 0.5, (100000, 3)) * (PAD + 0.001)
-    near = set(((X.rotation().matrix() @ pts_dilated.T).T + X.translation() - grid.lower) // grid.resolution
-               @ grid._strides.astype(float))
+    near = set(
+        ((X.rotation().matrix() @ pts_dilated.T).T + X.translation() - grid.lower)
+        // grid.resolution
+        @ grid._strides.astype(float)
+    )
     assert hit <= cells <= {int(c) for c in near}
     # Outside the grid: nothing.
     assert grid.cells_overlapping_box(FAR, PAD).size == 0
@@ -203,7 +206,10 @@ def test_step_gains_sum_to_the_entropy_drop_and_match_a_recount():
     assert rig.out("entropy") == pytest.approx(float(cell_entropy(n_o, n_f).sum()), abs=1e-7)
     assert rig.out("explored_cells") == np.count_nonzero(n_o)
     assert rig.out("observed_cells") == np.count_nonzero(n_o + n_f)
-    assert n_f.sum() + n_o.sum() > 0 and int(rig.map.GetMyContextFromRoot(rig.context).get_discrete_state(0).get_value()[0]) == 160
+    assert (
+        n_f.sum() + n_o.sum() > 0
+        and int(rig.map.GetMyContextFromRoot(rig.context).get_discrete_state(0).get_value()[0]) == 160
+    )
 
 
 def test_map_resets_with_the_context_and_clones_are_independent():
@@ -358,7 +364,11 @@ def block_on_ground(contact_model: str, compliant_pad: bool, weighting: str = "a
 
 @pytest.mark.parametrize(
     "contact_model, compliant, weighting",
-    [("hydroelastic_with_fallback", True, "area"), ("hydroelastic_with_fallback", True, "pressure"), ("point", False, "area")],
+    [
+        ("hydroelastic_with_fallback", True, "area"),
+        ("hydroelastic_with_fallback", True, "pressure"),
+        ("point", False, "area"),
+    ],
 )
 def test_sensor_reads_weight_point_and_normal(contact_model, compliant, weighting):
     plant, sensor, ctx, root = block_on_ground(contact_model, compliant, weighting)

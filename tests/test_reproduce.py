@@ -44,7 +44,10 @@ def test_quick_recipe_keeps_the_stages():
 
 def test_unknown_artefact_is_named(capsys):
     assert main(["reproduce", "table4", "--quick"]) == 2
-    assert "unknown artefact 'table4'; valid are encoder-tables, general-encoder, table3, fig11, seeds, all" in capsys.readouterr().err
+    assert (
+        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, table3, fig11, seeds, all"
+        in capsys.readouterr().err
+    )
 
 
 def test_table3_retrains_from_the_recipes_and_evaluates(tiny_quick, tmp_path, capsys):

@@ -7,7 +7,13 @@ import pytest
 import torch
 
 from drake_tactile.shape.baselines import (
-    FoldingNet, PCN, PointNet2Encoder, DeepSetsEncoder, TopNet, chamfer_loss, farthest_point_sample,
+    PCN,
+    DeepSetsEncoder,
+    FoldingNet,
+    PointNet2Encoder,
+    TopNet,
+    chamfer_loss,
+    farthest_point_sample,
 )
 from drake_tactile.shape.metrics import chamfer_x1000
 
@@ -78,8 +84,9 @@ def test_time_budget_with_time_based_schedule():
     pools = np.random.default_rng(0).uniform(-0.5, 0.5, size=(2, 64, 3))
     sampler = CloudSampler(pools, 32, 0.5, 0.0)
     net = FoldingNet(code=16, grid=(4, 4), hidden=16)
-    hist, secs = fit_pointset(net, sampler, pools, 0, batch_size=2, target_points=16, time_budget_s=0.3,
-                              progress=False, schedule_by_time=True)
+    hist, secs = fit_pointset(
+        net, sampler, pools, 0, batch_size=2, target_points=16, time_budget_s=0.3, progress=False, schedule_by_time=True
+    )
     assert 0.3 <= secs < 5 and hist and hist[-1]["seconds"] >= 0.3
     with pytest.raises(ValueError, match="time_budget_s"):
         fit_pointset(net, sampler, pools, 1, schedule_by_time=True)

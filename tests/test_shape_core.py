@@ -11,7 +11,13 @@ import trimesh
 
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.data import (
-    FAMILIES, contact_like, make_family_shape, mesh_folder_shapes, random_subset, sample_surface, surface_patch,
+    FAMILIES,
+    contact_like,
+    make_family_shape,
+    mesh_folder_shapes,
+    random_subset,
+    sample_surface,
+    surface_patch,
 )
 from drake_tactile.shape.gmm import GMM, GMMDecoder, rpy_to_matrix
 from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
@@ -94,13 +100,15 @@ def test_gmm_log_prob_matches_torch_distributions_and_sampling():
     gmm = dec(torch.randn(2, 6))
     assert (gmm.eig >= dec.eig_floor).all()
     x = torch.rand(2, 9, 3) * 2 - 1
-    ref = torch.stack([
-        torch.distributions.MixtureSameFamily(
-            torch.distributions.Categorical(logits=gmm.log_pi[b]),
-            torch.distributions.MultivariateNormal(gmm.mu[b].double(), gmm.covariance()[b].double()),
-        ).log_prob(x[b].double())
-        for b in range(2)
-    ])
+    ref = torch.stack(
+        [
+            torch.distributions.MixtureSameFamily(
+                torch.distributions.Categorical(logits=gmm.log_pi[b]),
+                torch.distributions.MultivariateNormal(gmm.mu[b].double(), gmm.covariance()[b].double()),
+            ).log_prob(x[b].double())
+            for b in range(2)
+        ]
+    )
     torch.testing.assert_close(gmm.log_prob(x).double(), ref, rtol=1e-4, atol=1e-3)
     # One component: sample covariance matches Sigma.
     R = rpy_to_matrix(torch.tensor([[0.4]]), torch.tensor([[0.2]]), torch.tensor([[-0.7]]))
@@ -149,7 +157,7 @@ def test_hopfield_completed_patterns_are_each_objects_own_z_completed():
     completed = mem.completed_patterns()
     assert list(completed) == ["a", "b", "c", "d"]
     for k, name in enumerate(mem.names):
-        expected, _ = mem.retrieve(Z[k:k + 1])
+        expected, _ = mem.retrieve(Z[k : k + 1])
         torch.testing.assert_close(completed[name], expected[0])
         # With the automatic beta each stored code is nearly a fixed point of Eq. 1.
         assert torch.nn.functional.cosine_similarity(completed[name], Z[k], dim=0) > 0.95

@@ -47,8 +47,7 @@ def test_chamfer_term_enters_the_loss_with_gradients_to_the_decoder():
     assert grad is not None and grad.abs().sum().item() > 0
 
 
-@pytest.mark.parametrize("field,value", [("chamfer_weight", -1.0), ("chamfer_points", 0),
-                                         ("completion_patterns", -2)])
+@pytest.mark.parametrize("field,value", [("chamfer_weight", -1.0), ("chamfer_points", 0), ("completion_patterns", -2)])
 def test_bad_general_fields_are_named(field, value):
     with pytest.raises(ValueError, match=field):
         EncoderConfig(**{field: value})
@@ -62,9 +61,16 @@ def test_completion_memory_needs_held_out_shapes_for_its_beta():
 
 @pytest.fixture(scope="module")
 def general_tiny(tmp_path_factory) -> ShapeBeliefModel:
-    cfg = EncoderConfig(**{**TINY, "train_objects": ("box", "ball", "cone", "cylinder", "bell"),
-                           "completion_patterns": 3, "val_corpus": "corpus:val:2",
-                           "chamfer_weight": 0.5, "chamfer_points": 32})
+    cfg = EncoderConfig(
+        **{
+            **TINY,
+            "train_objects": ("box", "ball", "cone", "cylinder", "bell"),
+            "completion_patterns": 3,
+            "val_corpus": "corpus:val:2",
+            "chamfer_weight": 0.5,
+            "chamfer_points": 32,
+        }
+    )
     return train_encoder(cfg, progress=False).model
 
 
@@ -108,12 +114,20 @@ def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, 
 
     weights = general_tiny.save_pretrained(tmp_path / "general")
     out = tmp_path / "table"
-    partial = corpus_table(weights, out, test_spec="corpus:test:2", models=["Ours"], budget_s=1.0,
-                           station_dir=weights, progress=False)
+    partial = corpus_table(
+        weights, out, test_spec="corpus:test:2", models=["Ours"], budget_s=1.0, station_dir=weights, progress=False
+    )
     assert "table" in partial and (out / "parts" / "Ours.npz").is_file()
     stamp = (out / "parts" / "Ours.npz").stat().st_mtime_ns
-    res = corpus_table(weights, out, test_spec="corpus:test:2", models=["Ours", "TopNet"], budget_s=1.0,
-                       station_dir=weights, progress=False)
+    res = corpus_table(
+        weights,
+        out,
+        test_spec="corpus:test:2",
+        models=["Ours", "TopNet"],
+        budget_s=1.0,
+        station_dir=weights,
+        progress=False,
+    )
     assert (out / "parts" / "Ours.npz").stat().st_mtime_ns == stamp  # reused, not recomputed
     names = [r["model"] for r in res["table"]]
     assert names[1:] == ["Ours", "TopNet"] and names[0].startswith("oracle")

@@ -20,9 +20,21 @@ from drake_tactile.shape.train import shape_pools, train_encoder
 
 torch.set_num_threads(1)
 
-TINY = dict(resolution=8, receptor_channels=(4, 4), encoder_hidden=32, latent_dim=8, decoder_hidden=32,
-            n_components=6, pool_points=256, points_per_cloud=128, batch_size=8, steps=30, kl_warmup_steps=10,
-            train_objects=("box", "ball", "cone"), memory_objects=("box", "ball", "cone"))
+TINY = dict(
+    resolution=8,
+    receptor_channels=(4, 4),
+    encoder_hidden=32,
+    latent_dim=8,
+    decoder_hidden=32,
+    n_components=6,
+    pool_points=256,
+    points_per_cloud=128,
+    batch_size=8,
+    steps=30,
+    kl_warmup_steps=10,
+    train_objects=("box", "ball", "cone"),
+    memory_objects=("box", "ball", "cone"),
+)
 STATION_WEIGHTS = Path(__file__).resolve().parents[1] / "models" / "encoder" / "station"
 
 
@@ -109,8 +121,23 @@ def test_cli_train_and_eval(tmp_path, capsys):
     assert line["memory"] == ["box", "ball", "cone"] and (out / "model.safetensors").is_file()
     saved = json.loads((out / "config.json").read_text())
     assert saved["encoder_config"]["seed"] == 3 and "--seed 3" in saved["meta"]["command"]
-    rc = cli_main(["eval-encoder", "--weights", str(out), "--objects", "box", "screw", "--trials", "2",
-                   "--points", "128", "--gt-points", "256", "--json"])
+    rc = cli_main(
+        [
+            "eval-encoder",
+            "--weights",
+            str(out),
+            "--objects",
+            "box",
+            "screw",
+            "--trials",
+            "2",
+            "--points",
+            "128",
+            "--gt-points",
+            "256",
+            "--json",
+        ]
+    )
     assert rc == 0
     res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     rows = {r["name"]: r for r in res["rows"]}
@@ -133,11 +160,30 @@ def test_cli_on_a_mesh_folder(tmp_path, capsys):
     cfg = tmp_path / "tiny.json"
     cfg.write_text(json.dumps({**TINY, "steps": 5}))
     out = tmp_path / "w"
-    assert cli_main(["train-encoder", "--config", str(cfg), "--meshes", str(meshes), "--out", str(out),
-                     "--no-progress"]) == 0
+    assert (
+        cli_main(["train-encoder", "--config", str(cfg), "--meshes", str(meshes), "--out", str(out), "--no-progress"])
+        == 0
+    )
     assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["memory"] == ["balls", "boxes"]
-    assert cli_main(["eval-encoder", "--weights", str(out), "--meshes", str(meshes), "--trials", "1",
-                     "--points", "64", "--gt-points", "128", "--json"]) == 0
+    assert (
+        cli_main(
+            [
+                "eval-encoder",
+                "--weights",
+                str(out),
+                "--meshes",
+                str(meshes),
+                "--trials",
+                "1",
+                "--points",
+                "64",
+                "--gt-points",
+                "128",
+                "--json",
+            ]
+        )
+        == 0
+    )
     res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert [r["category"] for r in res["rows"]] == ["balls", "balls", "boxes", "boxes"]
     assert all(r["in_memory"] and 0.0 <= r["recog_full_hopfield"] <= 1.0 for r in res["rows"])

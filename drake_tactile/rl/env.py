@@ -204,7 +204,7 @@ class TactileExploreEnv(DrakeGymEnv):
         return observation, float(reward), bool(terminated), truncated, self._info(failed)
 
     def render(self):
-        """"human": publish to Meshcat (if the env has one); "ansi": the Context as text."""
+        """ "human": publish to Meshcat (if the env has one); "ansi": the Context as text."""
         if self.render_mode == "ansi":
             return repr(self.simulator.get_context())
         if self.render_mode == "human":
@@ -272,7 +272,9 @@ def object_pool(objects) -> list | Sequence:
         elif hasattr(item, "name") and hasattr(item, "mesh"):
             pool.append(item)
         else:
-            raise ValueError(f"object {item!r}: give a library name, 'user', a corpus spec or a shape with name and mesh")
+            raise ValueError(
+                f"object {item!r}: give a library name, 'user', a corpus spec or a shape with name and mesh"
+            )
     names = [_name(o) for o in pool]
     if len(set(names)) != len(names):
         dup = sorted({n for n in names if names.count(n) > 1})

@@ -173,8 +173,10 @@ def resolve_objects(objects: Sequence, size: float = DEFAULT_MESH_SIZE) -> list[
                 raise FileNotFoundError(f"object mesh {str(obj)!r} does not exist")
             add_file(Path(obj), "mesh:" + Path(obj).stem)
         else:
-            raise ValueError(f"unknown object {obj!r}; valid are {', '.join(LIBRARY_OBJECTS)}, a mesh path "
-                             f"({', '.join(MESH_SUFFIXES)}), a folder of meshes or a corpus spec (corpus:SPLIT[:N])")
+            raise ValueError(
+                f"unknown object {obj!r}; valid are {', '.join(LIBRARY_OBJECTS)}, a mesh path "
+                f"({', '.join(MESH_SUFFIXES)}), a folder of meshes or a corpus spec (corpus:SPLIT[:N])"
+            )
     rows: list[EvalObject] = []
     used: set[str] = set()
     for row, entry, label, fingerprint in found:
@@ -430,7 +432,8 @@ def summarize(results: dict) -> dict:
     (``final_belief``, one vector per trial, is left out: see ``belief_summary``)."""
     return {
         metric: {obj: {p: (float(np.mean(v)), float(np.std(v))) for p, v in row.items()} for obj, row in table.items()}
-        for metric, table in results.items() if metric != "final_belief"
+        for metric, table in results.items()
+        if metric != "final_belief"
     }
 
 
@@ -535,8 +538,12 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
     believed = belief_summary(results)
     if believed:
         belief_policies = list(dict.fromkeys(p for row in believed.values() for p in row))
-        lines += ["### Belief: the reference object with the highest mean final belief, and that mean", "",
-                  "| object | " + " | ".join(belief_policies) + " |", "|---" * (len(belief_policies) + 1) + "|"]
+        lines += [
+            "### Belief: the reference object with the highest mean final belief, and that mean",
+            "",
+            "| object | " + " | ".join(belief_policies) + " |",
+            "|---" * (len(belief_policies) + 1) + "|",
+        ]
         for obj, row in believed.items():
             lines.append(f"| {obj} | " + " | ".join(f"{row[p][0]} {row[p][1]:.2f}" if p in row else "–"
                                                      for p in belief_policies) + " |")  # fmt: skip

@@ -27,11 +27,11 @@ def _wrapper_rng(seed: int | None) -> np.random.Generator:
 
 class FalseCompletion(gym.Wrapper):
     """Args:
-      env: a TactileExploreEnv with the "shape" observation (robot state, z, z').
-      probability: fraction of episodes with a false z', in [0, 1].
-      until_points: the false z' is shown while 1 <= contact points < until_points.
-      seed: seed of the wrapper's own draws (which episodes, which wrong object), so
-        the env's object draws and sensor noise are the same as without the wrapper.
+    env: a TactileExploreEnv with the "shape" observation (robot state, z, z').
+    probability: fraction of episodes with a false z', in [0, 1].
+    until_points: the false z' is shown while 1 <= contact points < until_points.
+    seed: seed of the wrapper's own draws (which episodes, which wrong object), so
+      the env's object draws and sensor noise are the same as without the wrapper.
     """
 
     def __init__(self, env, probability: float, until_points: int, seed: int | None = None):

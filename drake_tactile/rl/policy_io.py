@@ -178,15 +178,19 @@ def _checked_sizes(config: dict, path: Path):
 
     n_obs, n_act = count("observation_size"), count("action_size")
     net_arch = config.get("net_arch")
-    if not isinstance(net_arch, list) or not net_arch or not all(
-        isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in net_arch
+    if (
+        not isinstance(net_arch, list)
+        or not net_arch
+        or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in net_arch)
     ):
         raise bad("net_arch", "a non-empty list of integers >= 1")
     bounds = []
     for field in ("observation_low", "observation_high"):
         value = config.get(field)
-        if not isinstance(value, list) or len(value) != n_obs or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and not np.isnan(v) for v in value
+        if (
+            not isinstance(value, list)
+            or len(value) != n_obs
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and not np.isnan(v) for v in value)
         ):
             raise bad(field, f"a list of observation_size = {n_obs} numbers (or +-Infinity)")
         bounds.append(np.asarray(value, np.float32))

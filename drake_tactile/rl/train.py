@@ -16,7 +16,6 @@ its critics in ``training_state.safetensors`` so that a committed policy can be 
 on without the run: ``init_from``).
 """
 
-
 import csv
 import dataclasses
 import json
@@ -169,14 +168,17 @@ class TrainConfig:
             from drake_tactile.shapes import is_objects_spec
 
             if self.variant == "single":
-                raise ConfigError(f"objects {self.objects!r} is for variants 'sdp' and 'dr'; a 'single' policy "
-                                  "has one object")
+                raise ConfigError(
+                    f"objects {self.objects!r} is for variants 'sdp' and 'dr'; a 'single' policy has one object"
+                )
             if not isinstance(self.objects, str) or not is_objects_spec(self.objects):
-                raise ConfigError(f"objects {self.objects!r} must be a corpus spec such as 'corpus:train' or "
-                                  "'corpus:train:1000'")
+                raise ConfigError(
+                    f"objects {self.objects!r} must be a corpus spec such as 'corpus:train' or 'corpus:train:1000'"
+                )
             if self.object_weights is not None:
-                raise ConfigError("object_weights weigh the five training objects; they do not apply to "
-                                  f"objects {self.objects!r}")
+                raise ConfigError(
+                    f"object_weights weigh the five training objects; they do not apply to objects {self.objects!r}"
+                )
         for name in ("total_steps", "episode_steps", "n_envs", "buffer_size", "batch_size", "checkpoint_every",
                      "gradient_steps"):  # fmt: skip
             value = getattr(self, name)
@@ -711,8 +713,9 @@ def _load_start_policy(model, cfg: TrainConfig, start_policy: dict) -> int:
     return start
 
 
-def record_session(run_dir: "str | Path", start_steps: int, end_steps: int, wall_seconds: float,
-                   complete: bool) -> None:
+def record_session(
+    run_dir: "str | Path", start_steps: int, end_steps: int, wall_seconds: float, complete: bool
+) -> None:
     """Writes one training session into the run's ``timing.json``, replacing the entry
     of the same session (own sessions are keyed by ``start_steps``). Checkpoints record
     their session as ``"complete": false``, so a session that is killed still leaves its
@@ -883,8 +886,13 @@ def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
     return out
 
 
-def plot_learning_curves(run_dirs: "Sequence[str | Path]", out: "str | Path", window: int = 20,
-                         labels: "Sequence[str] | None" = None, by_object: bool = False) -> Path:
+def plot_learning_curves(
+    run_dirs: "Sequence[str | Path]",
+    out: "str | Path",
+    window: int = 20,
+    labels: "Sequence[str] | None" = None,
+    by_object: bool = False,
+) -> Path:
     """One figure of several runs' learning curves (running means over ``window``
     episodes of the information gain and of the contact points), named by ``labels``
     (default: each run's folder name). ``by_object``: one panel per object instead, of

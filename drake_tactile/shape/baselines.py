@@ -12,11 +12,10 @@ All of them take (points (B, N, 3), mask (B, N)) in normalised workspace coordin
 
 from __future__ import annotations
 
-from typing import Callable
-
 import itertools
 import math
 import time
+from typing import Callable
 
 import numpy as np
 import torch
@@ -252,10 +251,20 @@ class TopNet(nn.Module):
 DECODER_BASELINES = {"FoldingNet": FoldingNet, "PCN": PCN, "TopNet": TopNet}
 
 
-def fit_pointset(model: nn.Module, sampler: CloudSampler, pools: np.ndarray, steps: int, batch_size: int = 16,
-                 lr: float = 1e-3, target_points: int = 512, time_budget_s: float | None = None,
-                 progress: bool = True, seed: int = 0, schedule_by_time: bool = False,
-                 clock: Callable[[], float] = time.perf_counter) -> tuple[list[dict], float]:
+def fit_pointset(
+    model: nn.Module,
+    sampler: CloudSampler,
+    pools: np.ndarray,
+    steps: int,
+    batch_size: int = 16,
+    lr: float = 1e-3,
+    target_points: int = 512,
+    time_budget_s: float | None = None,
+    progress: bool = True,
+    seed: int = 0,
+    schedule_by_time: bool = False,
+    clock: Callable[[], float] = time.perf_counter,
+) -> tuple[list[dict], float]:
     """Trains a point-set decoder baseline by the Chamfer distance between each of its
     outputs and ``target_points`` samples of the full shape; returns (history, seconds).
     Cosine learning-rate decay to lr/10 over ``steps``, or over ``time_budget_s`` with
@@ -269,6 +278,7 @@ def fit_pointset(model: nn.Module, sampler: CloudSampler, pools: np.ndarray, ste
     def lr_at(step: int) -> float:
         t = (clock() - t0) / time_budget_s if schedule_by_time else step / max(1, steps)
         return lr * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(t, 1.0))))
+
     hist: list[dict] = []
     t0 = clock()
     model.train()
@@ -277,8 +287,11 @@ def fit_pointset(model: nn.Module, sampler: CloudSampler, pools: np.ndarray, ste
         for g in opt.param_groups:
             g["lr"] = lr_at(step)
         pts, mask, ids = sampler.batch(batch_size)
-        tgt = torch.from_numpy(np.stack([pools[i, rng.choice(pools.shape[1], target_points, replace=False)]
-                                         for i in ids]).astype(np.float32))
+        tgt = torch.from_numpy(
+            np.stack([pools[i, rng.choice(pools.shape[1], target_points, replace=False)] for i in ids]).astype(
+                np.float32
+            )
+        )
         outs = model(pts, mask)
         loss = sum(chamfer_loss(o, tgt) for o in outs)
         opt.zero_grad(set_to_none=True)
@@ -307,6 +320,16 @@ def n_parameters(model: nn.Module) -> int:
 
 
 __all__ = [
-    "FoldingNet", "PCN", "TopNet", "DeepSetsEncoder", "PointNet2Encoder", "PointNetEncoder", "chamfer_loss",
-    "fit_pointset", "predict_pointset", "DECODER_BASELINES", "n_parameters", "math",
+    "FoldingNet",
+    "PCN",
+    "TopNet",
+    "DeepSetsEncoder",
+    "PointNet2Encoder",
+    "PointNetEncoder",
+    "chamfer_loss",
+    "fit_pointset",
+    "predict_pointset",
+    "DECODER_BASELINES",
+    "n_parameters",
+    "math",
 ]

@@ -1,7 +1,7 @@
 """Subcommands of ``drake-tactile`` for the Shape-Belief Encoder.
 
-    drake-tactile train-encoder [--config C.yaml] [--seed S] [--steps N] [--out DIR]
-    drake-tactile eval-encoder --weights DIR [--meshes DIR] [--json]
+drake-tactile train-encoder [--config C.yaml] [--seed S] [--steps N] [--out DIR]
+drake-tactile eval-encoder --weights DIR [--meshes DIR] [--json]
 """
 
 from __future__ import annotations
@@ -21,10 +21,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, help="random seed (overrides the config)")
     p.add_argument("--steps", type=int, help="optimiser steps (overrides the config)")
     p.add_argument("--procedural", type=int, help="extra procedural shapes to train on (overrides the config)")
-    p.add_argument("--meshes", type=Path, help="train on every mesh (OBJ/STL/PLY/OFF) in this folder instead of the "
-                   "station objects; the memory then holds the first mesh of each category (sub-folder)")
-    p.add_argument("--mesh-size", type=float, default=0.14,
-                   help="largest extent (m) that --meshes meshes are scaled to; 0 keeps their own size (default 0.14)")
+    p.add_argument(
+        "--meshes",
+        type=Path,
+        help="train on every mesh (OBJ/STL/PLY/OFF) in this folder instead of the "
+        "station objects; the memory then holds the first mesh of each category (sub-folder)",
+    )
+    p.add_argument(
+        "--mesh-size",
+        type=float,
+        default=0.14,
+        help="largest extent (m) that --meshes meshes are scaled to; 0 keeps their own size (default 0.14)",
+    )
     p.add_argument("--out", type=Path, default=DEFAULT_WEIGHTS, help=f"output folder (default {DEFAULT_WEIGHTS})")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -33,27 +41,40 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     q = subparsers.add_parser("eval-encoder", help="reconstruction and recognition metrics of trained weights")
     q.add_argument("--weights", type=Path, default=DEFAULT_WEIGHTS, help="weights folder (or its model.safetensors)")
     q.add_argument("--meshes", type=Path, help="evaluate on every mesh in this folder (default: the 8 station objects)")
-    q.add_argument("--mesh-size", type=float, default=0.14,
-                   help="largest extent (m) that --meshes meshes are scaled to; 0 keeps their own size (default 0.14)")
+    q.add_argument(
+        "--mesh-size",
+        type=float,
+        default=0.14,
+        help="largest extent (m) that --meshes meshes are scaled to; 0 keeps their own size (default 0.14)",
+    )
     q.add_argument("--objects", nargs="+", help="library objects to evaluate (default: all 8)")
     q.add_argument("--trials", type=int, default=10, help="random partial clouds per shape and fraction")
     q.add_argument("--points", type=int, default=2048, help="points per input cloud and per reconstruction")
     q.add_argument("--gt-points", type=int, default=16384, help="ground-truth points compared with")
     q.add_argument("--partial", choices=("subset", "patch"), default="subset", help="kind of partial cloud")
-    q.add_argument("--truncate", type=float, help="GMM sampling truncation in standard deviations "
-                   "(default: the weights' sample_truncation; 0: plain GMM samples)")
+    q.add_argument(
+        "--truncate",
+        type=float,
+        help="GMM sampling truncation in standard deviations "
+        "(default: the weights' sample_truncation; 0: plain GMM samples)",
+    )
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--threads", type=int, default=1)
     q.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     q.set_defaults(func=cmd_eval)
 
-    t = subparsers.add_parser("encoder-corpus-table",
-                              help="the general encoder against TopNet, PCN and FoldingNet on unseen corpus shapes")
+    t = subparsers.add_parser(
+        "encoder-corpus-table", help="the general encoder against TopNet, PCN and FoldingNet on unseen corpus shapes"
+    )
     t.add_argument("--weights", type=Path, default=GENERAL_WEIGHTS, help=f"encoder folder (default {GENERAL_WEIGHTS})")
     t.add_argument("--test", default="corpus:test:100", help="corpus spec of the test shapes (default corpus:test:100)")
     t.add_argument("--models", nargs="+", default=None, help="subset of Ours TopNet PCN FoldingNet (default: all)")
-    t.add_argument("--budget", type=float, default=None,
-                   help="CPU seconds per baseline (default: the encoder's own optimisation CPU time)")
+    t.add_argument(
+        "--budget",
+        type=float,
+        default=None,
+        help="CPU seconds per baseline (default: the encoder's own optimisation CPU time)",
+    )
     t.add_argument("--out", type=Path, default=Path("docs/results/general_encoder"), help="output folder")
     t.set_defaults(func=cmd_corpus_table)
 
@@ -83,8 +104,11 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     torch.set_num_threads(args.threads)
     cfg = EncoderConfig.load(args.config) if args.config else EncoderConfig()
-    over = {k: v for k, v in (("seed", args.seed), ("steps", args.steps), ("procedural_shapes", args.procedural))
-            if v is not None}
+    over = {
+        k: v
+        for k, v in (("seed", args.seed), ("steps", args.steps), ("procedural_shapes", args.procedural))
+        if v is not None
+    }
     if over:
         cfg = EncoderConfig.from_dict({**cfg.to_dict(), **over})
     shapes = memory = None
@@ -102,9 +126,18 @@ def cmd_train(args: argparse.Namespace) -> int:
     res.model.meta["command"] = _train_command(args)
     out = res.model.save_pretrained(args.out)
     (out / "history.json").write_text(json.dumps(res.history) + "\n")
-    print(json.dumps({"out": str(out), "train_seconds": round(res.train_seconds, 2),
-                      "loop_seconds": round(res.loop_seconds, 2), "final_nll": res.history[-1]["nll"],
-                      "hopfield_beta": res.model.cfg.hopfield_beta, "memory": res.model.memory_names}))
+    print(
+        json.dumps(
+            {
+                "out": str(out),
+                "train_seconds": round(res.train_seconds, 2),
+                "loop_seconds": round(res.loop_seconds, 2),
+                "final_nll": res.history[-1]["nll"],
+                "hopfield_beta": res.model.cfg.hopfield_beta,
+                "memory": res.model.memory_names,
+            }
+        )
+    )
     return 0
 
 
@@ -123,10 +156,22 @@ def cmd_eval(args: argparse.Namespace) -> int:
     model = ShapeBeliefModel.from_pretrained(args.weights)
     if args.mesh_size < 0:
         raise ValueError(f"--mesh-size {args.mesh_size} must be >= 0 (m; 0 keeps the meshes' size)")
-    shapes = (mesh_folder_shapes(args.meshes, target_size=args.mesh_size or None) if args.meshes
-              else station_shapes(args.objects or LIBRARY_OBJECTS))
-    res = evaluate_model(model, shapes, n_points=args.points, trials=args.trials, seed=args.seed,
-                         kind=args.partial, progress=not args.json, gt_points=args.gt_points, truncate=args.truncate)
+    shapes = (
+        mesh_folder_shapes(args.meshes, target_size=args.mesh_size or None)
+        if args.meshes
+        else station_shapes(args.objects or LIBRARY_OBJECTS)
+    )
+    res = evaluate_model(
+        model,
+        shapes,
+        n_points=args.points,
+        trials=args.trials,
+        seed=args.seed,
+        kind=args.partial,
+        progress=not args.json,
+        gt_points=args.gt_points,
+        truncate=args.truncate,
+    )
     res["weights"] = str(args.weights)
     res["memory"] = model.memory_names
     if args.json:
@@ -148,6 +193,9 @@ def cmd_corpus_table(args: argparse.Namespace) -> int:
     if bad:
         raise ValueError(f"--models {bad} must be among Ours, {', '.join(BASELINES)}")
     res = corpus_table(args.weights, args.out, test_spec=args.test, models=models, budget_s=args.budget)
-    print(json.dumps({"out": str(args.out), **({"missing": res["missing"]} if "missing" in res else
-                                               {"table": res["table"]})}))
+    print(
+        json.dumps(
+            {"out": str(args.out), **({"missing": res["missing"]} if "missing" in res else {"table": res["table"]})}
+        )
+    )
     return 0

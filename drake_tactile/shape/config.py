@@ -144,8 +144,17 @@ class EncoderConfig:
             raise ValueError(f"workspace_center {self.workspace_center!r} must be 3 finite numbers (m)")
         if not (self.workspace_half_extent > 0 and math.isfinite(self.workspace_half_extent)):
             raise ValueError(f"workspace_half_extent {self.workspace_half_extent!r} must be > 0 (m)")
-        for name in ("cells_per_axis", "resolution", "latent_dim", "n_components", "encoder_hidden",
-                     "decoder_hidden", "batch_size", "points_per_cloud", "pool_points"):
+        for name in (
+            "cells_per_axis",
+            "resolution",
+            "latent_dim",
+            "n_components",
+            "encoder_hidden",
+            "decoder_hidden",
+            "batch_size",
+            "points_per_cloud",
+            "pool_points",
+        ):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 1:
                 raise ValueError(f"{name} {v!r} must be a positive integer")
@@ -177,20 +186,25 @@ class EncoderConfig:
         if not 0 <= self.contact_probability <= 1 - self.patch_probability:
             raise ValueError(f"contact_probability {self.contact_probability!r} must be in [0, 1 - patch_probability]")
         if self.max_contacts < 1 or not self.contact_radius > 0:
-            raise ValueError(f"max_contacts {self.max_contacts!r} must be >= 1 and contact_radius "
-                             f"{self.contact_radius!r} > 0 (m)")
+            raise ValueError(
+                f"max_contacts {self.max_contacts!r} must be >= 1 and contact_radius {self.contact_radius!r} > 0 (m)"
+            )
         if self.steps < 0 or self.procedural_shapes < 0:
             raise ValueError(f"steps {self.steps!r} and procedural_shapes {self.procedural_shapes!r} must be >= 0")
         if self.completion_patterns > 0 and not self.val_corpus and self.completion_beta == 0:
-            raise ValueError("completion_patterns > 0 with an automatic completion_beta needs a val_corpus "
-                             "(e.g. 'corpus:val:100') to choose beta on")
+            raise ValueError(
+                "completion_patterns > 0 with an automatic completion_beta needs a val_corpus "
+                "(e.g. 'corpus:val:100') to choose beta on"
+            )
         if not isinstance(self.completion_patterns, int) or self.completion_patterns < 0:
             raise ValueError(f"completion_patterns {self.completion_patterns!r} must be an integer >= 0")
         if not self.completion_beta >= 0:
             raise ValueError(f"completion_beta {self.completion_beta!r} must be > 0 (or 0 for automatic)")
         if not self.chamfer_weight >= 0 or not isinstance(self.chamfer_points, int) or self.chamfer_points < 1:
-            raise ValueError(f"chamfer_weight {self.chamfer_weight!r} must be >= 0 and chamfer_points "
-                             f"{self.chamfer_points!r} a positive integer")
+            raise ValueError(
+                f"chamfer_weight {self.chamfer_weight!r} must be >= 0 and chamfer_points "
+                f"{self.chamfer_points!r} a positive integer"
+            )
         if not self.lr > 0:
             raise ValueError(f"lr {self.lr!r} must be > 0")
 

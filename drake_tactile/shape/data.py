@@ -71,8 +71,9 @@ def surface_patch(points: np.ndarray, fraction: float, rng: np.random.Generator)
     return points[np.argpartition(d, k - 1)[:k]]
 
 
-def contact_like(points: np.ndarray, n_contacts: int, rng: np.random.Generator, radius: float = 0.01,
-                 per_contact: int = 8) -> np.ndarray:
+def contact_like(
+    points: np.ndarray, n_contacts: int, rng: np.random.Generator, radius: float = 0.01, per_contact: int = 8
+) -> np.ndarray:
     """Sparse contact-like samples: ``n_contacts`` touches, each giving up to
     ``per_contact`` surface points within ``radius`` (m) of a random surface point."""
     if n_contacts < 1:
@@ -153,9 +154,17 @@ class CloudSampler:
             touches (up to 8 pool points within contact_radius, in normalised units).
     """
 
-    def __init__(self, pools: np.ndarray, points_per_cloud: int, min_fraction: float,
-                 patch_probability: float, seed: int = 0, contact_probability: float = 0.0,
-                 max_contacts: int = 32, contact_radius: float = 0.1):
+    def __init__(
+        self,
+        pools: np.ndarray,
+        points_per_cloud: int,
+        min_fraction: float,
+        patch_probability: float,
+        seed: int = 0,
+        contact_probability: float = 0.0,
+        max_contacts: int = 32,
+        contact_radius: float = 0.1,
+    ):
         self.pools = pools.astype(np.float32)
         self.contact_probability = contact_probability
         self.max_contacts = max_contacts

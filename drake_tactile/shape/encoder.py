@@ -28,8 +28,15 @@ class ProjectionEncoder(nn.Module):
         cells_per_axis: C.
     """
 
-    def __init__(self, n_maps: int, resolution: int, channels: tuple[int, ...], hidden: int,
-                 latent_dim: int, cells_per_axis: int = 2):
+    def __init__(
+        self,
+        n_maps: int,
+        resolution: int,
+        channels: tuple[int, ...],
+        hidden: int,
+        latent_dim: int,
+        cells_per_axis: int = 2,
+    ):
         super().__init__()
         self.cells_per_axis = cells_per_axis
         self.resolution = resolution
@@ -79,8 +86,9 @@ class ShapeVAE(nn.Module):
 
     @classmethod
     def from_config(cls, cfg: EncoderConfig) -> "ShapeVAE":
-        enc = ProjectionEncoder(cfg.n_maps, cfg.resolution, cfg.receptor_channels, cfg.encoder_hidden,
-                                cfg.latent_dim, cfg.cells_per_axis)
+        enc = ProjectionEncoder(
+            cfg.n_maps, cfg.resolution, cfg.receptor_channels, cfg.encoder_hidden, cfg.latent_dim, cfg.cells_per_axis
+        )
         dec = GMMDecoder(cfg.latent_dim, cfg.n_components, cfg.decoder_hidden, cfg.eig_floor, cfg.eig_init)
         return cls(enc, dec)
 
@@ -90,9 +98,16 @@ class ShapeVAE(nn.Module):
     def decode(self, z: torch.Tensor) -> GMM:
         return self.decoder(z)
 
-    def elbo(self, points: torch.Tensor, mask: torch.Tensor | None, kl_weight: float,
-             target: torch.Tensor | None = None, target_mask: torch.Tensor | None = None,
-             chamfer_weight: float = 0.0, chamfer_points: int = 256) -> ELBOTerms:
+    def elbo(
+        self,
+        points: torch.Tensor,
+        mask: torch.Tensor | None,
+        kl_weight: float,
+        target: torch.Tensor | None = None,
+        target_mask: torch.Tensor | None = None,
+        chamfer_weight: float = 0.0,
+        chamfer_points: int = 256,
+    ) -> ELBOTerms:
         """Negative ELBO of a batch (one reparameterised sample of z per cloud).
 
         The reconstruction term is the GMM log-likelihood of ``target`` (default: the

@@ -27,9 +27,17 @@ def complete_codes(model: ShapeBeliefModel, z: np.ndarray) -> tuple[np.ndarray, 
     return b.numpy(), zc.numpy(), model.memory.belief(zc).numpy()
 
 
-def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int = EVAL_POINTS, trials: int = 10,
-                   seed: int = 0, kind: str = "subset", progress: bool = True, gt_points: int = GT_POINTS,
-                   truncate: float | None = None) -> dict:
+def evaluate_model(
+    model: ShapeBeliefModel,
+    shapes: list[Shape],
+    n_points: int = EVAL_POINTS,
+    trials: int = 10,
+    seed: int = 0,
+    kind: str = "subset",
+    progress: bool = True,
+    gt_points: int = GT_POINTS,
+    truncate: float | None = None,
+) -> dict:
     """Per-shape and mean metrics.
 
     For every shape: the input cloud is ``n_points`` surface samples; partial inputs keep
@@ -73,8 +81,14 @@ def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int =
                 row[f"cd_{label}{suffix}"] = float(np.mean([a for a, _ in m]))
                 row[f"f_{label}{suffix}"] = float(np.mean([b for _, b in m]))
         rows.append(row)
-    summary: dict = {"truncate": model.cfg.sample_truncation if truncate is None else truncate, "n_shapes": len(rows), "n_points": n_points, "gt_points": gt_points, "trials": trials,
-                     "partial_kind": kind}
+    summary: dict = {
+        "truncate": model.cfg.sample_truncation if truncate is None else truncate,
+        "n_shapes": len(rows),
+        "n_points": n_points,
+        "gt_points": gt_points,
+        "trials": trials,
+        "partial_kind": kind,
+    }
     keys = sorted({k for r in rows for k in r if k.startswith(("cd_", "f_", "recog_"))})
     for k in keys:
         vals = [r[k] for r in rows if k in r]
@@ -84,8 +98,16 @@ def evaluate_model(model: ShapeBeliefModel, shapes: list[Shape], n_points: int =
 
 def format_table(result: dict) -> str:
     """A plain-text table of an ``evaluate_model`` result."""
-    cols = ["cd_oracle", "cd_full", "f_full", "cd_eighth", "cd_eighth_hopfield", "recog_eighth", "recog_eighth_hopfield",
-            "top1_eighth"]
+    cols = [
+        "cd_oracle",
+        "cd_full",
+        "f_full",
+        "cd_eighth",
+        "cd_eighth_hopfield",
+        "recog_eighth",
+        "recog_eighth_hopfield",
+        "top1_eighth",
+    ]
     lines = [f"{'shape':24s} " + " ".join(f"{c:>22s}" for c in cols)]
     for r in result["rows"]:
         cells = []
@@ -95,6 +117,8 @@ def format_table(result: dict) -> str:
         lines.append(f"{r['name'][:24]:24s} " + " ".join(cells))
     s = result["summary"]
     lines.append("mean: " + ", ".join(f"{k}={v:.4f}" for k, v in s.items() if isinstance(v, float)))
-    lines.append(f"(Chamfer: squared-L2 x1000, F-score@0.01, unit-sphere normalised by the ground truth, "
-                 f"{s['n_points']} reconstructed vs {s['gt_points']} ground-truth points)")
+    lines.append(
+        f"(Chamfer: squared-L2 x1000, F-score@0.01, unit-sphere normalised by the ground truth, "
+        f"{s['n_points']} reconstructed vs {s['gt_points']} ground-truth points)"
+    )
     return "\n".join(lines)

@@ -22,7 +22,6 @@ from typing import Sequence
 
 import numpy as np
 import torch
-from tqdm.auto import tqdm
 
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.data import CloudSampler, Shape, contact_like, sample_surface, station_shapes
@@ -45,8 +44,11 @@ def evaluation_clouds(shapes: Sequence[Shape], seed: int = 0) -> dict[str, list[
     """Full inputs, touch-like inputs and ground truths of ``shapes`` (object frame, m)."""
     rng = np.random.default_rng(seed)
     full = [sample_surface(s.mesh, INPUT_POINTS, seed=seed + 3000 + i) for i, s in enumerate(shapes)]
-    return {"full": full, "touches": [contact_like(p, TABLE_TOUCHES, rng) for p in full],
-            "truth": [sample_surface(s.mesh, GT_POINTS, seed=seed + 4000 + i) for i, s in enumerate(shapes)]}
+    return {
+        "full": full,
+        "touches": [contact_like(p, TABLE_TOUCHES, rng) for p in full],
+        "truth": [sample_surface(s.mesh, GT_POINTS, seed=seed + 4000 + i) for i, s in enumerate(shapes)],
+    }
 
 
 def score(preds: Sequence[np.ndarray], truths: Sequence[np.ndarray]) -> tuple[list[float], list[float]]:
@@ -55,12 +57,13 @@ def score(preds: Sequence[np.ndarray], truths: Sequence[np.ndarray]) -> tuple[li
     return [c for c, _ in pairs], [f for _, f in pairs]
 
 
-def encoder_predictions(model: ShapeBeliefModel, clouds: Sequence[np.ndarray], completed: bool = False,
-                        seed: int = 1) -> list[np.ndarray]:
+def encoder_predictions(
+    model: ShapeBeliefModel, clouds: Sequence[np.ndarray], completed: bool = False, seed: int = 1
+) -> list[np.ndarray]:
     """1,024-point reconstructions (object frame, m) from z, or from z' with ``completed``."""
     out = []
     for j in range(0, len(clouds), 32):
-        batch = list(clouds[j:j + 32])
+        batch = list(clouds[j : j + 32])
         z = np.stack([model.encode(c).z_completed for c in batch]) if completed else model.encode_codes(batch)
         out += list(model.sample_from_codes(z, PRED_POINTS, seed=seed, truncate=0.0))
     return out
@@ -74,13 +77,30 @@ def train_baseline(name: str, cfg: EncoderConfig, pools: np.ndarray, budget_s: f
     if name not in DECODER_BASELINES:
         raise ValueError(f"baseline {name!r} must be one of {', '.join(DECODER_BASELINES)}")
     torch.manual_seed(cfg.seed)
-    sampler = CloudSampler(pools, cfg.points_per_cloud, cfg.min_fraction, cfg.patch_probability, seed=cfg.seed,
-                           contact_probability=cfg.contact_probability, max_contacts=cfg.max_contacts,
-                           contact_radius=cfg.contact_radius / cfg.workspace_half_extent)
+    sampler = CloudSampler(
+        pools,
+        cfg.points_per_cloud,
+        cfg.min_fraction,
+        cfg.patch_probability,
+        seed=cfg.seed,
+        contact_probability=cfg.contact_probability,
+        max_contacts=cfg.max_contacts,
+        contact_radius=cfg.contact_radius / cfg.workspace_half_extent,
+    )
     net = DECODER_BASELINES[name]()
-    hist, secs = fit_pointset(net, sampler, pools, 0, batch_size=cfg.batch_size, time_budget_s=budget_s,
-                              target_points=min(512, pools.shape[1]), seed=cfg.seed, schedule_by_time=True,
-                              progress=progress, clock=time.process_time)
+    hist, secs = fit_pointset(
+        net,
+        sampler,
+        pools,
+        0,
+        batch_size=cfg.batch_size,
+        time_budget_s=budget_s,
+        target_points=min(512, pools.shape[1]),
+        seed=cfg.seed,
+        schedule_by_time=True,
+        progress=progress,
+        clock=time.process_time,
+    )
     return net, {"cpu_seconds": round(secs, 1), "steps": hist[-1]["step"] + 1, "params": n_parameters(net)}
 
 
@@ -91,7 +111,7 @@ def baseline_predictions(net, cfg: EncoderConfig, inputs: Sequence[np.ndarray]) 
     norm = [normalize_points(p, cfg).astype(np.float32) for p in inputs]
     preds = []
     for j in range(0, len(norm), 32):
-        preds += [denormalize_points(p, cfg) for p in predict_pointset(net, norm[j:j + 32])]
+        preds += [denormalize_points(p, cfg) for p in predict_pointset(net, norm[j : j + 32])]
     return preds
 
 
@@ -130,9 +150,15 @@ def _load_part(path: Path) -> tuple[dict[str, np.ndarray], dict] | None:
         return {k: f[k] for k in f.files if k != "info"}, json.loads(str(f["info"]))
 
 
-def corpus_table(encoder_dir: str | Path, out: str | Path, test_spec: str = "corpus:test:100",
-                 models: Sequence[str] = ("Ours", *BASELINES), budget_s: float | None = None,
-                 station_dir: str | Path = STATION_ENCODER, progress: bool = True) -> dict:
+def corpus_table(
+    encoder_dir: str | Path,
+    out: str | Path,
+    test_spec: str = "corpus:test:100",
+    models: Sequence[str] = ("Ours", *BASELINES),
+    budget_s: float | None = None,
+    station_dir: str | Path = STATION_ENCODER,
+    progress: bool = True,
+) -> dict:
     """The general encoder (``encoder_dir``) against the baselines on ``test_spec``.
 
     Writes ``OUT/parts/<model>.npz`` per model (reused when present) and, once every
@@ -158,17 +184,24 @@ def corpus_table(encoder_dir: str | Path, out: str | Path, test_spec: str = "cor
         if path.is_file():
             continue
         if name == "Ours":
-            preds = {"full": encoder_predictions(model, clouds["full"]),
-                     "touches": encoder_predictions(model, clouds["touches"]),
-                     "touches_completed": encoder_predictions(model, clouds["touches"], completed=True)}
-            info = {"cpu_seconds": model.meta.get("loop_cpu_seconds"), "steps": model.meta.get("steps_done"),
-                    "params": sum(p.numel() for p in model.vae.parameters())}
+            preds = {
+                "full": encoder_predictions(model, clouds["full"]),
+                "touches": encoder_predictions(model, clouds["touches"]),
+                "touches_completed": encoder_predictions(model, clouds["touches"], completed=True),
+            }
+            info = {
+                "cpu_seconds": model.meta.get("loop_cpu_seconds"),
+                "steps": model.meta.get("steps_done"),
+                "params": sum(p.numel() for p in model.vae.parameters()),
+            }
         else:
             if pools is None:
                 pools = shape_pools(training_shapes(cfg), cfg.pool_points, cfg, seed=cfg.seed * 1000)
             net, info = train_baseline(name, cfg, pools, budget_s, progress=progress)
-            preds = {"full": baseline_predictions(net, cfg, clouds["full"]),
-                     "touches": baseline_predictions(net, cfg, clouds["touches"])}
+            preds = {
+                "full": baseline_predictions(net, cfg, clouds["full"]),
+                "touches": baseline_predictions(net, cfg, clouds["touches"]),
+            }
         _save_part(path, preds, info)
     parts = {name: _load_part(out / "parts" / f"{name}.npz") for name in models}
     missing = [n for n, p in parts.items() if p is None]
@@ -186,11 +219,19 @@ def corpus_table(encoder_dir: str | Path, out: str | Path, test_spec: str = "cor
     station = ShapeBeliefModel.from_pretrained(station_dir)
     training = station_shapes(cfg.memory_objects)
     tc = evaluation_clouds(training, seed=1)
-    library = {label: float(np.mean(score(encoder_predictions(m, tc["full"]), tc["truth"])[0]))
-               for label, m in (("general", model), ("station", station))}
-    result = {"test_spec": test_spec, "n_test": len(test), "budget_cpu_seconds": budget_s, "table": table,
-              "per_family_chamfer_full": per_family, "memory_ablation": memory_ablation(model, test),
-              "training_objects_chamfer_full": library}
+    library = {
+        label: float(np.mean(score(encoder_predictions(m, tc["full"]), tc["truth"])[0]))
+        for label, m in (("general", model), ("station", station))
+    }
+    result = {
+        "test_spec": test_spec,
+        "n_test": len(test),
+        "budget_cpu_seconds": budget_s,
+        "table": table,
+        "per_family_chamfer_full": per_family,
+        "memory_ablation": memory_ablation(model, test),
+        "training_objects_chamfer_full": library,
+    }
     out.mkdir(parents=True, exist_ok=True)
     (out / "corpus_table.json").write_text(json.dumps(result, indent=2) + "\n")
     write_markdown(out / "corpus_table.md", result)
@@ -208,34 +249,54 @@ def _scores(preds: dict, truths: list[np.ndarray]) -> dict:
 
 def write_markdown(path: str | Path, result: dict) -> Path:
     """``corpus_table``'s result as Markdown tables."""
+
     def cell(r, k, scale=1.0, fmt="{:.1f}"):
         return fmt.format(scale * r[k]) if k in r and r[k] is not None else ""
 
-    lines = [f"Unseen corpus shapes ({result['n_test']}, `{result['test_spec']}`); every model trained on the "
-             "encoder's training shapes for the CPU seconds in its row (the encoder's optimisation: "
-             f"{result['budget_cpu_seconds']:.0f} s).", "",
-             f"| model | CD full | F@0.01 x100 full | CD {TABLE_TOUCHES} touches | CD {TABLE_TOUCHES} touches, z' "
-             "| CPU s | steps | params |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"Unseen corpus shapes ({result['n_test']}, `{result['test_spec']}`); every model trained on the "
+        "encoder's training shapes for the CPU seconds in its row (the encoder's optimisation: "
+        f"{result['budget_cpu_seconds']:.0f} s).",
+        "",
+        f"| model | CD full | F@0.01 x100 full | CD {TABLE_TOUCHES} touches | CD {TABLE_TOUCHES} touches, z' "
+        "| CPU s | steps | params |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in result["table"]:
-        lines.append(f"| {r['model']} | {cell(r, 'chamfer_full')} | {cell(r, 'fscore_full', 100, '{:.2f}')} "
-                     f"| {cell(r, 'chamfer_touches')} | {cell(r, 'chamfer_touches_completed')} "
-                     f"| {r.get('cpu_seconds', '')} | {r.get('steps', '')} | {r.get('params', '')} |")
+        lines.append(
+            f"| {r['model']} | {cell(r, 'chamfer_full')} | {cell(r, 'fscore_full', 100, '{:.2f}')} "
+            f"| {cell(r, 'chamfer_touches')} | {cell(r, 'chamfer_touches_completed')} "
+            f"| {r.get('cpu_seconds', '')} | {r.get('steps', '')} | {r.get('params', '')} |"
+        )
     fam = result["per_family_chamfer_full"]
     names = list(fam)
     families = list(next(iter(fam.values())))
-    lines += ["", "Chamfer x1000 per family (full inputs):", "", "| family | " + " | ".join(names) + " |",
-              "|---" * (len(names) + 1) + "|"]
+    lines += [
+        "",
+        "Chamfer x1000 per family (full inputs):",
+        "",
+        "| family | " + " | ".join(names) + " |",
+        "|---" * (len(names) + 1) + "|",
+    ]
     for f in families:
         lines.append(f"| {f} | " + " | ".join(f"{fam[n][f]:.1f}" for n in names) + " |")
     abl = result["memory_ablation"]
     keys = [k for k in abl[0] if k != "touches"]
-    lines += ["", "Memory ablation: Chamfer x1000 of the reconstruction from touch-like partial clouds:", "",
-              "| touches | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
+    lines += [
+        "",
+        "Memory ablation: Chamfer x1000 of the reconstruction from touch-like partial clouds:",
+        "",
+        "| touches | " + " | ".join(keys) + " |",
+        "|---" * (len(keys) + 1) + "|",
+    ]
     for r in abl:
         lines.append(f"| {r['touches']} | " + " | ".join(f"{r[k]:.1f}" for k in keys) + " |")
     lib = result["training_objects_chamfer_full"]
-    lines += ["", "Five training objects, Chamfer x1000 from full clouds: "
-              + ", ".join(f"{k} encoder {v:.1f}" for k, v in lib.items())]
+    lines += [
+        "",
+        "Five training objects, Chamfer x1000 from full clouds: "
+        + ", ".join(f"{k} encoder {v:.1f}" for k, v in lib.items()),
+    ]
     path = Path(path)
     path.write_text("\n".join(lines) + "\n")
     return path

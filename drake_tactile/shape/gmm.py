@@ -66,8 +66,9 @@ class GMM:
         if truncate:
             if not truncate > 0:
                 raise ValueError(f"sample truncation {truncate!r} must be > 0 (standard deviations) or None")
-            eps = torch.nn.init.trunc_normal_(torch.empty(B, n, 3, dtype=self.mu.dtype), 0.0, 1.0,
-                                              -truncate, truncate, generator=generator)
+            eps = torch.nn.init.trunc_normal_(
+                torch.empty(B, n, 3, dtype=self.mu.dtype), 0.0, 1.0, -truncate, truncate, generator=generator
+            )
         else:
             eps = torch.randn(B, n, 3, generator=generator, dtype=self.mu.dtype)
         mu = torch.gather(self.mu, 1, k[..., None].expand(B, n, 3))
@@ -95,13 +96,17 @@ class GMMDecoder(nn.Module):
     (``pi * tanh``, in [-pi, pi]).
     """
 
-    def __init__(self, latent_dim: int, n_components: int, hidden: int = 256,
-                 eig_floor: float = 1e-4, eig_init: float = 0.01):
+    def __init__(
+        self, latent_dim: int, n_components: int, hidden: int = 256, eig_floor: float = 1e-4, eig_init: float = 0.01
+    ):
         super().__init__()
         self.K = n_components
         self.eig_floor = eig_floor
         self.net = nn.Sequential(
-            nn.Linear(latent_dim, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(),
+            nn.Linear(latent_dim, hidden),
+            nn.ReLU(),
+            nn.Linear(hidden, hidden),
+            nn.ReLU(),
             nn.Linear(hidden, n_components * 10),
         )
         last = self.net[-1]

@@ -64,8 +64,15 @@ class HopfieldMemory:
         names: optional names of the stored patterns.
     """
 
-    def __init__(self, patterns: torch.Tensor, beta: float | None = None, similarity: str = "cosine",
-                 max_iter: int = 20, tol: float = 1e-5, names: list[str] | None = None):
+    def __init__(
+        self,
+        patterns: torch.Tensor,
+        beta: float | None = None,
+        similarity: str = "cosine",
+        max_iter: int = 20,
+        tol: float = 1e-5,
+        names: list[str] | None = None,
+    ):
         if patterns.ndim != 2 or patterns.shape[0] < 1:
             raise ValueError(f"Hopfield patterns must have shape (P >= 1, D), got {tuple(patterns.shape)}")
         if similarity not in ("dot", "cosine"):

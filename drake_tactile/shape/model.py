@@ -28,10 +28,10 @@ from safetensors.torch import save_file
 from drake_tactile.checksums import CHECKSUM_KEY, checksums, load_safetensors, read_json, safetensors_shapes, verify
 from drake_tactile.errors import InputError, WeightsFileError
 from drake_tactile.shape.config import EncoderConfig
+from drake_tactile.shape.data import pad_clouds
 from drake_tactile.shape.encoder import ShapeVAE
 from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
 from drake_tactile.shape.projection import denormalize_points, prepare_cloud
-from drake_tactile.shape.data import pad_clouds
 
 FORMAT = "drake-tactile-shape-belief/1"
 WEIGHTS_FILE = "model.safetensors"
@@ -51,8 +51,14 @@ def _vae_for(cfg: EncoderConfig, file_shapes: dict) -> ShapeVAE:
     r = cfg.resolution
     for _ in cfg.receptor_channels:
         r = (r + 1) // 2  # each stride-2 3x3 convolution, padding 1
-    widths = (cfg.encoder_hidden, cfg.decoder_hidden, 2 * cfg.latent_dim, 10 * cfg.n_components,
-              cfg.n_maps * max(cfg.receptor_channels), cfg.n_maps * cfg.receptor_channels[-1] * r * r)
+    widths = (
+        cfg.encoder_hidden,
+        cfg.decoder_hidden,
+        2 * cfg.latent_dim,
+        10 * cfg.n_components,
+        cfg.n_maps * max(cfg.receptor_channels),
+        cfg.n_maps * cfg.receptor_channels[-1] * r * r,
+    )
     if max(widths) <= widest:
         return ShapeVAE.from_config(cfg)
     with torch.device("meta"):
@@ -91,8 +97,13 @@ class ShapeBeliefModel:
         memory: Hopfield memory of reference codes (may be None before it is built).
     """
 
-    def __init__(self, cfg: EncoderConfig, vae: ShapeVAE, memory: HopfieldMemory | None = None,
-                 meta: dict[str, Any] | None = None):
+    def __init__(
+        self,
+        cfg: EncoderConfig,
+        vae: ShapeVAE,
+        memory: HopfieldMemory | None = None,
+        meta: dict[str, Any] | None = None,
+    ):
         self.cfg = EncoderConfig.from_dict(cfg.to_dict())  # own copy: build_memory may set beta
         self.vae = vae.eval()
         self.memory = memory
@@ -127,8 +138,14 @@ class ShapeBeliefModel:
         c = self.cfg
         if c.hopfield_beta == 0:
             raise ValueError("hopfield_beta is 0 (automatic) but no memory was built to choose it from")
-        return HopfieldMemory(patterns, beta=c.hopfield_beta, similarity=c.hopfield_similarity,
-                              max_iter=c.hopfield_max_iter, tol=c.hopfield_tol, names=list(names))
+        return HopfieldMemory(
+            patterns,
+            beta=c.hopfield_beta,
+            similarity=c.hopfield_similarity,
+            max_iter=c.hopfield_max_iter,
+            tol=c.hopfield_tol,
+            names=list(names),
+        )
 
     def build_memory(self, clouds: Sequence[np.ndarray], names: Sequence[str]) -> None:
         """Stores the codes of the reference objects' full clouds (workspace frame, m)."""
@@ -141,8 +158,13 @@ class ShapeBeliefModel:
             self.meta["hopfield_beta_auto"] = True
         self.memory = self._make_memory(z, names)
 
-    def build_completion_memory(self, codes: np.ndarray, val_partial: np.ndarray, val_full: np.ndarray,
-                                betas: Sequence[float] = (1, 2, 5, 10, 20, 50, 100, 200, 500)) -> dict:
+    def build_completion_memory(
+        self,
+        codes: np.ndarray,
+        val_partial: np.ndarray,
+        val_full: np.ndarray,
+        betas: Sequence[float] = (1, 2, 5, 10, 20, 50, 100, 200, 500),
+    ) -> dict:
         """Stores ``cfg.completion_patterns`` k-means centres of ``codes`` (the codes of
         the training shapes' full clouds, (S, D)) as the completion memory.
 
@@ -167,8 +189,9 @@ class ShapeBeliefModel:
         c = self.cfg
         candidates = [c.completion_beta] if c.completion_beta > 0 else list(betas)
         for beta in candidates:
-            mem = HopfieldMemory(patterns, beta=beta, similarity="cosine", max_iter=c.hopfield_max_iter,
-                                 tol=c.hopfield_tol)
+            mem = HopfieldMemory(
+                patterns, beta=beta, similarity="cosine", max_iter=c.hopfield_max_iter, tol=c.hopfield_tol
+            )
             zc, _ = mem.retrieve(zp)
             errors[float(beta)] = float(((zc - zf) ** 2).sum(-1).mean())
         if c.completion_beta == 0:
@@ -179,8 +202,9 @@ class ShapeBeliefModel:
 
     def _make_completion_memory(self, patterns: torch.Tensor) -> HopfieldMemory:
         c = self.cfg
-        return HopfieldMemory(patterns, beta=c.completion_beta, similarity="cosine", max_iter=c.hopfield_max_iter,
-                              tol=c.hopfield_tol)
+        return HopfieldMemory(
+            patterns, beta=c.completion_beta, similarity="cosine", max_iter=c.hopfield_max_iter, tol=c.hopfield_tol
+        )
 
     # ------------------------------------------------------------------ inference
     def _normalised(self, clouds: Sequence[np.ndarray]) -> tuple[list[np.ndarray], list[int]]:
@@ -224,16 +248,24 @@ class ShapeBeliefModel:
         belief = mem.belief(mu)
         zc, steps = completion.retrieve(mu)
         belief_c = mem.belief(zc)
-        return BeliefOutput(mu[0].numpy(), zc[0].numpy(), belief[0].double().numpy(), belief_c[0].double().numpy(),
-                            int(prep.points.shape[0]), prep.n_dropped, steps)
+        return BeliefOutput(
+            mu[0].numpy(),
+            zc[0].numpy(),
+            belief[0].double().numpy(),
+            belief_c[0].double().numpy(),
+            int(prep.points.shape[0]),
+            prep.n_dropped,
+            steps,
+        )
 
     def belief(self, points: np.ndarray | torch.Tensor) -> np.ndarray:
         """The belief over ``memory_names`` (Eq. 9) of one cloud (workspace frame, m)."""
         return self.encode(points).belief
 
     @torch.inference_mode()
-    def reconstruct(self, points: np.ndarray, n: int = 2048, complete: bool = False, seed: int = 0,
-                    truncate: float | None = None) -> np.ndarray:
+    def reconstruct(
+        self, points: np.ndarray, n: int = 2048, complete: bool = False, seed: int = 0, truncate: float | None = None
+    ) -> np.ndarray:
         """Samples ``n`` points (workspace frame, m) from the GMM decoded from the cloud's
         code (``complete=False``) or from its Hopfield-completed code (``truncate``: see
         ``sample_from_codes``)."""
@@ -244,7 +276,9 @@ class ShapeBeliefModel:
         return self.sample_from_codes(z.numpy(), n, seed, truncate)[0]
 
     @torch.inference_mode()
-    def sample_from_codes(self, z: np.ndarray, n: int = 2048, seed: int = 0, truncate: float | None = None) -> np.ndarray:
+    def sample_from_codes(
+        self, z: np.ndarray, n: int = 2048, seed: int = 0, truncate: float | None = None
+    ) -> np.ndarray:
         """Samples n points per code (B, D) -> (B, n, 3) in the workspace frame (m).
 
         ``truncate``: standard deviations at which each component's Gaussian is truncated
@@ -267,8 +301,13 @@ class ShapeBeliefModel:
         if self.completion_memory is not None:
             tensors["completion.patterns"] = self.completion_memory.patterns.contiguous()
         save_file(tensors, str(d / WEIGHTS_FILE), metadata={"format": FORMAT})
-        doc = {"format": FORMAT, "encoder_config": self.cfg.to_dict(), "memory_names": self.memory_names,
-               "meta": self.meta, CHECKSUM_KEY: checksums(d, [WEIGHTS_FILE])}
+        doc = {
+            "format": FORMAT,
+            "encoder_config": self.cfg.to_dict(),
+            "memory_names": self.memory_names,
+            "meta": self.meta,
+            CHECKSUM_KEY: checksums(d, [WEIGHTS_FILE]),
+        }
         (d / CONFIG_FILE).write_text(json.dumps(doc, indent=2) + "\n")
         return d
 
@@ -315,16 +354,21 @@ class ShapeBeliefModel:
         expected = {f"vae.{k}": tuple(v.shape) for k, v in vae.state_dict().items()}
         missing = sorted(set(expected) - set(got))
         unexpected = sorted(set(got) - set(expected))
-        wrong = sorted(f"{k}: file {got[k]} vs config {expected[k]}" for k in set(got) & set(expected)
-                       if got[k] != expected[k])
+        wrong = sorted(
+            f"{k}: file {got[k]} vs config {expected[k]}" for k in set(got) & set(expected) if got[k] != expected[k]
+        )
         if missing or unexpected or wrong:
             raise WeightsMismatchError(
                 f"weights {str(wpath)!r} do not match {str(cpath)!r}: "
-                + "; ".join(s for s in [
-                    f"missing {missing[:5]}" if missing else "",
-                    f"unexpected {unexpected[:5]}" if unexpected else "",
-                    f"wrong shapes {wrong[:5]}" if wrong else "",
-                ] if s)
+                + "; ".join(
+                    s
+                    for s in [
+                        f"missing {missing[:5]}" if missing else "",
+                        f"unexpected {unexpected[:5]}" if unexpected else "",
+                        f"wrong shapes {wrong[:5]}" if wrong else "",
+                    ]
+                    if s
+                )
             )
         tensors = load_safetensors(wpath)
         if next(vae.parameters()).is_meta:

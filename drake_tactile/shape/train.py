@@ -61,19 +61,30 @@ def corpus_shapes(spec: str) -> list[Shape]:
     """The shapes of a corpus spec (``drake_tactile.shapes.load_objects_spec``) as Shapes."""
     from drake_tactile.shapes import load_objects_spec
 
-    return [Shape(s.name, s.family, s.mesh) for s in tqdm(load_objects_spec(spec, lazy=True), desc=f"shapes {spec}",
-                                                            mininterval=2.0)]
+    return [
+        Shape(s.name, s.family, s.mesh)
+        for s in tqdm(load_objects_spec(spec, lazy=True), desc=f"shapes {spec}", mininterval=2.0)
+    ]
 
 
-def build_completion_memory(model: ShapeBeliefModel, shapes: list[Shape], val_shapes: list[Shape],
-                            seed: int = 0) -> dict:
+def build_completion_memory(
+    model: ShapeBeliefModel, shapes: list[Shape], val_shapes: list[Shape], seed: int = 0
+) -> dict:
     """Builds ``model``'s completion memory from the full-cloud codes of ``shapes``; beta
     is chosen on touch-like partial clouds of ``val_shapes`` (see
     ``ShapeBeliefModel.build_completion_memory``). Returns its code errors per beta."""
     rng = np.random.default_rng(seed)
-    codes = np.concatenate([model.encode_codes([sample_surface(s.mesh, MEMORY_POINTS, seed=seed + i)
-                                                for i, s in enumerate(shapes[j:j + 64], start=j)])
-                            for j in range(0, len(shapes), 64)])
+    codes = np.concatenate(
+        [
+            model.encode_codes(
+                [
+                    sample_surface(s.mesh, MEMORY_POINTS, seed=seed + i)
+                    for i, s in enumerate(shapes[j : j + 64], start=j)
+                ]
+            )
+            for j in range(0, len(shapes), 64)
+        ]
+    )
     partial, full = [], []
     for i, s in enumerate(val_shapes):
         pts = sample_surface(s.mesh, MEMORY_POINTS, seed=50_000 + seed + i)
@@ -88,10 +99,17 @@ def shape_pools(shapes: list[Shape], n: int, cfg: EncoderConfig, seed: int = 0) 
     return np.stack([normalize_points(sample_surface(s.mesh, n, seed=seed + i), cfg) for i, s in enumerate(shapes)])
 
 
-def fit_vae(vae: ShapeVAE, cfg: EncoderConfig, sampler: CloudSampler, progress: bool = True,
-            time_budget_s: float | None = None, callback: Callable[[int, dict], None] | None = None,
-            log_every: int = 25, schedule_by_time: bool = False,
-            clock: Callable[[], float] = time.perf_counter) -> tuple[list[dict], float]:
+def fit_vae(
+    vae: ShapeVAE,
+    cfg: EncoderConfig,
+    sampler: CloudSampler,
+    progress: bool = True,
+    time_budget_s: float | None = None,
+    callback: Callable[[int, dict], None] | None = None,
+    log_every: int = 25,
+    schedule_by_time: bool = False,
+    clock: Callable[[], float] = time.perf_counter,
+) -> tuple[list[dict], float]:
     """Optimises ``vae`` for ``cfg.steps`` steps (or until ``time_budget_s``); returns
     (history, seconds). With ``schedule_by_time`` (needs ``time_budget_s``) the cosine
     learning-rate decay follows the elapsed fraction of the time budget instead of the
@@ -117,16 +135,22 @@ def fit_vae(vae: ShapeVAE, cfg: EncoderConfig, sampler: CloudSampler, progress: 
         for g in opt.param_groups:
             g["lr"] = lr_at(step)
         pts, mask, _ = sampler.batch(cfg.batch_size)
-        terms = vae.elbo(pts, mask, kl_weight_at(cfg, step), chamfer_weight=cfg.chamfer_weight,
-                         chamfer_points=cfg.chamfer_points)
+        terms = vae.elbo(
+            pts, mask, kl_weight_at(cfg, step), chamfer_weight=cfg.chamfer_weight, chamfer_points=cfg.chamfer_points
+        )
         opt.zero_grad(set_to_none=True)
         terms.loss.backward()
         torch.nn.utils.clip_grad_norm_(vae.parameters(), 10.0)
         opt.step()
         out_of_time = time_budget_s is not None and clock() - t0 > time_budget_s
         if step % log_every == 0 or step == steps - 1 or out_of_time:
-            rec = {"step": step, "loss": terms.loss.item(), "nll": terms.nll.item(), "kl": terms.kl.item(),
-                   "seconds": clock() - t0}
+            rec = {
+                "step": step,
+                "loss": terms.loss.item(),
+                "nll": terms.nll.item(),
+                "kl": terms.kl.item(),
+                "seconds": clock() - t0,
+            }
             history.append(rec)
             bar.set_postfix(nll=f"{rec['nll']:.3f}", kl=f"{rec['kl']:.1f}")
             if callback is not None:
@@ -137,8 +161,13 @@ def fit_vae(vae: ShapeVAE, cfg: EncoderConfig, sampler: CloudSampler, progress: 
     return history, clock() - t0
 
 
-def train_encoder(cfg: EncoderConfig, shapes: list[Shape] | None = None, progress: bool = True,
-                  memory_shapes: list[Shape] | None = None, time_budget_s: float | None = None) -> TrainResult:
+def train_encoder(
+    cfg: EncoderConfig,
+    shapes: list[Shape] | None = None,
+    progress: bool = True,
+    memory_shapes: list[Shape] | None = None,
+    time_budget_s: float | None = None,
+) -> TrainResult:
     """Trains a Shape-Belief Encoder and builds its Hopfield memory.
 
     Args:
@@ -154,9 +183,16 @@ def train_encoder(cfg: EncoderConfig, shapes: list[Shape] | None = None, progres
     if shapes is None:
         shapes = training_shapes(cfg)
     pools = shape_pools(shapes, cfg.pool_points, cfg, seed=cfg.seed * 1000)
-    sampler = CloudSampler(pools, cfg.points_per_cloud, cfg.min_fraction, cfg.patch_probability, seed=cfg.seed,
-                           contact_probability=cfg.contact_probability, max_contacts=cfg.max_contacts,
-                           contact_radius=cfg.contact_radius / cfg.workspace_half_extent)
+    sampler = CloudSampler(
+        pools,
+        cfg.points_per_cloud,
+        cfg.min_fraction,
+        cfg.patch_probability,
+        seed=cfg.seed,
+        contact_probability=cfg.contact_probability,
+        max_contacts=cfg.max_contacts,
+        contact_radius=cfg.contact_radius / cfg.workspace_half_extent,
+    )
     model = ShapeBeliefModel.from_config(cfg)
     cpu0 = time.process_time()
     history, loop_s = fit_vae(model.vae, cfg, sampler, progress=progress, time_budget_s=time_budget_s)
@@ -170,8 +206,15 @@ def train_encoder(cfg: EncoderConfig, shapes: list[Shape] | None = None, progres
     if cfg.completion_patterns:
         build_completion_memory(model, shapes, corpus_shapes(cfg.val_corpus) if cfg.val_corpus else [], cfg.seed)
     train_s = time.perf_counter() - t0
-    model.meta.update({"train_seconds": round(train_s, 2), "loop_seconds": round(loop_s, 2), "loop_cpu_seconds": round(loop_cpu_s, 2),
-                       "steps_done": history[-1]["step"] + 1 if history else 0,
-                       "final_nll": history[-1]["nll"] if history else None,
-                       "train_shapes": [s.name for s in shapes][:50], "n_train_shapes": len(shapes)})
+    model.meta.update(
+        {
+            "train_seconds": round(train_s, 2),
+            "loop_seconds": round(loop_s, 2),
+            "loop_cpu_seconds": round(loop_cpu_s, 2),
+            "steps_done": history[-1]["step"] + 1 if history else 0,
+            "final_nll": history[-1]["nll"] if history else None,
+            "train_shapes": [s.name for s in shapes][:50],
+            "n_train_shapes": len(shapes),
+        }
+    )
     return TrainResult(model, train_s, loop_s, history)

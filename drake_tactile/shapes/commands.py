@@ -17,8 +17,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--start", type=int, default=0, help="index of the first shape (default 0)")
     p.add_argument("--seed", type=int, default=0, help="procedural corpus seed (default 0)")
     p.add_argument("--folder", type=Path, default=None, help="a folder of meshes as the corpus instead")
-    p.add_argument("--size", type=float, default=None,
-                   help="largest extent (m) for --folder meshes (default: keep each mesh's size)")
+    p.add_argument(
+        "--size",
+        type=float,
+        default=None,
+        help="largest extent (m) for --folder meshes (default: keep each mesh's size)",
+    )
     p.add_argument("--gallery", type=Path, default=None, help="write a gallery PNG of the shapes")
     p.add_argument("--cols", type=int, default=6, help="gallery columns (default 6)")
     p.add_argument("--write", type=Path, default=None, metavar="DIR", help="write each shape as DIR/<name>.obj")

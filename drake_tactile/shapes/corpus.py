@@ -137,8 +137,9 @@ def _fuse_stack(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
     return trimesh.boolean.union(parts, engine="manifold")
 
 
-def corpus_shape_mesh(family: str, rng: np.random.Generator,
-                      size_range: tuple[float, float] = DEFAULT_SIZE_RANGE) -> trimesh.Trimesh:
+def corpus_shape_mesh(
+    family: str, rng: np.random.Generator, size_range: tuple[float, float] = DEFAULT_SIZE_RANGE
+) -> trimesh.Trimesh:
     """One random member of ``family`` placed as the corpus places it: a random non-uniform
     scale (0.7-1.3 per axis of the member), a random pose and a random largest extent in
     ``size_range`` (m), in frame O. It may fail ``solid_problem``; ``ShapeCorpus`` draws again."""
@@ -150,8 +151,9 @@ def corpus_shape_mesh(family: str, rng: np.random.Generator,
     return fit_user_mesh(m, target_size=float(rng.uniform(*size_range)))
 
 
-def _procedural_shape(seed: int, split: str, i: int, *, families: tuple[str, ...],
-                      size_range: tuple[float, float], width: int) -> CorpusShape:
+def _procedural_shape(
+    seed: int, split: str, i: int, *, families: tuple[str, ...], size_range: tuple[float, float], width: int
+) -> CorpusShape:
     family = families[i % len(families)]
     problems = []
     for attempt in range(MAX_ATTEMPTS):
@@ -231,8 +233,9 @@ def _folder_names(files: list[Path], root: Path) -> list[str]:
     return out
 
 
-def _folder_shape(files: tuple[Path, ...], names: tuple[str, ...], root: Path, size: float | None,
-                  i: int) -> CorpusShape:
+def _folder_shape(
+    files: tuple[Path, ...], names: tuple[str, ...], root: Path, size: float | None, i: int
+) -> CorpusShape:
     return CorpusShape(names[i], mesh_category(files[i], root), load_fitted_mesh(files[i], size), source=files[i])
 
 
@@ -286,9 +289,15 @@ class ShapeCorpus:
     ``ShapeCorpus.from_folder`` makes a corpus of a mesh folder instead.
     """
 
-    def __init__(self, seed: int = 0, n_train: int = DEFAULT_SIZES["train"], n_val: int = DEFAULT_SIZES["val"],
-                 n_test: int = DEFAULT_SIZES["test"], families: Sequence[str] = ALL_FAMILIES,
-                 size_range: tuple[float, float] = DEFAULT_SIZE_RANGE):
+    def __init__(
+        self,
+        seed: int = 0,
+        n_train: int = DEFAULT_SIZES["train"],
+        n_val: int = DEFAULT_SIZES["val"],
+        n_test: int = DEFAULT_SIZES["test"],
+        families: Sequence[str] = ALL_FAMILIES,
+        size_range: tuple[float, float] = DEFAULT_SIZE_RANGE,
+    ):
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ValueError(f"corpus seed {seed!r} must be an integer >= 0")
         sizes = {"train": n_train, "val": n_val, "test": n_test}

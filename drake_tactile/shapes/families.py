@@ -232,8 +232,8 @@ def _outline(rng: np.random.Generator) -> shapely.geometry.Polygon:
     else:  # letters L, T, +: overlapping bars
         bars = []
         for _ in range(int(rng.integers(2, 4))):
-            w, l = rng.uniform(0.25, 0.5), rng.uniform(0.8, 1.6)
-            bar = shapely.geometry.box(-l / 2, -w / 2, l / 2, w / 2)
+            w, length = rng.uniform(0.25, 0.5), rng.uniform(0.8, 1.6)
+            bar = shapely.geometry.box(-length / 2, -w / 2, length / 2, w / 2)
             bar = shapely.affinity.rotate(bar, float(rng.choice([0.0, 90.0]) + rng.uniform(-20, 20)))
             bars.append(shapely.affinity.translate(bar, *rng.uniform(-0.3, 0.3, size=2)))
         poly = shapely.ops.unary_union(bars)

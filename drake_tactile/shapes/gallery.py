@@ -11,8 +11,14 @@ import numpy as np
 from drake_tactile.shapes.corpus import CorpusShape
 
 
-def render_gallery(shapes: Sequence[CorpusShape], path: str | Path, cols: int = 6, panel_size: float = 2.0,
-                   extent: float | None = 0.16, dpi: int = 80) -> Path:
+def render_gallery(
+    shapes: Sequence[CorpusShape],
+    path: str | Path,
+    cols: int = 6,
+    panel_size: float = 2.0,
+    extent: float | None = 0.16,
+    dpi: int = 80,
+) -> Path:
     """Draws every shape shaded on a grid of 3-D panels and writes the image to ``path``.
 
     Every panel spans the same ``extent`` (m) in x, y and z (None: each panel fits its

@@ -104,7 +104,10 @@ class FingertipTactileSensor(LeafSystem):
         if centroid_weighting not in CENTROID_WEIGHTINGS:
             raise ValueError(f"centroid_weighting {centroid_weighting!r}; valid are {CENTROID_WEIGHTINGS}")
         _check_nonneg("position_noise", position_noise)
-        for name, value in (("miss_probability", miss_probability), ("false_touch_probability", false_touch_probability)):
+        for name, value in (
+            ("miss_probability", miss_probability),
+            ("false_touch_probability", false_touch_probability),
+        ):
             _check_nonneg(name, value)
             if value > 1:
                 raise ValueError(f"{name} = {value!r} must be a probability in [0, 1]")

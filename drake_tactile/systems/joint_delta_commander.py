@@ -62,7 +62,9 @@ class JointDeltaCommander(LeafSystem):
         self._action = self.DeclareVectorInputPort("action", ACTION_SIZE)
         self._targets = self.DeclareDiscreteState(np.r_[q0, 1.0 if gripper_start_open else 0.0])
         self.DeclarePeriodicDiscreteUpdateEvent(action_period, 0.0, self._step_targets)
-        self.DeclareVectorOutputPort("arm_desired_state", 12, self._calc_arm, {self.discrete_state_ticket(self._targets)})
+        self.DeclareVectorOutputPort(
+            "arm_desired_state", 12, self._calc_arm, {self.discrete_state_ticket(self._targets)}
+        )
         self.DeclareVectorOutputPort(
             "gripper_desired_state", 4, self._calc_gripper, {self.discrete_state_ticket(self._targets)}
         )
