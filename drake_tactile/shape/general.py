@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from drake_tactile.shape.config import EncoderConfig
-from drake_tactile.shape.data import CloudSampler, Shape, contact_like, sample_surface, station_shapes
+from drake_tactile.shape.data import Shape, contact_like, sample_surface, station_shapes
 from drake_tactile.shape.metrics import chamfer_and_fscore
 from drake_tactile.shape.model import ShapeBeliefModel
 from drake_tactile.shape.projection import denormalize_points, normalize_points
@@ -73,20 +73,12 @@ def train_baseline(name: str, cfg: EncoderConfig, pools: np.ndarray, budget_s: f
     """Trains baseline ``name`` for ``budget_s`` CPU seconds on ``pools`` (normalised)
     with the encoder's input distribution (``cfg``); returns (network, info)."""
     from drake_tactile.shape.baselines import DECODER_BASELINES, fit_pointset, n_parameters
+    from drake_tactile.shape.train import training_sampler
 
     if name not in DECODER_BASELINES:
         raise ValueError(f"baseline {name!r} must be one of {', '.join(DECODER_BASELINES)}")
     torch.manual_seed(cfg.seed)
-    sampler = CloudSampler(
-        pools,
-        cfg.points_per_cloud,
-        cfg.min_fraction,
-        cfg.patch_probability,
-        seed=cfg.seed,
-        contact_probability=cfg.contact_probability,
-        max_contacts=cfg.max_contacts,
-        contact_radius=cfg.contact_radius / cfg.workspace_half_extent,
-    )
+    sampler = training_sampler(pools, cfg)
     net = DECODER_BASELINES[name]()
     hist, secs = fit_pointset(
         net,

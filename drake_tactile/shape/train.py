@@ -94,6 +94,20 @@ def build_completion_memory(
     return model.build_completion_memory(codes, model.encode_codes(partial), model.encode_codes(full))
 
 
+def training_sampler(pools: np.ndarray, cfg: EncoderConfig) -> CloudSampler:
+    """The sampler of training inputs that ``cfg`` describes (subsets, patches, touches)."""
+    return CloudSampler(
+        pools,
+        cfg.points_per_cloud,
+        cfg.min_fraction,
+        cfg.patch_probability,
+        seed=cfg.seed,
+        contact_probability=cfg.contact_probability,
+        max_contacts=cfg.max_contacts,
+        contact_radius=cfg.contact_radius / cfg.workspace_half_extent,
+    )
+
+
 def shape_pools(shapes: list[Shape], n: int, cfg: EncoderConfig, seed: int = 0) -> np.ndarray:
     """Normalised surface samples (S, n, 3) of each shape."""
     return np.stack([normalize_points(sample_surface(s.mesh, n, seed=seed + i), cfg) for i, s in enumerate(shapes)])
@@ -183,16 +197,7 @@ def train_encoder(
     if shapes is None:
         shapes = training_shapes(cfg)
     pools = shape_pools(shapes, cfg.pool_points, cfg, seed=cfg.seed * 1000)
-    sampler = CloudSampler(
-        pools,
-        cfg.points_per_cloud,
-        cfg.min_fraction,
-        cfg.patch_probability,
-        seed=cfg.seed,
-        contact_probability=cfg.contact_probability,
-        max_contacts=cfg.max_contacts,
-        contact_radius=cfg.contact_radius / cfg.workspace_half_extent,
-    )
+    sampler = training_sampler(pools, cfg)
     model = ShapeBeliefModel.from_config(cfg)
     cpu0 = time.process_time()
     history, loop_s = fit_vae(model.vae, cfg, sampler, progress=progress, time_budget_s=time_budget_s)
