@@ -127,6 +127,10 @@ def cmd_train_policy(args) -> int:
     cfg = load_config(args.config, TrainConfig) if args.config else TrainConfig()
     # A flag overrides the config only when it is given (every default is None).
     changes = {}
+    if args.algo is not None:
+        changes["algo"] = args.algo
+    if args.gradient_steps is not None:
+        changes["gradient_steps"] = args.gradient_steps
     if args.variant is not None:
         changes["variant"] = args.variant
         if args.variant != "single" and args.object is None:
@@ -272,6 +276,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="policy variant (default: the config's; without --config sdp)",
     )
     train.add_argument("--object", default=None, help="the object of a single-object policy")
+    train.add_argument(
+        "--algo",
+        default=None,
+        help="learner: sac (the paper's; default: the config's, without --config sac) or crossq (sb3-contrib's CrossQ)",
+    )
+    train.add_argument(
+        "--gradient-steps",
+        type=int,
+        default=None,
+        metavar="N",
+        help="gradient steps per env step, the update-to-data ratio (default: the config's, without 1)",
+    )
     train.add_argument(
         "--steps",
         type=int,

@@ -3,7 +3,9 @@
 A policy directory holds ``policy.safetensors`` (the SAC actor's parameters) and
 ``policy.json`` (observation and action sizes, network architecture, and how it was
 trained). ``load_policy`` rebuilds the actor with stable-baselines3's own classes and
-loads the weights, so a committed policy never goes through pickle.
+loads the weights, so a committed policy never goes through pickle. A CrossQ actor
+(``"algo": "crossq"`` in policy.json; none means SAC) is rebuilt with sb3-contrib's
+CrossQ actor, its BatchRenorm running statistics included in the weights.
 
 ``training_state.safetensors`` (written by ``save_policy`` since 2026-12-14; policies
 exported before it lack it) holds what SAC needs besides the actor to go on training:
@@ -31,8 +33,13 @@ POLICY_CONFIG = "policy.json"
 TRAINING_STATE = "training_state.safetensors"
 
 
+ALGOS = ("sac", "crossq")
+"""The learners whose actors a policy directory can hold (``policy.json``'s ``algo``)."""
+
+
 def save_policy(model, directory: str | Path, **metadata) -> Path:
-    """Writes the actor of SB3 ``model`` (a SAC) to ``directory`` with ``metadata``."""
+    """Writes the actor of SB3 ``model`` (a SAC or an sb3-contrib CrossQ) to ``directory``
+    with ``metadata`` (whose ``algo``, default "sac", says which)."""
     from safetensors.torch import save_file
 
     directory = Path(directory)
@@ -56,10 +63,11 @@ def save_policy(model, directory: str | Path, **metadata) -> Path:
 
 def training_state(model) -> dict:
     """The tensors of SAC ``model`` besides its actor that training goes on from: the
-    critics (``critic.*``), their targets (``critic_target.*``) and, where the entropy
-    coefficient is learned, ``log_ent_coef``."""
+    critics (``critic.*``), their targets (``critic_target.*``; CrossQ has none) and,
+    where the entropy coefficient is learned, ``log_ent_coef``."""
     state = {f"critic.{k}": v for k, v in model.critic.state_dict().items()}
-    state.update({f"critic_target.{k}": v for k, v in model.critic_target.state_dict().items()})
+    if getattr(model, "critic_target", None) is not None:
+        state.update({f"critic_target.{k}": v for k, v in model.critic_target.state_dict().items()})
     if getattr(model, "log_ent_coef", None) is not None:
         state["log_ent_coef"] = model.log_ent_coef.detach().reshape(1)
     return {k: v.detach().cpu().contiguous() for k, v in state.items()}
@@ -84,7 +92,9 @@ def load_training_state(model, directory: str | Path) -> None:
         raise FileNotFoundError(f"{str(path)!r} does not exist: this policy directory holds only the actor")
     state = load_safetensors(path)
     verify(doc, directory / POLICY_CONFIG, path)
-    for name, module in (("critic", model.critic), ("critic_target", model.critic_target)):
+    for name, module in (("critic", model.critic), ("critic_target", getattr(model, "critic_target", None))):
+        if module is None:  # CrossQ: no target critics
+            continue
         part = {k[len(name) + 1 :]: v for k, v in state.items() if k.startswith(name + ".")}
         try:
             module.load_state_dict(part)
@@ -96,7 +106,7 @@ def load_training_state(model, directory: str | Path) -> None:
 
 
 class SavedPolicy:
-    """A SAC actor loaded from a policy directory.
+    """A SAC (or CrossQ) actor loaded from a policy directory.
 
     ``policy(observation) -> action`` (numpy in, numpy out, action in [-1, 1]): the
     mean action by default; ``stochastic()`` gives a copy that samples from the actor's
@@ -106,7 +116,6 @@ class SavedPolicy:
     def __init__(self, directory: str | Path):
         import gymnasium as gym
         import torch
-        from stable_baselines3.sac.policies import SACPolicy
 
         directory = Path(directory)
         config_path, weights_path = directory / POLICY_CONFIG, directory / POLICY_WEIGHTS
@@ -116,15 +125,19 @@ class SavedPolicy:
                                         f"{POLICY_CONFIG} and {POLICY_WEIGHTS})")  # fmt: skip
         self.config = read_json(config_path, "policy file")
         n_obs, n_act, net_arch, low, high = _checked_sizes(self.config, config_path)
-        sizes = f"(observation_size={n_obs}, action_size={n_act}, net_arch={net_arch})"
+        algo = self.config.get("algo", "sac")
+        if algo not in ALGOS:
+            raise WeightsFileError(f"policy file {str(config_path)!r}: algo = {algo!r:.80} must be one of "
+                                   f"{', '.join(ALGOS)}")  # fmt: skip
+        sizes = f"(algo={algo}, observation_size={n_obs}, action_size={n_act}, net_arch={net_arch})"
         n_params = sum(int(np.prod(s)) for s in safetensors_shapes(weights_path).values())
-        if n_params != _actor_parameters(n_obs, n_act, net_arch):  # before building a net of those sizes
+        expected = _actor_parameters(n_obs, n_act, net_arch, algo)
+        if n_params != expected:  # before building a net of those sizes
             raise WeightsFileError(f"weights {str(weights_path)!r} ({n_params} parameters) do not match "
-                                   f"{str(config_path)!r} {sizes}, whose actor has "
-                                   f"{_actor_parameters(n_obs, n_act, net_arch)}")  # fmt: skip
+                                   f"{str(config_path)!r} {sizes}, whose actor has {expected}")  # fmt: skip
         obs_space = gym.spaces.Box(low, high)
         act_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
-        policy = SACPolicy(obs_space, act_space, lambda _: 0.0, net_arch=net_arch)
+        policy = _actor_policy(algo, obs_space, act_space, net_arch)
         state = load_safetensors(weights_path)
         try:
             policy.actor.load_state_dict(state)
@@ -199,10 +212,27 @@ def _checked_sizes(config: dict, path: Path):
     return n_obs, n_act, list(net_arch), bounds[0], bounds[1]
 
 
-def _actor_parameters(n_obs: int, n_act: int, net_arch: list[int]) -> int:
-    """Parameters of SB3's SAC actor: an MLP over ``net_arch``, then the mean and log-std layers."""
+def _actor_policy(algo: str, obs_space, act_space, net_arch: list[int]):
+    """An SB3 policy of ``algo`` whose ``actor`` has hidden layers ``net_arch`` (its critics,
+    which a policy directory does not use, as small as the library allows)."""
+    if algo == "crossq":
+        from sb3_contrib.crossq.policies import CrossQPolicy
+
+        return CrossQPolicy(obs_space, act_space, lambda _: 0.0, net_arch=dict(pi=net_arch, qf=[1]))
+    from stable_baselines3.sac.policies import SACPolicy
+
+    return SACPolicy(obs_space, act_space, lambda _: 0.0, net_arch=dict(pi=net_arch, qf=[1]))
+
+
+def _actor_parameters(n_obs: int, n_act: int, net_arch: list[int], algo: str = "sac") -> int:
+    """Values in the state dict of SB3's SAC actor: an MLP over ``net_arch``, then the mean
+    and log-std layers. CrossQ's actor adds a BatchRenorm before each linear layer and
+    after the last hidden one: scale, bias, running mean and variance, and a step count."""
     widths = [n_obs] + net_arch
-    return sum((a + 1) * b for a, b in zip(widths, widths[1:])) + 2 * (widths[-1] + 1) * n_act
+    count = sum((a + 1) * b for a, b in zip(widths, widths[1:])) + 2 * (widths[-1] + 1) * n_act
+    if algo == "crossq":
+        count += sum(4 * w + 1 for w in widths)
+    return count
 
 
 class RandomPolicy:

@@ -1,4 +1,4 @@
-"""SAC training of the exploration policies (stable-baselines3).
+"""SAC (or CrossQ) training of the exploration policies (stable-baselines3, sb3-contrib).
 
 The paper's policies are variants of one recipe:
 
@@ -14,6 +14,11 @@ object whose z' ``false_completion`` showed, if any), ``learning_curve.png``, an
 ``policy/`` (the final actor as safetensors + JSON, which is what gets committed, with
 its critics in ``training_state.safetensors`` so that a committed policy can be trained
 on without the run: ``init_from``).
+
+``TrainConfig.algo`` picks the learner: "sac" (SB3's SAC, the paper's recipe and the
+default) or "crossq" (sb3-contrib's CrossQ: SAC with BatchRenorm in actor and critics and
+no target networks, which its authors report to reach SAC's returns in fewer env steps;
+see docs/learner.md). Checkpoints keep SB3's ``sac_N_steps.zip`` names for both.
 """
 
 import csv
@@ -35,6 +40,13 @@ from drake_tactile.config import ConfigError, dump_config
 from drake_tactile.objects import LIBRARY_OBJECTS, TRAINING_OBJECTS
 
 VARIANTS: tuple[str, ...] = ("sdp", "dr", "single")
+
+ALGOS: tuple[str, ...] = ("sac", "crossq")
+"""The learners of ``TrainConfig.algo``."""
+
+CROSSQ_CRITIC_NET_ARCH: tuple[int, ...] = (1024, 1024)
+"""CrossQ's critic hidden layers when ``critic_net_arch`` is None (sb3-contrib's default:
+CrossQ's authors found its wide critics part of its sample efficiency)."""
 
 EPISODE_COLUMNS: tuple[str, ...] = ("timesteps", "object", "information_gain", "explored_cells",
                                     "simulator_failures", "wall_seconds", "contact_points", "false_completion")  # fmt: skip
@@ -60,7 +72,11 @@ class TrainStage:
 
 @dataclass
 class TrainConfig:
-    """A SAC training run, of one stage or of several (``stages``)."""
+    """A SAC (or CrossQ) training run, of one stage or of several (``stages``)."""
+
+    algo: str = "sac"
+    """The learner: "sac" (the paper's) or "crossq" (sb3-contrib's CrossQ; it ignores
+    ``tau``: it has no target networks)."""
 
     variant: str = "sdp"
     """"sdp" (shape-dependent, all training objects), "dr" (all training objects, no
@@ -108,7 +124,11 @@ class TrainConfig:
     """Gradient steps per env step."""
 
     net_arch: list[int] = field(default_factory=lambda: [256, 256])
-    """Hidden layers of the actor and of each critic."""
+    """Hidden layers of the actor, and of each critic unless ``critic_net_arch`` is given."""
+
+    critic_net_arch: Optional[list[int]] = None
+    """Hidden layers of each critic (None: ``net_arch`` for SAC, ``CROSSQ_CRITIC_NET_ARCH``
+    for CrossQ)."""
 
     reward_scale: float = 0.05
     """The information gain (nats per step, up to ~100) is multiplied by this for SAC."""
@@ -155,6 +175,8 @@ class TrainConfig:
 
     def validate(self) -> "TrainConfig":
         """Checks every field; raises ConfigError naming the bad value."""
+        if self.algo not in ALGOS:
+            raise ConfigError(f"algo {self.algo!r}; valid are {', '.join(ALGOS)}")
         if self.variant not in VARIANTS:
             raise ConfigError(f"variant {self.variant!r}; valid are {', '.join(VARIANTS)}")
         if self.variant == "single":
@@ -209,6 +231,12 @@ class TrainConfig:
             raise ConfigError(f"false_completion_points = {self.false_completion_points!r} must be an integer >= 2")
         if not self.net_arch or any(int(n) != n or n < 1 for n in self.net_arch):
             raise ConfigError(f"net_arch = {self.net_arch!r} must be a non-empty list of positive integers")
+        if self.critic_net_arch is not None and (
+            not self.critic_net_arch or any(int(n) != n or n < 1 for n in self.critic_net_arch)
+        ):
+            raise ConfigError(
+                f"critic_net_arch = {self.critic_net_arch!r} must be a non-empty list of positive integers (or null)"
+            )
         if self.stages:
             ends = [stage.total_steps for stage in self.stages]
             if any(b <= a for a, b in zip([0] + ends, ends)):
@@ -240,6 +268,12 @@ class TrainConfig:
                 changes["init_from"] = str(Path(run_dir) / f"stage{i}")
             configs.append(dataclasses.replace(self, **changes))
         return configs
+
+    def critic_arch(self) -> list[int]:
+        """The hidden layers of each critic of this run."""
+        if self.critic_net_arch is not None:
+            return list(self.critic_net_arch)
+        return list(CROSSQ_CRITIC_NET_ARCH) if self.algo == "crossq" else list(self.net_arch)
 
     @property
     def name(self) -> str:
@@ -338,7 +372,9 @@ def _warm_start_policy(cfg: TrainConfig) -> dict:
     ours = cfg.env_kwargs()
     theirs = {"variant": config.get("variant"), "observation": config.get("observation"),
               "net_arch": config.get("net_arch")}  # fmt: skip
-    wanted = {"variant": cfg.variant, "observation": ours["observation"], "net_arch": list(cfg.net_arch)}
+    theirs["algo"] = config.get("algo", "sac")  # policies from before CrossQ are SAC's
+    wanted = {"variant": cfg.variant, "observation": ours["observation"], "net_arch": list(cfg.net_arch),
+              "algo": cfg.algo}  # fmt: skip
     for key, value in wanted.items():
         if theirs[key] != value:
             raise ConfigError(f"init_from = {cfg.init_from!r} is a policy with {key} {theirs[key]!r}; this run "
@@ -348,21 +384,44 @@ def _warm_start_policy(cfg: TrainConfig) -> dict:
     return config
 
 
-def _sac_class():
-    """SAC that, warm-started from a policy directory (no replay buffer), makes no
-    gradient step before the step count ``updates_from``, so that its first minibatches
-    come from ``learning_starts`` steps of its own actor rather than from a handful of
-    transitions. 0 (plain SAC) unless set; saved in its checkpoints."""
-    from stable_baselines3 import SAC
+def algo_class(algo: str = "sac"):
+    """The SB3 class of learner ``algo`` (SAC or CrossQ) that, warm-started from a policy
+    directory (no replay buffer), makes no gradient step before the step count
+    ``updates_from``, so that its first minibatches come from ``learning_starts`` steps of
+    its own actor rather than from a handful of transitions. 0 (the plain algorithm)
+    unless set; saved in its checkpoints."""
+    if algo == "crossq":
+        from sb3_contrib import CrossQ as base
+    elif algo == "sac":
+        from stable_baselines3 import SAC as base
+    else:
+        raise ConfigError(f"algo {algo!r}; valid are {', '.join(ALGOS)}")
 
-    class WarmStartSAC(SAC):
+    class WarmStart(base):
         updates_from = 0
 
         def train(self, gradient_steps: int, batch_size: int = 64) -> None:
             if self.num_timesteps >= self.updates_from:
                 super().train(gradient_steps, batch_size)
 
-    return WarmStartSAC
+    WarmStart.__name__ = WarmStart.__qualname__ = f"WarmStart{base.__name__}"
+    return WarmStart
+
+
+def new_model(cfg: TrainConfig, env):
+    """A new (untrained) SAC or CrossQ model of run ``cfg`` on ``env``."""
+    kwargs = dict(learning_rate=cfg.learning_rate, buffer_size=cfg.buffer_size, batch_size=cfg.batch_size,
+                  learning_starts=cfg.learning_starts, gamma=cfg.gamma, gradient_steps=cfg.gradient_steps,
+                  seed=cfg.seed, device="cpu")  # fmt: skip
+    if cfg.algo == "crossq":
+        kwargs["policy_kwargs"] = dict(net_arch=dict(pi=list(cfg.net_arch), qf=cfg.critic_arch()))
+    else:
+        kwargs["tau"] = cfg.tau
+        same = cfg.critic_net_arch is None  # one list, as SAC runs have always been built
+        kwargs["policy_kwargs"] = dict(
+            net_arch=list(cfg.net_arch) if same else dict(pi=list(cfg.net_arch), qf=cfg.critic_arch())
+        )
+    return algo_class(cfg.algo)("MlpPolicy", env, **kwargs)
 
 
 class TrainingInterrupted(Exception):
@@ -414,7 +473,9 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
         """A tqdm bar over env steps; one row in episodes.csv per finished episode."""
 
         def _on_training_start(self) -> None:
-            self.bar = tqdm(total=cfg.total_steps, initial=start_steps, desc=f"SAC {cfg.name}", unit="step")
+            self.bar = tqdm(
+                total=cfg.total_steps, initial=start_steps, desc=f"{cfg.algo.upper()} {cfg.name}", unit="step"
+            )
             path = run_dir / "episodes.csv"
             # An empty file (a run killed before its first episode ended) starts afresh.
             new = not path.exists() or path.stat().st_size == 0
@@ -607,28 +668,14 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     if checkpoint is None and cfg.init_from is not None and start_policy is None:
         checkpoint = latest_checkpoint(Path(cfg.init_from))
         inherit_history(cfg.init_from, run_dir, _checkpoint_steps(checkpoint[0]))
-    sac = _sac_class()
     env = make_vec_env(cfg)
     if checkpoint is not None:
-        model = sac.load(checkpoint[0], env=env)
+        model = algo_class(cfg.algo).load(checkpoint[0], env=env)
         if checkpoint[1].exists():
             model.load_replay_buffer(checkpoint[1])
         start = model.num_timesteps
     else:
-        model = sac(
-            "MlpPolicy",
-            env,
-            learning_rate=cfg.learning_rate,
-            buffer_size=cfg.buffer_size,
-            batch_size=cfg.batch_size,
-            learning_starts=cfg.learning_starts,
-            gamma=cfg.gamma,
-            tau=cfg.tau,
-            gradient_steps=cfg.gradient_steps,
-            policy_kwargs=dict(net_arch=list(cfg.net_arch)),
-            seed=cfg.seed,
-            device="cpu",
-        )
+        model = new_model(cfg, env)
         start = 0
         if start_policy is not None:
             start = _load_start_policy(model, cfg, start_policy)
@@ -787,6 +834,7 @@ def _save_actor(model, cfg: TrainConfig, directory: Path, name: str) -> Path:
         model,
         directory,
         name=name,
+        algo=cfg.algo,
         variant=cfg.variant,
         observation=kwargs["observation"],
         objects=kwargs["objects"],
@@ -813,8 +861,6 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
     """
     import shutil
 
-    from stable_baselines3 import SAC
-
     from drake_tactile.config import load_config
 
     run_dir, out_dir = Path(run_dir), Path(out_dir)
@@ -828,7 +874,7 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
     steps = max(zips) if steps is None else steps
     if steps not in zips:
         raise ValueError(f"{run_dir} has no checkpoint at {steps} steps; it has {', '.join(map(str, sorted(zips)))}")
-    model = SAC.load(zips[steps], device="cpu")
+    model = algo_class(cfg.algo).load(zips[steps], device="cpu")
     if cfg.variant == "sdp":
         cfg = dataclasses.replace(cfg, encoder=str(run_dir / "policy" / "encoder"))
         shutil.copytree(run_dir / "policy" / "encoder", out_dir / "encoder", dirs_exist_ok=True)
