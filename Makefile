@@ -5,20 +5,19 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 TORCH := torch==2.13.0
 TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
-PYPI ?= https://pypi.org/simple
 
 .PHONY: setup browser lint demo test bench objects clean
 
-# torch's CPU build is installed first: PyPI's torch for Linux is the CUDA build, which
-# pulls about 3 GB of NVIDIA libraries. PyTorch's CPU wheel index (TORCH_INDEX) has the
-# CPU build, and PyPI, the extra index, torch's dependencies. Where that index cannot be
-# reached (an offline machine), plain `pip install torch==2.13.0` is run instead, which
-# finds a local CPU wheel where pip is configured with one (find-links) and otherwise
-# PyPI's build. The package's own install then keeps the torch already there.
+# torch's CPU build is installed first: the default torch wheel for Linux is the CUDA
+# build, which pulls about 3 GB of NVIDIA libraries. PyTorch's CPU wheel index (TORCH_INDEX)
+# is added as an extra index; its `+cpu` build sorts above the plain version, so pip takes
+# it wherever that index is reachable. Where it is not (an offline machine), pip goes on
+# with its configured indexes and wheel folders alone. The package's install then keeps
+# the torch already there.
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
-	$(PY) -m pip install --timeout 20 --retries 2 --index-url $(TORCH_INDEX) --extra-index-url $(PYPI) $(TORCH) \
+	$(PY) -m pip install --timeout 20 --retries 1 --extra-index-url $(TORCH_INDEX) $(TORCH) \
 		|| { echo "make: $(TORCH_INDEX) could not be used; installing $(TORCH) from pip's configured indexes" >&2; \
 		     $(PY) -m pip install $(TORCH); }
 	$(PY) -m pip install -e '.[test]'
