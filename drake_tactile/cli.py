@@ -93,9 +93,9 @@ def cmd_demo(args) -> int:
                                 "`drake-tactile train-policy` or run `drake-tactile demo --scripted`")  # fmt: skip
     summary = run_policy_demo(args.html, config.object, args.policy, args.steps, base_config=config,
                               seed=None if args.mean_action else args.seed)  # fmt: skip
-    for key, value in summary.items():
-        print(f"{key:>18}: {value}")
-    print(f"wrote {summary['html']} (open it in a browser)")
+    from drake_tactile.demo import format_summary
+
+    print(format_summary(summary))
     return 0
 
 

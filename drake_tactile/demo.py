@@ -3,11 +3,52 @@
 from __future__ import annotations
 
 import dataclasses
+import logging
 from pathlib import Path
 
 from drake_tactile.config import StationConfig
 
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "models" / "policies" / "sdp"
+
+
+DEMO_SPEED = 4.0
+"""The replay starts at this multiple of real time (a 120 s episode in 30 s)."""
+
+
+def _demo_camera(meshcat, config: StationConfig) -> None:
+    """Frames the whole arm (base at the world origin) and the object, from the front right."""
+    import numpy as np
+
+    p_WO = np.asarray(config.object_position, float)
+    target = 0.6 * p_WO + [0.0, 0.0, 0.26]
+    direction = np.array([0.55, -1.0, 0.45])
+    meshcat.SetCameraPose(target + 0.95 * direction / np.linalg.norm(direction), target)
+
+
+def _hide_clutter(meshcat, station, object_name: str) -> None:
+    """Hides what informs nobody: the parked objects (below the floor) and the world axes."""
+    for name in station.object_names:
+        if name != object_name:
+            meshcat.SetProperty(f"/drake/station/{name}", "visible", False)
+    meshcat.SetProperty("/Axes", "visible", False)
+    for side in ("top_color", "bottom_color"):  # a plain background: the scene is what stands out
+        meshcat.SetProperty("/Background", side, [0.93, 0.94, 0.96])
+
+
+def demo_legend(object_name: str) -> list[tuple[str, str]]:
+    """The legend of the demo page: (CSS colour, what it shows) for every layer."""
+    from drake_tactile.meshcat_layers import FINGER_COLOURS, SHAPE_COLOUR
+    from drake_tactile.replay_page import _rgb_css
+
+    return [
+        ("rgb(200,200,205)", "UR5e arm and the tactile gripper (its two fingertip pads at the tips)"),
+        ("rgb(217,115,51)" if object_name == "box" else "rgb(150,150,150)", f"the object explored: {object_name}"),
+        (_rgb_css(FINGER_COLOURS["left"]), "contact points felt by the left fingertip pad (the blue pad)"),
+        (_rgb_css(FINGER_COLOURS["right"]), "contact points felt by the right fingertip pad (the red pad)"),
+        (_rgb_css(SHAPE_COLOUR), "predicted shape: points of the encoder's completed shape (translucent)"),
+        ("rgb(230,25,25)", "voxel map: cells found occupied (p_c > 0.5, Eq. 5); hidden at first"),
+        ("rgb(235,235,235)", "voxel map: uncertain cells (p_c near 0.5, touched and swept)"),
+    ]
 
 
 def run_policy_demo(
@@ -21,7 +62,9 @@ def run_policy_demo(
 ) -> dict:
     """Runs ``steps`` action steps of the policy in ``policy_dir`` on ``object_name``
     in a plain Simulator (PolicySystem closing the loop, no gym), records the episode in
-    Meshcat and writes a standalone HTML replay. Returns a summary dict.
+    Meshcat and writes the episode page (``drake_tactile.replay_page``: the slimmed
+    replay, its legend, belief bars and plots) to ``html_path``, and the per-step
+    series beside it (same name, ``.csv``). Returns a summary dict.
 
     ``seed``: the policy samples its actions from SAC's distribution with this seed, as
     ``evaluate --stochastic`` (Table III) does; None takes the mean action instead."""
@@ -29,9 +72,12 @@ def run_policy_demo(
     from pydrake.systems.analysis import Simulator
     from tqdm import tqdm
 
+    from drake_tactile.coverage import surface_coverage
     from drake_tactile.exploration import DEFAULT_ENCODER, reset_closed_loop
+    from drake_tactile.objects import load_object_mesh
+    from drake_tactile.replay_page import EpisodeLog, episode_page, slim_replay
     from drake_tactile.rl.policy_io import load_policy
-    from drake_tactile.viz import build_layered_closed_loop, frame_station, start_meshcat
+    from drake_tactile.viz import build_layered_closed_loop, start_meshcat
 
     policy_dir = Path(policy_dir)
     saved = load_policy(policy_dir)
@@ -44,37 +90,86 @@ def run_policy_demo(
     else:
         config = dataclasses.replace(config, objects=[object_name], object=object_name)
     config.validate()
-    meshcat = start_meshcat()
-    # The contact points by finger, the voxel map, the predicted shape and the belief
-    # are drawn as Meshcat layers that change over time in the replay too.
-    diagram, exploration, _ = build_layered_closed_loop(policy, policy.config["observation"], config,
-                                                        shape_model=encoder, meshcat=meshcat, record=True)  # fmt: skip
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(logging.WARNING)  # no "Meshcat listening..." line: the page is the output
+    try:
+        meshcat = start_meshcat()
+    finally:
+        drake_log.setLevel(level)
+    # The contact points by finger, the voxel map and the predicted shape are Meshcat
+    # layers that change over time in the replay too; the belief is drawn in the page.
+    diagram, exploration, layers = build_layered_closed_loop(
+        policy, policy.config["observation"], config, shape_model=encoder, meshcat=meshcat, record=True,
+        layers=("contact_points", "voxels", "shape"),
+    )  # fmt: skip
+    if "voxels" in layers:  # only the cells that inform: occupied or uncertain, small and light
+        voxels = layers["voxels"]
+        voxels.min_p, voxels.point_scale, voxels.free_scale, voxels.opacity = 0.35, 0.45, 0.3, 0.7
+    if "shape" in layers:  # sparse and translucent, so the contact points show through
+        layers["shape"].n_points, layers["shape"].point_size, layers["shape"].opacity = 192, 0.004, 0.45
     context = diagram.CreateDefaultContext()
     reset_closed_loop(diagram, exploration, context, object_name)
     simulator = Simulator(diagram, context)
-    visualizer = exploration.station().visualizer
-    frame_station(meshcat, config, distance=0.6)
+    station = exploration.station()
+    visualizer = station.visualizer
+    _demo_camera(meshcat, config)
     visualizer.StartRecording(False)
     simulator.Initialize()
+    mesh = station.user_mesh if object_name == "user" else load_object_mesh(object_name)
+    log = EpisodeLog(belief_names=list(exploration.reference_names) if exploration.shape_belief is not None else [])
     period = config.action_period
     for k in tqdm(range(steps), desc=f"{policy.config.get('name', 'policy')} exploring {object_name}", unit="step",
-                  disable=not progress):  # fmt: skip
+                  disable=not progress, leave=False):  # fmt: skip
         simulator.AdvanceTo((k + 1) * period)
+        cloud = diagram.GetOutputPort("point_cloud").Eval(context)
+        belief = diagram.GetOutputPort("belief").Eval(context) if log.belief_names else None
+        log.append(context.get_time(), diagram.GetOutputPort("contact_points").Eval(context)[0],
+                   surface_coverage(mesh, cloud.xyzs(), config.object_position) if cloud.size() else 0.0,
+                   diagram.GetOutputPort("cumulative_gain").Eval(context)[0], belief)  # fmt: skip
     visualizer.StopRecording()
     visualizer.PublishRecording()
+    _hide_clutter(meshcat, station, object_name)
+    meshcat.SetProperty("/voxels", "visible", False)  # on in Open Controls > Scene
     html_path = Path(html_path)
     html_path.parent.mkdir(parents=True, exist_ok=True)
-    html_path.write_text(meshcat.StaticHtml())
+    csv_path = html_path.with_suffix(".csv")
+    name = policy.config.get("name", policy_dir.name)
     summary = {
-        "html": str(html_path),
-        "policy": policy.config.get("name", policy_dir.name),
+        "policy": name,
         "object": object_name,
+        "steps": steps,
+        "actions": "mean" if seed is None else f"sampled (seed {seed})",
         "information_gain": float(diagram.GetOutputPort("cumulative_gain").Eval(context)[0]),
         "explored_cells": int(diagram.GetOutputPort("explored_cells").Eval(context)[0]),
         "contact_points": int(diagram.GetOutputPort("contact_points").Eval(context)[0]),
-        "actions": "mean" if seed is None else f"sampled (seed {seed})",
+        "coverage": log.coverage[-1] if log.coverage else 0.0,
     }
-    if exploration.shape_belief is not None:
-        belief = np.asarray(diagram.GetOutputPort("belief").Eval(context))
-        summary["belief"] = dict(zip(exploration.reference_names, np.round(belief, 3).tolist()))
+    if log.belief_names:
+        summary["belief"] = dict(zip(log.belief_names, np.round(log.belief[-1], 3).tolist()))
+    shown = {"policy": name, "object": object_name, "steps": steps,
+             "information gain (nats)": f"{summary['information_gain']:.0f}",
+             "contact points": summary["contact_points"], "surface coverage": f"{100 * summary['coverage']:.1f} %"}  # fmt: skip
+    page = episode_page(slim_replay(meshcat.StaticHtml()), log, f"{name} policy exploring the {object_name}",
+                        demo_legend(object_name), shown, speed=DEMO_SPEED)  # fmt: skip
+    html_path.write_text(page)
+    log.write_csv(csv_path)
+    summary["html"] = str(html_path)
+    summary["csv"] = str(csv_path)
+    summary["html_mb"] = html_path.stat().st_size / 1e6
     return summary
+
+
+def format_summary(summary: dict) -> str:
+    """The demo's summary as a short table with rounded numbers and the output paths."""
+    rows = [("policy", f"{summary['policy']} ({summary['actions']} actions)"), ("object", summary["object"]),
+            ("steps", summary["steps"]), ("information gain", f"{summary['information_gain']:.0f} nats"),
+            ("contact points", summary["contact_points"]), ("explored cells", summary["explored_cells"]),
+            ("surface coverage", f"{100 * summary['coverage']:.1f} %")]  # fmt: skip
+    if "belief" in summary:
+        top = sorted(summary["belief"].items(), key=lambda kv: -kv[1])[:3]
+        rows.append(("belief", ", ".join(f"{n} {p:.2f}" for n, p in top)))
+    rows += [("episode page", f"{summary['html']} ({summary['html_mb']:.1f} MB; open it in a browser)"),
+             ("per-step series", summary["csv"])]  # fmt: skip
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)

@@ -236,12 +236,13 @@ class VoxelLayer(_Layer):
     Cells with p_c below ``min_p`` are left out (``min_p=0.5`` shows only the cells that
     the pads have found occupied more often than free). Cells with p_c < 0.5 are drawn
     ``free_scale`` of a cell wide, the others ``point_scale``: the many cells the pads
-    swept through stay out of the way of the few they found occupied.
+    swept through stay out of the way of the few they found occupied. ``opacity``: of
+    the points (1 opaque).
     """
 
     def __init__(self, meshcat: Meshcat, period: float = 0.1, record: bool = False, colour_by: str = "p",
                  min_p: float = 0.0, point_scale: float = 0.9, free_scale: float = 0.3,
-                 prefix: str = "voxels"):  # fmt: skip
+                 prefix: str = "voxels", opacity: float = 1.0):  # fmt: skip
         super().__init__(meshcat, prefix, period, record)
         if colour_by not in VOXEL_COLOUR_MODES:
             raise ValueError(f"colour_by {colour_by!r}; valid are {', '.join(VOXEL_COLOUR_MODES)}")
@@ -249,6 +250,7 @@ class VoxelLayer(_Layer):
         self.min_p = float(min_p)
         self.point_scale = float(point_scale)
         self.free_scale = float(free_scale)
+        self.opacity = float(opacity)
         from drake_tactile.systems.voxel_entropy_map import VoxelSnapshot
 
         self.DeclareAbstractInputPort("voxel_cells", _abstract(VoxelSnapshot()))
@@ -276,27 +278,29 @@ class VoxelLayer(_Layer):
         resolution = snap.resolution or 0.0075
         for part, mask, scale in (("occupied", p >= 0.5, self.point_scale), ("free", p < 0.5, self.free_scale)):
             self._meshcat.SetObject(f"{path}/{part}", _cloud(p_W[mask], rgb[mask]), scale * resolution,
-                                    Rgba(1, 1, 1, 1))  # fmt: skip
+                                    Rgba(1, 1, 1, self.opacity))  # fmt: skip
         self._recorded_show(path, t, replace=True)
 
 
 class ShapeLayer(_Layer):
     """The encoder's predicted complete shape: ``n_points`` points sampled from the GMM
     decoded from the input code (z_completed by default), shifted to the world by
-    ``p_WO`` (the object frame the encoder works in).
+    ``p_WO`` (the object frame the encoder works in), ``opacity`` (1 opaque).
 
     Input ports:
       z (latent size): a latent code (connect the ShapeBelief's z_completed, or z).
     """
 
     def __init__(self, meshcat: Meshcat, model, p_WO, period: float = 0.25, record: bool = False,
-                 n_points: int = 512, point_size: float = 0.0025, seed: int = 0, prefix: str = "predicted_shape"):  # fmt: skip
+                 n_points: int = 512, point_size: float = 0.0025, seed: int = 0, prefix: str = "predicted_shape",
+                 opacity: float = 0.9):  # fmt: skip
         super().__init__(meshcat, prefix, period, record)
         self._model = model
         self._p_WO = np.asarray(p_WO, float).reshape(3)
         self.n_points = int(n_points)
         self.point_size = float(point_size)
         self.seed = int(seed)
+        self.opacity = float(opacity)
         self.DeclareVectorInputPort("z", int(model.latent_dim))
         self._reset()
 
@@ -311,7 +315,7 @@ class ShapeLayer(_Layer):
         p_O = self._model.sample_from_codes(z[None], self.n_points, self.seed)[0]
         t = context.get_time()
         path = self._new_path("points", t, replace=True)
-        self._meshcat.SetObject(path, _cloud(p_O + self._p_WO), self.point_size, Rgba(*SHAPE_COLOUR, 0.9))
+        self._meshcat.SetObject(path, _cloud(p_O + self._p_WO), self.point_size, Rgba(*SHAPE_COLOUR, self.opacity))
         self._recorded_show(path, t, replace=True)
 
 

@@ -161,3 +161,79 @@ def test_recording_layers_draw_each_change_into_a_new_path():
     belief.GetInputPort("belief").FixValue(context, [0.7, 0.3])
     belief.ForcedPublish(context)
     assert meshcat.HasPath("/belief/box/bar/unit") and meshcat.HasPath("/belief/box/icon")
+
+
+# ---- the demo's episode page ------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def demo_page(tmp_path_factory):
+    from drake_tactile.demo import run_policy_demo
+
+    path = tmp_path_factory.mktemp("demo") / "demo.html"
+    summary = run_policy_demo(path, "box", steps=8, progress=False, seed=0)
+    return path, summary
+
+
+def _object_and_arm_pixels(view: np.ndarray) -> dict[str, np.ndarray]:
+    """Masks of the box's orange (the table's brown is less saturated) and the UR5e's
+    light-blue joint caps in a screenshot of the view."""
+    rgb = view.astype(int)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    return {"object": (r - b > 110) & (r > 150) & (g > 60) & (g < 170), "arm": (b - r > 25) & (b > 150)}
+
+
+def test_demo_page_frames_the_arm_and_the_object_beside_its_legend_and_plots(demo_page):
+    from drake_tactile.replay_page import LEGEND_ID
+
+    path, summary = demo_page
+    with viz.HeadlessChromium(1400, 860) as b:
+        b.goto(path.resolve().as_uri())
+        deadline = time.monotonic() + 60
+        while not b.evaluate("(typeof viewer !== 'undefined' && viewer.animator) ? viewer.animator.duration : 0"):
+            assert time.monotonic() < deadline, "the replay's animation never loaded"
+            time.sleep(0.5)
+        assert b.evaluate("viewer.animator.mixer.timeScale") == pytest.approx(4.0)  # starts at 4x
+        viz.seek_replay(b, 0.0)
+        first = viz.wait_for_render(b, timeout=40, settle=0.7)
+        legend = b.evaluate(f"document.getElementById({LEGEND_ID!r}).innerText")
+        panel = b.evaluate("document.getElementById('dt-panel').innerText")
+        view_width = b.evaluate("document.getElementById('meshcat-pane').getBoundingClientRect().width")
+        plots = b.evaluate("document.querySelector('#dt-plots img').getBoundingClientRect().bottom")
+        slider = b.evaluate("+document.getElementById('dt-time').max")
+    for words in ("arm", "object explored: box", "left fingertip", "right fingertip", "predicted shape", "voxel"):
+        assert words in legend, f"the legend does not name {words!r}: {legend!r}"
+    for name in ("box", "ball", "cylinder", "bell", "cone"):
+        assert re.search(rf"{name}\s+\d\.\d\d", panel), f"no belief bar labelled {name} with its probability"
+    assert 0 < plots <= 860, "the episode's plots are not on the first screen"
+    assert slider == pytest.approx(8.0, abs=0.1), "the time slider does not span the episode"
+    view = first[:, : int(view_width)]
+    h, w = view.shape[:2]
+    for name, mask in _object_and_arm_pixels(view).items():
+        ys, xs = np.nonzero(mask)
+        assert len(ys) > 1500, f"the {name} is not in the first frame ({len(ys)} pixels of its colour)"
+        assert ys.min() > 5 and ys.max() < h - 5 and xs.min() > 5 and xs.max() < w - 5, (
+            f"the {name} is cut off by the frame's edge (rows {ys.min()}-{ys.max()}, columns {xs.min()}-{xs.max()})"
+        )
+    assert summary["html_mb"] < 15
+
+
+def test_demo_page_is_slim(demo_page):
+    import base64
+
+    import msgpack
+
+    from drake_tactile.replay_page import _COMMAND, replay_breakdown
+
+    path, _ = demo_page
+    text = path.read_text()
+    sizes = replay_breakdown(text)
+    assert sizes["meshes"] < 7e6, sizes  # the UR5e's OBJ meshes are 13.6 MB as Drake sends them
+    for match in _COMMAND.finditer(text):
+        message = msgpack.unpackb(base64.b64decode(match.group(1)), raw=False, strict_map_key=False)
+        if message.get("type") == "set_object" and message["object"].get("object", {}).get("format") == "obj":
+            assert "\nvn " not in message["object"]["object"]["data"]
+        if message.get("type") == "set_animation":
+            for animation in message["animations"]:
+                for track in animation["clip"]["tracks"]:  # 8 s at 64 fps thinned to 16 fps, or 2 keys
+                    assert len(track["keys"]) <= 8 * 16 + 2, (animation["path"], len(track["keys"]))
