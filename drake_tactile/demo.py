@@ -27,9 +27,9 @@ def _demo_camera(meshcat, config: StationConfig) -> None:
 
 def _hide_clutter(meshcat, station, object_name: str) -> None:
     """Hides what informs nobody: the parked objects (below the floor) and the world axes."""
-    for name in station.object_names:
-        if name != object_name:
-            meshcat.SetProperty(f"/drake/station/{name}", "visible", False)
+    from drake_tactile.viz import hide_parked_objects
+
+    hide_parked_objects(meshcat, station, object_name)
     meshcat.SetProperty("/Axes", "visible", False)
     for side in ("top_color", "bottom_color"):  # a plain background: the scene is what stands out
         meshcat.SetProperty("/Background", side, [0.93, 0.94, 0.96])

@@ -11,12 +11,21 @@ from pydrake.systems.analysis import Simulator
 from drake_tactile import scripted
 from drake_tactile.config import StationConfig
 from drake_tactile.objects import MESH_SUFFIXES, check_object_name, load_object_mesh
+from drake_tactile.replay_page import slim_replay
 from drake_tactile.station import TactileStation
 
 
 def start_meshcat(port: int | None = None) -> Meshcat:
     """Drake's Meshcat server, bound to localhost only."""
     return Meshcat(MeshcatParams(host="localhost", port=port))
+
+
+def hide_parked_objects(meshcat: Meshcat, station: TactileStation, chosen: str) -> None:
+    """Hides the illustration of every object but ``chosen`` (the others are parked
+    below the floor, where they show through Meshcat's grid), live and in replays."""
+    for name in station.object_names:
+        if name != chosen:
+            meshcat.SetProperty(f"/drake/station/{name}", "visible", False)
 
 
 def station_config_for(object_arg: str, base: StationConfig | None = None, size: float | None = None,
@@ -53,7 +62,8 @@ def record_scripted_exploration(
     config: StationConfig, html_path: str | Path, n: int = 3, dt: float = 0.05, progress: bool = True
 ) -> Path:
     """Runs the scripted poke grid over ``config.object`` with Meshcat recording and
-    writes a standalone HTML replay (``Meshcat.StaticHtml()``) to ``html_path``."""
+    writes a standalone HTML replay (``Meshcat.StaticHtml()``, slimmed by
+    ``replay_page.slim_replay``) to ``html_path``."""
     from tqdm import tqdm
 
     html_path = Path(html_path)
@@ -71,7 +81,8 @@ def record_scripted_exploration(
     bar.close()
     station.visualizer.StopRecording()
     station.visualizer.PublishRecording()
-    html_path.write_text(meshcat.StaticHtml())
+    hide_parked_objects(meshcat, station, config.object)
+    html_path.write_text(slim_replay(meshcat.StaticHtml()))
     return html_path
 
 
@@ -408,7 +419,8 @@ def record_layered_exploration(config: StationConfig, html_path: str | Path, n: 
     bar.close()
     station.visualizer.StopRecording()
     station.visualizer.PublishRecording()
-    html_path.write_text(meshcat.StaticHtml())
+    hide_parked_objects(meshcat, station, config.object)
+    html_path.write_text(slim_replay(meshcat.StaticHtml()))
     return html_path
 
 

@@ -77,6 +77,8 @@ def test_standalone_replay_renders_and_its_layers_grow(browser, tmp_path):
     )
     browser.goto(html.resolve().as_uri())
     viz.wait_for_render(browser, timeout=40)
+    assert viz.meshcat_visibility(browser, "/drake/station/box") is True
+    assert viz.meshcat_visibility(browser, "/drake/station/ball") is False, "a parked object is drawn below the floor"
     chunks = {side: viz.meshcat_children(browser, f"/contact_points/{side}") or [] for side in ("left", "right")}
     assert chunks["left"] and chunks["right"], f"no contact-point chunks of both fingers in the replay: {chunks}"
     snapshots = viz.meshcat_children(browser, "/voxels/cells")
