@@ -333,3 +333,26 @@ def episode_page(replay_html: str, log: EpisodeLog, title: str, legend: list[tup
                   count=1)  # fmt: skip
     script = "<script>" + _JS.replace("__DATA__", json.dumps(data)) + "</script>"
     return page.replace("</body>", script + "\n</body>", 1)
+
+
+def main(argv=None) -> int:
+    """``python -m drake_tactile.replay_page PAGE.html``: what the page's bytes carry."""
+    import argparse
+    from pathlib import Path
+
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("html", help="a Meshcat StaticHtml page or a demo episode page")
+    args = parser.parse_args(argv)
+    path = Path(args.html)
+    if not path.is_file():
+        parser.error(f"no file {str(path)!r}")
+    sizes = replay_breakdown(path.read_text())
+    print(f"{path}: {path.stat().st_size / 1e6:.1f} MB")
+    for key, n in sizes.items():
+        if n >= 10_000:
+            print(f"  {key:<20} {n / 1e6:6.2f} MB")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
