@@ -239,3 +239,19 @@ def test_demo_page_is_slim(demo_page):
             for animation in message["animations"]:
                 for track in animation["clip"]["tracks"]:  # 8 s at 64 fps thinned to 16 fps, or 2 keys
                     assert len(track["keys"]) <= 8 * 16 + 2, (animation["path"], len(track["keys"]))
+
+
+def test_demo_page_writes_its_series_and_rejects_bad_input(demo_page):
+    import csv
+
+    from drake_tactile.replay_page import EpisodeLog, episode_page, slim_replay
+
+    path, summary = demo_page
+    rows = list(csv.DictReader(open(summary["csv"])))
+    assert len(rows) == 8 and float(rows[-1]["time_s"]) == pytest.approx(8.0)
+    assert int(rows[-1]["contact_points"]) == summary["contact_points"]
+    assert {f"belief_{n}" for n in ("box", "ball", "cylinder", "bell", "cone")} <= set(rows[0])
+    with pytest.raises(ValueError, match="fps"):
+        slim_replay("<html></html>", fps=0)
+    with pytest.raises(ValueError, match="not a Meshcat StaticHtml page"):
+        episode_page("<html><body>nothing</body></html>", EpisodeLog(), "t", [])
