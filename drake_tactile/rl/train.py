@@ -44,10 +44,6 @@ VARIANTS: tuple[str, ...] = ("sdp", "dr", "single")
 ALGOS: tuple[str, ...] = ("sac", "crossq")
 """The learners of ``TrainConfig.algo``."""
 
-CROSSQ_CRITIC_NET_ARCH: tuple[int, ...] = (1024, 1024)
-"""CrossQ's critic hidden layers when ``critic_net_arch`` is None (sb3-contrib's default:
-CrossQ's authors found its wide critics part of its sample efficiency)."""
-
 EPISODE_COLUMNS: tuple[str, ...] = ("timesteps", "object", "information_gain", "explored_cells",
                                     "simulator_failures", "wall_seconds", "contact_points", "false_completion")  # fmt: skip
 """The columns of ``episodes.csv``, one row per training episode. Runs from before the
@@ -127,8 +123,10 @@ class TrainConfig:
     """Hidden layers of the actor, and of each critic unless ``critic_net_arch`` is given."""
 
     critic_net_arch: Optional[list[int]] = None
-    """Hidden layers of each critic (None: ``net_arch`` for SAC, ``CROSSQ_CRITIC_NET_ARCH``
-    for CrossQ)."""
+    """Hidden layers of each critic (None: ``net_arch``, for CrossQ too). sb3-contrib's
+    CrossQ defaults to [1024, 1024] critics, whose gradient step costs about 7x SAC's
+    [256, 256] one on one CPU core, against 1.2x with [256, 256] critics
+    (``benchmarks/bench_learner.py``)."""
 
     reward_scale: float = 0.05
     """The information gain (nats per step, up to ~100) is multiplied by this for SAC."""
@@ -271,9 +269,7 @@ class TrainConfig:
 
     def critic_arch(self) -> list[int]:
         """The hidden layers of each critic of this run."""
-        if self.critic_net_arch is not None:
-            return list(self.critic_net_arch)
-        return list(CROSSQ_CRITIC_NET_ARCH) if self.algo == "crossq" else list(self.net_arch)
+        return list(self.net_arch if self.critic_net_arch is None else self.critic_net_arch)
 
     @property
     def name(self) -> str:
