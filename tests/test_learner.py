@@ -40,6 +40,11 @@ def test_crossq_trains_resumes_exports_and_acts_like_the_model(tmp_path):
     # export-checkpoint of a CrossQ run: the same actor.
     exported = load_policy(export_checkpoint(run, tmp_path / "at40"))
     assert np.array_equal(exported(observations[0]), policy(observations[0]))
+    # A warm start from the CrossQ policy directory (actor, critics, BatchRenorm statistics).
+    warm = train_policy(_tiny(algo="crossq", total_steps=45, init_from=str(policy_dir)), tmp_path / "warm")
+    assert load_policy(warm).config["total_steps"] == 45
+    with pytest.raises(ConfigError, match="algo 'crossq'; this run has algo 'sac'"):
+        train_policy(_tiny(total_steps=45, init_from=str(policy_dir)), tmp_path / "warm_sac")
 
 
 def test_sac_policy_records_its_algo(tmp_path):
