@@ -215,3 +215,18 @@ def test_cli_corpus_lists_writes_and_draws(tmp_path, capsys):
     assert len(list((tmp_path / "m").glob("*.obj"))) == 3 and (tmp_path / "g.png").stat().st_size > 1000
     assert main(["corpus", "--split", "nope"]) == 2
     assert "valid splits are train, val, test" in capsys.readouterr().err
+
+
+def test_corpus_stats_reports_every_family_and_disjoint_splits(tmp_path):
+    import json
+
+    from drake_tactile.cli import main
+    from drake_tactile.shapes import ALL_FAMILIES
+
+    out = tmp_path / "stats.json"
+    assert main(["corpus-stats", "--n", "19", "--draws", "1", "--out", str(out)]) == 0
+    stats = json.loads(out.read_text())
+    assert {s: t["shapes"] for s, t in stats["timing"].items()} == {"train": 19, "val": 19, "test": 19}
+    assert stats["failed_checks"] == [] and set(stats["shared_between_splits"].values()) == {0}
+    assert set(stats["families"]) == set(ALL_FAMILIES)
+    assert main(["corpus-stats", "--n", "0"]) == 2

@@ -29,6 +29,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(func=cmd_corpus)
 
+    q = subparsers.add_parser(
+        "corpus-stats", help="per-family statistics of the procedural corpus (docs/shape_corpus.md)"
+    )
+    q.add_argument("--seed", type=int, default=0, help="procedural corpus seed (default 0)")
+    q.add_argument("--n", type=int, default=950, help="shapes per split, capped at its size (default 950)")
+    q.add_argument("--draws", type=int, default=100, help="draws per family for the rejection rate (default 100)")
+    q.add_argument("--out", type=Path, default=None, help="JSON output file")
+    q.set_defaults(func=cmd_corpus_stats)
+
 
 def cmd_corpus(args: argparse.Namespace) -> int:
     """Lists a range of a corpus split; optionally draws and writes the shapes."""
@@ -64,4 +73,17 @@ def cmd_corpus(args: argparse.Namespace) -> int:
         if key in out:
             print(f"wrote {len(out[key]) if key == 'written' else 1} file(s): "
                   f"{args.write if key == 'written' else out['gallery']}")  # fmt: skip
+    return 0
+
+
+def cmd_corpus_stats(args: argparse.Namespace) -> int:
+    """Prints the corpus statistics as Markdown; writes them as JSON with ``--out``."""
+    from drake_tactile.shapes.stats import corpus_stats, stats_markdown
+
+    stats = corpus_stats(seed=args.seed, n=args.n, draws=args.draws)
+    print(stats_markdown(stats))
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(stats, indent=1) + "\n")
+        print(f"wrote {args.out}")
     return 0
