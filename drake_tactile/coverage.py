@@ -21,6 +21,43 @@ COVERAGE_SEED = 0
 """Seed of the surface samples: the same samples for every policy and trial."""
 
 
+class SurfaceCoverage:
+    """The coverage of one object placed at ``p_WO``: its surface samples are drawn once,
+    then any number of contact clouds are scored against them (a replay scores one per
+    step). See ``surface_coverage`` for the arguments."""
+
+    def __init__(
+        self,
+        mesh_O: trimesh.Trimesh,
+        p_WO: np.ndarray | None = None,
+        radius: float = COVERAGE_RADIUS,
+        n_samples: int = COVERAGE_SAMPLES,
+        seed: int = COVERAGE_SEED,
+    ):
+        if not radius > 0:
+            raise ValueError(f"coverage radius {radius!r} must be > 0 (m)")
+        if int(n_samples) != n_samples or n_samples < 1:
+            raise ValueError(f"n_samples = {n_samples!r} must be an integer >= 1")
+        self.radius = float(radius)
+        self._p_WO = None if p_WO is None else np.asarray(p_WO, dtype=float).reshape(1, 3)
+        self._samples_O, _ = trimesh.sample.sample_surface(mesh_O, int(n_samples), seed=seed)
+
+    def __call__(self, points_W: np.ndarray) -> float:
+        """The share of the surface samples with a point of ``points_W`` ((N, 3) or Drake's
+        (3, N)) within ``radius``; 0 for no points."""
+        points = np.asarray(points_W, dtype=float)
+        if points.ndim == 2 and points.shape[0] == 3 and points.shape[1] != 3:
+            points = points.T  # Drake's 3 x N layout
+        points = points.reshape(-1, 3)
+        points = points[np.all(np.isfinite(points), axis=1)]
+        if len(points) == 0:
+            return 0.0
+        if self._p_WO is not None:
+            points = points - self._p_WO
+        distances, _ = cKDTree(points).query(self._samples_O, k=1, distance_upper_bound=self.radius)
+        return float(np.mean(np.isfinite(distances)))
+
+
 def surface_coverage(
     mesh_O: trimesh.Trimesh,
     points_W: np.ndarray,
@@ -42,19 +79,4 @@ def surface_coverage(
     Returns a value in [0, 1]: the share of ``n_samples`` area-uniform surface samples
     (fixed ``seed``) that have a contact point within ``radius``.
     """
-    if not radius > 0:
-        raise ValueError(f"coverage radius {radius!r} must be > 0 (m)")
-    if int(n_samples) != n_samples or n_samples < 1:
-        raise ValueError(f"n_samples = {n_samples!r} must be an integer >= 1")
-    points = np.asarray(points_W, dtype=float)
-    if points.ndim == 2 and points.shape[0] == 3 and points.shape[1] != 3:
-        points = points.T  # Drake's 3 x N layout
-    points = points.reshape(-1, 3)
-    points = points[np.all(np.isfinite(points), axis=1)]
-    if len(points) == 0:
-        return 0.0
-    if p_WO is not None:
-        points = points - np.asarray(p_WO, dtype=float).reshape(1, 3)
-    samples, _ = trimesh.sample.sample_surface(mesh_O, int(n_samples), seed=seed)
-    distances, _ = cKDTree(points).query(samples, k=1, distance_upper_bound=radius)
-    return float(np.mean(np.isfinite(distances)))
+    return SurfaceCoverage(mesh_O, p_WO, radius, n_samples, seed)(points_W)

@@ -72,7 +72,7 @@ def run_policy_demo(
     from pydrake.systems.analysis import Simulator
     from tqdm import tqdm
 
-    from drake_tactile.coverage import surface_coverage
+    from drake_tactile.coverage import SurfaceCoverage
     from drake_tactile.exploration import DEFAULT_ENCODER, reset_closed_loop
     from drake_tactile.objects import load_object_mesh
     from drake_tactile.replay_page import EpisodeLog, episode_page, slim_replay
@@ -117,15 +117,16 @@ def run_policy_demo(
     visualizer.StartRecording(False)
     simulator.Initialize()
     mesh = station.user_mesh if object_name == "user" else load_object_mesh(object_name)
+    coverage = SurfaceCoverage(mesh, config.object_position)
+    reward_context = exploration.reward.GetMyContextFromRoot(context)
     log = EpisodeLog(belief_names=list(exploration.reference_names) if exploration.shape_belief is not None else [])
     period = config.action_period
     for k in tqdm(range(steps), desc=f"{policy.config.get('name', 'policy')} exploring {object_name}", unit="step",
                   disable=not progress, leave=False):  # fmt: skip
         simulator.AdvanceTo((k + 1) * period)
-        cloud = diagram.GetOutputPort("point_cloud").Eval(context)
         belief = diagram.GetOutputPort("belief").Eval(context) if log.belief_names else None
         log.append(context.get_time(), diagram.GetOutputPort("contact_points").Eval(context)[0],
-                   surface_coverage(mesh, cloud.xyzs(), config.object_position) if cloud.size() else 0.0,
+                   coverage(exploration.reward.counted_points(reward_context)),
                    diagram.GetOutputPort("cumulative_gain").Eval(context)[0], belief)  # fmt: skip
     visualizer.StopRecording()
     visualizer.PublishRecording()

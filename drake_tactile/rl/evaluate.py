@@ -221,8 +221,7 @@ def run_episode(env, act, object_name, seed: int, record_belief: bool = False) -
         if terminated or truncated:
             break
     e = env.exploration
-    xyz = e.GetOutputPort("point_cloud").Eval(env.simulator.get_context()).xyzs()
-    above_table = xyz[:, xyz[2] > e.reward.min_height]  # the points contact_points counts
+    above_table = e.reward.counted_points(e.reward.GetMyContextFromRoot(env.simulator.get_context()))
     out = {"contact_points": info["contact_points"], "information_gain": info["cumulative_gain"],
            "explored_cells": info["explored_cells"], "simulator_failures": failures,
            "coverage": surface_coverage(env.current_mesh, above_table, e.config.object_position)}  # fmt: skip

@@ -62,6 +62,11 @@ class ExplorationReward(LeafSystem):
         xyz = self._cloud.Eval(context).xyzs()
         return int(np.count_nonzero(xyz[2] > self.min_height))
 
+    def counted_points(self, context) -> np.ndarray:
+        """The cloud points that ``count`` counts, p_WC as a (3, N) array."""
+        xyz = self._cloud.Eval(context).xyzs()
+        return xyz[:, xyz[2] > self.min_height]
+
     def _latch(self, context, discrete_state) -> EventStatus:
         discrete_state.set_value(self._start, [self.count(context)])
         return EventStatus.Succeeded()
