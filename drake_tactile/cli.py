@@ -126,35 +126,19 @@ def cmd_train_policy(args) -> int:
 
     cfg = load_config(args.config, TrainConfig) if args.config else TrainConfig()
     # A flag overrides the config only when it is given (every default is None).
-    changes = {}
-    if args.algo is not None:
-        changes["algo"] = args.algo
-    if args.gradient_steps is not None:
-        changes["gradient_steps"] = args.gradient_steps
+    fields = {"algo": "algo", "gradient_steps": "gradient_steps", "object": "object", "seed": "seed",
+              "steps": "total_steps", "n_envs": "n_envs", "contact_reward": "contact_reward",
+              "init_from": "init_from", "false_completion": "false_completion_probability",
+              "false_completion_points": "false_completion_points"}  # fmt: skip
+    changes = {field: getattr(args, flag) for flag, field in fields.items() if getattr(args, flag) is not None}
     if args.variant is not None:
         changes["variant"] = args.variant
         if args.variant != "single" and args.object is None:
             changes["object"] = None  # e.g. --config configs/train/box.yaml --variant dr
-    if args.object is not None:
-        changes["object"] = args.object
-    if args.seed is not None:
-        changes["seed"] = args.seed
-    if args.steps is not None:
-        changes["total_steps"] = args.steps
-        if cfg.stages:  # the run's total is where its last stage ends
-            changes["stages"] = cfg.stages[:-1] + [dataclasses.replace(cfg.stages[-1], total_steps=args.steps)]
-    if args.n_envs is not None:
-        changes["n_envs"] = args.n_envs
-    if args.contact_reward is not None:
-        changes["contact_reward"] = args.contact_reward
+    if args.steps is not None and cfg.stages:  # the run's total is where its last stage ends
+        changes["stages"] = cfg.stages[:-1] + [dataclasses.replace(cfg.stages[-1], total_steps=args.steps)]
     if args.object_weights is not None:
         changes["object_weights"] = _parse_object_weights(args.object_weights)
-    if args.init_from is not None:
-        changes["init_from"] = args.init_from
-    if args.false_completion is not None:
-        changes["false_completion_probability"] = args.false_completion
-    if args.false_completion_points is not None:
-        changes["false_completion_points"] = args.false_completion_points
     cfg = dataclasses.replace(cfg, **changes).validate()
     if args.print_config:
         from drake_tactile.config import dump_config
