@@ -85,9 +85,9 @@ def cmd_demo(args) -> int:
         path = record_layered_exploration(config, args.html, n=args.grid)
         print(f"wrote {path} (open it in a browser)")
         return 0
-    from drake_tactile.demo import DEFAULT_POLICY
+    from drake_tactile.resources import models_dir
 
-    args.policy = args.policy or str(DEFAULT_POLICY)
+    args.policy = args.policy or str(models_dir("policies", "sdp"))
     if not (Path(args.policy) / "policy.json").is_file():
         raise FileNotFoundError(f"no policy at {args.policy!r} (policy.json missing); train one with "
                                 "`drake-tactile train-policy` or run `drake-tactile demo --scripted`")  # fmt: skip
@@ -337,7 +337,6 @@ def build_parser() -> argparse.ArgumentParser:
     from drake_tactile.objects import LIBRARY_OBJECTS
     from drake_tactile.rl.evaluate import (
         DEFAULT_MESH_SIZE,
-        MODELS_POLICIES,
         POLICY_NAMES,
     )
 
@@ -361,7 +360,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--stochastic", action="store_true",
                     help="trained policies sample their actions (seeded per trial) instead of the mean action")  # fmt: skip
     ev.add_argument("--episode-steps", type=int, default=120)
-    ev.add_argument("--policies-dir", default=str(MODELS_POLICIES))
+    ev.add_argument("--policies-dir", default=None, help="folder of policy directories (default models/policies)")
     ev.add_argument("--out", default="out/evaluation", help="output directory")
     ev.add_argument("--no-belief-plot", dest="belief_plot", action="store_false",
                     help="skip the Fig. 11 belief plot (an SDP episode on the box)")  # fmt: skip

@@ -7,9 +7,7 @@ import logging
 from pathlib import Path
 
 from drake_tactile.config import StationConfig
-
-DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "models" / "policies" / "sdp"
-
+from drake_tactile.resources import models_dir
 
 DEMO_SPEED = 4.0
 """The replay starts at this multiple of real time (a 120 s episode in 30 s)."""
@@ -54,13 +52,14 @@ def demo_legend(object_name: str) -> list[tuple[str, str]]:
 def run_policy_demo(
     html_path: str | Path,
     object_name: str = "box",
-    policy_dir: str | Path = DEFAULT_POLICY,
+    policy_dir: str | Path | None = None,
     steps: int = 120,
     base_config: StationConfig | None = None,
     progress: bool = True,
     seed: int | None = 0,
 ) -> dict:
-    """Runs ``steps`` action steps of the policy in ``policy_dir`` on ``object_name``
+    """Runs ``steps`` action steps of the policy in ``policy_dir`` (default the
+    committed SDP, ``models/policies/sdp``) on ``object_name``
     in a plain Simulator (PolicySystem closing the loop, no gym), records the episode in
     Meshcat and writes the episode page (``drake_tactile.replay_page``: the slimmed
     replay, its legend, belief bars and plots) to ``html_path``, and the per-step
@@ -73,17 +72,19 @@ def run_policy_demo(
     from tqdm import tqdm
 
     from drake_tactile.coverage import SurfaceCoverage
-    from drake_tactile.exploration import DEFAULT_ENCODER, reset_closed_loop
+    from drake_tactile.exploration import reset_closed_loop
     from drake_tactile.objects import load_object_mesh
     from drake_tactile.replay_page import EpisodeLog, episode_page, slim_replay
     from drake_tactile.rl.policy_io import load_policy
     from drake_tactile.viz import build_layered_closed_loop, start_meshcat
 
-    policy_dir = Path(policy_dir)
+    policy_dir = Path(policy_dir) if policy_dir is not None else models_dir("policies", "sdp")
     saved = load_policy(policy_dir)
     policy = saved if seed is None else saved.stochastic(int(seed))
     # A robot-only policy still gets the belief and shape layers from the station encoder.
-    encoder = policy_dir / policy.config["encoder"] if policy.config.get("encoder") else DEFAULT_ENCODER
+    encoder = (
+        policy_dir / policy.config["encoder"] if policy.config.get("encoder") else models_dir("encoder", "station")
+    )
     config = base_config or StationConfig()
     if object_name == "user":
         config = dataclasses.replace(config, objects=[], object="user")

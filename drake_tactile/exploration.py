@@ -25,21 +25,28 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_tactile.config import StationConfig
 from drake_tactile.perception import PerceptionConfig, add_perception
+from drake_tactile.resources import models_dir
 from drake_tactile.scripted import p_FPadFace
 from drake_tactile.station import PAD_NAMES, TactileStation
 from drake_tactile.systems.exploration_reward import ExplorationReward
 from drake_tactile.systems.observation_assembler import ObservationAssembler
 
 OBSERVATIONS: tuple[str, ...] = ("shape", "robot")
-DEFAULT_ENCODER = Path(__file__).resolve().parent.parent / "models" / "encoder" / "station"
-"""The committed Shape-Belief Encoder for the station objects (memory: the 5 training objects)."""
+
+
+def __getattr__(name: str):
+    # DEFAULT_ENCODER: the committed Shape-Belief Encoder for the station objects (memory:
+    # the 5 training objects), resolved on use by drake_tactile.resources.
+    if name == "DEFAULT_ENCODER":
+        return models_dir("encoder", "station")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def load_shape_model(encoder: str | Path | None = None):
     """The ShapeBeliefModel from ``encoder`` (a directory; default the committed one)."""
     from drake_tactile.shape.model import ShapeBeliefModel
 
-    return ShapeBeliefModel.from_pretrained(encoder or DEFAULT_ENCODER)
+    return ShapeBeliefModel.from_pretrained(encoder or models_dir("encoder", "station"))
 
 
 class ExplorationDiagram(Diagram):

@@ -23,15 +23,13 @@ import numpy as np
 import trimesh
 
 from drake_tactile.errors import InputError, MeshError, OpenMeshWarning
+from drake_tactile.resources import models_dir
 
 TRAINING_OBJECTS: tuple[str, ...] = ("box", "ball", "cylinder", "bell", "cone")
 NOVEL_OBJECTS: tuple[str, ...] = ("screw", "tetrahedron", "diamond")
 LIBRARY_OBJECTS: tuple[str, ...] = TRAINING_OBJECTS + NOVEL_OBJECTS
 
 MESH_SUFFIXES: tuple[str, ...] = (".obj", ".stl", ".ply", ".off")
-
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
-OBJECTS_DIR = MODELS_DIR / "objects"
 
 # Density used for the inertia written into the SDF files. The object is held fixed
 # (its joint is locked), so mass only matters for numerics, not for motion.
@@ -167,7 +165,7 @@ def make_object_mesh(name: str) -> trimesh.Trimesh:
 
 def library_mesh_path(name: str) -> Path:
     """The committed OBJ file of library object ``name``."""
-    return OBJECTS_DIR / f"{check_object_name(name)}.obj"
+    return models_dir("objects", f"{check_object_name(name)}.obj")
 
 
 def load_object_mesh(name_or_path: str | Path) -> trimesh.Trimesh:

@@ -34,9 +34,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from drake_tactile.objects import LIBRARY_OBJECTS
+from drake_tactile.resources import configs_dir, models_dir
 
 ROOT = Path(__file__).resolve().parent.parent
-CONFIGS = ROOT / "configs"
+"""The checkout (the git commit recorded with each artefact, the report's folders)."""
 RESULTS = ROOT / "docs" / "results"
 """Where the report's artefacts live: ``RESULTS / <artefact>``."""
 
@@ -154,9 +155,9 @@ def train_recipe(
     from drake_tactile.config import load_config
     from drake_tactile.rl.train import TrainConfig, train_policy
 
-    path = CONFIGS / "train" / f"{name}.yaml"
+    path = configs_dir("train", f"{name}.yaml")
     if not path.is_file():
-        known = sorted(p.stem for p in (CONFIGS / "train").glob("*.yaml"))
+        known = sorted(p.stem for p in configs_dir("train").glob("*.yaml"))
         raise ValueError(f"no recipe for policy {name!r} ({path} missing); the recipes are {', '.join(known)}")
     cfg = load_config(path, TrainConfig)
     if seed is not None:
@@ -177,11 +178,9 @@ def _policy_dirs(
     """The policy directory (or "random") of each of ``budget.policies``: the committed
     one in ``folder`` (default models/policies), or one trained now (with ``seed``
     instead of the recipe's, if given) if it is missing or ``retrain``."""
-    from drake_tactile.rl.evaluate import MODELS_POLICIES
-
     dirs = {}
     for name in budget.policies:
-        committed = (folder or MODELS_POLICIES) / name
+        committed = (folder or models_dir("policies")) / name
         if name == "random":
             dirs[name] = name
         elif not retrain and (committed / "policy.json").is_file():
@@ -292,12 +291,12 @@ def _encoder_dirs(budget: EncoderBudget, runs: Path, retrain: bool, log: Callabl
 
     dirs = []
     for name in ENCODERS:
-        committed = ROOT / "models" / "encoder" / name
+        committed = models_dir("encoder", name)
         trained = runs / "encoder" / name
         if not retrain and (committed / "model.safetensors").is_file():
             dirs.append(committed)
             continue
-        cfg = EncoderConfig.load(CONFIGS / "encoder" / f"{name}.yaml")
+        cfg = EncoderConfig.load(configs_dir("encoder", f"{name}.yaml"))
         if budget.encoder_steps is not None:
             cfg = EncoderConfig.from_dict({**cfg.to_dict(), "steps": budget.encoder_steps})
         saved = trained / "config.json"
@@ -366,11 +365,11 @@ def general_encoder(
     started = time.monotonic()
     out = Path(out)
     torch.set_num_threads(1)
-    weights = ROOT / "models" / "encoder" / "general"
+    weights = models_dir("encoder", "general")
     small = budget.encoder_steps is not None or budget.general_corpus is not None
     if retrain or small or not (weights / "model.safetensors").is_file():
         weights = Path(runs) / "encoder" / "general"
-        cfg = EncoderConfig.load(CONFIGS / "encoder" / "general.yaml")
+        cfg = EncoderConfig.load(configs_dir("encoder", "general.yaml"))
         changes = dict(budget.general_corpus or {})
         if budget.encoder_steps is not None:
             changes["steps"] = budget.encoder_steps
@@ -389,8 +388,9 @@ def general_encoder(
     }
 
 
-SEED_REPLICATES: dict[int, str] = {0: "models/policies", 1: "models/seed1"}
-"""The committed SDP and DR of each training seed (the same recipes, ``seed`` changed)."""
+SEED_REPLICATES: dict[int, str] = {0: "policies", 1: "seed1"}
+"""The committed SDP and DR of each training seed (folders of ``models/``; the same recipes,
+``seed`` changed)."""
 
 
 def seeds(
@@ -418,7 +418,7 @@ def seeds(
     by_seed, used = {}, {}
     for seed, folder in SEED_REPLICATES.items():
         train_dir = Path(runs) / f"seed{seed}" if seed else Path(runs)
-        dirs = _policy_dirs(pair, train_dir, retrain, log, ROOT / folder, seed)
+        dirs = _policy_dirs(pair, train_dir, retrain, log, models_dir(folder), seed)
         directory = out / f"seed{seed}"
         log(f"evaluating seed {seed}'s SDP and DR on {', '.join(budget.objects)}, {budget.trials} trials")
         results = ev.evaluate(

@@ -56,16 +56,13 @@ from drake_tactile.config import ARM_JOINTS, MESH_SLOT, StationConfig
 from drake_tactile.errors import MeshError
 from drake_tactile.objects import (
     MAX_OBJECT_SIZE,
-    OBJECTS_DIR,
     USER_OBJECT_COLOR,
     fit_user_mesh,
     load_mesh_file,
     object_sdf,
 )
+from drake_tactile.resources import models_dir
 from drake_tactile.systems.joint_delta_commander import JointDeltaCommander, check_action
-
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
-GRIPPER_SDF = MODELS_DIR / "gripper" / "tactile_gripper.sdf"
 
 PAD_NAMES: tuple[str, ...] = ("left", "right")
 PAD_SIZE = np.array([0.02, 0.015, 0.01])
@@ -104,7 +101,7 @@ class TactileStation(Diagram):
         # The arm, on the table at the world origin.
         (self._arm,) = parser.AddModels(airo_models.get_urdf_path("ur5e"))
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", self._arm))
-        (self._gripper,) = parser.AddModels(str(GRIPPER_SDF))
+        (self._gripper,) = parser.AddModels(str(models_dir("gripper", "tactile_gripper.sdf")))
         plant.WeldFrames(plant.GetFrameByName("tool0", self._arm), plant.GetFrameByName("palm", self._gripper))
         if config.table:
             self._add_table()
@@ -119,7 +116,7 @@ class TactileStation(Diagram):
             elif name == MESH_SLOT:
                 model = self._add_mesh_slot()
             else:
-                (model,) = parser.AddModels(str(OBJECTS_DIR / f"{name}.sdf"))
+                (model,) = parser.AddModels(str(models_dir("objects", f"{name}.sdf")))
             body = plant.GetBodyByName(name, model)
             joint = plant.AddJoint(
                 PrismaticJoint(

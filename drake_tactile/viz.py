@@ -354,11 +354,12 @@ def build_layered_exploration(config: StationConfig, meshcat: Meshcat, record: b
     """
     from pydrake.systems.framework import DiagramBuilder
 
-    from drake_tactile.exploration import DEFAULT_ENCODER, ExplorationDiagram, export_outputs, load_shape_model
+    from drake_tactile.exploration import ExplorationDiagram, export_outputs, load_shape_model
     from drake_tactile.meshcat_layers import add_meshcat_layers
+    from drake_tactile.resources import models_dir
 
     if isinstance(shape_model, str) and shape_model == "default":
-        shape_model = load_shape_model() if (DEFAULT_ENCODER / "model.safetensors").exists() else None
+        shape_model = load_shape_model() if models_dir("encoder", "station", "model.safetensors").exists() else None
     elif shape_model is not None and not hasattr(shape_model, "encode"):
         shape_model = load_shape_model(shape_model)
     builder = DiagramBuilder()

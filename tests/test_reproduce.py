@@ -7,6 +7,7 @@ import pytest
 from drake_tactile import reproduce as rp
 from drake_tactile.cli import main
 from drake_tactile.config import load_config
+from drake_tactile.resources import configs_dir
 from drake_tactile.rl.train import TrainConfig
 
 TINY = rp.Budget(
@@ -34,7 +35,7 @@ def tiny_quick(monkeypatch):
 
 
 def test_quick_recipe_keeps_the_stages():
-    sdp = load_config(rp.CONFIGS / "train" / "sdp.yaml", TrainConfig)
+    sdp = load_config(configs_dir("train", "sdp.yaml"), TrainConfig)
     quick = rp.quick_recipe(sdp, 300, episode_steps=30)
     assert [s.total_steps for s in quick.stages] == [170, 300]  # 130k of 230k, then the end
     assert quick.stages[1].object_weights == sdp.stages[1].object_weights

@@ -40,8 +40,16 @@ from drake_tactile.objects import (
     MESH_SUFFIXES,
     TRAINING_OBJECTS,
 )
+from drake_tactile.resources import models_dir
 
-MODELS_POLICIES = Path(__file__).resolve().parent.parent.parent / "models" / "policies"
+
+def __getattr__(name: str):
+    # MODELS_POLICIES: the committed policies folder, resolved on use by drake_tactile.resources.
+    if name == "MODELS_POLICIES":
+        return models_dir("policies")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 POLICY_NAMES: tuple[str, ...] = TRAINING_OBJECTS + ("dr", "random", "sdp")
 METRICS: tuple[str, ...] = ("contact_points", "coverage", "information_gain", "explored_cells",
                             "simulator_failures")  # fmt: skip
@@ -63,17 +71,21 @@ class PolicySpec:
     """sha256 of the files that fix its actions (weights, config, encoder); "" for random."""
 
 
-def resolve_policy(name: str, policies_dir: str | Path = MODELS_POLICIES, stochastic: bool = False) -> PolicySpec:
+def resolve_policy(name: str, policies_dir: str | Path | None = None, stochastic: bool = False) -> PolicySpec:
     """The PolicySpec of ``name`` ("random", or a directory under ``policies_dir``, or a
     path to a policy directory). ``stochastic``: trained policies sample their actions,
-    seeded per trial, instead of taking the mean action."""
+    seeded per trial, instead of taking the mean action. ``policies_dir`` defaults to the
+    committed ``models/policies``."""
     from drake_tactile.rl.policy_io import RandomPolicy, load_policy
 
     if name == "random":
         return PolicySpec("random", lambda seed: RandomPolicy(7, seed), "robot")
+    if policies_dir is None and not Path(name).is_dir():
+        policies_dir = models_dir("policies")
     directory = Path(name) if Path(name).is_dir() else Path(policies_dir) / name
     if not (directory / "policy.json").is_file():
-        available = sorted(p.name for p in Path(policies_dir).glob("*") if (p / "policy.json").is_file())
+        listed = Path(policies_dir) if policies_dir is not None else directory.parent
+        available = sorted(p.name for p in listed.glob("*") if (p / "policy.json").is_file())
         raise FileNotFoundError(
             f"no policy {name!r} (looked for {directory}/policy.json); available: "
             f"{', '.join(available + ['random']) or 'random'}"
@@ -285,7 +297,7 @@ def evaluate(
     trials: int = 10,
     seed: int = 0,
     episode_steps: int = 120,
-    policies_dir: str | Path = MODELS_POLICIES,
+    policies_dir: str | Path | None = None,
     progress: bool = True,
     workers: int = 1,
     stochastic: bool = False,
@@ -585,7 +597,7 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
 
 
 def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, out: str | Path = "belief.png",
-                episode_steps: int = 120, policies_dir: str | Path = MODELS_POLICIES,
+                episode_steps: int = 120, policies_dir: str | Path | None = None,
                 stochastic: bool = False) -> Path:  # fmt: skip
     """The Fig. 11 analogue: the belief over the reference objects after each step of
     one episode of ``policy`` on ``object_name``, as a PNG (and the numbers as JSON).

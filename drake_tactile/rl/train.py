@@ -642,7 +642,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     if cfg.variant == "sdp":
         import shutil
 
-        from drake_tactile.exploration import DEFAULT_ENCODER
+        from drake_tactile.resources import models_dir
 
         frozen = run_dir / "policy" / "encoder"
         if not frozen.exists():
@@ -657,7 +657,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
             elif inherited is not None and inherited.exists():
                 source = inherited
             else:
-                source = DEFAULT_ENCODER
+                source = models_dir("encoder", "station")
             shutil.copytree(source, frozen)
         cfg = dataclasses.replace(cfg, encoder=str(frozen))
     checkpoint = latest_checkpoint(run_dir) if resume else None

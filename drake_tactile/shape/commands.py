@@ -10,8 +10,16 @@ import argparse
 import json
 from pathlib import Path
 
-DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "models" / "encoder" / "station"
-GENERAL_WEIGHTS = DEFAULT_WEIGHTS.parent / "general"
+from drake_tactile.resources import models_dir
+
+
+def __getattr__(name: str):
+    # Resolved on use (drake_tactile.resources), so the CLI starts without the models folder.
+    if name == "DEFAULT_WEIGHTS":  # the committed station encoder
+        return models_dir("encoder", "station")
+    if name == "GENERAL_WEIGHTS":  # the committed general (corpus) encoder
+        return models_dir("encoder", "general")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -33,13 +41,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=0.14,
         help="largest extent (m) that --meshes meshes are scaled to; 0 keeps their own size (default 0.14)",
     )
-    p.add_argument("--out", type=Path, default=DEFAULT_WEIGHTS, help=f"output folder (default {DEFAULT_WEIGHTS})")
+    p.add_argument("--out", type=Path, help="output folder (default models/encoder/station)")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_train)
 
     q = subparsers.add_parser("eval-encoder", help="reconstruction and recognition metrics of trained weights")
-    q.add_argument("--weights", type=Path, default=DEFAULT_WEIGHTS, help="weights folder (or its model.safetensors)")
+    q.add_argument(
+        "--weights", type=Path, help="weights folder or its model.safetensors (default models/encoder/station)"
+    )
     q.add_argument("--meshes", type=Path, help="evaluate on every mesh in this folder (default: the 8 station objects)")
     q.add_argument(
         "--mesh-size",
@@ -66,7 +76,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     t = subparsers.add_parser(
         "encoder-corpus-table", help="the general encoder against TopNet, PCN and FoldingNet on unseen corpus shapes"
     )
-    t.add_argument("--weights", type=Path, default=GENERAL_WEIGHTS, help=f"encoder folder (default {GENERAL_WEIGHTS})")
+    t.add_argument("--weights", type=Path, help="encoder folder (default models/encoder/general)")
     t.add_argument("--test", default="corpus:test:100", help="corpus spec of the test shapes (default corpus:test:100)")
     t.add_argument("--models", nargs="+", default=None, help="subset of Ours TopNet PCN FoldingNet (default: all)")
     t.add_argument(
@@ -103,6 +113,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     from drake_tactile.shape.train import train_encoder
 
     torch.set_num_threads(args.threads)
+    args.out = args.out or models_dir("encoder", "station")
     cfg = EncoderConfig.load(args.config) if args.config else EncoderConfig()
     over = {
         k: v
@@ -153,6 +164,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     torch.set_num_threads(args.threads)
     if args.trials < 1 or args.points < 1:
         raise ValueError(f"--trials {args.trials} and --points {args.points} must be >= 1")
+    args.weights = args.weights or models_dir("encoder", "station")
     model = ShapeBeliefModel.from_pretrained(args.weights)
     if args.mesh_size < 0:
         raise ValueError(f"--mesh-size {args.mesh_size} must be >= 0 (m; 0 keeps the meshes' size)")
@@ -189,6 +201,7 @@ def cmd_corpus_table(args: argparse.Namespace) -> int:
 
     torch.set_num_threads(1)
     models = args.models or ["Ours", *BASELINES]
+    args.weights = args.weights or models_dir("encoder", "general")
     bad = [m for m in models if m not in ("Ours", *BASELINES)]
     if bad:
         raise ValueError(f"--models {bad} must be among Ours, {', '.join(BASELINES)}")

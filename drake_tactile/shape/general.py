@@ -23,6 +23,7 @@ from typing import Sequence
 import numpy as np
 import torch
 
+from drake_tactile.resources import models_dir
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.data import Shape, contact_like, sample_surface, station_shapes
 from drake_tactile.shape.metrics import chamfer_and_fscore
@@ -37,7 +38,6 @@ TABLE_TOUCHES = 20
 ABLATION_TOUCHES: tuple[int, ...] = (5, 20, 60)
 """Touch counts of the partial inputs in the memory ablation."""
 BASELINES: tuple[str, ...] = ("TopNet", "PCN", "FoldingNet")
-STATION_ENCODER = Path(__file__).resolve().parents[2] / "models" / "encoder" / "station"
 
 
 def evaluation_clouds(shapes: Sequence[Shape], seed: int = 0) -> dict[str, list[np.ndarray]]:
@@ -148,7 +148,7 @@ def corpus_table(
     test_spec: str = "corpus:test:100",
     models: Sequence[str] = ("Ours", *BASELINES),
     budget_s: float | None = None,
-    station_dir: str | Path = STATION_ENCODER,
+    station_dir: str | Path | None = None,
     progress: bool = True,
 ) -> dict:
     """The general encoder (``encoder_dir``) against the baselines on ``test_spec``.
@@ -157,7 +157,8 @@ def corpus_table(
     model of ``models`` has its part, ``OUT/corpus_table.{json,md}`` with the memory
     ablation and the five training objects (ours against the station encoder).
     ``budget_s``: the baselines' CPU seconds (default: the encoder's own).
-    ``station_dir``: the station encoder that the five training objects compare with.
+    ``station_dir``: the station encoder that the five training objects compare with
+    (default the committed one, ``models/encoder/station``).
     """
     from drake_tactile.shape.train import corpus_shapes, shape_pools, training_shapes
 
@@ -208,7 +209,7 @@ def corpus_table(
     for name, (preds, _) in parts.items():
         cds, _ = score(list(preds["full"]), clouds["truth"])
         per_family[name] = {f: float(np.mean([c for c, s in zip(cds, test) if s.category == f])) for f in families}
-    station = ShapeBeliefModel.from_pretrained(station_dir)
+    station = ShapeBeliefModel.from_pretrained(station_dir or models_dir("encoder", "station"))
     training = station_shapes(cfg.memory_objects)
     tc = evaluation_clouds(training, seed=1)
     library = {

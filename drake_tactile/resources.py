@@ -1,0 +1,60 @@
+"""Where the committed ``models/`` and ``configs/`` folders are found.
+
+Every module that reads a committed file (the gripper SDF, the object meshes, the
+encoders, the policies, the training recipes) asks this module for the folder, so one
+rule holds for editable and non-editable installs. Each folder is looked for in turn:
+
+1. the environment variable (``DRAKE_TACTILE_MODELS`` / ``DRAKE_TACTILE_CONFIGS``), if set;
+2. the checkout next to the package (``<repo>/models``: an editable install or a clone);
+3. the copy installed with the package (``drake_tactile/_data/models``: ``pip install .``
+   ships both folders inside the wheel, see ``setup.py``).
+
+A folder found nowhere raises ``ResourceNotFoundError`` naming every place looked at.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+MODELS_ENV = "DRAKE_TACTILE_MODELS"
+CONFIGS_ENV = "DRAKE_TACTILE_CONFIGS"
+
+_PACKAGE = Path(__file__).resolve().parent
+# A file each real folder holds, so an unrelated ``models/`` beside site-packages is not taken.
+_MARKERS = {"models": Path("gripper") / "tactile_gripper.sdf", "configs": Path("station") / "default.yaml"}
+
+
+class ResourceNotFoundError(FileNotFoundError):
+    """A committed folder (models/ or configs/) that is in none of the places looked at."""
+
+
+def _candidates(name: str) -> list[Path]:
+    """The automatic places of folder ``name``, in the order they are tried."""
+    return [_PACKAGE.parent / name, _PACKAGE / "_data" / name]
+
+
+def _resolve(name: str, env: str) -> Path:
+    if os.environ.get(env):
+        path = Path(os.environ[env]).expanduser()
+        if not path.is_dir():
+            raise ResourceNotFoundError(f"{env}={os.environ[env]!r} is not a directory; set it to the {name}/ folder")
+        return path
+    for path in _candidates(name):
+        if (path / _MARKERS[name]).is_file():
+            return path
+    tried = ", ".join(str(p) for p in _candidates(name))
+    raise ResourceNotFoundError(
+        f"no {name}/ folder found (looked for {_MARKERS[name].as_posix()} in: {tried}); "
+        f"set {env} to the {name}/ folder of a drake-tactile checkout"
+    )
+
+
+def models_dir(*parts: str) -> Path:
+    """The ``models/`` folder (or ``models/<parts...>``): gripper SDF, objects, encoders, policies."""
+    return _resolve("models", MODELS_ENV).joinpath(*parts)
+
+
+def configs_dir(*parts: str) -> Path:
+    """The ``configs/`` folder (or ``configs/<parts...>``): station scenario and training recipes."""
+    return _resolve("configs", CONFIGS_ENV).joinpath(*parts)
