@@ -381,6 +381,11 @@ def build_parser() -> argparse.ArgumentParser:
     from drake_tactile import reproduce
 
     reproduce.register(sub)
+    from drake_tactile import sweep
+    from drake_tactile.rl import seed_stats
+
+    sweep.register(sub)
+    seed_stats.register(sub)
     from drake_tactile.shapes import commands as corpus_commands
 
     corpus_commands.register(sub)
