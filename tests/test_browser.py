@@ -8,6 +8,7 @@ import re
 import shutil
 import time
 
+import headless_chromium as chromium
 import numpy as np
 import pytest
 
@@ -15,7 +16,7 @@ from drake_tactile import viz
 from drake_tactile.config import StationConfig
 from drake_tactile.station import TactileStation
 
-if shutil.which("chromium") is None and not os.path.exists(viz.CHROMIUM):
+if shutil.which("chromium") is None and not os.path.exists(chromium.CHROMIUM):
     if os.environ.get("CI"):
         raise RuntimeError("the browser tests need Debian's chromium; `make test` installs it (make browser)")
     pytest.skip("no chromium: run `make browser` (apt-get install -y chromium)", allow_module_level=True)
@@ -27,7 +28,7 @@ MIN_SCENE_PIXELS = 2000
 
 @pytest.fixture(scope="module")
 def browser():
-    with viz.HeadlessChromium(800, 600) as b:
+    with chromium.HeadlessChromium(800, 600) as b:
         yield b
 
 
@@ -38,22 +39,22 @@ def test_live_meshcat_renders_the_station(browser, tmp_path):
     time.sleep(1.5)
     empty = browser.screenshot()
     assert empty.std() > 1.0, "the Meshcat page did not load at all"
-    assert viz.coloured_pixels(empty) < 500  # Meshcat's empty scene: grey, and the world axes
+    assert chromium.coloured_pixels(empty) < 500  # Meshcat's empty scene: grey, and the world axes
     station = TactileStation(StationConfig(), meshcat)
     context = station.CreateDefaultContext()
     station.reset(context, "box")
     station.ForcedPublish(context)
     browser.goto(meshcat.web_url())
-    image = viz.wait_for_render(browser, timeout=40)
+    image = chromium.wait_for_render(browser, timeout=40)
     assert meshcat.GetNumActiveConnections() >= 1
-    assert viz.coloured_pixels(image) > MIN_SCENE_PIXELS
+    assert chromium.coloured_pixels(image) > MIN_SCENE_PIXELS
     assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200  # shaded meshes, not flat fills
 
     # The live layers draw into the same page: contact points on the box top, by finger.
     from drake_tactile.meshcat_layers import ContactPointsLayer
 
     viz.frame_station(meshcat, station.config, distance=0.35)
-    before = viz.wait_for_render(browser, settle=0.5)
+    before = chromium.wait_for_render(browser, settle=0.5)
     layer = ContactPointsLayer(meshcat, ("left", "right"))
     layer_context = layer.CreateDefaultContext()
     top = np.asarray(station.config.object_position) + [0.0, 0.0, 0.1]  # the box's top face
@@ -62,7 +63,7 @@ def test_live_meshcat_renders_the_station(browser, tmp_path):
     grid = [top + [dx, dy, 0.0] for dx in np.linspace(-0.04, 0.04, 9) for dy in (-0.02, 0.0, 0.02)]
     layer.GetInputPort("point_cloud").FixValue(layer_context, _cloud(grid))
     layer.ForcedPublish(layer_context)
-    after = viz.wait_for_render(browser, settle=0.5)
+    after = chromium.wait_for_render(browser, settle=0.5)
     changed = (np.abs(before.astype(int) - after.astype(int)).sum(axis=2) > 30).sum()
     assert changed > 300, f"the live contact-point layer drew nothing visible ({changed} pixels changed)"
 
@@ -76,25 +77,29 @@ def test_standalone_replay_renders_and_its_layers_grow(browser, tmp_path):
         "the replay fetches from the network"
     )
     browser.goto(html.resolve().as_uri())
-    viz.wait_for_render(browser, timeout=40)
-    assert viz.meshcat_visibility(browser, "/drake/station/box") is True
-    assert viz.meshcat_visibility(browser, "/drake/station/ball") is False, "a parked object is drawn below the floor"
-    chunks = {side: viz.meshcat_children(browser, f"/contact_points/{side}") or [] for side in ("left", "right")}
+    chromium.wait_for_render(browser, timeout=40)
+    assert chromium.meshcat_visibility(browser, "/drake/station/box") is True
+    assert chromium.meshcat_visibility(browser, "/drake/station/ball") is False, (
+        "a parked object is drawn below the floor"
+    )
+    chunks = {side: chromium.meshcat_children(browser, f"/contact_points/{side}") or [] for side in ("left", "right")}
     assert chunks["left"] and chunks["right"], f"no contact-point chunks of both fingers in the replay: {chunks}"
-    snapshots = viz.meshcat_children(browser, "/voxels/cells")
+    snapshots = chromium.meshcat_children(browser, "/voxels/cells")
     assert snapshots and len(snapshots) >= 2
-    duration = viz.seek_replay(browser, 0.0)
-    start = viz.wait_for_render(browser, settle=0.5)
-    shown_at_start = [viz.meshcat_visibility(browser, f"/contact_points/{s}/{k}") for s in chunks for k in chunks[s]]
-    voxels_at_start = [viz.meshcat_visibility(browser, f"/voxels/cells/{k}") for k in snapshots]
-    viz.seek_replay(browser, duration)
-    end = viz.wait_for_render(browser, settle=0.5)
-    shown_at_end = [viz.meshcat_visibility(browser, f"/contact_points/{s}/{k}") for s in chunks for k in chunks[s]]
-    voxels_at_end = [viz.meshcat_visibility(browser, f"/voxels/cells/{k}") for k in snapshots]
+    duration = chromium.seek_replay(browser, 0.0)
+    start = chromium.wait_for_render(browser, settle=0.5)
+    shown_at_start = [
+        chromium.meshcat_visibility(browser, f"/contact_points/{s}/{k}") for s in chunks for k in chunks[s]
+    ]
+    voxels_at_start = [chromium.meshcat_visibility(browser, f"/voxels/cells/{k}") for k in snapshots]
+    chromium.seek_replay(browser, duration)
+    end = chromium.wait_for_render(browser, settle=0.5)
+    shown_at_end = [chromium.meshcat_visibility(browser, f"/contact_points/{s}/{k}") for s in chunks for k in chunks[s]]
+    voxels_at_end = [chromium.meshcat_visibility(browser, f"/voxels/cells/{k}") for k in snapshots]
     assert not any(shown_at_start), "contact points are shown before any touch"
     assert all(shown_at_end), "the replay's end does not show every contact point"
     assert sum(voxels_at_start) <= 1 and voxels_at_end[-1] and sum(voxels_at_end) == 1, (voxels_at_start, voxels_at_end)
-    assert viz.coloured_pixels(end) > MIN_SCENE_PIXELS
+    assert chromium.coloured_pixels(end) > MIN_SCENE_PIXELS
     changed = (np.abs(start.astype(int) - end.astype(int)).sum(axis=2) > 30).sum()
     assert changed > 500, "the replay shows the same picture at its start and its end"
 
@@ -189,15 +194,15 @@ def test_demo_page_frames_the_arm_and_the_object_beside_its_legend_and_plots(dem
     from drake_tactile.replay_page import LEGEND_ID
 
     path, summary = demo_page
-    with viz.HeadlessChromium(1400, 860) as b:
+    with chromium.HeadlessChromium(1400, 860) as b:
         b.goto(path.resolve().as_uri())
         deadline = time.monotonic() + 60
         while not b.evaluate("(typeof viewer !== 'undefined' && viewer.animator) ? viewer.animator.duration : 0"):
             assert time.monotonic() < deadline, "the replay's animation never loaded"
             time.sleep(0.5)
         assert b.evaluate("viewer.animator.mixer.timeScale") == pytest.approx(4.0)  # starts at 4x
-        viz.seek_replay(b, 0.0)
-        first = viz.wait_for_render(b, timeout=40, settle=0.7)
+        chromium.seek_replay(b, 0.0)
+        first = chromium.wait_for_render(b, timeout=40, settle=0.7)
         legend = b.evaluate(f"document.getElementById({LEGEND_ID!r}).innerText")
         panel = b.evaluate("document.getElementById('dt-panel').innerText")
         view_width = b.evaluate("document.getElementById('meshcat-pane').getBoundingClientRect().width")
