@@ -119,7 +119,10 @@ class StationConfig:
     change what the pads feel (docs/time_step_study.md)."""
 
     action_period: float = 1.0
-    """Duration of one action step (s): the joint targets change once per period."""
+    """Duration of one action step (s): the joint targets change once per period. The one
+    source of the step: the JointDeltaCommander's update, the voxel map's step start
+    (``PerceptionConfig.samples_per_step``), ExplorationReward's latch, the PolicySystem's
+    update (``POLICY_LEAD`` earlier) and the gym env's ``time_step`` all take it from here."""
 
     max_joint_step: float = 0.1
     """Joint increment (rad) of a full action (|a_i| = 1) in one action step."""

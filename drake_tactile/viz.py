@@ -221,14 +221,15 @@ def record_layered_exploration(config: StationConfig, html_path: str | Path, n: 
 
 def build_layered_closed_loop(policy, observation: str, station_config: StationConfig | None = None,
                               perception_config=None, shape_model=None, meshcat: Meshcat | None = None,
-                              record: bool = False, period: float = 1.0, layers=None):  # fmt: skip
+                              record: bool = False, period: float | None = None, layers=None):  # fmt: skip
     """``exploration.build_closed_loop`` with the Meshcat layers: an ExplorationDiagram
     whose action comes from ``policy(observation) -> action`` through a PolicySystem,
     plus the layers of ``drake_tactile.meshcat_layers`` (``meshcat`` required). Returns
     (diagram, exploration, layers); ``exploration.reset_closed_loop`` resets it.
 
-    ``period``: how often the layers redraw (s); one action period by default, which
-    keeps a recorded 120 s episode's StaticHtml to a few MB more than the robot's.
+    ``period``: how often the layers redraw (s); one action period by default
+    (``StationConfig.action_period``), which keeps a recorded 120 s episode's StaticHtml
+    to a few MB more than the robot's.
     """
     from pydrake.systems.framework import DiagramBuilder
 
@@ -250,6 +251,7 @@ def build_layered_closed_loop(policy, observation: str, station_config: StationC
     controller = builder.AddNamedSystem("policy", PolicySystem(policy, n_obs, 7, exploration.config.action_period))
     builder.Connect(exploration.GetOutputPort("observation"), controller.GetInputPort("observation"))
     builder.Connect(controller.GetOutputPort("action"), exploration.GetInputPort("action"))
+    period = exploration.config.action_period if period is None else period
     added = add_meshcat_layers(builder, exploration, meshcat, record=record, period=period, shape_model=shape_model,
                                layers=layers)  # fmt: skip
     export_outputs(builder, exploration)

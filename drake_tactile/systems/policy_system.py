@@ -7,15 +7,23 @@ from typing import Callable
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
+from drake_tactile.systems import _checks as checks
+
+POLICY_LEAD = 1e-3
+"""How long (s) before each action step's start the PolicySystem picks its action. Less
+than one plant step (StationConfig.plant.time_step, 0.01 s), so the policy sees the state
+the gym env observes at the step's start."""
+
 
 class PolicySystem(LeafSystem):
     """Evaluates ``policy(observation) -> action`` once per action period and holds the
     action (a zero-order hold, as the gym env's steps do).
 
-    The JointDeltaCommander reads its action at t = k * period. So that it reads the
-    action chosen for step k (and not the one of step k - 1, as two updates at the same
-    instant would give), the policy updates ``lead`` seconds earlier, at
-    t = k * period - lead, and once at initialization for step 0.
+    The JointDeltaCommander reads its action at t = k * period, ``period`` being the
+    station's ``StationConfig.action_period``. So that it reads the action chosen for
+    step k (and not the one of step k - 1, as two updates at the same instant would
+    give), the policy updates ``lead`` seconds earlier, at t = k * period - lead, and
+    once at initialization for step 0.
 
     Input ports:
       observation (observation_size)
@@ -27,11 +35,12 @@ class PolicySystem(LeafSystem):
         self,
         policy: Callable[[np.ndarray], np.ndarray],
         observation_size: int,
-        action_size: int = 7,
-        period: float = 1.0,
-        lead: float = 1e-3,
+        action_size: int,
+        period: float,
+        lead: float = POLICY_LEAD,
     ):
         super().__init__()
+        period = checks.period("period", period)
         if not 0 < lead < period:
             raise ValueError(f"lead {lead!r} must be in (0, period={period})")
         self._policy = policy
