@@ -40,7 +40,7 @@ from drake_tactile import scripted
 from drake_tactile.config import StationConfig
 from drake_tactile.objects import load_object_mesh
 from drake_tactile.perception import PerceptionConfig, PerceptionStation
-from drake_tactile.station import PAD_SIZE, TactileStation
+from drake_tactile.station import TactileStation, pad_geometry
 from drake_tactile.systems.voxel_entropy_map import VoxelEntropyMap, VoxelGrid
 
 SAMPLE_PERIOD = 0.05
@@ -50,7 +50,7 @@ def voxel_sample_times(cells_per_axis: int, poses, touches, points) -> np.ndarra
     """Wall time (s) of each sample of a standalone map with ``cells_per_axis``^3
     cells over a 0.24 m cube, inputs set (untimed) before each sample."""
     grid = VoxelGrid([0.45, 0.0, 0.09], [0.24] * 3, 0.24 / cells_per_axis)
-    vmap = VoxelEntropyMap(grid, SAMPLE_PERIOD, 20, PAD_SIZE)
+    vmap = VoxelEntropyMap(grid, SAMPLE_PERIOD, 20, pad_geometry().size)
     context = vmap.CreateDefaultContext()
     simulator = Simulator(vmap, context)
     simulator.Initialize()

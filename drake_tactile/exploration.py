@@ -20,14 +20,14 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_tactile.config import StationConfig
 from drake_tactile.perception import PerceptionConfig, add_perception
 from drake_tactile.resources import models_dir
-from drake_tactile.scripted import p_FPadFace
-from drake_tactile.station import PAD_NAMES, TactileStation
+from drake_tactile.station import PAD_NAMES, TactileStation, pad_geometry
 from drake_tactile.systems.exploration_reward import ExplorationReward
 from drake_tactile.systems.observation_assembler import ObservationAssembler
 
@@ -111,7 +111,11 @@ class ExplorationDiagram(Diagram):
         assembler = builder.AddNamedSystem(
             "observation_assembler",
             ObservationAssembler(
-                plant, [station.arm, station.gripper], [fingers[s] for s in PAD_NAMES], p_FPadFace, latent
+                plant,
+                [station.arm, station.gripper],
+                [fingers[s] for s in PAD_NAMES],
+                np.array(pad_geometry().p_FFace),
+                latent,
             ),
         )
         builder.Connect(station.GetOutputPort("state"), assembler.GetInputPort("state"))

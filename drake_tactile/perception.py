@@ -26,7 +26,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_tactile.config import ConfigError, StationConfig, _finite, _nonnegative, _positive, _vector
-from drake_tactile.station import PAD_NAMES, PAD_SIZE, TactileStation
+from drake_tactile.station import PAD_NAMES, TactileStation, pad_geometry
 from drake_tactile.systems.contact_point_cloud import ContactPointCloud
 from drake_tactile.systems.fingertip_tactile_sensor import CENTROID_WEIGHTINGS, FingertipTactileSensor
 from drake_tactile.systems.voxel_entropy_map import VoxelEntropyMap, VoxelGrid
@@ -206,11 +206,12 @@ def add_perception(
     """
     config = (config or PerceptionConfig()).validate(station.config.action_period)
     noise = config.sensor.noise
+    pad_size = np.array(pad_geometry().size)
     sensor = builder.AddNamedSystem(
         "fingertip_tactile_sensor",
         FingertipTactileSensor(
             station.pad_geometry_ids(),
-            PAD_SIZE,
+            pad_size,
             touch_threshold=config.sensor.touch_threshold,
             centroid_weighting=config.sensor.centroid_weighting,
             position_noise=noise.position_std,
@@ -233,7 +234,7 @@ def add_perception(
             config.voxels.grid(),
             config.sample_period,
             config.samples_per_step(station.config.action_period),
-            PAD_SIZE,
+            pad_size,
             len(PAD_NAMES),
         ),
     )

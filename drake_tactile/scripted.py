@@ -15,10 +15,7 @@ import trimesh
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
 
-from drake_tactile.station import PAD_NAMES, TactileStation
-
-p_FPadFace = np.array([0.0, 0.0, 0.09])
-"""Centre of a pad's outer face in its finger frame F (the point that touches)."""
+from drake_tactile.station import PAD_NAMES, TactileStation, pad_geometry
 
 
 class IKError(RuntimeError):
@@ -37,6 +34,7 @@ def solve_pad_ik(
     ik = InverseKinematics(plant, context)
     finger = station.finger_bodies()[side].body_frame()
     p_W = np.asarray(p_W, dtype=float)
+    p_FPadFace = np.array(pad_geometry().p_FFace)  # the point that touches
     ik.AddPositionConstraint(finger, p_FPadFace, plant.world_frame(), p_W - 1e-4, p_W + 1e-4)
     ik.AddAngleBetweenVectorsConstraint(
         plant.GetFrameByName("palm", station.gripper), [0, 0, 1], plant.world_frame(), [0, 0, -1], 0.0, down_tol

@@ -24,7 +24,9 @@ Diagram::
 
 from __future__ import annotations
 
+import functools
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import airo_models
@@ -48,7 +50,7 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction
+from pydrake.multibody.plant import AddMultibodyPlant, AddMultibodyPlantSceneGraph, CoulombFriction
 from pydrake.multibody.tree import PdControllerGains, PrismaticJoint, SpatialInertia
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
@@ -65,10 +67,55 @@ from drake_tactile.resources import models_dir
 from drake_tactile.systems.joint_delta_commander import JointDeltaCommander, check_action
 
 PAD_NAMES: tuple[str, ...] = ("left", "right")
-PAD_SIZE = np.array([0.02, 0.015, 0.01])
-"""Pad box size (m), in the finger frame; the pad's outer face is at z = 0.09."""
-X_FP = RigidTransform([0.0, 0.0, 0.085])
-"""Pose of the pad geometry frame P in its finger body frame F."""
+
+
+@dataclass(frozen=True)
+class PadGeometry:
+    """A fingertip pad as the gripper SDF defines it (the two pads are alike)."""
+
+    size: tuple[float, float, float]
+    """The pad box's size (m) along the axes of its frame P."""
+    X_FP: RigidTransform
+    """Pose of the pad's geometry frame P in its finger body frame F."""
+    p_FFace: tuple[float, float, float]
+    """Centre of the pad's outer (+z) face in F: the point that touches."""
+
+
+def _gripper_pads(plant, scene_graph, gripper) -> dict:
+    """The GeometryId of each pad's collision box, keyed by PAD_NAMES."""
+    inspector = scene_graph.model_inspector()
+    pads = {}
+    for side in PAD_NAMES:
+        body = plant.GetBodyByName(f"{side}_finger", gripper)
+        (pads[side],) = [
+            g for g in plant.GetCollisionGeometriesForBody(body) if inspector.GetName(g).endswith(f"{side}_pad")
+        ]
+    return pads
+
+
+@functools.cache
+def pad_geometry() -> PadGeometry:
+    """The pads' size and pose, read once from the gripper SDF through SceneGraph (the one
+    place these numbers come from)."""
+    plant, scene_graph = AddMultibodyPlantSceneGraph(DiagramBuilder(), 0.0)
+    (gripper,) = Parser(plant).AddModels(str(models_dir("gripper", "tactile_gripper.sdf")))
+    inspector = scene_graph.model_inspector()
+    pads = []
+    for gid in _gripper_pads(plant, scene_graph, gripper).values():
+        box = inspector.GetShape(gid)
+        if not isinstance(box, Box):
+            raise ValueError(f"the gripper SDF's pad {inspector.GetName(gid)!r} is a {type(box).__name__}, not a box")
+        X_FP = inspector.GetPoseInFrame(gid)
+        pads.append(((box.width(), box.depth(), box.height()), X_FP))
+    (size, X_FP), (other_size, other_X) = pads
+    if size != other_size or not X_FP.IsExactlyEqualTo(other_X):
+        raise ValueError(f"the gripper SDF's pads differ: {size} at {X_FP} and {other_size} at {other_X}")
+    # Rounded to 1 nm so that the face centre is the decimal the SDF's numbers sum to
+    # (0.085 + 0.005 = 0.09, not 0.09 + 1 ulp).
+    p_FFace = np.round(X_FP @ np.array([0.0, 0.0, 0.5 * size[2]]), 9)
+    return PadGeometry(tuple(float(s) for s in size), X_FP, tuple(float(p) for p in p_FFace))
+
+
 PARK_DEPTH = 2.0
 """Parked objects sit this far (m) below the floor, each one further down."""
 
@@ -155,14 +202,7 @@ class TactileStation(Diagram):
         self._park_default_objects(config.object)
 
         self._finger_bodies = {side: plant.GetBodyByName(f"{side}_finger", self._gripper) for side in PAD_NAMES}
-        self._pad_ids = {}
-        for side, body in self._finger_bodies.items():
-            (gid,) = [
-                g
-                for g in plant.GetCollisionGeometriesForBody(body)
-                if scene_graph.model_inspector().GetName(g).endswith(f"{side}_pad")
-            ]
-            self._pad_ids[side] = gid
+        self._pad_ids = _gripper_pads(plant, scene_graph, self._gripper)
         self._set_pad_properties()
         self._filter_collisions()
 
@@ -420,7 +460,7 @@ class TactileStation(Diagram):
     def X_WPad(self, context, side: str) -> RigidTransform:
         """Pose of pad ``side``'s geometry frame in the world."""
         plant_context = self._plant.GetMyContextFromRoot(context)
-        return self._plant.EvalBodyPoseInWorld(plant_context, self._finger_bodies[side]) @ X_FP
+        return self._plant.EvalBodyPoseInWorld(plant_context, self._finger_bodies[side]) @ pad_geometry().X_FP
 
 
 def mesh_shape(mesh, name: str = "mesh") -> Mesh:

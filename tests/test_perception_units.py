@@ -263,9 +263,9 @@ def test_map_rejects_nan_contact_data():
 def test_map_rejects_bad_construction():
     grid = VoxelGrid([0, 0, 0], [0.1, 0.1, 0.1], 0.01)
     with pytest.raises(ValueError, match="sample_period"):
-        VoxelEntropyMap(grid, 0.0, 20)
+        VoxelEntropyMap(grid, 0.0, 20, PAD)
     with pytest.raises(ValueError, match="samples_per_step"):
-        VoxelEntropyMap(grid, 0.05, 0)
+        VoxelEntropyMap(grid, 0.05, 0, PAD)
 
 
 # ---- the point cloud ----------------------------------------------------------------
@@ -415,11 +415,11 @@ def test_sensor_rejects_nan_poses_and_bad_settings():
     with pytest.raises(RuntimeError, match="non-finite"):  # SceneGraph's own check
         sensor.GetOutputPort("touch").Eval(ctx)
     with pytest.raises(ValueError, match="centroid_weighting"):
-        FingertipTactileSensor({"left": 1, "right": 2}, centroid_weighting="max")
+        FingertipTactileSensor({"left": 1, "right": 2}, PAD, centroid_weighting="max")
     with pytest.raises(ValueError, match="miss_probability"):
-        FingertipTactileSensor({"left": 1, "right": 2}, miss_probability=2.0)
+        FingertipTactileSensor({"left": 1, "right": 2}, PAD, miss_probability=2.0)
     with pytest.raises(ValueError, match="pad 'right'"):
-        FingertipTactileSensor({"left": 1})
+        FingertipTactileSensor({"left": 1}, PAD)
 
 
 # ---- configs --------------------------------------------------------------------------

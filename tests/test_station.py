@@ -200,3 +200,22 @@ def test_bad_actions_are_rejected_before_drake(station):
         station.set_action(context, np.zeros(6))
     with pytest.raises(ValueError, match=r"action\[2\] = nan is not finite"):
         station.set_action(context, [0, 0, np.nan, 0, 0, 0, 0])
+
+
+def test_pad_geometry_is_read_from_the_gripper_sdf(station):
+    """pad_geometry() reads the pads from the SDF through SceneGraph: the numbers the
+    sensor, the voxel map, the IK and the observation used as constants before, and
+    the boxes the station simulates."""
+    from pydrake.math import RigidTransform
+
+    from drake_tactile.station import pad_geometry
+
+    pad = pad_geometry()
+    assert pad.size == (0.02, 0.015, 0.01)
+    assert pad.X_FP.IsExactlyEqualTo(RigidTransform([0.0, 0.0, 0.085]))
+    assert pad.p_FFace == (0.0, 0.0, 0.09)
+    inspector = station.scene_graph().model_inspector()
+    for gid in station.pad_geometry_ids().values():
+        box = inspector.GetShape(gid)
+        assert (box.width(), box.depth(), box.height()) == pad.size
+        assert inspector.GetPoseInFrame(gid).IsExactlyEqualTo(pad.X_FP)

@@ -84,7 +84,7 @@ class FingertipTactileSensor(LeafSystem):
     def __init__(
         self,
         pad_geometry_ids: dict,
-        pad_size=(0.02, 0.015, 0.01),
+        pad_size,
         *,
         touch_threshold: float = 0.2,
         centroid_weighting: str = "area",

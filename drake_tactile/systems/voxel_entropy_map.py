@@ -398,7 +398,7 @@ class VoxelEntropyMap(LeafSystem):
         grid: VoxelGrid,
         sample_period: float,
         samples_per_step: int,
-        pad_size=(0.02, 0.015, 0.01),
+        pad_size,
         num_pads: int = 2,
     ):
         super().__init__()
