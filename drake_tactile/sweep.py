@@ -40,9 +40,6 @@ from typing import Callable, Optional
 from drake_tactile.config import ConfigError, dump_config, load_config
 from drake_tactile.objects import LIBRARY_OBJECTS
 
-CONFIGS_TRAIN = Path(__file__).resolve().parent.parent / "configs" / "train"
-"""Where a recipe given by name (``recipe: sdp``) is looked up."""
-
 
 @dataclass
 class CommittedPolicy:
@@ -64,7 +61,7 @@ class SweepVariant:
 
     recipe: str = ""
     """A TrainConfig YAML file (relative to the sweep config's folder, or to the working
-    directory), or the name of one in ``configs/train`` (e.g. "sdp")."""
+    directory), or the name of a recipe in ``configs/train`` (e.g. "sdp")."""
 
     committed: list[CommittedPolicy] = field(default_factory=list)
     """Seeds of this variant that are already trained (their policies are evaluated,
@@ -124,8 +121,8 @@ class SweepConfig:
                 raise ConfigError(f"variant name {v.name!r} must be a non-empty folder name of letters, digits, "
                                   "'_', '-' or '.'")  # fmt: skip
             if not v.recipe and len(v.committed) < len(self.seeds):
-                raise ConfigError(f"variant {v.name!r} has no recipe; give a TrainConfig YAML or a name in "
-                                  f"{CONFIGS_TRAIN}")  # fmt: skip
+                raise ConfigError(f"variant {v.name!r} has no recipe; give a TrainConfig YAML or the name of "
+                                  "one in configs/train")  # fmt: skip
             for c in v.committed:
                 if not (Path(c.policy) / "policy.json").is_file():
                     raise ConfigError(f"variant {v.name!r}: committed seed {c.seed} policy {c.policy!r} has no "
@@ -174,13 +171,14 @@ def load_sweep_config(path: "str | Path") -> SweepConfig:
 
 def train_config(sweep: SweepConfig, variant: SweepVariant, seed: int):
     """The TrainConfig of ``variant`` with ``seed`` (shrunk by ``train_steps``, if set)."""
+    from drake_tactile.resources import configs_dir
     from drake_tactile.rl.train import TrainConfig
 
     path = Path(variant.recipe)
     if not path.is_file():
-        path = CONFIGS_TRAIN / f"{variant.recipe}.yaml"
+        path = configs_dir("train", f"{variant.recipe}.yaml")
         if not path.is_file():
-            known = sorted(p.stem for p in CONFIGS_TRAIN.glob("*.yaml"))
+            known = sorted(p.stem for p in configs_dir("train").glob("*.yaml"))
             raise ConfigError(f"variant {variant.name!r}: recipe {variant.recipe!r} is neither a file nor one of "
                               f"{', '.join(known)}")  # fmt: skip
     cfg = dataclasses.replace(load_config(path, TrainConfig), seed=seed)
