@@ -14,7 +14,9 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
 * ``general-encoder``: the encoder trained on the shape corpus, on unseen corpus shapes,
   against the point-set baselines at equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
-* ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``).
+* ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``);
+* ``corpus-policies``: sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
+  shapes and the library objects, and the generalisation rule's verdict.
 
 ``quick`` runs a small version of each (``QUICK``: few objects, trials and steps; any
 training a few hundred steps, into ``out/runs``) that checks the whole path in minutes;
@@ -60,6 +62,12 @@ class PolicyBudget:
     """None: a policy that must be trained gets its recipe's steps; else this many (``quick_recipe``)."""
     workers: int = 1
     """Processes the evaluation is spread over (the results do not depend on it)."""
+    corpus_objects: str = "corpus:test:50"
+    """``corpus-policies``: the unseen corpus shapes sdp_gen and dr_gen are judged on."""
+    corpus_trials: int = 3
+    """``corpus-policies``: sampled-action trials per corpus shape."""
+    library_trials: int = 5
+    """``corpus-policies``: sampled-action trials per library object (the noise test needs >= 2)."""
 
 
 @dataclass(frozen=True)
@@ -101,7 +109,16 @@ FULL = Budget()
 """The report's settings."""
 
 QUICK = Budget(
-    PolicyBudget(objects=("box", "cone"), trials=2, episode_steps=30, deterministic=False, train_steps=300),
+    PolicyBudget(
+        objects=("box", "cone"),
+        trials=2,
+        episode_steps=30,
+        deterministic=False,
+        train_steps=300,
+        corpus_objects="corpus:test:2",
+        corpus_trials=1,
+        library_trials=2,
+    ),
     EncoderBudget(
         table_budgets_s=(10.0,),
         train_per_family=2,
@@ -446,12 +463,75 @@ def seeds(
     return {"md": md, "png": png, "record": _record(out, "seeds", budget, started, policies=used)}
 
 
+GENERAL_POLICIES: tuple[str, str] = ("sdp_gen", "dr_gen")
+"""The policies trained on the shape corpus: models/policies/NAME, recipe configs/train/NAME.yaml."""
+
+
+def corpus_policies(
+    out: str | Path,
+    budget: PolicyBudget = FULL.policy,
+    runs: str | Path = "runs",
+    retrain: bool = False,
+    log: Callable[[str], None] = print,
+) -> dict[str, Path]:
+    """sdp_gen and dr_gen (and random) on unseen corpus shapes (``out/corpus``) and on
+    the library objects (``out/library``), with sampled actions, and the generalisation
+    rule's verdict (``drake_tactile.rl.generalisation``): ``verdict.md``, ``verdict.json``,
+    ``verdict.png``. A policy missing from models/policies (or all, with ``retrain``) is
+    trained from its recipe into ``runs/NAME``."""
+    import shutil
+
+    from drake_tactile.rl import evaluate as ev
+    from drake_tactile.rl.generalisation import judge, plot_verdict, verdict_markdown
+    from drake_tactile.rl.seeds import rename_columns
+
+    started = time.monotonic()
+    out = Path(out)
+    dirs = _policy_dirs(dataclasses.replace(budget, policies=(*GENERAL_POLICIES, "random")), Path(runs), retrain, log)
+    tables = {}
+    for part, objects, trials in (
+        ("corpus", [budget.corpus_objects], budget.corpus_trials),
+        ("library", list(budget.objects), budget.library_trials),
+    ):
+        directory = out / part
+        log(f"evaluating {', '.join(dirs)} on {', '.join(objects)}, {trials} trials (sampled actions) into {directory}")
+        results = ev.evaluate(
+            list(dirs.values()),
+            objects,
+            trials,
+            0,
+            budget.episode_steps,
+            workers=budget.workers,
+            stochastic=True,
+            parts_dir=directory / "parts",
+        )
+        # A policy trained now is named by its variant ("sdp", "dr"): name the columns by recipe.
+        results = rename_columns(results, {ev.resolve_policy(d).name: name for name, d in dirs.items()})
+        ev.write_table3(results, directory)
+        shutil.rmtree(directory / "parts", ignore_errors=True)
+        tables[part] = results
+    verdict = judge(tables["corpus"], tables["library"], *GENERAL_POLICIES)
+    md = out / "verdict.md"
+    md.write_text(
+        "# Generalisation: sdp_gen against dr_gen\n\nWritten by `drake-tactile reproduce corpus-policies`; "
+        f"{budget.corpus_trials} sampled trials per corpus shape ({budget.corpus_objects}), "
+        f"{budget.library_trials} per library object; the rule is in docs/corpus_policies.md.\n\n"
+        + verdict_markdown(verdict)
+    )
+    js = out / "verdict.json"
+    js.write_text(json.dumps({"passed": verdict.passed, "wins": verdict.wins, "wins_needed": verdict.wins_needed,
+                              "collapses": verdict.collapses, "below": verdict.below}, indent=1) + "\n")  # fmt: skip
+    png = plot_verdict(verdict, out / "verdict.png")
+    return {"md": md, "json": js, "png": png, "record": _record(out, "corpus-policies", budget, started, policies=dirs)}
+
+
 ARTEFACTS: dict[str, tuple[Callable[..., dict], str]] = {
     "encoder-tables": (encoder_tables, "encoder"),
     "general-encoder": (general_encoder, "encoder"),
     "table3": (table3, "policy"),
     "fig11": (fig11, "policy"),
     "seeds": (seeds, "policy"),
+    "corpus-policies": (corpus_policies, "policy"),
 }
 """Each artefact's function and the part of ``Budget`` it takes."""
 

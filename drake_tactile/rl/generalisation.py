@@ -1,0 +1,163 @@
+"""The generalisation verdict: does the shape-dependent policy beat DR on unseen shapes?
+
+The rule (``docs/corpus_policies.md``, fixed before any corpus result), applied to two
+``drake_tactile.rl.evaluate`` results of the same pair of policies, one on corpus test
+shapes and one on the library objects:
+
+1. ``a`` above ``b`` in mean contact points and in mean coverage on at least
+   ``share`` (80%) of the corpus shapes;
+2. ``a`` never collapses: on every corpus shape its mean contact points are at least
+   half of ``b``'s;
+3. on every library object ``a`` is not below ``b`` beyond trial noise: below beyond noise
+   means mean(a) + 2 sqrt(se_a^2 + se_b^2) < mean(b), se the standard error over trials.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass
+class Verdict:
+    """The rule's three parts and the per-row numbers they were judged on."""
+
+    a: str
+    b: str
+    shapes: list[dict] = field(default_factory=list)
+    """Per corpus shape: mean contact points and coverage of ``a`` and ``b``."""
+    library: list[dict] = field(default_factory=list)
+    """Per library object: means, standard errors and whether ``a`` is below beyond noise."""
+    share: float = 0.8
+    wins: int = 0
+    """Corpus shapes on which ``a`` is above ``b`` in both contact points and coverage."""
+    collapses: list[str] = field(default_factory=list)
+    """Corpus shapes on which ``a`` has less than half of ``b``'s contact points."""
+    below: list[str] = field(default_factory=list)
+    """Library objects on which ``a`` is below ``b`` beyond trial noise."""
+
+    @property
+    def wins_needed(self) -> int:
+        return int(np.ceil(self.share * len(self.shapes)))
+
+    @property
+    def passed(self) -> dict[str, bool]:
+        return {
+            "above on the corpus": self.wins >= self.wins_needed,
+            "never collapses": not self.collapses,
+            "not below on the library": not self.below,
+        }
+
+
+def _columns(results: dict, a: str, b: str) -> None:
+    for metric in ("contact_points", "coverage"):
+        if metric not in results:
+            raise ValueError(f"the results have no {metric!r}; they must come from drake_tactile.rl.evaluate")
+        for row, cells in results[metric].items():
+            missing = [p for p in (a, b) if p not in cells]
+            if missing:
+                raise ValueError(f"row {row!r} has no column {missing[0]!r}; its columns are {', '.join(cells)}")
+
+
+def judge(corpus: dict, library: dict, a: str = "sdp_gen", b: str = "dr_gen", share: float = 0.8) -> Verdict:
+    """Applies the rule to the evaluation ``corpus`` (corpus test shapes) and ``library``
+    (the library objects, at least 2 trials each) of policies ``a`` and ``b``."""
+    if not 0 < share <= 1:
+        raise ValueError(f"share {share!r} must be in (0, 1]")
+    _columns(corpus, a, b)
+    _columns(library, a, b)
+    verdict = Verdict(a, b, share=share)
+    for row, cells in corpus["contact_points"].items():
+        cov = corpus["coverage"][row]
+        entry = {
+            "shape": row,
+            f"{a}_points": float(np.mean(cells[a])),
+            f"{b}_points": float(np.mean(cells[b])),
+            f"{a}_coverage": float(np.mean(cov[a])),
+            f"{b}_coverage": float(np.mean(cov[b])),
+        }
+        entry["win"] = entry[f"{a}_points"] > entry[f"{b}_points"] and entry[f"{a}_coverage"] > entry[f"{b}_coverage"]
+        entry["collapse"] = entry[f"{a}_points"] < 0.5 * entry[f"{b}_points"]
+        verdict.wins += entry["win"]
+        if entry["collapse"]:
+            verdict.collapses.append(row)
+        verdict.shapes.append(entry)
+    for row, cells in library["contact_points"].items():
+        x, y = np.asarray(cells[a], float), np.asarray(cells[b], float)
+        if min(len(x), len(y)) < 2:
+            raise ValueError(f"library row {row!r} has {min(len(x), len(y))} trial(s); the noise test needs >= 2")
+        se = np.sqrt(x.var(ddof=1) / len(x) + y.var(ddof=1) / len(y))
+        below = bool(x.mean() + 2 * se < y.mean())
+        verdict.library.append({"object": row, a: float(x.mean()), b: float(y.mean()), "se": float(se), "below": below})
+        if below:
+            verdict.below.append(row)
+    return verdict
+
+
+def verdict_markdown(v: Verdict) -> str:
+    """The verdict as Markdown: the three parts, then the per-row tables."""
+    lines = [
+        f"## {v.a} against {v.b}: the generalisation rule",
+        "",
+        "| part | result | passed |",
+        "|---|---|---|",
+        f"| above in contact points and coverage on >= {v.share:.0%} of corpus shapes | "
+        f"{v.wins} of {len(v.shapes)} (needed {v.wins_needed}) | {v.passed['above on the corpus']} |",
+        f"| never below half of {v.b}'s contact points | {len(v.collapses)} collapses"
+        f"{': ' + ', '.join(v.collapses) if v.collapses else ''} | {v.passed['never collapses']} |",
+        f"| not below beyond trial noise on a library object | {len(v.below)} below"
+        f"{': ' + ', '.join(v.below) if v.below else ''} | {v.passed['not below on the library']} |",
+        "",
+        f"### Corpus shapes (mean over trials)\n\n| shape | {v.a} points | {v.b} points | {v.a} coverage | "
+        f"{v.b} coverage | win |\n|---|---|---|---|---|---|",
+    ]
+    for s in v.shapes:
+        lines.append(
+            f"| {s['shape']} | {s[f'{v.a}_points']:.1f} | {s[f'{v.b}_points']:.1f} | {s[f'{v.a}_coverage']:.3f} | "
+            f"{s[f'{v.b}_coverage']:.3f} | {'yes' if s['win'] else 'no'}{' (collapse)' if s['collapse'] else ''} |"
+        )
+    lines += [
+        "",
+        f"### Library objects\n\n| object | {v.a} | {v.b} | se of the difference | below |",
+        "|---|---|---|---|---|",
+    ]
+    for r in v.library:
+        lines.append(
+            f"| {r['object']} | {r[v.a]:.1f} | {r[v.b]:.1f} | {r['se']:.1f} | {'yes' if r['below'] else 'no'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plot_verdict(v: Verdict, path: str | Path) -> Path:
+    """Per corpus shape, ``a`` against ``b`` in contact points and in coverage."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
+    for ax, metric, label in zip(axes, ("points", "coverage"), ("contact points", "coverage")):
+        x = np.array([s[f"{v.b}_{metric}"] for s in v.shapes])
+        y = np.array([s[f"{v.a}_{metric}"] for s in v.shapes])
+        win = np.array([s["win"] for s in v.shapes], bool)
+        top = max(float(np.max(np.r_[x, y], initial=0)) * 1.05, 1e-9)
+        ax.plot([0, top], [0, top], "k-", lw=0.8, label="equal")
+        if metric == "points":
+            ax.plot([0, top], [0, top / 2], "k:", lw=0.8, label="half (collapse below)")
+        ax.scatter(x[win], y[win], s=18, c="tab:green", label=f"{v.a} wins")
+        ax.scatter(x[~win], y[~win], s=18, c="tab:red", label="no win")
+        ax.set_xlabel(f"{v.b}, {label}")
+        ax.set_ylabel(f"{v.a}, {label}")
+        ax.set_xlim(0, top)
+        ax.set_ylim(0, top)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"Corpus test shapes: {v.wins} of {len(v.shapes)} won (needed {v.wins_needed})")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,74 @@
+"""The generalisation rule of docs/corpus_policies.md (drake_tactile.rl.generalisation)."""
+
+import json
+
+import pytest
+
+from drake_tactile.rl.generalisation import judge, plot_verdict, verdict_markdown
+
+
+def _results(points: dict, coverage: dict) -> dict:
+    return {"contact_points": points, "coverage": coverage}
+
+
+def _corpus(rows):
+    """rows: shape -> (a points, b points, a coverage, b coverage), one trial each."""
+    pts = {s: {"sdp_gen": [r[0]], "dr_gen": [r[1]]} for s, r in rows.items()}
+    cov = {s: {"sdp_gen": [r[2]], "dr_gen": [r[3]]} for s, r in rows.items()}
+    return _results(pts, cov)
+
+
+def _library(rows):
+    """rows: object -> (a trials, b trials)."""
+    pts = {o: {"sdp_gen": a, "dr_gen": b} for o, (a, b) in rows.items()}
+    return _results(pts, {o: {"sdp_gen": [0.1] * len(a), "dr_gen": [0.1] * len(b)} for o, (a, b) in rows.items()})
+
+
+def test_a_win_needs_both_contact_points_and_coverage():
+    corpus = _corpus({
+        "s0": (200, 100, 0.3, 0.2),  # win
+        "s1": (200, 100, 0.1, 0.2),  # more points, less coverage: no win
+        "s2": (40, 100, 0.1, 0.2),   # collapse: below half
+        "s3": (60, 100, 0.3, 0.2),   # less points: no win, no collapse
+        "s4": (300, 100, 0.5, 0.2),  # win
+    })  # fmt: skip
+    library = _library({"box": ([500, 510, 490], [500, 505, 495])})
+    v = judge(corpus, library)
+    assert v.wins == 2 and v.wins_needed == 4
+    assert v.collapses == ["s2"]
+    assert v.passed == {"above on the corpus": False, "never collapses": False, "not below on the library": True}
+
+
+def test_all_parts_pass():
+    corpus = _corpus({f"s{i}": (200 + i, 100, 0.3, 0.2) for i in range(5)})
+    library = _library({"box": ([500, 510], [505, 500])})
+    v = judge(corpus, library)
+    assert v.wins == 5 and all(v.passed.values())
+
+
+def test_library_below_only_beyond_trial_noise():
+    noisy = ([400, 600, 500], [520, 560, 540])  # lower mean, but within 2 se
+    clear = ([400, 401, 402], [600, 601, 602])  # far below
+    v = judge(_corpus({"s": (2, 1, 0.2, 0.1)}), _library({"ball": noisy, "cone": clear}))
+    assert v.below == ["cone"]
+    assert not v.passed["not below on the library"]
+
+
+def test_bad_input_is_named():
+    corpus = _corpus({"s": (2, 1, 0.2, 0.1)})
+    with pytest.raises(ValueError, match="no column 'sdp'"):
+        judge(corpus, _library({"box": ([1, 2], [1, 2])}), a="sdp")
+    with pytest.raises(ValueError, match="1 trial"):
+        judge(corpus, _library({"box": ([1], [1])}))
+    with pytest.raises(ValueError, match="share"):
+        judge(corpus, _library({"box": ([1, 2], [1, 2])}), share=0)
+    with pytest.raises(ValueError, match="coverage"):
+        judge({"contact_points": {}}, _library({"box": ([1, 2], [1, 2])}))
+
+
+def test_markdown_and_plot(tmp_path):
+    v = judge(_corpus({"s0": (200, 100, 0.3, 0.2), "s1": (10, 100, 0.1, 0.2)}), _library({"box": ([1, 2], [1, 2])}))
+    md = verdict_markdown(v)
+    assert "1 of 2 (needed 2)" in md and "s1 | 10.0 | 100.0" in md and "(collapse)" in md
+    assert plot_verdict(v, tmp_path / "v.png").stat().st_size > 1000
+    json.dumps(v.passed)
