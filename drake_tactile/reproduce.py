@@ -544,27 +544,46 @@ def reproduce(
     runs: str | Path | None = None,
     retrain: bool = False,
     log: Callable[[str], None] = print,
+    seeds: int | None = None,
+    address: str | None = None,
+    num_cpus: int | None = None,
 ) -> dict[str, dict[str, Path]]:
     """Makes ``artefact`` (a key of ``ARTEFACTS``, or "all") into ``out`` (default
     ``docs/results/<artefact>``; for "all", ``out/<artefact>`` each). ``budget``: the
     settings (default ``QUICK`` if ``quick`` else ``FULL``); ``runs``: where training
-    goes (default ``runs``, or ``out/runs`` when quick). Returns the files written."""
+    goes (default ``runs``, or ``out/runs`` when quick). Returns the files written.
+
+    ``seeds``: ``table3`` only, SDP and DR over training seeds 0 .. seeds-1 as a sweep on
+    Ray (``drake_tactile.sweep.table3_seeds``; default out ``docs/results/table3-seeds``),
+    on a local Ray of ``num_cpus`` CPUs or the cluster at ``address``."""
     if artefact != "all" and artefact not in ARTEFACTS:
         raise ValueError(f"unknown artefact {artefact!r}; valid are {', '.join(ARTEFACTS)}, all")
+    if seeds is not None and artefact != "table3":
+        raise ValueError(f"--seeds is for table3 (SDP and DR over training seeds), not for {artefact!r}")
+    if seeds is not None and seeds < 2:
+        raise ValueError(f"--seeds {seeds} must be >= 2: an interval over seeds needs two at least")
+    if seeds is None and (address is not None or num_cpus is not None):
+        raise ValueError("--address and --num-cpus are for the Ray sweep of --seeds N; give --seeds too")
     budget = budget or (QUICK if quick else FULL)
     names = list(ARTEFACTS) if artefact == "all" else [artefact]
     written = {}
     for name in names:
         if out is None:
-            target = RESULTS / name
+            target = RESULTS / (name if seeds is None else "table3-seeds")
         else:
             target = Path(out) / name if artefact == "all" else Path(out)
         train_dir = Path(runs) if runs is not None else (target / "runs" if quick else Path("runs"))
         function, part = ARTEFACTS[name]
         log(f"== reproduce {name} -> {target}")
-        written[name] = function(target, getattr(budget, part), runs=train_dir, retrain=retrain, log=log)
+        if seeds is not None:
+            from drake_tactile.sweep import table3_seeds
+
+            written[name] = table3_seeds(target, budget.policy, seeds, train_dir, retrain, log, address, num_cpus)
+        else:
+            written[name] = function(target, getattr(budget, part), runs=train_dir, retrain=retrain, log=log)
         record = json.loads(written[name]["record"].read_text())
         flags = " --quick" * quick + " --retrain" * retrain + (f" --out {out}" if out is not None else "")
+        flags += f" --seeds {seeds}" if seeds is not None else ""
         record["command"] = f"drake-tactile reproduce {artefact}{flags}"
         record["budget"] = "quick" if budget == QUICK else "full" if budget == FULL else "custom"
         written[name]["record"].write_text(json.dumps(record, indent=1) + "\n")
@@ -591,6 +610,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--runs", default=None, help="training folder (default runs/, with --quick OUT/runs)")
     p.add_argument("--workers", type=int, default=None, help="evaluation processes (default 1)")
+    p.add_argument("--seeds", type=int, default=None, metavar="N",
+                   help="table3: SDP and DR of training seeds 0..N-1 (committed ones as they are, the others "
+                        "trained), every training and evaluation cell a Ray task; seed statistics")  # fmt: skip
+    from drake_tactile.sweep import add_ray_args
+
+    add_ray_args(p)
     p.set_defaults(func=cmd_reproduce)
 
 
@@ -609,6 +634,9 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         runs=args.runs,
         retrain=args.retrain,
         log=lambda s: print(s, flush=True),
+        seeds=args.seeds,
+        address=args.address,
+        num_cpus=args.num_cpus,
     )
     for name, paths in written.items():
         print(f"{name}: wrote " + ", ".join(str(p) for p in paths.values()))

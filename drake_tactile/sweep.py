@@ -33,6 +33,7 @@ import dataclasses
 import json
 import os
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
@@ -521,3 +522,52 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     print("sweep: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
     print("wrote " + ", ".join(str(p) for p in result.paths.values()))
     return 0
+
+
+def table3_seeds(
+    out: "str | Path",
+    budget,
+    n_seeds: int,
+    runs: "str | Path" = "runs",
+    retrain: bool = False,
+    log: Callable[[str], None] = print,
+    address: str | None = None,
+    num_cpus: int | None = None,
+) -> dict:
+    """``drake-tactile reproduce table3 --seeds N``: SDP and DR of training seeds 0 .. N-1
+    by their committed recipes (``configs/train/{sdp,dr}.yaml``, ``seed`` replaced), each
+    evaluated as Table III (``budget``: a ``reproduce.PolicyBudget``, sampled actions), as
+    a sweep on Ray into ``out``, with the seed statistics of SDP − DR. The committed
+    seeds (``reproduce.SEED_REPLICATES``: models/policies, models/seed1) are evaluated
+    as they are unless ``retrain``; the others train into ``runs/seedN/{sdp,dr}``."""
+    from drake_tactile.reproduce import SEED_REPLICATES, _record
+    from drake_tactile.resources import models_dir
+
+    if int(n_seeds) != n_seeds or n_seeds < 2:
+        raise ValueError(f"--seeds {n_seeds!r} must be an integer >= 2: an interval over seeds needs two at least")
+    if budget.trials < 2:
+        raise ValueError(f"--seeds needs at least 2 trials per cell for Welch's test; the budget has {budget.trials}")
+    variants = []
+    for name in ("sdp", "dr"):
+        committed = []
+        for seed, folder in SEED_REPLICATES.items():
+            policy = models_dir(folder, name)
+            if not retrain and seed < n_seeds and (policy / "policy.json").is_file():
+                committed.append(CommittedPolicy(seed, str(policy)))
+        variants.append(SweepVariant(name, name, committed))
+    sweep = SweepConfig(
+        variants,
+        seeds=list(range(n_seeds)),
+        objects=list(budget.objects),
+        trials=budget.trials,
+        episode_steps=budget.episode_steps,
+        stochastic=True,
+        train_steps=budget.train_steps,
+        train_episode_steps=budget.episode_steps if budget.train_steps is not None else None,
+    )
+    started = time.monotonic()
+    result = run_sweep(sweep, out, address, num_cpus, runs=runs, log=log,
+                       title=f"Table III over {n_seeds} training seeds: SDP and DR")  # fmt: skip
+    policies = {key: task.get("policy") for key, task in result.tasks.items() if task["kind"] == "train"}
+    return {**result.paths, "record": _record(Path(out), "table3", dataclasses.replace(budget, policies=("sdp", "dr")), started,
+                                                seeds=n_seeds, policies=policies)}  # fmt: skip
