@@ -198,9 +198,9 @@ def test_bad_sweep_configs_name_the_value(tmp_path):
 
 def test_seed_stats_on_the_committed_seeds(tmp_path, capsys):
     """The committed seed 0 and seed 1 Table III results: what two seeds say."""
-    root = ROOT
-    assert main(["seed-stats", f"seed 0={root / 'results' / 'table3'}",
-                 f"seed 1={root / 'results' / 'seeds' / 'seed1_same_230k'}", "--out", str(tmp_path)]) == 0  # fmt: skip
+    results = ROOT / "docs" / "results"
+    seed0, seed1 = results / "table3", results / "seeds" / "seed1"
+    assert main(["seed-stats", f"seed 0={seed0}", f"seed 1={seed1}", "--out", str(tmp_path)]) == 0
     saved = json.loads((tmp_path / "seed_stats.json").read_text())
     box = saved["difference"]["box"]
     assert box["welch"][0]["difference"] == pytest.approx(224, abs=1)  # results/seeds/README.md's table
@@ -208,4 +208,4 @@ def test_seed_stats_on_the_committed_seeds(tmp_path, capsys):
     assert box["mean"] == pytest.approx((box["per_seed"][0] + box["per_seed"][1]) / 2)
     assert 0 < box["p_paired"] < 1
     with pytest.raises(ValueError, match="policy 'xdp'"):
-        seed_statistics(load_seed_results([f"s={root / 'results' / 'table3'}"]), a="xdp")
+        seed_statistics(load_seed_results([f"s={seed0}"]), a="xdp")

@@ -257,7 +257,7 @@ def load_seed_results(specs: "list[str]") -> dict[str, dict]:
     for spec in specs:
         label, sep, rest = spec.partition("=")
         if not sep or not label or not rest:
-            raise ValueError(f"seed results {spec!r}: give LABEL=PATH[:OLD=NEW,...], e.g. seed0=results/table3")
+            raise ValueError(f"seed results {spec!r}: give LABEL=PATH[:OLD=NEW,...], e.g. seed0=docs/results/table3")
         path_text, _, renames = rest.partition(":")
         path = Path(path_text)
         path = path / "results.json" if path.is_dir() else path
@@ -289,7 +289,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("results", nargs="+", metavar="LABEL=PATH[:OLD=NEW]",
-                   help="each seed's results.json (or its folder), e.g. 'seed 0=results/table3'")  # fmt: skip
+                   help="each seed's results.json (or its folder), e.g. 'seed 0=docs/results/table3'")  # fmt: skip
     p.add_argument("--a", default="sdp", help="policy A of the difference A − B (default sdp)")
     p.add_argument("--b", default="dr", help="policy B (default dr)")
     p.add_argument("--metric", default="contact_points", help="the metric (default contact_points)")
@@ -303,6 +303,7 @@ def cmd_seed_stats(args: argparse.Namespace) -> int:
     by_seed = load_seed_results(args.results)
     command = "drake-tactile seed-stats " + " ".join(f"'{r}'" if " " in r else r for r in args.results)
     command += f" --a {args.a} --b {args.b} --metric {args.metric} --out {args.out}"
+    command += f" --title '{args.title}'" if args.title != "Seed statistics" else ""
     paths = write_seed_stats(by_seed, args.out, args.a, args.b, args.metric, args.title,
                              intro=f"Written by `{command}`.")  # fmt: skip
     print(paths["md"].read_text())
