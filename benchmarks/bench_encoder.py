@@ -6,7 +6,8 @@ Trains the default config on the five station training objects (unless --weights
 given), then measures single-call inference time for a 1,000-point cloud (projection +
 encoder + Hopfield), top-1 recognition of the belief (after Hopfield completion) from
 random 1/8 subsets, and the Chamfer distance / F-score of full-cloud reconstructions.
-The last line printed with --json is one JSON object.
+The last line printed with --json is one JSON object; the committed run's is
+benchmarks/results/bench_encoder/bench.json.
 """
 
 from __future__ import annotations

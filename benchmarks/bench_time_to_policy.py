@@ -14,7 +14,8 @@ The baseline's history was recorded under load (its first session ran beside ano
 training, at about half its speed alone), so its time is also given at the steps/s of its
 fastest session (``timing.json``), which is the conservative figure the speed-up is
 judged on. The runs are read as they are, finished or not: a run that has not reached
-the level yet reports ``null``.
+the level yet reports ``null``. The committed run (``runs/dr_fast``, ``configs/train/dr_fast.yaml``):
+``benchmarks/results/bench_time_to_policy/dr_fast.json`` and ``dr_fast.png`` (docs/learner.md).
 """
 
 from __future__ import annotations

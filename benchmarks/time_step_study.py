@@ -16,7 +16,7 @@ the StationConfig is the reference's. Per episode it records
 
 The acceptance rule is fixed in docs/time_step_study.md before any result and applied
 by ``verdict()`` below; the script prints the verdict and writes the numbers to
-``results/time_step_study/`` (``episodes.jsonl``: every episode; ``results.json``: the
+``benchmarks/results/time_step_study/`` (``episodes.jsonl``: every episode; ``results.json``: the
 verdicts; ``summary.md``: the tables) and the plots to ``docs/img/time_step_*.png``.
 
 Usage: python benchmarks/time_step_study.py [--trials 3] [--time-steps 0.02 0.025] [--unsampled] [--jobs 2]
@@ -282,7 +282,7 @@ def main() -> None:
         help="also every time step (0.01 included) with use_sampled_output_ports false",
     )
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
-    parser.add_argument("--out", default=str(ROOT / "results" / "time_step_study"))
+    parser.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "time_step_study"))
     parser.add_argument("--img", default=str(ROOT / "docs" / "img"))
     args = parser.parse_args()
     if args.trials < 2:

@@ -6,7 +6,7 @@ For each beta (and 'dot' / 'cosine' similarity), top-1 recognition of the five t
 objects from random 1/8 subsets and from 1/8 connected patches (belief on z and on the
 Hopfield-completed z'), the mean belief of the true object, and the Hopfield steps taken.
 The automatic beta of the weights (``hopfield.auto_beta``) is marked. Writes
-results/encoder/beta_sweep.csv and beta_sweep.png.
+docs/results/encoder-beta-sweep/beta_sweep.csv and beta_sweep.png.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from drake_tactile.shape.experiments import write_csv
 from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
 from drake_tactile.shape.model import ShapeBeliefModel
 
-RESULTS = Path(__file__).resolve().parents[1] / "results" / "encoder"
+RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "encoder-beta-sweep"
 
 
 def main() -> None:

@@ -5,7 +5,7 @@
 
 Each touch contributes up to 8 surface points within 1 cm of a random surface point
 (``data.contact_like``); 20 random clouds per object and touch count. Writes
-results/encoder/contacts.csv and contacts.png.
+docs/results/encoder-contacts/contacts.csv and contacts.png.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from drake_tactile.shape.model import ShapeBeliefModel
 
 TOUCHES = (0, 1, 2, 4, 8, 16, 32)
 
-RESULTS = Path(__file__).resolve().parents[1] / "results" / "encoder"
+RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "encoder-contacts"
 
 
 def main() -> None:

@@ -272,7 +272,7 @@ def test_results_from_before_coverage_still_load_and_tabulate(tmp_path):
 
     from drake_tactile.rl import evaluate as ev
 
-    committed = Path(ev.__file__).resolve().parents[2] / "results" / "table3" / "results.json"
+    committed = Path(ev.__file__).resolve().parents[2] / "docs" / "results" / "table3" / "results.json"
     old = json.loads(committed.read_text())
     assert "coverage" not in old
     md = ev.write_table3(old, tmp_path).get("md").read_text()

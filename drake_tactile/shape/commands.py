@@ -85,7 +85,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="CPU seconds per baseline (default: the encoder's own optimisation CPU time)",
     )
-    t.add_argument("--out", type=Path, default=Path("docs/results/general_encoder"), help="output folder")
+    t.add_argument("--out", type=Path, default=Path("docs/results/general-encoder"), help="output folder")
     t.set_defaults(func=cmd_corpus_table)
 
 

@@ -1,7 +1,7 @@
 """The general encoder on shapes it has never seen: the corpus table against the
 point-set baselines at equal CPU time, and the ablation of the completion memory.
 
-    drake-tactile general-encoder-table --out docs/results/general_encoder
+    drake-tactile general-encoder-table --out docs/results/general-encoder
 
 Protocol (as ``drake_tactile.shape.experiments.decoder_table``): inputs of 2,048 surface
 points, 1,024 predicted points, 16,384 ground-truth points, unit-sphere normalisation by

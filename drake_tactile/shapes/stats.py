@@ -1,7 +1,7 @@
 """Per-family statistics of the procedural shape corpus: generation time, triangle counts,
 sizes, thickness and the rate at which draws fail the solid checks (and are drawn again).
 
-    drake-tactile corpus-stats --n 950 --out results/corpus/stats.json
+    drake-tactile corpus-stats --n 950 --out docs/results/corpus-stats/stats.json
 
 The first ``n`` shapes of every split of the corpus are generated and each is checked to be
 a corpus solid (``solid_problem``); the rejection rate is measured on ``draws`` separate
