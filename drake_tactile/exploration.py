@@ -56,8 +56,8 @@ class ExplorationDiagram(Diagram):
       action (7).
     Output ports:
       observation: 40 values (robot) + 2 x latent size ("shape" variant).
-      reward (1): the information gain of the last action step (Eq. 7), plus
-        ``contact_reward`` x the step's new contact points (see ExplorationReward).
+      reward (1): ``reward_scale`` x (the information gain of the last action step
+        (Eq. 7) + ``contact_reward`` x the step's new contact points); ExplorationReward.
       information_gain (1): Eq. 7 alone; contact_points (1): the explored area (cloud
         points above the table), the paper's Table III measure.
       cumulative_gain (1), entropy (1), explored_cells (1), num_points (1),
@@ -71,6 +71,7 @@ class ExplorationDiagram(Diagram):
         (loaded for "shape"; for "robot" only if given, so that the belief can still be
         reported to callbacks and evaluation).
       contact_reward: nats of reward per new contact point (0: the reward is Eq. 7).
+      reward_scale: the factor on the whole reward (1: nats).
     """
 
     def __init__(
@@ -82,6 +83,7 @@ class ExplorationDiagram(Diagram):
         meshcat: Meshcat | None = None,
         with_belief: bool = True,
         contact_reward: float = 0.0,
+        reward_scale: float = 1.0,
     ):
         Diagram.__init__(self)
         if observation not in OBSERVATIONS:
@@ -131,7 +133,9 @@ class ExplorationDiagram(Diagram):
         # The table top is the plane z = 0; points within 5 mm of it are table contacts.
         self.reward = builder.AddNamedSystem(
             "reward",
-            ExplorationReward(self.config.action_period, contact_reward, 0.005 if self.config.table else -math.inf),
+            ExplorationReward(
+                self.config.action_period, contact_reward, 0.005 if self.config.table else -math.inf, reward_scale
+            ),
         )
         builder.Connect(voxels.GetOutputPort("information_gain"), self.reward.GetInputPort("information_gain"))
         builder.Connect(cloud.GetOutputPort("point_cloud"), self.reward.GetInputPort("point_cloud"))

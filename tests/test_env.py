@@ -73,6 +73,23 @@ def test_contact_reward_adds_the_episode_contact_points_to_eq7():
     assert total == pytest.approx(info["cumulative_gain"] + 3.0 * info["contact_points"])
 
 
+def test_the_training_env_returns_the_reward_scaled_by_the_run():
+    """What SAC learns from: reward_scale x (Eq. 7's gain + contact_reward x the step's new points)."""
+    from drake_tactile.rl.train import _make_monitored_env
+
+    kwargs = dict(objects=["box"], observation="robot", episode_steps=4, with_belief=False, contact_reward=3.0)
+    env = _make_monitored_env(kwargs, 0.05, seed=0)
+    try:
+        points = 0.0
+        for _ in range(4):
+            _, reward, _, _, info = env.step(np.array([0, 1, 0, 0, 0, 0, 0]))
+            assert reward == 0.05 * (info["information_gain"] + 3.0 * (info["contact_points"] - points))
+            points = info["contact_points"]
+        assert points > 0  # the contact term was exercised
+    finally:
+        env.close()
+
+
 def test_same_seed_same_episode(shape_env):
     def episode(seed):
         obs, info = shape_env.reset(seed=seed)

@@ -47,3 +47,17 @@ def test_zero_contact_reward_is_eq7_and_bad_arguments_are_named():
         ExplorationReward(1.0, contact_reward=-1)
     with pytest.raises(ValueError, match="action_period 0"):
         ExplorationReward(0.0)
+
+
+def test_reward_scale_multiplies_the_whole_reward():
+    system = ExplorationReward(1.0, contact_reward=2.0, reward_scale=0.05)
+    context = system.CreateDefaultContext()
+    system.GetInputPort("information_gain").FixValue(context, [3.0])
+    system.GetInputPort("point_cloud").FixValue(context, AbstractValue.Make(cloud([])))
+    simulator = Simulator(system, context)
+    simulator.AdvanceTo(0.5)  # the latch at t = 0 saw no points
+    system.GetInputPort("point_cloud").FixValue(context, AbstractValue.Make(cloud([[0, 0, 0.1], [0, 0.1, 0.1]])))
+    assert system.GetOutputPort("reward").Eval(context)[0] == 0.05 * (3.0 + 2.0 * 2)
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match=f"reward_scale {bad!r} must be finite and > 0"):
+            ExplorationReward(1.0, reward_scale=bad)

@@ -2,7 +2,8 @@
 
 ``TactileExploreEnv`` steps the ExplorationDiagram one action period (1 s) per
 ``step()``; the reward is the information gain of that step (Eq. 7), plus
-``contact_reward`` per new contact point if that is set. Episodes last
+``contact_reward`` per new contact point if that is set, times ``reward_scale``
+(1 by default: nats; training scales it, ``TrainConfig.reward_scale``). Episodes last
 ``episode_steps`` steps (120 by default) and then report ``truncated``. At every reset
 an object is drawn from ``objects`` and placed at the centre, the robot at its start
 pose (the paper re-spawns the object). ``objects`` may hold corpus shapes (a spec such
@@ -62,6 +63,7 @@ class TactileExploreEnv(DrakeGymEnv):
         (0: the reward is Eq. 7 exactly; see ``systems.exploration_reward``).
       object_weights: one non-negative weight per object, normalised into the draw
         probabilities (None: uniform). A training curriculum, e.g. more cone episodes.
+      reward_scale: the factor on the whole reward, > 0 (1: the reward is in nats).
     """
 
     metadata = {"render_modes": ["human", "ansi"], "render_fps": 1}
@@ -79,6 +81,7 @@ class TactileExploreEnv(DrakeGymEnv):
         render_mode: str | None = None,
         contact_reward: float = 0.0,
         object_weights: Sequence[float] | None = None,
+        reward_scale: float = 1.0,
     ):
         if render_mode not in (None, "human", "ansi"):
             raise ValueError(f"render_mode {render_mode!r}; valid are None, 'human' (Meshcat) and 'ansi'")
@@ -110,7 +113,14 @@ class TactileExploreEnv(DrakeGymEnv):
         if observation == "shape" or with_belief:
             shape_model = load_shape_model(encoder)
         self.exploration = ExplorationDiagram(
-            station_config, perception_config, observation, shape_model, meshcat, with_belief, contact_reward
+            station_config,
+            perception_config,
+            observation,
+            shape_model,
+            meshcat,
+            with_belief,
+            contact_reward,
+            reward_scale,
         )
         self.objects = objects
         """What the env draws from: a list of library names and shapes, or a lazy sequence."""

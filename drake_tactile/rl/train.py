@@ -129,7 +129,9 @@ class TrainConfig:
     (``benchmarks/bench_learner.py``)."""
 
     reward_scale: float = 0.05
-    """The information gain (nats per step, up to ~100) is multiplied by this for SAC."""
+    """The reward (nats per step, up to ~100) is multiplied by this for SAC (the env's
+    ``reward_scale``), so SB3's logged episode returns (``rollout/ep_rew_mean``) are in
+    these units; ``episodes.csv`` keeps the gain in nats."""
 
     contact_reward: float = 0.0
     """Extra reward in nats per new contact point (0: the reward is Eq. 7 alone). Eq. 7
@@ -289,7 +291,6 @@ class TrainConfig:
 
 
 def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int, false_completion: "tuple | None" = None):
-    import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
 
     from drake_tactile.rl.env import make_env
@@ -300,13 +301,12 @@ def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int, false_
         # closes the workers; a worker that died first would break that last step.
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, signal.SIG_IGN)
-    env = make_env(torch_threads=1, **env_kwargs)
+    env = make_env(torch_threads=1, reward_scale=reward_scale, **env_kwargs)
     if false_completion is not None:  # (probability, until_points)
         from drake_tactile.rl.false_completion import FalseCompletion
 
         env = FalseCompletion(env, *false_completion, seed=seed)
     env = Monitor(env, info_keywords=("object", "cumulative_gain", "explored_cells", "contact_points"))
-    env = gym.wrappers.TransformReward(env, lambda r: reward_scale * r)
     env.reset(seed=seed)
     return env
 

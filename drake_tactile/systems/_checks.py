@@ -25,3 +25,11 @@ def nonnegative(what: str, value, unit: str) -> float:
     if not math.isfinite(v) or v < 0:
         raise ValueError(f"{what} {value!r} must be finite and >= 0 ({unit})")
     return v
+
+
+def positive(what: str, value, unit: str) -> float:
+    """A finite value > 0, in ``unit``."""
+    v = _as_float(what, value)
+    if not math.isfinite(v) or v <= 0:
+        raise ValueError(f"{what} {value!r} must be finite and > 0 ({unit})")
+    return v

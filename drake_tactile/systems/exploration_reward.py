@@ -5,11 +5,13 @@ here that is ``contact_points``: the points of the ContactPointCloud (already me
 its spacing) that lie above the table plane, so that rubbing the table is not counted
 as exploring the object (the sensor itself cannot tell the two apart).
 
-The reward of one action step is
+This is the one place the reward is assembled. The reward of one action step is
 
-    reward = information_gain + contact_reward * (new contact points in the step)
+    reward = reward_scale * (information_gain + contact_reward * (new contact points in the step))
 
-With ``contact_reward = 0`` (the default) it is exactly Eq. 7. Why a contact term at
+With ``contact_reward = 0`` and ``reward_scale = 1`` (the defaults) it is exactly Eq. 7,
+in nats. Training gives ``reward_scale`` < 1 (``TrainConfig.reward_scale``): Eq. 7 reaches
+~100 nats per step, which SAC learns from poorly. Why a contact term at
 all: with the pads marking every cell they sweep as free (Section IV-C), newly seen
 free space earns ~98% of Eq. 7's gain (random motion collects hundreds of nats without
 touching anything), and free space looks the same whatever the object, so Eq. 7 alone
@@ -36,19 +38,27 @@ class ExplorationReward(LeafSystem):
       information_gain (1): Eq. 7 over the action step (from the VoxelEntropyMap).
       point_cloud (abstract PointCloud): the contact cloud.
     Output ports:
-      reward (1): information_gain + contact_reward x new contact points (nats).
+      reward (1): reward_scale x (information_gain + contact_reward x new contact points).
       contact_points (1): cloud points above ``min_height`` (the explored area).
 
     Args:
       action_period: the action step T (s).
       contact_reward: nats per new contact point, >= 0.
       min_height: points at or below this z (m) are on the table and not counted.
+      reward_scale: the factor on the whole reward, > 0 (1: nats).
     """
 
-    def __init__(self, action_period: float, contact_reward: float = 0.0, min_height: float = -math.inf):
+    def __init__(
+        self,
+        action_period: float,
+        contact_reward: float = 0.0,
+        min_height: float = -math.inf,
+        reward_scale: float = 1.0,
+    ):
         super().__init__()
         action_period = checks.period("action_period", action_period)
         self.contact_reward = checks.nonnegative("contact_reward", contact_reward, "nats per point")
+        self.reward_scale = checks.positive("reward_scale", reward_scale, "reward per nat")
         self.min_height = float(min_height)
         self._gain = self.DeclareVectorInputPort("information_gain", 1)
         self._cloud = self.DeclareAbstractInputPort("point_cloud", AbstractValue.Make(PointCloud(0)))
@@ -74,7 +84,7 @@ class ExplorationReward(LeafSystem):
     def _calc_reward(self, context, output: BasicVector) -> None:
         gain = float(self._gain.Eval(context)[0])
         new = self.count(context) - context.get_discrete_state(self._start).get_value()[0]
-        output.SetAtIndex(0, gain + self.contact_reward * new)
+        output.SetAtIndex(0, self.reward_scale * (gain + self.contact_reward * new))
 
     def _calc_points(self, context, output: BasicVector) -> None:
         output.SetAtIndex(0, self.count(context))
