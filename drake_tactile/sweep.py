@@ -471,7 +471,9 @@ def _run_tasks(sweep, trainings, todo_cells, policies, cache_of, tasks, cells, t
             ray.cancel(ref)
         for key, _ in pending.values():
             tasks[key]["status"] = "stopped"
-        log("\nsweep: stopped; run the same command again to go on (finished tasks are kept)")
+        log("\nsweep: stopping; the trainings save a checkpoint first (Ctrl+C again: stop at once)")
+        ray.wait(list(pending), num_returns=len(pending), timeout=300)  # before ray.shutdown kills the workers
+        log("sweep: stopped; run the same command again to go on (finished tasks are kept)")
         raise
     finally:
         bar.close()
@@ -516,6 +518,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except SweepFailed as e:
         print(f"drake-tactile sweep: {e}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:  # stopped with checkpoints; the message says how to go on
+        return 130
     counts = {}
     for t in result.tasks.values():
         counts[t["status"]] = counts.get(t["status"], 0) + 1
