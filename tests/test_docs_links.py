@@ -44,7 +44,8 @@ def _reproduce_outputs() -> set[Path]:
     artefact is written, whether or not it is committed yet."""
     from drake_tactile.reproduce import ARTEFACTS, RESULTS
 
-    return {RESULTS / name for name in ARTEFACTS}
+    # "table3-seeds": the default folder of ``reproduce table3 --seeds N``.
+    return {RESULTS / name for name in (*ARTEFACTS, "table3-seeds")}
 
 
 def _paragraphs(text: str) -> list[str]:
