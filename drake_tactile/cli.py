@@ -128,8 +128,7 @@ def cmd_train_policy(args) -> int:
     # A flag overrides the config only when it is given (every default is None).
     fields = {"algo": "algo", "gradient_steps": "gradient_steps", "object": "object", "seed": "seed",
               "steps": "total_steps", "n_envs": "n_envs", "contact_reward": "contact_reward",
-              "init_from": "init_from", "false_completion": "false_completion_probability",
-              "false_completion_points": "false_completion_points"}  # fmt: skip
+              "init_from": "init_from"}  # fmt: skip
     changes = {field: getattr(args, flag) for flag, field in fields.items() if getattr(args, flag) is not None}
     if args.variant is not None:
         changes["variant"] = args.variant
@@ -298,21 +297,6 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="warm start from a run directory's newest checkpoint (model and replay buffer) or "
         "from a policy directory with its training_state.safetensors (empty replay buffer)",
-    )
-    train.add_argument(
-        "--false-completion",
-        type=float,
-        default=None,
-        metavar="P",
-        help="sdp only, not in the paper: show a wrong z' in this fraction of episodes until "
-        "--false-completion-points contact points (default 0: off)",
-    )
-    train.add_argument(
-        "--false-completion-points",
-        type=int,
-        default=None,
-        metavar="N",
-        help="the wrong z' is shown below N contact points (default 30)",
     )
     train.add_argument("--config", default=None,
                        help="TrainConfig YAML file, e.g. configs/train/sdp.yaml (the committed SDP's recipe); "

@@ -240,15 +240,14 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     assert Image.open(plot_learning_curves([run], tmp_path / "ball.png", by_object=True)).size == (400, 400)
     with pytest.raises(ValueError, match="2 labels for 1 runs"):
         plot_learning_curves([run], tmp_path / "curves.png", labels=["seed 0", "seed 1"])
-    # A run from before the false_completion column goes on in its own header.
+    # A run whose file has a column that EPISODE_COLUMNS lacks (e.g. one written before a
+    # column was removed) goes on in its own header, the column left empty.
     episodes = run / "episodes.csv"
-    old_header = episodes.read_text().splitlines()[0].removesuffix(",false_completion")
-    episodes.write_text(
-        "\n".join([old_header] + [r.removesuffix(",") for r in episodes.read_text().splitlines()[1:]]) + "\n"
-    )
+    old_header = episodes.read_text().splitlines()[0] + ",false_completion"
+    episodes.write_text("\n".join([old_header] + [r + "," for r in episodes.read_text().splitlines()[1:]]) + "\n")
     cfg.total_steps = 40
     train_policy(cfg, run)  # resumes from the final 30-step checkpoint
-    assert {len(r.split(",")) for r in episodes.read_text().splitlines()} == {7}
+    assert {len(r.split(",")) for r in episodes.read_text().splitlines()} == {8}
     assert episodes.read_text().splitlines()[0] == old_header
     # Checkpoints at 20, 30 and 40 steps; only the newest replay buffer is kept.
     assert len(list((run / "checkpoints").glob("sac_*_steps.zip"))) == 3
@@ -296,6 +295,15 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     assert merged["contact_points"]["ball"]["random"] == results["contact_points"]["ball"]["random"]
     assert merged["contact_points"]["ball"]["sdp"] == results["contact_points"]["ball"]["sdp"]
     assert set(merged["belief_top1"]["ball"]) == {"sdp"}
+
+    # A run killed before its file had a line goes on with a header (not a crash or a headless CSV).
+    from drake_tactile.rl.train import EPISODE_COLUMNS
+
+    episodes.write_text("")
+    cfg.total_steps = 50
+    train_policy(cfg, run)
+    assert episodes.read_text().splitlines()[0] == ",".join(EPISODE_COLUMNS)
+    assert [r.split(",")[0] for r in episodes.read_text().splitlines()[1:]] == ["50"]
 
 
 def test_a_killed_session_keeps_its_time_up_to_its_last_checkpoint(tmp_path, monkeypatch):

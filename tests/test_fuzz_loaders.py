@@ -125,7 +125,7 @@ _STATION_FIELDS = ["object", "objects", "user_mesh", "user_mesh_scale", "user_me
                    "plant", "action_period", "max_joint_step", "q_start", "joint_range", "arm_kp", "gripper_open_width",
                    "pad", "not_a_field"]  # fmt: skip
 _TRAIN_FIELDS = ["variant", "object", "total_steps", "seed", "episode_steps", "net_arch", "object_weights", "gamma",
-                 "learning_rate", "init_from", "false_completion_probability", "stages", "encoder",
+                 "learning_rate", "init_from", "stages", "encoder",
                  "bogus"]  # fmt: skip
 _PLANT_FIELDS = ["time_step", "contact_model", "discrete_contact_approximation", "penetration_allowance",
                  "contact_surface_representation", "stiction_tolerance", "frobnicate"]  # fmt: skip

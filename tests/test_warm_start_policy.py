@@ -86,17 +86,25 @@ def test_warm_start_from_an_unfit_policy_is_refused(base_policy, tmp_path):
 def test_inherited_history_from_before_a_column_takes_the_runs_header(tmp_path):
     from drake_tactile.rl.train import EPISODE_COLUMNS, inherit_history
 
-    old = ",".join(EPISODE_COLUMNS[:-1])  # a base run from before the false_completion column
+    old = ",".join(EPISODE_COLUMNS[:-1])  # a base run from before the contact_points column
     (tmp_path / "base").mkdir()
     (tmp_path / "base" / "episodes.csv").write_text(
-        f"{old}\n10,box,1.0,3,0,5.0,40\n20,ball,2.0,4,0,9.0,50\n30,box,3,5,0,13,60\n"
+        f"{old}\n10,box,1.0,3,0,5.0\n20,ball,2.0,4,0,9.0\n30,box,3,5,0,13\n"
     )
     (tmp_path / "run").mkdir()
-    (tmp_path / "run" / "episodes.csv").write_text(",".join(EPISODE_COLUMNS) + "\n30,cone,4.0,6,0,4.0,70,ball\n")
+    (tmp_path / "run" / "episodes.csv").write_text(",".join(EPISODE_COLUMNS) + "\n30,cone,4.0,6,0,4.0,70\n")
     inherit_history(tmp_path / "base", tmp_path / "run", start_steps=20)
     assert (tmp_path / "run" / "episodes.csv").read_text().splitlines() == [
         ",".join(EPISODE_COLUMNS),
-        "10,box,1.0,3,0,5.0,40,",
-        "20,ball,2.0,4,0,9.0,50,",
-        "30,cone,4.0,6,0,4.0,70,ball",
+        "10,box,1.0,3,0,5.0,",
+        "20,ball,2.0,4,0,9.0,",
+        "30,cone,4.0,6,0,4.0,70",
+    ]
+    # A base with a column the run lacks (one since removed): the run's header, without it.
+    (tmp_path / "base" / "episodes.csv").write_text(f"{','.join(EPISODE_COLUMNS)},gone\n10,box,1.0,3,0,5.0,40,x\n")
+    inherit_history(tmp_path / "base", tmp_path / "run", start_steps=20)
+    assert (tmp_path / "run" / "episodes.csv").read_text().splitlines() == [
+        ",".join(EPISODE_COLUMNS),
+        "10,box,1.0,3,0,5.0,40",
+        "30,cone,4.0,6,0,4.0,70",
     ]

@@ -9,8 +9,8 @@ The paper's policies are variants of one recipe:
 A run directory holds ``config.yaml`` (the TrainConfig), ``checkpoints/`` (SB3 model
 zips and replay buffers every ``checkpoint_every`` steps, for resuming), ``logs/``
 (SB3's CSV and TensorBoard logs), ``episodes.csv`` (one row per episode: object,
-information gain, explored cells, simulator failures, contact points, and the wrong
-object whose z' ``false_completion`` showed, if any), ``learning_curve.png``, and
+information gain, explored cells, simulator failures, wall time, contact points),
+``learning_curve.png``, and
 ``policy/`` (the final actor as safetensors + JSON, which is what gets committed, with
 its critics in ``training_state.safetensors`` so that a committed policy can be trained
 on without the run: ``init_from``).
@@ -45,9 +45,10 @@ ALGOS: tuple[str, ...] = ("sac", "crossq")
 """The learners of ``TrainConfig.algo``."""
 
 EPISODE_COLUMNS: tuple[str, ...] = ("timesteps", "object", "information_gain", "explored_cells",
-                                    "simulator_failures", "wall_seconds", "contact_points", "false_completion")  # fmt: skip
-"""The columns of ``episodes.csv``, one row per training episode. Runs from before the
-last two were added (``contact_points``, ``false_completion``) go on in their own header."""
+                                    "simulator_failures", "wall_seconds", "contact_points")  # fmt: skip
+"""The columns of ``episodes.csv``, one row per training episode. A run whose file has
+other columns (fewer, or more) goes on in its own header: a column it lacks is left out,
+one it has that these lack is left empty."""
 
 
 @dataclass
@@ -149,15 +150,6 @@ class TrainConfig:
     coefficient, with an empty replay buffer). Steps are counted on from the start
     point, so ``total_steps`` includes its steps."""
 
-    false_completion_probability: float = 0.0
-    """"sdp" only, not in the paper: the fraction of training episodes in which z' is
-    replaced by another training object's completed code from the first contact point
-    until ``false_completion_points`` (``drake_tactile.rl.false_completion``), so that the
-    policy learns to keep exploring while its shape belief is wrong. 0: off."""
-
-    false_completion_points: int = 30
-    """The false z' is shown while the episode has fewer contact points than this."""
-
     checkpoint_every: int = 2000
     """Steps between checkpoints (model + replay buffer)."""
 
@@ -222,13 +214,6 @@ class TrainConfig:
                 object_probabilities(self.env_kwargs()["objects"], self.object_weights)
             except ValueError as e:
                 raise ConfigError(str(e)) from None
-        if not 0 <= self.false_completion_probability <= 1:
-            raise ConfigError(f"false_completion_probability = {self.false_completion_probability!r} must be in [0, 1]")
-        if self.false_completion_probability > 0 and self.variant != "sdp":
-            raise ConfigError(f"false_completion_probability is for variant 'sdp' (it replaces z'); the variant is "
-                              f"{self.variant!r}")  # fmt: skip
-        if int(self.false_completion_points) != self.false_completion_points or self.false_completion_points < 2:
-            raise ConfigError(f"false_completion_points = {self.false_completion_points!r} must be an integer >= 2")
         if not self.net_arch or any(int(n) != n or n < 1 for n in self.net_arch):
             raise ConfigError(f"net_arch = {self.net_arch!r} must be a non-empty list of positive integers")
         if self.critic_net_arch is not None and (
@@ -290,7 +275,7 @@ class TrainConfig:
                     contact_reward=self.contact_reward, object_weights=weights)  # fmt: skip
 
 
-def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int, false_completion: "tuple | None" = None):
+def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int):
     from stable_baselines3.common.monitor import Monitor
 
     from drake_tactile.rl.env import make_env
@@ -302,10 +287,6 @@ def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int, false_
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, signal.SIG_IGN)
     env = make_env(torch_threads=1, reward_scale=reward_scale, **env_kwargs)
-    if false_completion is not None:  # (probability, until_points)
-        from drake_tactile.rl.false_completion import FalseCompletion
-
-        env = FalseCompletion(env, *false_completion, seed=seed)
     env = Monitor(env, info_keywords=("object", "cumulative_gain", "explored_cells", "contact_points"))
     env.reset(seed=seed)
     return env
@@ -317,10 +298,7 @@ def make_vec_env(cfg: TrainConfig):
 
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    false_completion = None
-    if cfg.false_completion_probability > 0:
-        false_completion = (cfg.false_completion_probability, cfg.false_completion_points)
-    fns = [functools.partial(_make_monitored_env, cfg.env_kwargs(), cfg.reward_scale, cfg.seed + i, false_completion)
+    fns = [functools.partial(_make_monitored_env, cfg.env_kwargs(), cfg.reward_scale, cfg.seed + i)
            for i in range(cfg.n_envs)]  # fmt: skip
     return SubprocVecEnv(fns, start_method="spawn") if cfg.n_envs > 1 else DummyVecEnv(fns)
 
@@ -499,8 +477,6 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
                         "simulator_failures": info.get("simulator_failures"),
                         "wall_seconds": round(time.monotonic() - self.t0, 1),
                         "contact_points": info.get("contact_points"),
-                        # The wrong object FalseCompletion showed as z' (empty: the true z' throughout).
-                        "false_completion": info.get("false_completion") or "",
                     })  # fmt: skip
                     self.file.flush()
                     self.logger.record("episode/information_gain", info.get("cumulative_gain"))
