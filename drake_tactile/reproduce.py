@@ -10,7 +10,9 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
 * ``table3``: the Table III analogue (``drake_tactile.rl.evaluate``) of the committed
   policies in ``models/policies`` (a policy missing there, or all with ``retrain``, is
   trained from ``configs/train/NAME.yaml`` into ``runs/NAME``), with sampled actions over
-  10 trials, and with the mean actions in ``deterministic/``;
+  10 trials, and with the mean actions in ``deterministic/``; with ``--seeds N`` instead,
+  SDP and DR over training seeds 0..N-1 as a sweep on Ray with seed-level statistics
+  (``drake_tactile.sweep.table3_seeds``, ``docs/sweeps.md``) in ``docs/results/table3-seeds``;
 * ``general-encoder``: the encoder trained on the shape corpus, on unseen corpus shapes,
   against the point-set baselines at equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
