@@ -183,6 +183,10 @@ def train_config(sweep: SweepConfig, variant: SweepVariant, seed: int):
             raise ConfigError(f"variant {variant.name!r}: recipe {variant.recipe!r} is neither a file nor one of "
                               f"{', '.join(known)}")  # fmt: skip
     cfg = dataclasses.replace(load_config(path, TrainConfig), seed=seed)
+    for name in ("init_from", "encoder"):  # absolute, for tasks that run in another working directory
+        value = getattr(cfg, name)
+        if value and Path(value).exists():
+            cfg = dataclasses.replace(cfg, **{name: str(Path(value).resolve())})
     if sweep.train_steps is not None:
         from drake_tactile.reproduce import quick_recipe
 
@@ -332,8 +336,9 @@ def run_sweep(
     from drake_tactile.rl.seeds import rename_columns
 
     sweep.validate()
-    out = Path(out)
-    runs = Path(runs) if runs is not None else out / "runs"
+    # Absolute paths: the tasks of a cluster's other nodes run in other working directories.
+    out = Path(out).resolve()
+    runs = Path(runs).resolve() if runs is not None else out / "runs"
     try:
         objects = ev.resolve_objects(sweep.objects)
     except (ValueError, FileNotFoundError) as e:
@@ -344,7 +349,7 @@ def run_sweep(
         committed = {c.seed: c.policy for c in v.committed}
         for seed in sweep.seeds:
             if seed in committed:
-                policies[v.name, seed] = committed[seed]
+                policies[v.name, seed] = str(Path(committed[seed]).resolve())
                 continue
             cfg = train_config(sweep, v, seed)
             run_dir = runs / f"seed{seed}" / v.name

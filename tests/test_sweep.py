@@ -209,3 +209,28 @@ def test_seed_stats_on_the_committed_seeds(tmp_path, capsys):
     assert 0 < box["p_paired"] < 1
     with pytest.raises(ValueError, match="policy 'xdp'"):
         seed_statistics(load_seed_results([f"s={seed0}"]), a="xdp")
+
+
+def test_reproduce_table3_seeds_on_ray(tmp_path):
+    """``reproduce table3 --seeds 2``: the committed seed 0 and seed 1 pairs, evaluated as Ray
+    tasks (nothing trained), with the seed statistics and the reproduce record."""
+    from drake_tactile import reproduce as rp
+
+    budget = rp.Budget(rp.PolicyBudget(objects=("box",), trials=2, episode_steps=6, deterministic=False))
+    written = rp.reproduce("table3", tmp_path, budget=budget, seeds=2, num_cpus=2, log=lambda s: None)["table3"]
+    stats = json.loads(written["json"].read_text())
+    assert stats["seeds"] == ["seed 0", "seed 1"] and stats["policies"] == ["sdp", "dr"]
+    assert set(stats["difference"]) == {"box"}
+    tasks = json.loads((tmp_path / "tasks.json").read_text())
+    trainings = {k: t for k, t in tasks.items() if t["kind"] == "train"}
+    assert len(trainings) == 4 and all(t["status"] == "skipped" for t in trainings.values())  # the committed pairs
+    assert trainings["train seed1 sdp"]["policy"].endswith("seed1/sdp")
+    assert sum(t["kind"] == "evaluate" and t["status"] == "done" for t in tasks.values()) == 4
+    record = json.loads(written["record"].read_text())
+    assert record["command"].endswith("--seeds 2") and record["seeds"] == 2
+    with pytest.raises(ValueError, match="--seeds is for table3"):
+        rp.reproduce("fig11", tmp_path, seeds=2)
+    with pytest.raises(ValueError, match="give --seeds"):
+        rp.reproduce("table3", tmp_path, num_cpus=2)
+    with pytest.raises(ValueError, match="--seeds 1 must be >= 2"):
+        rp.reproduce("table3", tmp_path, seeds=1)
