@@ -72,11 +72,11 @@ def run_policy_demo(
     from tqdm import tqdm
 
     from drake_tactile.coverage import SurfaceCoverage
-    from drake_tactile.exploration import reset_closed_loop
+    from drake_tactile.exploration import make_exploration
     from drake_tactile.objects import load_object_mesh
     from drake_tactile.replay_page import EpisodeLog, episode_page, slim_replay
     from drake_tactile.rl.policy_io import load_policy
-    from drake_tactile.viz import build_layered_closed_loop, start_meshcat
+    from drake_tactile.viz import start_meshcat
 
     policy_dir = Path(policy_dir) if policy_dir is not None else models_dir("policies", "sdp")
     saved = load_policy(policy_dir)
@@ -100,17 +100,18 @@ def run_policy_demo(
         drake_log.setLevel(level)
     # The contact points by finger, the voxel map and the predicted shape are Meshcat
     # layers that change over time in the replay too; the belief is drawn in the page.
-    diagram, exploration, layers = build_layered_closed_loop(
-        policy, policy.config["observation"], config, shape_model=encoder, meshcat=meshcat, record=True,
-        layers=("contact_points", "voxels", "shape"),
+    loop = make_exploration(
+        policy.config["observation"], config, shape_model=encoder, policy=policy, meshcat=meshcat,
+        layers=("contact_points", "voxels", "shape"), record=True,
     )  # fmt: skip
+    diagram, exploration, layers = loop
     if "voxels" in layers:  # only the cells that inform: occupied or uncertain, small and light
         voxels = layers["voxels"]
         voxels.min_p, voxels.point_scale, voxels.free_scale, voxels.opacity = 0.35, 0.45, 0.3, 0.7
     if "shape" in layers:  # sparse and translucent, so the contact points show through
         layers["shape"].n_points, layers["shape"].point_size, layers["shape"].opacity = 192, 0.004, 0.45
     context = diagram.CreateDefaultContext()
-    reset_closed_loop(diagram, exploration, context, object_name)
+    loop.reset(context, object_name)
     simulator = Simulator(diagram, context)
     station = exploration.station()
     visualizer = station.visualizer

@@ -11,14 +11,17 @@
 
 ``observation="shape"`` is the paper's shape-dependent state (robot configuration, z,
 z'); ``observation="robot"`` leaves the codes out (the DR, single-object and random
-policies). The same Diagram runs under the gym env, under a plain Simulator with a
-PolicySystem (``build_closed_loop``), and in notebooks with Meshcat.
+policies). ``add_exploration`` adds these systems to a builder; ``ExplorationDiagram``
+is them as one Diagram (the gym env's); ``make_exploration`` is the one builder of a
+flat Diagram for a plain Simulator, closed by a PolicySystem if given a policy, with
+Meshcat layers if asked for. ``station.reset_episode`` resets any of them.
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -27,7 +30,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from drake_tactile.config import StationConfig
 from drake_tactile.perception import PerceptionConfig, add_perception
 from drake_tactile.resources import models_dir
-from drake_tactile.station import PAD_NAMES, TactileStation, pad_geometry
+from drake_tactile.station import PAD_NAMES, TactileStation, pad_geometry, reset_episode
 from drake_tactile.systems.exploration_reward import ExplorationReward
 from drake_tactile.systems.observation_assembler import ObservationAssembler
 
@@ -49,8 +52,143 @@ def load_shape_model(encoder: str | Path | None = None):
     return ShapeBeliefModel.from_pretrained(encoder or models_dir("encoder", "station"))
 
 
+class Exploration:
+    """The systems of one exploration inside a DiagramBuilder (``add_exploration``):
+    station, perception (sensor, cloud, voxel map), the optional ShapeBelief, the
+    ObservationAssembler and ExplorationReward, with ``outputs``, the ports a diagram of
+    it exports, by name, and ``action_input``, the station's action input.
+
+    It answers ``HasOutputPort`` / ``GetOutputPort`` over ``outputs``, so that
+    ``meshcat_layers.add_meshcat_layers`` can connect to it like to a Diagram."""
+
+    def __init__(
+        self,
+        station,
+        perception,
+        perception_config,
+        observation,
+        shape_belief,
+        observation_assembler,
+        reward,
+        outputs,
+        meshcat,
+    ):
+        self._station = station
+        self.config: StationConfig = station.config
+        self.perception = perception
+        """The perception systems (sensor, cloud, voxel_map)."""
+        self.perception_config = perception_config
+        self.observation_variant = observation
+        self.shape_belief = shape_belief
+        self.observation_assembler = observation_assembler
+        self.reward = reward
+        self.outputs: dict = outputs
+        self.action_input = station.GetInputPort("action")
+        self.meshcat = meshcat
+
+    def station(self) -> TactileStation:
+        """The TactileStation."""
+        return self._station
+
+    @property
+    def reference_names(self) -> list[str]:
+        """The objects the belief is over (empty without a shape model)."""
+        return [] if self.shape_belief is None else list(self.shape_belief.reference_names)
+
+    def HasOutputPort(self, name: str) -> bool:
+        """Whether ``outputs`` has a port ``name``."""
+        return name in self.outputs
+
+    def GetOutputPort(self, name: str):
+        """The output port ``name`` of ``outputs`` (a port of one of the systems)."""
+        return self.outputs[name]
+
+
+def add_exploration(
+    builder: DiagramBuilder,
+    station_config: StationConfig | None = None,
+    perception_config: PerceptionConfig | None = None,
+    observation: str = "shape",
+    shape_model=None,
+    meshcat: Meshcat | None = None,
+    with_belief: bool = True,
+    contact_reward: float = 0.0,
+    reward_scale: float = 1.0,
+) -> Exploration:
+    """Adds the station, perception, (optional) ShapeBelief, ObservationAssembler and
+    ExplorationReward to ``builder``, connected; exports nothing. The arguments are
+    ``ExplorationDiagram``'s."""
+    if observation not in OBSERVATIONS:
+        raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
+    station = builder.AddNamedSystem("station", TactileStation(station_config, meshcat))
+    config = station.config
+    perception = add_perception(builder, station, perception_config)
+
+    shape_belief = None
+    if observation == "shape" or (with_belief and shape_model is not None):
+        from drake_tactile.systems.shape_belief import ShapeBelief
+
+        model = shape_model if hasattr(shape_model, "encode") else load_shape_model(shape_model)
+        shape_belief = builder.AddNamedSystem("shape_belief", ShapeBelief(model, config.object_position))
+        builder.Connect(perception.cloud.GetOutputPort("point_cloud"), shape_belief.GetInputPort("point_cloud"))
+    latent = shape_belief.latent_size if observation == "shape" else 0
+    plant = station.plant()
+    fingers = station.finger_bodies()
+    assembler = builder.AddNamedSystem(
+        "observation_assembler",
+        ObservationAssembler(
+            plant,
+            [station.arm, station.gripper],
+            [fingers[s] for s in PAD_NAMES],
+            np.array(pad_geometry().p_FFace),
+            latent,
+        ),
+    )
+    builder.Connect(station.GetOutputPort("state"), assembler.GetInputPort("state"))
+    builder.Connect(station.GetOutputPort("body_poses"), assembler.GetInputPort("body_poses"))
+    if latent:
+        for name in ("z", "z_completed"):
+            builder.Connect(shape_belief.GetOutputPort(name), assembler.GetInputPort(name))
+
+    voxels, cloud, sensor = perception.voxel_map, perception.cloud, perception.sensor
+    # The table top is the plane z = 0; points within 5 mm of it are table contacts.
+    reward = builder.AddNamedSystem(
+        "reward",
+        ExplorationReward(config.action_period, contact_reward, 0.005 if config.table else -math.inf, reward_scale),
+    )
+    builder.Connect(voxels.GetOutputPort("information_gain"), reward.GetInputPort("information_gain"))
+    builder.Connect(cloud.GetOutputPort("point_cloud"), reward.GetInputPort("point_cloud"))
+
+    outputs = {"observation": assembler.GetOutputPort("observation")}
+    for name in ("reward", "contact_points"):
+        outputs[name] = reward.GetOutputPort(name)
+    for name in ("information_gain", "cumulative_gain", "entropy", "explored_cells", "voxel_cells"):
+        outputs[name] = voxels.GetOutputPort(name)
+    for name in ("point_cloud", "num_points"):
+        outputs[name] = cloud.GetOutputPort(name)
+    for name in ("touch", "p_WC"):
+        outputs[name] = sensor.GetOutputPort(name)
+    for name in ("state", "body_poses", "contact_results", "joint_targets"):
+        outputs[name] = station.GetOutputPort(name)
+    if shape_belief is not None:
+        for name in ("z", "z_completed", "belief"):
+            outputs[name] = shape_belief.GetOutputPort(name)
+    return Exploration(
+        station,
+        perception,
+        perception_config or PerceptionConfig(),
+        observation,
+        shape_belief,
+        assembler,
+        reward,
+        outputs,
+        meshcat,
+    )
+
+
 class ExplorationDiagram(Diagram):
-    """Station + perception + (optional) ShapeBelief + ObservationAssembler.
+    """Station + perception + (optional) ShapeBelief + ObservationAssembler, as one
+    Diagram (``add_exploration``'s systems, their ports exported): the gym env's.
 
     Input ports:
       action (7).
@@ -86,72 +224,29 @@ class ExplorationDiagram(Diagram):
         reward_scale: float = 1.0,
     ):
         Diagram.__init__(self)
-        if observation not in OBSERVATIONS:
-            raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
-        self.observation_variant = observation
         builder = DiagramBuilder()
-        station = builder.AddNamedSystem("station", TactileStation(station_config, meshcat))
-        self.config = station.config
-        self._station = station
-        self._perception = add_perception(builder, station, perception_config)
-        self.perception_config = perception_config or PerceptionConfig()
-
-        self.shape_belief = None
-        if observation == "shape" or (with_belief and shape_model is not None):
-            from drake_tactile.systems.shape_belief import ShapeBelief
-
-            model = shape_model if hasattr(shape_model, "encode") else load_shape_model(shape_model)
-            self.shape_belief = builder.AddNamedSystem(
-                "shape_belief", ShapeBelief(model, station.config.object_position)
-            )
-            builder.Connect(
-                self._perception.cloud.GetOutputPort("point_cloud"), self.shape_belief.GetInputPort("point_cloud")
-            )
-        latent = self.shape_belief.latent_size if observation == "shape" else 0
-        plant = station.plant()
-        fingers = station.finger_bodies()
-        assembler = builder.AddNamedSystem(
-            "observation_assembler",
-            ObservationAssembler(
-                plant,
-                [station.arm, station.gripper],
-                [fingers[s] for s in PAD_NAMES],
-                np.array(pad_geometry().p_FFace),
-                latent,
-            ),
+        systems = add_exploration(
+            builder,
+            station_config,
+            perception_config,
+            observation,
+            shape_model,
+            meshcat,
+            with_belief,
+            contact_reward,
+            reward_scale,
         )
-        builder.Connect(station.GetOutputPort("state"), assembler.GetInputPort("state"))
-        builder.Connect(station.GetOutputPort("body_poses"), assembler.GetInputPort("body_poses"))
-        if latent:
-            for name in ("z", "z_completed"):
-                builder.Connect(self.shape_belief.GetOutputPort(name), assembler.GetInputPort(name))
-        self.observation_assembler = assembler
-
-        builder.ExportInput(station.GetInputPort("action"), "action")
-        builder.ExportOutput(assembler.GetOutputPort("observation"), "observation")
-        voxels, cloud, sensor = self._perception.voxel_map, self._perception.cloud, self._perception.sensor
-        # The table top is the plane z = 0; points within 5 mm of it are table contacts.
-        self.reward = builder.AddNamedSystem(
-            "reward",
-            ExplorationReward(
-                self.config.action_period, contact_reward, 0.005 if self.config.table else -math.inf, reward_scale
-            ),
-        )
-        builder.Connect(voxels.GetOutputPort("information_gain"), self.reward.GetInputPort("information_gain"))
-        builder.Connect(cloud.GetOutputPort("point_cloud"), self.reward.GetInputPort("point_cloud"))
-        builder.ExportOutput(self.reward.GetOutputPort("reward"), "reward")
-        builder.ExportOutput(self.reward.GetOutputPort("contact_points"), "contact_points")
-        for name in ("information_gain", "cumulative_gain", "entropy", "explored_cells", "voxel_cells"):
-            builder.ExportOutput(voxels.GetOutputPort(name), name)
-        for name in ("point_cloud", "num_points"):
-            builder.ExportOutput(cloud.GetOutputPort(name), name)
-        for name in ("touch", "p_WC"):
-            builder.ExportOutput(sensor.GetOutputPort(name), name)
-        for name in ("state", "body_poses", "contact_results", "joint_targets"):
-            builder.ExportOutput(station.GetOutputPort(name), name)
-        if self.shape_belief is not None:
-            for name in ("z", "z_completed", "belief"):
-                builder.ExportOutput(self.shape_belief.GetOutputPort(name), name)
+        self.observation_variant = observation
+        self.config = systems.config
+        self._station = systems.station()
+        self._perception = systems.perception
+        self.perception_config = systems.perception_config
+        self.shape_belief = systems.shape_belief
+        self.observation_assembler = systems.observation_assembler
+        self.reward = systems.reward
+        builder.ExportInput(systems.action_input, "action")
+        for name, port in systems.outputs.items():
+            builder.ExportOutput(port, name)
         builder.BuildInto(self)
         self.set_name("tactile_exploration")
         self.meshcat = meshcat
@@ -171,58 +266,118 @@ class ExplorationDiagram(Diagram):
         return [] if self.shape_belief is None else list(self.shape_belief.reference_names)
 
     def reset(self, context, object_name: str | None = None, seed: int | None = None) -> None:
-        """Time 0, default state (start pose, empty cloud, fresh voxel map), object
-        ``object_name`` placed and locked, and the sensor-noise seed if given, on this
-        diagram's root ``context`` (inside a closed loop: ``reset_closed_loop``).
-        ``object_name`` may also be a mesh or a shape for the station's mesh slot
-        (``TactileStation.set_object``)."""
-        context.SetTime(0.0)
-        self.SetDefaultContext(context)
-        self._station.set_object(context, object_name or self.config.object)
-        if seed is not None:
-            self._perception.sensor.set_seed(context, int(seed))
+        """``reset_episode`` on this diagram's root ``context``: time 0, default state
+        (start pose, empty cloud, fresh voxel map), object ``object_name`` (or a mesh or
+        shape for the mesh slot) placed and locked, and the sensor-noise seed if given."""
+        reset_episode(self, context, self._station, object_name, self._perception.sensor, seed)
 
     def scalar(self, context, port: str) -> float:
         """The value of a one-element output port."""
         return float(self.GetOutputPort(port).Eval(context)[0])
 
 
-def export_outputs(builder, system) -> None:
-    """Exports every output port of ``system`` (added to ``builder``) under its own name."""
-    for i in range(system.num_output_ports()):
-        port = system.get_output_port(i)
-        builder.ExportOutput(port, port.get_name())
+LAYERS: tuple[str, ...] = ("contact_points", "voxels", "shape", "belief")
+"""The Meshcat layers of ``drake_tactile.meshcat_layers`` that ``make_exploration`` can add."""
 
 
-def build_closed_loop(policy, observation: str, station_config=None, perception_config=None, shape_model=None,
-                      meshcat=None):  # fmt: skip
-    """An ExplorationDiagram whose action comes from ``policy(observation) -> action``
-    through a PolicySystem: a plain Simulator runs it, no gym. Returns (diagram,
-    exploration) where ``exploration`` is the ExplorationDiagram inside."""
-    from drake_tactile.systems.policy_system import PolicySystem
+class ExplorationLoop(NamedTuple):
+    """What ``make_exploration`` returns: the Diagram, its ``Exploration`` systems and
+    the Meshcat layers it added (by name; empty without layers)."""
 
+    diagram: Diagram
+    exploration: Exploration
+    layers: dict
+
+    def reset(self, context, object_name=None, seed: int | None = None) -> None:
+        """``reset_episode`` on the root ``context`` of ``diagram`` (see there)."""
+        e = self.exploration
+        reset_episode(self.diagram, context, e.station(), object_name, e.perception.sensor, seed)
+
+
+def make_exploration(
+    observation: str = "shape",
+    station_config: StationConfig | None = None,
+    perception_config: PerceptionConfig | None = None,
+    shape_model=None,
+    reward_scale: float = 1.0,
+    contact_reward: float = 0.0,
+    policy=None,
+    meshcat: Meshcat | None = None,
+    layers=None,
+    record: bool = False,
+    period: float | None = None,
+) -> ExplorationLoop:
+    """The one builder of an exploration Diagram that a plain Simulator runs (no gym).
+
+    One flat DiagramBuilder: station, perception, ShapeBelief (with a shape model),
+    ObservationAssembler and ExplorationReward (``add_exploration``); then, if ``policy``
+    is given, a PolicySystem that closes the loop with ``policy(observation) -> action``
+    (else the diagram exports the ``action`` input); then, if ``layers`` is given, the
+    Meshcat layers. The diagram exports the ports ``ExplorationDiagram`` does.
+
+    Args:
+      observation: "shape" or "robot" (see ``ExplorationDiagram``).
+      shape_model: a ShapeBeliefModel, a weights directory, "default" (the committed
+        station encoder) or None (the default for "shape"; no belief for "robot").
+      reward_scale, contact_reward: as ``ExplorationDiagram``'s.
+      policy: a callable from the observation to 7 actions in [-1, 1], e.g. ``load_policy(dir)``.
+      meshcat: draw the robot (and the layers) there.
+      layers: None (no layers), "all", or some of ``LAYERS``; needs ``meshcat``.
+      record: the layers record frames for a Meshcat replay.
+      period: how often the layers redraw (s); one action period by default, which
+        keeps a recorded 120 s episode's StaticHtml to a few MB more than the robot's.
+
+    Returns an ``ExplorationLoop`` (diagram, exploration, layers); ``loop.reset(context,
+    object_name)`` resets a context of ``loop.diagram`` for a new episode.
+    """
+    if layers is not None:
+        layers = LAYERS if isinstance(layers, str) and layers == "all" else tuple(layers)
+        unknown = [name for name in layers if name not in LAYERS]
+        if unknown:
+            raise ValueError(f"layers {unknown!r}; valid are 'all' or some of {', '.join(LAYERS)}")
+        if meshcat is None:
+            raise ValueError("layers are drawn into a Meshcat: pass meshcat=viz.start_meshcat()")
+    if isinstance(shape_model, str) and shape_model == "default":
+        shape_model = load_shape_model() if models_dir("encoder", "station", "model.safetensors").exists() else None
+    elif shape_model is not None and not hasattr(shape_model, "encode"):
+        shape_model = load_shape_model(shape_model)
+    elif shape_model is None and observation == "shape":
+        shape_model = load_shape_model()
     builder = DiagramBuilder()
-    exploration = builder.AddNamedSystem(
-        "exploration", ExplorationDiagram(station_config, perception_config, observation, shape_model, meshcat)
+    exploration = add_exploration(
+        builder,
+        station_config,
+        perception_config,
+        observation,
+        shape_model,
+        meshcat,
+        True,
+        contact_reward,
+        reward_scale,
     )
-    n_obs = exploration.GetOutputPort("observation").size()
-    controller = builder.AddNamedSystem("policy", PolicySystem(policy, n_obs, 7, exploration.config.action_period))
-    builder.Connect(exploration.GetOutputPort("observation"), controller.GetInputPort("observation"))
-    builder.Connect(controller.GetOutputPort("action"), exploration.GetInputPort("action"))
-    export_outputs(builder, exploration)
+    action_period = exploration.config.action_period
+    if policy is not None:
+        from drake_tactile.systems.policy_system import PolicySystem
+
+        observation_port = exploration.outputs["observation"]
+        controller = builder.AddNamedSystem("policy", PolicySystem(policy, observation_port.size(), 7, action_period))
+        builder.Connect(observation_port, controller.GetInputPort("observation"))
+        builder.Connect(controller.GetOutputPort("action"), exploration.action_input)
+    else:
+        builder.ExportInput(exploration.action_input, "action")
+    added = {}
+    if layers is not None:
+        from drake_tactile.meshcat_layers import add_meshcat_layers
+
+        period = action_period if period is None else period
+        added = add_meshcat_layers(
+            builder, exploration, meshcat, record=record, period=period, shape_model=shape_model, layers=layers
+        )
+    for name, port in exploration.outputs.items():
+        builder.ExportOutput(port, name)
     diagram = builder.Build()
-    diagram.set_name("closed_loop_exploration")
-    return diagram, exploration
-
-
-def reset_closed_loop(diagram, exploration: ExplorationDiagram, context, object_name: str | None = None,
-                      seed: int | None = None) -> None:  # fmt: skip
-    """Resets the root ``context`` of a ``build_closed_loop`` diagram for a new episode."""
-    context.SetTime(0.0)
-    diagram.SetDefaultContext(context)
-    exploration.station().set_object(context, object_name or exploration.config.object)
-    if seed is not None:
-        exploration.perception.sensor.set_seed(context, int(seed))
+    diagram.set_name("closed_loop_exploration" if policy is not None else "exploration")
+    return ExplorationLoop(diagram, exploration, added)
 
 
 def observation_size(observation: str, latent_size: int) -> int:

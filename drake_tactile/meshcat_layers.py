@@ -13,7 +13,9 @@ the robot and the object):
   each behind a small copy of its object.
 
 ``add_meshcat_layers(builder, source, meshcat)`` adds the layers that ``source`` (an
-``ExplorationDiagram`` or a ``PerceptionStation`` in the builder) has ports for.
+``ExplorationDiagram`` or a ``PerceptionStation`` in the builder, or the ``Exploration``
+systems of ``exploration.add_exploration``) has ports for; ``exploration.make_exploration``
+calls it.
 
 Replays. Meshcat recordings (``StartRecording`` / ``StaticHtml``) keep transforms and
 properties but not ``SetObject`` calls. So a layer built with ``record=True`` draws each

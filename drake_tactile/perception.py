@@ -26,7 +26,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_tactile.config import ConfigError, StationConfig, _finite, _nonnegative, _positive, _vector
-from drake_tactile.station import PAD_NAMES, TactileStation, pad_geometry
+from drake_tactile.station import PAD_NAMES, TactileStation, pad_geometry, reset_episode
 from drake_tactile.systems.contact_point_cloud import ContactPointCloud
 from drake_tactile.systems.fingertip_tactile_sensor import CENTROID_WEIGHTINGS, FingertipTactileSensor
 from drake_tactile.systems.voxel_entropy_map import VoxelEntropyMap, VoxelGrid
@@ -364,11 +364,7 @@ class PerceptionStation(Diagram):
         cloud, fresh voxel map), puts ``object_name`` (default: the configured one) at
         the centre, and sets the sensor-noise seed if ``seed`` is given. (Make a new
         Simulator, or call its Initialize(), after a reset.)"""
-        context.SetTime(0.0)
-        self.SetDefaultContext(context)
-        self._station.set_object(context, object_name or self.config.object)
-        if seed is not None:
-            self._systems.sensor.set_seed(context, seed)
+        reset_episode(self, context, self._station, object_name, self._systems.sensor, seed)
 
     def set_object(self, context, name: str) -> None:
         """Puts object ``name`` at the workspace centre (root ``context``), parks the others."""

@@ -441,13 +441,11 @@ class TactileStation(Diagram):
             self._plant.SetPositions(plant_context, self._gripper, [w, w])
 
     def reset(self, context, object_name=None) -> None:
-        """Start pose, targets at the start pose, ``object_name`` (default: the
-        configured one) at the centre and every object locked. ``object_name`` may be a
-        library name, ``"user"``, or a mesh / ``CorpusShape`` for the mesh slot."""
-        self.SetDefaultContext(context)
-        if object_name is None and self.config.object == MESH_SLOT:
-            raise ValueError("the configured object is the mesh slot: give reset() a mesh or a CorpusShape")
-        self.set_object(context, self.config.object if object_name is None else object_name)
+        """Time 0, start pose, targets at the start pose, ``object_name`` (default: the
+        configured one) at the centre and every object locked (``reset_episode``).
+        ``object_name`` may be a library name, ``"user"``, or a mesh / ``CorpusShape``
+        for the mesh slot."""
+        reset_episode(self, context, self, object_name)
 
     def set_action(self, context, action) -> None:
         """Fixes the ``action`` input to a checked action (see ``check_action``)."""
@@ -493,6 +491,27 @@ def _fixed_frame(name, parent, X_PF):
     from pydrake.multibody.tree import FixedOffsetFrame
 
     return FixedOffsetFrame(name, parent, X_PF)
+
+
+def reset_episode(diagram, context, station: TactileStation, object_name=None, sensor=None, seed=None) -> None:
+    """The one reset of every diagram that holds the station (the station itself, a
+    PerceptionStation, an ExplorationDiagram, a ``make_exploration`` loop, the gym env).
+
+    On the root ``context`` of ``diagram``: time 0, ``diagram``'s default state (start
+    pose, empty point cloud, fresh voxel map, ...), ``object_name`` (default: the
+    configured one; a library name, ``"user"``, or a mesh / ``CorpusShape`` for the mesh
+    slot) at the centre with every object locked, and, if ``seed`` is given, the
+    sensor-noise seed of ``sensor`` (the FingertipTactileSensor). Make a new Simulator, or
+    call its Initialize(), after a reset."""
+    context.SetTime(0.0)
+    diagram.SetDefaultContext(context)
+    if object_name is None and station.config.object == MESH_SLOT:
+        raise ValueError("the configured object is the mesh slot: give reset() a mesh or a CorpusShape")
+    station.set_object(context, station.config.object if object_name is None else object_name)
+    if seed is not None:
+        if sensor is None:
+            raise ValueError(f"seed = {seed!r} needs the tactile sensor: this diagram has none")
+        sensor.set_seed(context, seed)
 
 
 def build_station(config: StationConfig | None = None, meshcat: Meshcat | None = None) -> TactileStation:

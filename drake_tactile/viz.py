@@ -136,40 +136,6 @@ def frame_station(meshcat: Meshcat, config: StationConfig | None = None, distanc
 # ---- an exploration with the perception and belief layers ------------------------------
 
 
-def build_layered_exploration(config: StationConfig, meshcat: Meshcat, record: bool = False, period: float = 0.1,
-                              shape_model="default", perception_config=None, layers=None):  # fmt: skip
-    """A Diagram of the ExplorationDiagram (station, perception and, with a shape model,
-    the ShapeBelief) and the Meshcat layers of ``drake_tactile.meshcat_layers``.
-
-    ``shape_model``: "default" (the committed station encoder, if its weights are
-    there), None (no belief and shape layers), a directory, or a ShapeBeliefModel.
-    Returns (diagram, exploration, layers) where ``layers`` maps names to systems.
-    The diagram exports the exploration's ports and its ``action`` input.
-    """
-    from pydrake.systems.framework import DiagramBuilder
-
-    from drake_tactile.exploration import ExplorationDiagram, export_outputs, load_shape_model
-    from drake_tactile.meshcat_layers import add_meshcat_layers
-    from drake_tactile.resources import models_dir
-
-    if isinstance(shape_model, str) and shape_model == "default":
-        shape_model = load_shape_model() if models_dir("encoder", "station", "model.safetensors").exists() else None
-    elif shape_model is not None and not hasattr(shape_model, "encode"):
-        shape_model = load_shape_model(shape_model)
-    builder = DiagramBuilder()
-    exploration = builder.AddNamedSystem(
-        "exploration",
-        ExplorationDiagram(config, perception_config, observation="robot", shape_model=shape_model, meshcat=meshcat),
-    )
-    added = add_meshcat_layers(builder, exploration, meshcat, record=record, period=period, shape_model=shape_model,
-                               layers=layers)  # fmt: skip
-    builder.ExportInput(exploration.GetInputPort("action"), "action")
-    export_outputs(builder, exploration)
-    diagram = builder.Build()
-    diagram.set_name("layered_exploration")
-    return diagram, exploration, added
-
-
 def track_waypoints(simulator, diagram, station: TactileStation, waypoints, dt: float, callback=None) -> None:
     """``scripted.track`` for a diagram that holds the station: holds the diagram's
     ``action`` input at zero and steps the commander's joint targets through
@@ -197,13 +163,14 @@ def record_layered_exploration(config: StationConfig, html_path: str | Path, n: 
     html_path = Path(html_path)
     html_path.parent.mkdir(parents=True, exist_ok=True)
     meshcat = meshcat or start_meshcat()
-    diagram, exploration, _ = build_layered_exploration(config, meshcat, record=True, period=period,
-                                                        shape_model=shape_model)  # fmt: skip
-    station = exploration.station()
-    context = diagram.CreateDefaultContext()
-    from drake_tactile.exploration import reset_closed_loop
+    from drake_tactile.exploration import make_exploration
 
-    reset_closed_loop(diagram, exploration, context, config.object)
+    loop = make_exploration(
+        "robot", config, shape_model=shape_model, meshcat=meshcat, layers="all", record=True, period=period
+    )
+    diagram, station = loop.diagram, loop.exploration.station()
+    context = diagram.CreateDefaultContext()
+    loop.reset(context, config.object)
     waypoints = scripted_touch_waypoints(station, config.object, n=n)
     frame_station(meshcat, config, distance=camera_distance)
     simulator = Simulator(diagram, context)
@@ -217,44 +184,3 @@ def record_layered_exploration(config: StationConfig, html_path: str | Path, n: 
     hide_parked_objects(meshcat, station, config.object)
     html_path.write_text(slim_replay(meshcat.StaticHtml()))
     return html_path
-
-
-def build_layered_closed_loop(policy, observation: str, station_config: StationConfig | None = None,
-                              perception_config=None, shape_model=None, meshcat: Meshcat | None = None,
-                              record: bool = False, period: float | None = None, layers=None):  # fmt: skip
-    """``exploration.build_closed_loop`` with the Meshcat layers: an ExplorationDiagram
-    whose action comes from ``policy(observation) -> action`` through a PolicySystem,
-    plus the layers of ``drake_tactile.meshcat_layers`` (``meshcat`` required). Returns
-    (diagram, exploration, layers); ``exploration.reset_closed_loop`` resets it.
-
-    ``period``: how often the layers redraw (s); one action period by default
-    (``StationConfig.action_period``), which keeps a recorded 120 s episode's StaticHtml
-    to a few MB more than the robot's.
-    """
-    from pydrake.systems.framework import DiagramBuilder
-
-    from drake_tactile.exploration import ExplorationDiagram, export_outputs, load_shape_model
-    from drake_tactile.meshcat_layers import add_meshcat_layers
-    from drake_tactile.systems.policy_system import PolicySystem
-
-    if meshcat is None:
-        raise ValueError("build_layered_closed_loop draws into a Meshcat: pass meshcat=start_meshcat()")
-    if shape_model is not None and not hasattr(shape_model, "encode"):
-        shape_model = load_shape_model(shape_model)
-    elif shape_model is None and observation == "shape":
-        shape_model = load_shape_model()
-    builder = DiagramBuilder()
-    exploration = builder.AddNamedSystem(
-        "exploration", ExplorationDiagram(station_config, perception_config, observation, shape_model, meshcat)
-    )
-    n_obs = exploration.GetOutputPort("observation").size()
-    controller = builder.AddNamedSystem("policy", PolicySystem(policy, n_obs, 7, exploration.config.action_period))
-    builder.Connect(exploration.GetOutputPort("observation"), controller.GetInputPort("observation"))
-    builder.Connect(controller.GetOutputPort("action"), exploration.GetInputPort("action"))
-    period = exploration.config.action_period if period is None else period
-    added = add_meshcat_layers(builder, exploration, meshcat, record=record, period=period, shape_model=shape_model,
-                               layers=layers)  # fmt: skip
-    export_outputs(builder, exploration)
-    diagram = builder.Build()
-    diagram.set_name("layered_closed_loop_exploration")
-    return diagram, exploration, added

@@ -10,7 +10,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 import drake_tactile.rl  # noqa: F401  (registers the env)
-from drake_tactile.exploration import build_closed_loop, reset_closed_loop
+from drake_tactile.exploration import make_exploration
 from drake_tactile.rl.env import ENV_ID, TactileExploreEnv
 from drake_tactile.rl.policy_io import RandomPolicy, load_policy
 
@@ -202,9 +202,10 @@ def test_closed_loop_policy_system_matches_the_gym_env():
         obs, *_ = env.step(policy(obs))
     env.close()
 
-    diagram, exploration = build_closed_loop(policy, "robot")
+    loop = make_exploration("robot", policy=policy)
+    diagram = loop.diagram
     context = diagram.CreateDefaultContext()
-    reset_closed_loop(diagram, exploration, context, "box")
+    loop.reset(context, "box")
     simulator = Simulator(diagram, context)
     simulator.Initialize()
     simulator.AdvanceTo(3.0)

@@ -1,0 +1,55 @@
+"""The one exploration builder (``make_exploration``) and the one reset (``reset_episode``)."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from drake_tactile.config import StationConfig
+from drake_tactile.exploration import LAYERS, ExplorationDiagram, make_exploration
+from drake_tactile.station import TactileStation, reset_episode
+
+
+def output_names(system) -> list[str]:
+    return [system.get_output_port(i).get_name() for i in range(system.num_output_ports())]
+
+
+def test_open_loop_exports_the_exploration_diagrams_ports_and_resets_to_time_zero():
+    loop = make_exploration("robot")
+    diagram, exploration, layers = loop
+    assert layers == {}
+    assert output_names(diagram) == output_names(ExplorationDiagram(observation="robot"))
+    assert diagram.HasInputPort("action") and exploration.shape_belief is None
+    context = diagram.CreateDefaultContext()
+    loop.reset(context, "ball", seed=3)
+    diagram.GetInputPort("action").FixValue(context, np.r_[np.zeros(6), 1.0])
+    simulator = Simulator(diagram, context)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.5)
+    loop.reset(context, "box", seed=3)
+    assert context.get_time() == 0.0
+    assert exploration.station().current_object(context) == "box"
+    assert diagram.GetOutputPort("num_points").Eval(context)[0] == 0
+
+
+def test_closed_loop_has_no_action_input():
+    loop = make_exploration("robot", policy=lambda obs: np.zeros(7))
+    assert loop.diagram.num_input_ports() == 0
+    assert loop.diagram.GetSubsystemByName("policy") is not None
+
+
+def test_bad_layers_and_layers_without_meshcat_are_named():
+    with pytest.raises(ValueError, match="'colour'.*contact_points"):
+        make_exploration("robot", layers=["colour"])
+    with pytest.raises(ValueError, match="meshcat"):
+        make_exploration("robot", layers="all")
+    assert "belief" in LAYERS
+
+
+def test_station_reset_is_reset_episode_and_a_seed_needs_the_sensor():
+    station = TactileStation(StationConfig())
+    context = station.CreateDefaultContext()
+    context.SetTime(2.0)
+    station.reset(context, "cone")
+    assert context.get_time() == 0.0 and station.current_object(context) == "cone"
+    with pytest.raises(ValueError, match="seed = 1 needs the tactile sensor"):
+        reset_episode(station, context, station, "box", seed=1)
