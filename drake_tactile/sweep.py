@@ -428,6 +428,20 @@ def _run_tasks(sweep, trainings, todo_cells, policies, cache_of, tasks, cells, t
     evaluate = ray.remote(_evaluate_task)
     pending: dict = {}  # ObjectRef -> (key, cell or None)
     train_refs = {}
+
+    def submit_cell(name, seed, obj, policy) -> None:
+        key = _task_key("evaluate", name, seed, obj.row)
+        ref = evaluate.options(num_cpus=1, max_retries=sweep.max_retries, name=key).remote(
+            policy, obj, sweep, cache_of[name, seed], actor, key
+        )
+        pending[ref] = (key, (name, seed, obj.row))
+        tasks[key] = {"kind": "evaluate", "status": "pending"}
+
+    # Ray starts tasks of equal resources roughly in submission order: the cells of policies
+    # that exist come first, so their tables fill while the trainings run.
+    for name, seed, obj in todo_cells:
+        if (name, seed) in policies:
+            submit_cell(name, seed, obj, policies[name, seed])
     for (name, seed), (cfg, run_dir) in trainings.items():
         key = _task_key("train", name, seed)
         ref = train.options(num_cpus=cfg.n_envs, max_retries=sweep.max_retries, name=key).remote(
@@ -437,13 +451,8 @@ def _run_tasks(sweep, trainings, todo_cells, policies, cache_of, tasks, cells, t
         pending[ref] = (key, None)
         tasks[key] = {"kind": "train", "status": "pending", "run_dir": str(run_dir)}
     for name, seed, obj in todo_cells:
-        key = _task_key("evaluate", name, seed, obj.row)
-        policy = policies.get((name, seed), train_refs.get((name, seed)))
-        ref = evaluate.options(num_cpus=1, max_retries=sweep.max_retries, name=key).remote(
-            policy, obj, sweep, cache_of[name, seed], actor, key
-        )
-        pending[ref] = (key, (name, seed, obj.row))
-        tasks[key] = {"kind": "evaluate", "status": "pending"}
+        if (name, seed) not in policies:
+            submit_cell(name, seed, obj, train_refs[name, seed])
     done_before = total - len(pending)
     bar = tqdm(total=total, initial=done_before, desc="sweep", unit="task", disable=not progress, dynamic_ncols=True)
     snapshot = {"started": {}, "computed": []}
