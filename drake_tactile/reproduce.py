@@ -421,13 +421,13 @@ def seeds(
 ) -> dict[str, Path]:
     """SDP − DR per training seed in ``out``: each seed's pair evaluated as Table III
     (sampled actions) into ``out/seedN``, and ``seeds.md`` and ``sdp_minus_dr.png``
-    (``drake_tactile.rl.seeds``). A pair missing from ``SEED_REPLICATES`` (or with
+    (``drake_tactile.rl.seed_stats``). A pair missing from ``SEED_REPLICATES`` (or with
     ``retrain``) is trained from its recipe with that seed into ``runs`` (seed 0) or
     ``runs/seedN``."""
     import shutil
 
     from drake_tactile.rl import evaluate as ev
-    from drake_tactile.rl.seeds import plot_seed_differences, rename_columns, seed_table
+    from drake_tactile.rl.seed_stats import plot_seed_differences, rename_columns, seed_table
 
     if budget.trials < 2:
         raise ValueError(f"seeds needs at least 2 trials per cell for Welch's test; the budget has {budget.trials}")
@@ -485,7 +485,7 @@ def corpus_policies(
 
     from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.generalisation import judge, plot_verdict, verdict_markdown
-    from drake_tactile.rl.seeds import rename_columns
+    from drake_tactile.rl.seed_stats import rename_columns
 
     started = time.monotonic()
     out = Path(out)

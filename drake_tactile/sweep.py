@@ -332,8 +332,7 @@ def run_sweep(
     from tqdm import tqdm
 
     from drake_tactile.rl import evaluate as ev
-    from drake_tactile.rl.seed_stats import write_seed_stats
-    from drake_tactile.rl.seeds import rename_columns
+    from drake_tactile.rl.seed_stats import rename_columns, write_seed_stats
 
     sweep.validate()
     # Absolute paths: the tasks of a cluster's other nodes run in other working directories.

@@ -17,7 +17,13 @@ from scipy import stats
 
 from drake_tactile.cli import main
 from drake_tactile.config import ConfigError
-from drake_tactile.rl.seed_stats import load_seed_results, seed_statistics
+from drake_tactile.rl.seed_stats import (
+    load_seed_results,
+    plot_seed_differences,
+    rename_columns,
+    seed_statistics,
+    seed_table,
+)
 from drake_tactile.sweep import SweepConfig, SweepVariant, load_sweep_config, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -209,6 +215,24 @@ def test_seed_stats_on_the_committed_seeds(tmp_path, capsys):
     assert 0 < box["p_paired"] < 1
     with pytest.raises(ValueError, match="policy 'xdp'"):
         seed_statistics(load_seed_results([f"s={seed0}"]), a="xdp")
+
+
+def test_per_seed_table_of_the_committed_seeds(tmp_path):
+    """``seed_table`` / ``plot_seed_differences`` (``reproduce seeds``' view) on the
+    committed seeds, the seed-1 columns renamed to the seed-0 names."""
+    results = ROOT / "docs" / "results"
+    seed0 = json.loads((results / "table3" / "results.json").read_text())
+    seed1 = rename_columns(
+        json.loads((results / "seeds" / "seed1" / "results.json").read_text()), {"sdp": "sdp_seed1", "dr": "dr_seed1"}
+    )
+    renamed = rename_columns(seed1, {"sdp_seed1": "sdp", "dr_seed1": "dr"})
+    assert renamed["contact_points"]["box"]["sdp"] == seed1["contact_points"]["box"]["sdp_seed1"]
+    table = seed_table({"seed 0": seed0, "seed 1": renamed})
+    (box,) = [line for line in table.splitlines() if line.startswith("| box |")]
+    assert box.split(" | ")[1].startswith("+224 (") and box.split(" | ")[2].startswith("+117 (")
+    assert plot_seed_differences({"seed 0": seed0, "seed 1": renamed}, tmp_path / "d.png").stat().st_size > 0
+    with pytest.raises(ValueError, match="no column dr, sdp; the results hold dr_seed1, sdp_seed1"):
+        seed_table({"seed 1": seed1})
 
 
 def test_reproduce_table3_seeds_on_ray(tmp_path):
