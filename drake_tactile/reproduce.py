@@ -18,7 +18,8 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
 * ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``);
 * ``corpus-policies``: sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
-  shapes and the library objects, and the generalisation rule's verdict.
+  shapes and the library objects, and the generalisation rule's verdict per training seed
+  (``models/policies`` and ``models/seed1``; ``--seed N`` for one).
 
 ``quick`` runs a small version of each (``QUICK``: few objects, trials and steps; any
 training a few hundred steps, into ``out/runs``) that checks the whole path in minutes;
@@ -408,8 +409,8 @@ def general_encoder(
 
 
 SEED_REPLICATES: dict[int, str] = {0: "policies", 1: "seed1"}
-"""The committed SDP and DR of each training seed (folders of ``models/``; the same recipes,
-``seed`` changed)."""
+"""The committed policies of each training seed (folders of ``models/``: SDP and DR, sdp_gen
+and dr_gen; the same recipes, ``seed`` changed)."""
 
 
 def seeds(
@@ -475,28 +476,60 @@ def corpus_policies(
     runs: str | Path = "runs",
     retrain: bool = False,
     log: Callable[[str], None] = print,
+    training_seeds: "list[int] | None" = None,
 ) -> dict[str, Path]:
-    """sdp_gen and dr_gen (and random) on unseen corpus shapes (``out/corpus``) and on
-    the library objects (``out/library``), with sampled actions, and the generalisation
-    rule's verdict (``drake_tactile.rl.generalisation``): ``verdict.md``, ``verdict.json``,
-    ``verdict.png``. A policy missing from models/policies (or all, with ``retrain``) is
-    trained from its recipe into ``runs/NAME``."""
-    import shutil
-
-    from drake_tactile.rl import evaluate as ev
-    from drake_tactile.rl.generalisation import judge, plot_verdict, verdict_markdown
-    from drake_tactile.rl.seed_stats import rename_columns
+    """sdp_gen and dr_gen (and random) of each training seed of ``SEED_REPLICATES`` (or
+    only ``training_seeds``), on unseen corpus shapes and on the library objects with
+    sampled actions, judged by the generalisation rule (``drake_tactile.rl.generalisation``):
+    per seed ``out/seedN/{corpus,library}/`` and ``out/seedN/verdict.{md,json,png}``;
+    then ``out/verdict.{md,json,png}``, the rule seed by seed over every ``out/seedN``
+    there is. A pair missing from its models folder (or all, with ``retrain``) is trained
+    from its recipe with that seed into ``runs`` (seed 0) or ``runs/seedN``."""
+    from drake_tactile.rl.generalisation import write_seed_summary
 
     started = time.monotonic()
     out = Path(out)
-    dirs = _policy_dirs(dataclasses.replace(budget, policies=(*GENERAL_POLICIES, "random")), Path(runs), retrain, log)
+    chosen = list(SEED_REPLICATES) if training_seeds is None else list(training_seeds)
+    unknown = [s for s in chosen if s not in SEED_REPLICATES]
+    if unknown or not chosen:
+        raise ValueError(f"training seed(s) {unknown or chosen} have no models folder; the seeds are "
+                         f"{', '.join(map(str, SEED_REPLICATES))} (SEED_REPLICATES)")  # fmt: skip
+    used = {}
+    for seed in chosen:
+        train_dir = Path(runs) / f"seed{seed}" if seed else Path(runs)
+        used[f"seed{seed}"] = _corpus_policies_of_seed(
+            out / f"seed{seed}", budget, seed, models_dir(SEED_REPLICATES[seed]), train_dir, retrain, log
+        )
+    paths = write_seed_summary(out, *GENERAL_POLICIES)
+    return {**paths, "record": _record(out, "corpus-policies", budget, started, policies=used)}
+
+
+def _corpus_policies_of_seed(
+    out: Path,
+    budget: PolicyBudget,
+    seed: int,
+    folder: Path,
+    runs: Path,
+    retrain: bool,
+    log: Callable[[str], None],
+) -> dict[str, str]:
+    """One seed of ``corpus_policies`` into ``out``; returns the policy directories used."""
+    import shutil
+
+    from drake_tactile.rl import evaluate as ev
+    from drake_tactile.rl.generalisation import write_verdict
+    from drake_tactile.rl.seed_stats import rename_columns
+
+    started = time.monotonic()
+    policies = dataclasses.replace(budget, policies=(*GENERAL_POLICIES, "random"))
+    dirs = _policy_dirs(policies, runs, retrain, log, folder, seed)
     tables = {}
     for part, objects, trials in (
         ("corpus", [budget.corpus_objects], budget.corpus_trials),
         ("library", list(budget.objects), budget.library_trials),
     ):
         directory = out / part
-        log(f"evaluating {', '.join(dirs)} on {', '.join(objects)}, {trials} trials (sampled actions) into {directory}")
+        log(f"seed {seed}: evaluating {', '.join(dirs)} on {', '.join(objects)}, {trials} trials (sampled actions)")
         results = ev.evaluate(
             list(dirs.values()),
             objects,
@@ -507,24 +540,19 @@ def corpus_policies(
             stochastic=True,
             parts_dir=directory / "parts",
         )
-        # A policy trained now is named by its variant ("sdp", "dr"): name the columns by recipe.
+        # A policy's policy.json name may be its variant or carry the seed: name columns by recipe.
         results = rename_columns(results, {ev.resolve_policy(d).name: name for name, d in dirs.items()})
         ev.write_table3(results, directory)
         shutil.rmtree(directory / "parts", ignore_errors=True)
         tables[part] = results
-    verdict = judge(tables["corpus"], tables["library"], *GENERAL_POLICIES)
-    md = out / "verdict.md"
-    md.write_text(
-        "# Generalisation: sdp_gen against dr_gen\n\nWritten by `drake-tactile reproduce corpus-policies`; "
+    intro = (
+        f"Training seed {seed}, written by `drake-tactile reproduce corpus-policies --seed {seed}`; "
         f"{budget.corpus_trials} sampled trials per corpus shape ({budget.corpus_objects}), "
-        f"{budget.library_trials} per library object; the rule is in docs/corpus_policies.md.\n\n"
-        + verdict_markdown(verdict)
+        f"{budget.library_trials} per library object; the rule is in docs/corpus_policies.md."
     )
-    js = out / "verdict.json"
-    js.write_text(json.dumps({"passed": verdict.passed, "wins": verdict.wins, "wins_needed": verdict.wins_needed,
-                              "collapses": verdict.collapses, "below": verdict.below}, indent=1) + "\n")  # fmt: skip
-    png = plot_verdict(verdict, out / "verdict.png")
-    return {"md": md, "json": js, "png": png, "record": _record(out, "corpus-policies", budget, started, policies=dirs)}
+    write_verdict(tables["corpus"], tables["library"], out, intro, *GENERAL_POLICIES)
+    _record(out, "corpus-policies", budget, started, policies=dirs, seed=seed)
+    return dirs
 
 
 ARTEFACTS: dict[str, tuple[Callable[..., dict], str]] = {
@@ -549,6 +577,7 @@ def reproduce(
     seeds: int | None = None,
     address: str | None = None,
     num_cpus: int | None = None,
+    training_seeds: "list[int] | None" = None,
 ) -> dict[str, dict[str, Path]]:
     """Makes ``artefact`` (a key of ``ARTEFACTS``, or "all") into ``out`` (default
     ``docs/results/<artefact>``; for "all", ``out/<artefact>`` each). ``budget``: the
@@ -557,13 +586,17 @@ def reproduce(
 
     ``seeds``: ``table3`` only, SDP and DR over training seeds 0 .. seeds-1 as a sweep on
     Ray (``drake_tactile.sweep.table3_seeds``; default out ``docs/results/table3-seeds``),
-    on a local Ray of ``num_cpus`` CPUs or the cluster at ``address``."""
+    on a local Ray of ``num_cpus`` CPUs or the cluster at ``address``. ``training_seeds``:
+    ``corpus-policies`` only, evaluate only these seeds' pairs (the summary still covers
+    every seed folder in ``out``)."""
     if artefact != "all" and artefact not in ARTEFACTS:
         raise ValueError(f"unknown artefact {artefact!r}; valid are {', '.join(ARTEFACTS)}, all")
     if seeds is not None and artefact != "table3":
         raise ValueError(f"--seeds is for table3 (SDP and DR over training seeds), not for {artefact!r}")
     if seeds is not None and seeds < 2:
         raise ValueError(f"--seeds {seeds} must be >= 2: an interval over seeds needs two at least")
+    if training_seeds is not None and artefact != "corpus-policies":
+        raise ValueError(f"--seed is for corpus-policies (one training seed's sdp_gen and dr_gen), not {artefact!r}")
     if seeds is None and (address is not None or num_cpus is not None):
         raise ValueError("--address and --num-cpus are for the Ray sweep of --seeds N; give --seeds too")
     budget = budget or (QUICK if quick else FULL)
@@ -582,10 +615,12 @@ def reproduce(
 
             written[name] = table3_seeds(target, budget.policy, seeds, train_dir, retrain, log, address, num_cpus)
         else:
-            written[name] = function(target, getattr(budget, part), runs=train_dir, retrain=retrain, log=log)
+            extra = {"training_seeds": training_seeds} if training_seeds is not None else {}
+            written[name] = function(target, getattr(budget, part), runs=train_dir, retrain=retrain, log=log, **extra)
         record = json.loads(written[name]["record"].read_text())
         flags = " --quick" * quick + " --retrain" * retrain + (f" --out {out}" if out is not None else "")
         flags += f" --seeds {seeds}" if seeds is not None else ""
+        flags += "".join(f" --seed {s}" for s in training_seeds or ())
         record["command"] = f"drake-tactile reproduce {artefact}{flags}"
         record["budget"] = "quick" if budget == QUICK else "full" if budget == FULL else "custom"
         written[name]["record"].write_text(json.dumps(record, indent=1) + "\n")
@@ -615,6 +650,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seeds", type=int, default=None, metavar="N",
                    help="table3: SDP and DR of training seeds 0..N-1 (committed ones as they are, the others "
                         "trained), every training and evaluation cell a Ray task; seed statistics")  # fmt: skip
+    p.add_argument("--seed", type=int, action="append", default=None, dest="training_seeds", metavar="N",
+                   help="corpus-policies: only training seed N's pair (repeatable; default every committed seed)")  # fmt: skip
     from drake_tactile.sweep import add_ray_args
 
     add_ray_args(p)
@@ -639,6 +676,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         seeds=args.seeds,
         address=args.address,
         num_cpus=args.num_cpus,
+        training_seeds=args.training_seeds,
     )
     for name, paths in written.items():
         print(f"{name}: wrote " + ", ".join(str(p) for p in paths.values()))

@@ -113,3 +113,40 @@ def test_seeds_compare_the_committed_pairs(monkeypatch, tmp_path):
     # Each seed's own Table III, under the committed policies' names.
     assert "| object | sdp | dr |" in (tmp_path / "seed0" / "table3.md").read_text()
     assert "| object | sdp_seed1 | dr_seed1 |" in (tmp_path / "seed1" / "table3.md").read_text()
+
+
+def test_corpus_policies_trains_a_seed_and_summarises_every_seed_folder(monkeypatch, tmp_path):
+    """``reproduce corpus-policies --seed 1``: seed 1's sdp_gen and dr_gen trained from their
+    recipes with seed 1, judged into OUT/seed1; the summary also covers a seed folder already
+    in OUT (here the committed seed 0's, whose numbers it must repeat)."""
+    import shutil
+
+    corpus_budget = rp.dataclasses.replace(
+        TINY.policy, objects=("box",), corpus_objects="corpus:test:1", corpus_trials=1, library_trials=2
+    )
+    monkeypatch.setattr(rp, "QUICK", rp.Budget(corpus_budget, TINY.encoder))
+    out = tmp_path / "corpus-policies"
+    shutil.copytree(rp.RESULTS / "corpus-policies" / "seed0", out / "seed0")
+    assert main(["reproduce", "corpus-policies", "--quick", "--retrain", "--seed", "1", "--out", str(out)]) == 0
+    for name in ("sdp_gen", "dr_gen"):
+        trained = load_config(out / "runs" / "seed1" / name / "config.yaml", TrainConfig)
+        assert (trained.seed, trained.objects, trained.total_steps) == (1, "corpus:train", 24)
+    seed1 = json.loads((out / "seed1" / "corpus" / "results.json").read_text())
+    ((shape, cells),) = seed1["coverage"].items()
+    assert shape.startswith("test_0000_") and set(cells) == {"sdp_gen", "dr_gen", "random"}
+    assert (out / "seed1" / "verdict.md").is_file() and (out / "seed1" / "library" / "table3.md").is_file()
+    summary = json.loads((out / "verdict.json").read_text())
+    assert list(summary["seeds"]) == ["seed 0", "seed 1"]
+    seed0 = summary["seeds"]["seed 0"]
+    committed = json.loads((rp.RESULTS / "corpus-policies" / "seed0" / "verdict.json").read_text())
+    assert (seed0["wins"], seed0["passed"]) == (committed["wins"], committed["passed"])
+    assert "| [seed 1](seed1/verdict.md) |" in (out / "verdict.md").read_text()
+    record = json.loads((out / "reproduce.json").read_text())
+    assert record["command"] == f"drake-tactile reproduce corpus-policies --quick --retrain --out {out} --seed 1"
+
+
+def test_corpus_policies_names_an_unknown_seed(capsys):
+    assert main(["reproduce", "corpus-policies", "--quick", "--seed", "7"]) == 2
+    assert "training seed(s) [7] have no models folder; the seeds are 0, 1" in capsys.readouterr().err
+    assert main(["reproduce", "table3", "--quick", "--seed", "1"]) == 2
+    assert "--seed is for corpus-policies" in capsys.readouterr().err

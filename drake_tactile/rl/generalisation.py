@@ -161,3 +161,134 @@ def plot_verdict(v: Verdict, path: str | Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def write_verdict(corpus: dict, library: dict, out: str | Path, intro: str, a: str = "sdp_gen", b: str = "dr_gen"):
+    """Judges one training seed's pair (``judge``) and writes ``verdict.md`` (under
+    ``intro``), ``verdict.json`` and ``verdict.png`` in ``out``; returns their paths."""
+    import json
+
+    verdict = judge(corpus, library, a, b)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"md": out / "verdict.md", "json": out / "verdict.json", "png": out / "verdict.png"}
+    paths["md"].write_text(f"# Generalisation: {a} against {b}\n\n{intro.strip()}\n\n" + verdict_markdown(verdict))
+    summary = {"passed": verdict.passed, "wins": verdict.wins, "wins_needed": verdict.wins_needed,
+               "collapses": verdict.collapses, "below": verdict.below}  # fmt: skip
+    paths["json"].write_text(json.dumps(summary, indent=1) + "\n")
+    plot_verdict(verdict, paths["png"])
+    return paths
+
+
+def _policy_means(results: dict, metric: str) -> dict[str, float]:
+    """Each policy column's mean over rows of its per-row mean over trials."""
+    table = results[metric]
+    policies = next(iter(table.values()))
+    return {p: float(np.mean([np.mean(cells[p]) for cells in table.values()])) for p in policies}
+
+
+def seed_summary(out: str | Path, a: str = "sdp_gen", b: str = "dr_gen") -> dict[str, dict]:
+    """The rule over training seeds: for every ``out/seedN`` holding ``corpus/results.json``
+    and ``library/results.json`` (as ``reproduce corpus-policies`` writes them), the
+    verdict's parts and each policy's mean contact points and coverage on both sets.
+
+    Raises:
+        FileNotFoundError: ``out`` holds no such seed folder.
+    """
+    import json
+    import re
+
+    out = Path(out)
+    found = sorted(
+        (int(m.group(1)), d)
+        for d in (out.iterdir() if out.is_dir() else [])
+        if (m := re.fullmatch(r"seed(\d+)", d.name))
+        and (d / "corpus" / "results.json").is_file()
+        and (d / "library" / "results.json").is_file()
+    )
+    if not found:
+        raise FileNotFoundError(f"{out} holds no seedN/corpus/results.json and seedN/library/results.json")
+    summary = {}
+    for seed, directory in found:
+        corpus = json.loads((directory / "corpus" / "results.json").read_text())
+        library = json.loads((directory / "library" / "results.json").read_text())
+        v = judge(corpus, library, a, b)
+        summary[f"seed {seed}"] = {
+            "passed": v.passed,
+            "holds": all(v.passed.values()),
+            "wins": v.wins,
+            "shapes": len(v.shapes),
+            "wins_needed": v.wins_needed,
+            "collapses": len(v.collapses),
+            "below": v.below,
+            "corpus_points": _policy_means(corpus, "contact_points"),
+            "corpus_coverage": _policy_means(corpus, "coverage"),
+            "library_points": _policy_means(library, "contact_points"),
+        }
+    return summary
+
+
+def write_seed_summary(out: str | Path, a: str = "sdp_gen", b: str = "dr_gen") -> dict[str, Path]:
+    """``seed_summary`` of ``out`` as ``verdict.md`` (a row per training seed, linking each
+    seed's own verdict), ``verdict.json`` and ``verdict.png`` (each policy's mean contact
+    points and coverage on the corpus shapes, per seed) in ``out``; returns their paths."""
+    import json
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    summary = seed_summary(out, a, b)
+    out = Path(out)
+    policies = list(next(iter(summary.values()))["corpus_points"])
+    holds = sum(s["holds"] for s in summary.values())
+    lines = [
+        f"# Generalisation over training seeds: {a} against {b}",
+        "",
+        "Written by `drake-tactile reproduce corpus-policies`; the rule is in docs/corpus_policies.md, "
+        "each seed's tables and verdict in `seedN/`.",
+        "",
+        f"**The rule holds in {holds} of {len(summary)} training seeds.**",
+        "",
+        "| seed | rule holds | wins (needed) | collapses | below on the library | "
+        + " | ".join(f"{p} points" for p in policies)
+        + " | "
+        + " | ".join(f"{p} coverage" for p in policies)
+        + " | "
+        + " | ".join(f"{p} library points" for p in policies)
+        + " |",
+        "|---" * (5 + 3 * len(policies)) + "|",
+    ]
+    for label, s in summary.items():
+        seed_dir = label.replace(" ", "")
+        lines.append(
+            f"| [{label}]({seed_dir}/verdict.md) | {'yes' if s['holds'] else 'no'} | {s['wins']} of {s['shapes']} "
+            f"({s['wins_needed']}) | {s['collapses']} | {', '.join(s['below']) or 'none'} | "
+            + " | ".join(f"{s['corpus_points'][p]:.1f}" for p in policies)
+            + " | "
+            + " | ".join(f"{s['corpus_coverage'][p]:.1%}" for p in policies)
+            + " | "
+            + " | ".join(f"{s['library_points'][p]:.1f}" for p in policies)
+            + " |"
+        )
+    lines.append("")
+    lines.append("Points and coverage: mean per episode over the corpus test shapes (library: over the objects).")
+    paths = {"md": out / "verdict.md", "json": out / "verdict.json", "png": out / "verdict.png"}
+    paths["md"].write_text("\n".join(lines) + "\n")
+    paths["json"].write_text(json.dumps({"holds_in": holds, "seeds": summary}, indent=1) + "\n")
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    width = 0.8 / len(policies)
+    for ax, key, label in zip(axes, ("corpus_points", "corpus_coverage"), ("contact points", "coverage")):
+        for k, p in enumerate(policies):
+            x = np.arange(len(summary)) - 0.4 + width * (k + 0.5)
+            ax.bar(x, [s[key][p] for s in summary.values()], width, label=p)
+        ax.set_xticks(range(len(summary)), list(summary))
+        ax.set_ylabel(f"mean {label} per episode")
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"Corpus test shapes per training seed: the rule holds in {holds} of {len(summary)}")
+    fig.tight_layout()
+    fig.savefig(paths["png"], dpi=110)
+    plt.close(fig)
+    return paths
