@@ -74,6 +74,25 @@ def test_warm_start_with_critics_trains_on(base_policy, tmp_path):
     assert not np.allclose(tuned(observation), load_policy(base_policy)(observation), atol=1e-6)
 
 
+def test_sdp_starts_as_the_dr_policy_it_is_warm_started_from(base_policy, tmp_path):
+    """DR -> SDP: the shape inputs after DR's robot state get zero weights in the actor and
+    in the critics (between the observation and the action columns), so before its first
+    update SDP acts, and values, as the DR policy whatever the shape codes say."""
+    cfg = TrainConfig(**{**TINY, "variant": "sdp", "total_steps": 29, "init_from": str(base_policy)})
+    sdp, dr = load_policy(train_policy(cfg, tmp_path / "sdp")), load_policy(base_policy)
+    n_shape = sdp.config["observation_size"] - 40
+    assert n_shape > 0 and sdp.config["variant"] == "sdp"
+    robot = np.linspace(-1, 1, 40)
+    for codes in (np.zeros(n_shape), np.random.default_rng(0).normal(size=n_shape)):
+        assert np.array_equal(sdp(np.r_[robot, codes]), dr(robot))
+    ours, theirs = _tensors(tmp_path / "sdp" / "policy" / TRAINING_STATE), _tensors(base_policy / TRAINING_STATE)
+    for key in ("critic.qf0.0.weight", "critic_target.qf1.0.weight"):
+        w, w0 = ours[key], theirs[key]
+        assert w.shape == (w0.shape[0], w0.shape[1] + n_shape)
+        assert np.array_equal(w[:, :40], w0[:, :40]) and np.array_equal(w[:, 40 + n_shape :], w0[:, 40:])
+        assert not w[:, 40 : 40 + n_shape].any()
+
+
 def test_warm_start_from_an_unfit_policy_is_refused(base_policy, tmp_path):
     with pytest.raises(ConfigError, match=r"is a policy with net_arch \[16, 16\]; this run has net_arch \[8, 8\]"):
         train_policy(TrainConfig(**{**TINY, "net_arch": [8, 8], "init_from": str(base_policy)}), tmp_path / "a")

@@ -73,18 +73,44 @@ def training_state(model) -> dict:
     return {k: v.detach().cpu().contiguous() for k, v in state.items()}
 
 
-def load_training_state(model, directory: str | Path) -> None:
+def widen_inputs(tensors: dict, like: dict, at: int, extra: int) -> dict:
+    """``tensors`` (a state dict) with ``extra`` zero input columns inserted at column
+    ``at`` of every weight matrix that has exactly ``extra`` columns fewer than its
+    namesake in ``like``: an actor's or critic's first layer, whose input is the
+    observation (then the action, for a critic). With zero weights on the new inputs the
+    widened network computes what the original did, whatever those inputs hold."""
+    import torch
+
+    out = dict(tensors)
+    for key, value in tensors.items():
+        target = like.get(key)
+        if target is not None and value.ndim == 2 and target.shape == (value.shape[0], value.shape[1] + extra):
+            zeros = torch.zeros((value.shape[0], extra), dtype=value.dtype)
+            out[key] = torch.cat([value[:, :at], zeros, value[:, at:]], dim=1)
+    return out
+
+
+def load_training_state(model, directory: str | Path, extra_inputs: int = 0) -> None:
     """Loads a policy directory's actor and its ``training_state`` into SAC ``model``
     (built with the same sizes). Raises FileNotFoundError for a directory without a
-    training state: an actor alone is not enough to train on (``TrainConfig.init_from``)."""
+    training state: an actor alone is not enough to train on (``TrainConfig.init_from``).
+
+    ``extra_inputs``: ``model``'s observation is the directory's followed by this many
+    more values (SDP's shape codes after DR's robot state); their weights start at zero
+    (``widen_inputs``), so the model starts as the saved policy and critics."""
     import torch
 
     directory = Path(directory)
     doc = read_json(directory / POLICY_CONFIG, "policy file")
     actor = load_safetensors(directory / POLICY_WEIGHTS)
     verify(doc, directory / POLICY_CONFIG, directory / POLICY_WEIGHTS)
+    at = int(doc["observation_size"])
+
+    def fit(tensors: dict, module) -> dict:
+        return widen_inputs(tensors, module.state_dict(), at, extra_inputs) if extra_inputs else tensors
+
     try:
-        model.policy.actor.load_state_dict(actor)
+        model.policy.actor.load_state_dict(fit(actor, model.policy.actor))
     except RuntimeError as e:
         raise ValueError(f"actor weights {str(directory / POLICY_WEIGHTS)!r} do not fit this SAC model: {e}") from None
     path = directory / TRAINING_STATE
@@ -97,7 +123,7 @@ def load_training_state(model, directory: str | Path) -> None:
             continue
         part = {k[len(name) + 1 :]: v for k, v in state.items() if k.startswith(name + ".")}
         try:
-            module.load_state_dict(part)
+            module.load_state_dict(fit(part, module))
         except RuntimeError as e:
             raise ValueError(f"{name} weights in {str(path)!r} do not fit this SAC model: {e}") from None
     if "log_ent_coef" in state and getattr(model, "log_ent_coef", None) is not None:

@@ -148,7 +148,9 @@ class TrainConfig:
     (this run starts from its newest checkpoint, model and replay buffer) or a policy
     directory with a ``training_state.safetensors`` (its actor, critics and entropy
     coefficient, with an empty replay buffer). Steps are counted on from the start
-    point, so ``total_steps`` includes its steps."""
+    point, so ``total_steps`` includes its steps. An "sdp" run may start from a DR policy
+    directory: the shape inputs (which follow DR's robot state) get zero weights, so it
+    starts as that policy and learns to use them."""
 
     checkpoint_every: int = 2000
     """Steps between checkpoints (model + replay buffer)."""
@@ -349,6 +351,10 @@ def _warm_start_policy(cfg: TrainConfig) -> dict:
     theirs["algo"] = config.get("algo", "sac")  # policies from before CrossQ are SAC's
     wanted = {"variant": cfg.variant, "observation": ours["observation"], "net_arch": list(cfg.net_arch),
               "algo": cfg.algo}  # fmt: skip
+    if (theirs["variant"], theirs["observation"], cfg.variant) == ("dr", "robot", "sdp"):
+        # SDP's observation is DR's robot state followed by the shape codes: SDP starts as
+        # the DR policy, its shape inputs weighted zero (``_load_start_policy``).
+        wanted.update(variant="dr", observation="robot")
     for key, value in wanted.items():
         if theirs[key] != value:
             raise ConfigError(f"init_from = {cfg.init_from!r} is a policy with {key} {theirs[key]!r}; this run "
@@ -722,8 +728,9 @@ def _load_start_policy(model, cfg: TrainConfig, start_policy: dict) -> int:
     new SAC ``model`` and sets its ``updates_from``; returns the step count it starts at."""
     from drake_tactile.rl.policy_io import load_training_state
 
+    extra = model.observation_space.shape[0] - int(start_policy["observation_size"])  # > 0: DR into SDP
     try:
-        load_training_state(model, cfg.init_from)
+        load_training_state(model, cfg.init_from, extra_inputs=extra)
     except ValueError as e:
         raise ConfigError(f"init_from = {cfg.init_from!r}: {e}") from None
     start = int(start_policy["total_steps"])
