@@ -366,10 +366,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     reproduce.register(sub)
     from drake_tactile import sweep
-    from drake_tactile.rl import seed_stats
+    from drake_tactile.rl import checkpoint_selection, seed_stats
 
     sweep.register(sub)
     seed_stats.register(sub)
+    checkpoint_selection.register(sub)
     from drake_tactile.shapes import commands as corpus_commands
 
     corpus_commands.register(sub)

@@ -1,0 +1,160 @@
+"""Choosing a run's policy among its checkpoints by validation shapes.
+
+A SAC run's last checkpoint need not be its best: a policy trained on the shape corpus
+can fall apart in its last few thousand steps (docs/corpus_policies.md). ``select_checkpoint``
+evaluates every ``every``-th checkpoint of a run (and its last) with sampled actions on
+validation shapes (``corpus:val:N``: never the test shapes that judge the policy) and
+keeps the one with the most contact points per episode, the issue's primary measure;
+a tie goes to the later checkpoint. It writes, in ``out`` (default ``RUN/selection``):
+
+* ``candidates/N/``: each checkpoint as a policy directory (``export_checkpoint``);
+* ``validation.csv`` and ``validation.png``: mean contact points and coverage per checkpoint;
+* ``best/``: the chosen policy directory, named ``name`` (default the run's policy name).
+
+Evaluation cells are cached in ``out/parts``, so a stopped selection, run again, goes on.
+
+    drake-tactile select-checkpoint runs/dr_gen --objects corpus:val:20 --every 10000 --workers 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+
+def checkpoint_steps(run_dir: str | Path) -> list[int]:
+    """The step counts of a run's checkpoints (its last stage's, for a staged run)."""
+    from drake_tactile.config import load_config
+    from drake_tactile.rl.train import TrainConfig, _checkpoint_steps
+
+    run_dir = Path(run_dir)
+    if not (run_dir / "config.yaml").is_file():
+        raise FileNotFoundError(f"{run_dir} is not a run directory (it has no config.yaml)")
+    cfg = load_config(run_dir / "config.yaml", TrainConfig)
+    if cfg.stages:
+        run_dir = run_dir / f"stage{len(cfg.stages)}"
+    return sorted(_checkpoint_steps(p) for p in (run_dir / "checkpoints").glob("sac_*_steps.zip"))
+
+
+def select_checkpoint(
+    run_dir: str | Path,
+    objects: str = "corpus:val:20",
+    every: int = 10000,
+    trials: int = 1,
+    episode_steps: int = 120,
+    workers: int = 1,
+    out: str | Path | None = None,
+    name: str | None = None,
+    progress: bool = True,
+) -> Path:
+    """Evaluates the checkpoints of ``run_dir`` at multiples of ``every`` steps and its last
+    on ``objects`` (``trials`` sampled-action episodes each) and copies the one with the
+    highest mean contact points to ``out/best``; returns that policy directory.
+
+    Raises:
+        ValueError: ``every`` or ``trials`` below 1, or a run without checkpoints at
+            multiples of ``every``.
+        FileNotFoundError: ``run_dir`` is not a run directory.
+    """
+    from drake_tactile.rl import evaluate as ev
+    from drake_tactile.rl.train import export_checkpoint
+
+    if every < 1:
+        raise ValueError(f"every = {every!r} must be >= 1 (steps between the checkpoints compared)")
+    if trials < 1:
+        raise ValueError(f"trials = {trials!r} must be >= 1")
+    run_dir = Path(run_dir)
+    steps = checkpoint_steps(run_dir)
+    chosen = sorted({s for s in steps if s % every == 0} | set(steps[-1:]))
+    if not chosen:
+        raise ValueError(f"{run_dir} has no checkpoint (checkpoints/sac_*_steps.zip)")
+    out = Path(out) if out is not None else run_dir / "selection"
+    final = ev.resolve_policy(str(run_dir / "policy")).name if (run_dir / "policy").is_dir() else run_dir.name
+    name = name or final
+    candidates = {}
+    for n in chosen:
+        directory = out / "candidates" / str(n)
+        if not (directory / "policy.json").is_file():
+            export_checkpoint(run_dir, directory, steps=n, name=f"{name}@{n}")
+        candidates[n] = directory
+    results = ev.evaluate(
+        [str(d) for d in candidates.values()],
+        [objects],
+        trials,
+        0,
+        episode_steps,
+        progress=progress,
+        workers=workers,
+        stochastic=True,
+        parts_dir=out / "parts",
+    )
+    rows = []
+    for n in chosen:
+        column = f"{name}@{n}"
+        points = [np.mean(cells[column]) for cells in results["contact_points"].values()]
+        coverage = [np.mean(cells[column]) for cells in results["coverage"].values()]
+        rows.append({"steps": n, "contact_points": float(np.mean(points)), "coverage": float(np.mean(coverage))})
+    best = max(rows, key=lambda r: (r["contact_points"], r["steps"]))
+    with (out / "validation.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, ["steps", "contact_points", "coverage", "chosen"])
+        writer.writeheader()
+        writer.writerows({**r, "chosen": r is best} for r in rows)
+    _plot(rows, best, objects, out / "validation.png")
+    target = out / "best"
+    shutil.rmtree(target, ignore_errors=True)
+    export_checkpoint(run_dir, target, steps=best["steps"], name=name, with_history=True)
+    return target
+
+
+def _plot(rows: list[dict], best: dict, objects: str, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    steps = [r["steps"] for r in rows]
+    for ax, key, label in zip(axes, ("contact_points", "coverage"), ("contact points", "coverage")):
+        ax.plot(steps, [r[key] for r in rows], "o-")
+        ax.plot([best["steps"]], [best[key]], "r*", ms=14, label=f"chosen: {best['steps']} steps")
+        ax.set_xlabel("env steps of the checkpoint")
+        ax.set_ylabel(f"mean {label} per episode")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"Checkpoints on {objects} (sampled actions)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Adds the ``select-checkpoint`` subcommand to the CLI."""
+    p = subparsers.add_parser(
+        "select-checkpoint",
+        help="choose a run's policy among its checkpoints by contact points on validation shapes",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("run", help="run directory (config.yaml, checkpoints/)")
+    p.add_argument("--objects", default="corpus:val:20", help="validation shapes (default corpus:val:20)")
+    p.add_argument("--every", type=int, default=10000, help="steps between compared checkpoints (default 10000)")
+    p.add_argument("--trials", type=int, default=1, help="sampled-action episodes per shape (default 1)")
+    p.add_argument("--episode-steps", type=int, default=120, help="action steps per episode (default 120)")
+    p.add_argument("--workers", type=int, default=1, help="evaluation processes (default 1)")
+    p.add_argument("--out", default=None, help="output folder (default RUN/selection)")
+    p.add_argument("--name", default=None, help="the chosen policy's name (default the run's)")
+    p.set_defaults(func=cmd_select_checkpoint)
+
+
+def cmd_select_checkpoint(args: argparse.Namespace) -> int:
+    """``select-checkpoint``: prints the validation table and the chosen policy."""
+    best = select_checkpoint(
+        args.run, args.objects, args.every, args.trials, args.episode_steps, args.workers, args.out, args.name
+    )
+    print((best.parent / "validation.csv").read_text())
+    print(f"chose {best}")
+    return 0

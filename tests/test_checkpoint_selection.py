@@ -1,0 +1,49 @@
+"""``select-checkpoint``: a run's policy chosen among its checkpoints on validation shapes."""
+
+import csv
+
+import numpy as np
+import pytest
+
+from drake_tactile.cli import main
+from drake_tactile.rl.checkpoint_selection import select_checkpoint
+from drake_tactile.rl.policy_io import load_policy
+from drake_tactile.rl.train import TrainConfig, train_policy
+
+TINY = dict(variant="dr", episode_steps=10, learning_starts=10, batch_size=8, net_arch=[16, 16],
+            checkpoint_every=10, buffer_size=1000, total_steps=30)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    """A 30-step DR run with checkpoints at 10, 20 and 30 steps."""
+    run = tmp_path_factory.mktemp("run")
+    train_policy(TrainConfig(**TINY), run)
+    return run
+
+
+def test_the_checkpoint_with_most_contact_points_is_chosen(run, tmp_path, capsys):
+    out = tmp_path / "sel"
+    args = ["select-checkpoint", str(run), "--objects", "corpus:val:1", "--every", "20", "--episode-steps", "5"]
+    assert main([*args, "--out", str(out), "--name", "dr_x"]) == 0
+    rows = list(csv.DictReader((out / "validation.csv").open()))
+    assert [int(r["steps"]) for r in rows] == [20, 30]  # multiples of 20, and the last
+    (chosen,) = [r for r in rows if r["chosen"] == "True"]
+    points = [float(r["contact_points"]) for r in rows]
+    assert float(chosen["contact_points"]) == max(points)
+    if points[0] == points[1]:
+        assert chosen["steps"] == "30"  # a tie goes to the later checkpoint
+    best = load_policy(out / "best")
+    assert best.config["name"] == "dr_x" and best.config["total_steps"] == int(chosen["steps"])
+    candidate = load_policy(out / "candidates" / chosen["steps"])
+    observation = np.linspace(-1, 1, 40)
+    assert np.array_equal(best(observation), candidate(observation))
+    assert (out / "best" / "episodes.csv").is_file() and (out / "validation.png").stat().st_size > 0
+    assert "chose " in capsys.readouterr().out
+
+
+def test_bad_selection_arguments_are_named(run, tmp_path, capsys):
+    with pytest.raises(ValueError, match="every = 0 must be >= 1"):
+        select_checkpoint(run, every=0)
+    assert main(["select-checkpoint", str(tmp_path), "--objects", "corpus:val:1"]) == 2
+    assert f"{tmp_path} is not a run directory (it has no config.yaml)" in capsys.readouterr().err
