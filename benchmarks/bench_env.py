@@ -11,8 +11,8 @@ one thread, so the whole step is on this thread):
   objects (object drawn by the env's seed 0), for the DR observation ("robot", no
   belief, as DR trains) and the SDP observation ("shape": the encoder runs every step).
 * ``env_ms``: CPU ms per ``env.step``.
-* ``plant_ms``: the bare TactileStation (MultibodyPlant + SceneGraph + SAP + the joint
-  commander) stepped in lockstep with the env on the same actions and the same object.
+* ``plant_ms``: the bare station (``make_station``: MultibodyPlant + SceneGraph + SAP +
+  the joint commander) stepped in lockstep with the env on the same actions and the same object.
   Perception never feeds back into the physics, so it follows the same trajectory (the
   final arm positions are compared: ``plant_trajectory_max_diff``), and its CPU time is
   the env's plant cost.
@@ -127,15 +127,15 @@ def _station_config(path=None):
 
 
 def _bare_station(env):
-    """A bare TactileStation with the env's config, on the env's current object."""
+    """A bare station with the env's config, on the env's current object."""
     from pydrake.systems.analysis import Simulator
 
-    from drake_tactile.station import TactileStation
+    from drake_tactile.station import make_station, reset_episode
 
-    station = TactileStation(env.exploration.config)
+    station = make_station(env.exploration.config)
     simulator = Simulator(station)
     context = simulator.get_mutable_context()
-    station.reset(context, env.current_object)
+    reset_episode(station, context, env.current_object)
     simulator.Initialize()
     return station, simulator, context
 
@@ -146,6 +146,7 @@ def split_episode(observation: str, steps: int, act=None, object_name: str | Non
     policy (None: random actions seeded with ``seed``)."""
     from drake_tactile.objects import TRAINING_OBJECTS
     from drake_tactile.rl.env import TactileExploreEnv
+    from drake_tactile.station import arm_positions, set_action
 
     objects = [object_name] if object_name else list(TRAINING_OBJECTS)
     env = TactileExploreEnv(objects=objects, observation=observation, with_belief=False, episode_steps=steps,
@@ -165,12 +166,12 @@ def split_episode(observation: str, steps: int, act=None, object_name: str | Non
             parts[name] += TIMER.total.get(name, 0.0)
         contact_flags.append(TIMER.contact)
         readings += TIMER.readings
-        station.set_action(context, a)
+        set_action(station, context, a)
         start = time.thread_time()
-        simulator.AdvanceTo((k + 1) * station.config.action_period)
+        simulator.AdvanceTo((k + 1) * env.exploration.config.action_period)
         plant_t.append(time.thread_time() - start)
-    diff = float(np.abs(station.arm_positions(context) - env.exploration.station().arm_positions(
-        env.simulator.get_context())).max())  # fmt: skip
+    q_env = arm_positions(env.exploration, env.simulator.get_context())
+    diff = float(np.abs(arm_positions(station, context) - q_env).max())
     info = env._info(False)
     env.close()
     env_t, plant_t, contact_flags = np.array(env_t), np.array(plant_t), np.array(contact_flags)
@@ -193,7 +194,9 @@ def split_episode(observation: str, steps: int, act=None, object_name: str | Non
         "contact_points": int(info["contact_points"]),
         "plant_trajectory_max_diff": diff,
         "sensor_readings_per_sample": round(
-            readings / (n * round(station.config.action_period * env.exploration.perception_config.sample_rate)), 3
+            readings
+            / (n * round(env.exploration.config.action_period * env.exploration.perception_config.sample_rate)),
+            3,
         ),
     }
     for label, mask in (("free", ~contact_flags), ("contact", contact_flags)):

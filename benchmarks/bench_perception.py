@@ -8,9 +8,9 @@ Measures, on one core:
   grid of the same extent (0.24 m), over the same sequence of pad poses and touches
   (three free samples to one touch); each sample's time is its best over interleaved
   repeats. Target <= 1.5.
-* ``stack_overhead_ratio``: the wall time of a 120 s episode of the PerceptionStation
+* ``stack_overhead_ratio``: the wall time of a 120 s episode of the perception station
   (station + sensor + point cloud + voxel map at 20 Hz) over that of the bare
-  TactileStation, the same scripted joint targets in both (poke touches on the box top,
+  station, the same scripted joint targets in both (poke touches on the box top,
   repeated to fill 120 s; contact-rich, the sensor's costly case), measured in this one
   run. The two episodes run in lockstep (alternating which simulates each 1 s action
   step first), so that both see the same load on a shared machine; the ratio is the
@@ -39,8 +39,8 @@ from pydrake.systems.analysis import Simulator
 from drake_tactile import scripted
 from drake_tactile.config import StationConfig
 from drake_tactile.objects import load_object_mesh
-from drake_tactile.perception import PerceptionConfig, PerceptionStation
-from drake_tactile.station import TactileStation, pad_geometry
+from drake_tactile.perception import PerceptionConfig, make_perception_station, point_cloud_points, scalar
+from drake_tactile.station import arm_positions, make_station, pad_geometry, reset_episode, set_action, station_of
 from drake_tactile.systems.voxel_entropy_map import VoxelEntropyMap, VoxelGrid
 
 SAMPLE_PERIOD = 0.05
@@ -87,11 +87,11 @@ def voxel_inputs(n: int, seed: int = 0):
 def scripted_episode(station_config: StationConfig, episode: float):
     """Joint waypoints (one per 0.05 s) of poke touches on the box top, repeated to
     fill ``episode`` seconds."""
-    station = TactileStation(station_config)
+    station = make_station(station_config)
     context = station.CreateDefaultContext()
-    station.reset(context, "box")
+    reset_episode(station, context, "box")
     touches = scripted.poke_grid(load_object_mesh("box"), station_config.object_position, n=3)
-    one = scripted.touch_waypoints(station, touches, station.arm_positions(context))
+    one = scripted.touch_waypoints(station, touches, arm_positions(station, context))
     n = int(round(episode / SAMPLE_PERIOD))
     waypoints = (one * (n // len(one) + 1))[:n]
     return waypoints
@@ -104,14 +104,14 @@ class Episode:
     def __init__(self, system, waypoints=None, actions=None):
         self.system = system
         self.context = system.CreateDefaultContext()
-        system.reset(self.context, "box")
+        reset_episode(system, self.context, "box")
         self.simulator = Simulator(system, self.context)
         self.simulator.Initialize()
-        self.commander = system.commander()
+        self.commander = station_of(system).GetSubsystemByName("commander")
         self.commander_context = self.commander.GetMyMutableContextFromRoot(self.context)
-        system.set_action(self.context, np.zeros(7))
+        set_action(system, self.context, np.zeros(7))
         self.waypoints, self.actions = waypoints, actions
-        self.period = system.config.action_period
+        self.period = self.commander.action_period
         self.per_step = int(round(self.period / SAMPLE_PERIOD))
         self.wall = self.cpu = 0.0
 
@@ -123,7 +123,7 @@ class Episode:
         """Simulates action step k (from (k - 1) T to k T), timed."""
         t0, c0 = time.perf_counter(), time.process_time()
         if self.actions is not None:
-            self.system.set_action(self.context, self.actions[k - 1])
+            set_action(self.system, self.context, self.actions[k - 1])
             self.simulator.AdvanceTo(k * self.period)
         else:
             for j in range((k - 1) * self.per_step, k * self.per_step):
@@ -180,8 +180,8 @@ def main(argv=None) -> dict:
     # ---- stack overhead over the bare station ---------------------------------------
     station_config = StationConfig()
     waypoints = scripted_episode(station_config, args.episode)
-    bare = TactileStation(station_config)
-    stack = PerceptionStation(station_config, PerceptionConfig())
+    bare = make_station(station_config)
+    stack = make_perception_station(station_config, PerceptionConfig())
 
     def compare(label, **workload):
         """Best-of-repeats lockstep runs: (bare wall, stack wall, CPU ratio, stack context)."""
@@ -214,20 +214,20 @@ def main(argv=None) -> dict:
     results["stack_overhead_ratio_cpu"] = round(cpu_ratio, 3)
     results["episode_samples"] = samples = int(round(args.episode / SAMPLE_PERIOD))
     results["stack_overhead_us_per_sample"] = round((stack_wall - bare_wall) / samples * 1e6, 1)
-    results["episode_points"] = int(stack.scalar(context, "num_points"))
-    points = stack.point_cloud_points(context) - np.asarray(station_config.object_position)
+    results["episode_points"] = int(scalar(stack, context, "num_points"))
+    points = point_cloud_points(stack, context) - np.asarray(station_config.object_position)
     _, distance, _ = load_object_mesh("box").nearest.on_surface(points)
     results["episode_points_max_distance_to_box_mm"] = round(float(distance.max()) * 1e3, 2)
-    results["episode_explored_cells"] = int(stack.scalar(context, "explored_cells"))
-    results["episode_observed_cells"] = int(stack.scalar(context, "observed_cells"))
-    results["episode_cumulative_gain"] = round(stack.scalar(context, "cumulative_gain"), 3)
+    results["episode_explored_cells"] = int(scalar(stack, context, "explored_cells"))
+    results["episode_observed_cells"] = int(scalar(stack, context, "observed_cells"))
+    results["episode_cumulative_gain"] = round(scalar(stack, context, "cumulative_gain"), 3)
 
     rng = np.random.default_rng(1)
     actions = rng.uniform(-1, 1, (int(round(args.episode / station_config.action_period)), 7))
     bare_wall, stack_wall, median_ratio, cpu_ratio, context = compare("random-action episode", actions=actions)
     results["stack_overhead_ratio_random_actions"] = round(median_ratio, 3)
     results["stack_overhead_ratio_random_actions_cpu"] = round(cpu_ratio, 3)
-    results["random_actions_cumulative_gain"] = round(stack.scalar(context, "cumulative_gain"), 3)
+    results["random_actions_cumulative_gain"] = round(scalar(stack, context, "cumulative_gain"), 3)
     results["load_average_end"] = [round(v, 2) for v in os.getloadavg()]
     results["targets"] = {"voxel_cost_ratio_64_16": 1.5, "stack_overhead_ratio": 1.25}
 

@@ -2,7 +2,7 @@
 
   rtf_free:    a 120 s episode of uniformly random actions (1 s action steps).
   rtf_contact: a fingertip pad pressed onto the box's top face and swept across it.
-  reset_ms_*:  wall time of one ``station.reset`` (median of many, one station holding the
+  reset_ms_*:  wall time of one ``reset_episode`` (median of many, one station holding the
                8 library objects and the mesh slot): ``library`` switches between the parked
                library objects (the Table III path); ``slot_library`` puts the same 8 meshes
                into the mesh slot; ``slot_corpus`` puts corpus test shapes there, converting
@@ -28,11 +28,14 @@ from pydrake.systems.analysis import Simulator
 
 from drake_tactile import scripted
 from drake_tactile.config import StationConfig
-from drake_tactile.station import TactileStation
+from drake_tactile.station import arm_positions, make_station, pad_geometry_ids, reset_episode, set_action
+
+CONFIG = StationConfig()
+"""The benchmarked station's config (the defaults)."""
 
 
 def pad_in_contact(station, context) -> bool:
-    ids = set(station.pad_geometry_ids().values())
+    ids = set(pad_geometry_ids(station).values())
     results = station.GetOutputPort("contact_results").Eval(context)
     for i in range(results.num_hydroelastic_contacts()):
         s = results.hydroelastic_contact_info(i).contact_surface()
@@ -43,27 +46,27 @@ def pad_in_contact(station, context) -> bool:
 
 def bench_free(station, seconds: float = 120.0, seed: int = 0) -> float:
     context = station.CreateDefaultContext()
-    station.reset(context, "box")
+    reset_episode(station, context, "box")
     simulator = Simulator(station, context)
     simulator.Initialize()
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
     while context.get_time() < seconds - 1e-9:
-        station.set_action(context, rng.uniform(-1, 1, 7))
-        simulator.AdvanceTo(context.get_time() + station.config.action_period)
+        set_action(station, context, rng.uniform(-1, 1, 7))
+        simulator.AdvanceTo(context.get_time() + CONFIG.action_period)
     return seconds / (time.perf_counter() - start)
 
 
 def bench_contact(station, object_name: str = "box") -> tuple[float, float, float]:
     """Returns (rtf, simulated seconds, fraction of sweep samples with a pad contact)."""
     context = station.CreateDefaultContext()
-    station.reset(context, object_name)
+    reset_episode(station, context, object_name)
     simulator = Simulator(station, context)
     simulator.Initialize()
     top = 0.10  # the box's top face
-    x0 = np.asarray(station.config.object_position)
+    x0 = np.asarray(CONFIG.object_position)
     approach, sweep = scripted.sweep_waypoints(
-        station, "left", x0 + [-0.04, 0.0, top], x0 + [0.04, 0.0, top], station.arm_positions(context)
+        station, "left", x0 + [-0.04, 0.0, top], x0 + [0.04, 0.0, top], arm_positions(station, context)
     )
     sweep = (sweep + sweep[::-1]) * 2  # there and back, twice: about 10 s in contact
     dt = 0.05
@@ -84,21 +87,27 @@ def bench_resets(n_corpus: int = 20, repeats: int = 7) -> dict:
     from drake_tactile.station import mesh_shape
 
     start = time.perf_counter()
-    station = TactileStation(StationConfig(mesh_slot=True))
+    station = make_station(StationConfig(mesh_slot=True))
     build_s = time.perf_counter() - start
     context = station.CreateDefaultContext()
     corpus = load_objects_spec(f"corpus:test:{n_corpus}")
     variants = {
-        "library": (lambda obj: station.reset(context, obj), list(LIBRARY_OBJECTS)),
-        "slot_library": (lambda obj: station.reset(context, obj), [load_object_mesh(n) for n in LIBRARY_OBJECTS]),
-        "slot_corpus": (lambda obj: station.reset(context, obj), corpus),
-        "slot_corpus_cached": (lambda obj: station.reset(context, obj), [mesh_shape(s.mesh, s.name) for s in corpus]),
+        "library": (lambda obj: reset_episode(station, context, obj), list(LIBRARY_OBJECTS)),
+        "slot_library": (
+            lambda obj: reset_episode(station, context, obj),
+            [load_object_mesh(n) for n in LIBRARY_OBJECTS],
+        ),
+        "slot_corpus": (lambda obj: reset_episode(station, context, obj), corpus),
+        "slot_corpus_cached": (
+            lambda obj: reset_episode(station, context, obj),
+            [mesh_shape(s.mesh, s.name) for s in corpus],
+        ),
         "default_context": (lambda _: station.SetDefaultContext(context), [None] * 8),
     }
     times: dict[str, list[float]] = {k: [] for k in variants}
     for _ in range(repeats):
         for key, (fn, items) in variants.items():
-            station.reset(context, "box")  # every variant starts from the same state
+            reset_episode(station, context, "box")  # every variant starts from the same state
             for item in items:
                 start = time.perf_counter()
                 fn(item)
@@ -118,7 +127,7 @@ def main() -> None:
     args = parser.parse_args()
     result = {}
     if not args.resets_only:
-        station = TactileStation(StationConfig())
+        station = make_station(CONFIG)
         rtf_free = bench_free(station)
         rtf_contact, contact_seconds, contact_fraction = bench_contact(station)
         result = {
@@ -126,7 +135,7 @@ def main() -> None:
             "rtf_contact": round(rtf_contact, 1),
             "contact_sweep_sim_seconds": round(contact_seconds, 2),
             "contact_fraction": round(contact_fraction, 3),
-            "time_step": station.config.plant.time_step,
+            "time_step": CONFIG.plant.time_step,
         }
     result.update(bench_resets())
     result["machine"] = (

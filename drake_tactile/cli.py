@@ -38,7 +38,7 @@ def _add_station_args(p: argparse.ArgumentParser, default_object: str = "box") -
 
 def cmd_view(args) -> int:
     """Shows the station in Meshcat, or writes a standalone HTML replay and exits."""
-    from drake_tactile.station import TactileStation
+    from drake_tactile.station import make_station, reset_episode
     from drake_tactile.viz import record_scripted_exploration, start_meshcat
 
     config = _station_config(args)
@@ -55,9 +55,9 @@ def cmd_view(args) -> int:
             f"--port {args.port}: Meshcat could not listen on it ({e}); it is probably in use: "
             "give another port in 1024..65535, or leave --port out to let Drake pick a free one"
         ) from None
-    station = TactileStation(config, meshcat)
+    station = make_station(config, meshcat)
     context = station.CreateDefaultContext()
-    station.reset(context, config.object)
+    reset_episode(station, context, config.object)
     station.ForcedPublish(context)
     print(f"Meshcat: {meshcat.web_url()}", flush=True)
     if args.duration is None:

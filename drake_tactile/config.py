@@ -104,7 +104,7 @@ class StationConfig:
 
     mesh_slot: bool = False
     """Add the mesh slot: one more object body, named ``"mesh"``, whose shape each Context
-    sets (``TactileStation.set_object_mesh``), so that any number of corpus or user meshes
+    sets (``station.set_object_mesh``), so that any number of corpus or user meshes
     can be explored at reset without a rebuild and without one body per mesh."""
 
     object_position: list[float] = field(default_factory=lambda: [0.45, 0.0, 0.0])

@@ -113,12 +113,14 @@ def run_policy_demo(
     context = diagram.CreateDefaultContext()
     loop.reset(context, object_name)
     simulator = Simulator(diagram, context)
+    from drake_tactile.station import meshcat_visualizer, user_mesh
+
     station = exploration.station()
-    visualizer = station.visualizer
+    visualizer = meshcat_visualizer(station)
     _demo_camera(meshcat, config)
     visualizer.StartRecording(False)
     simulator.Initialize()
-    mesh = station.user_mesh if object_name == "user" else load_object_mesh(object_name)
+    mesh = user_mesh(config) if object_name == "user" else load_object_mesh(object_name)
     coverage = SurfaceCoverage(mesh, config.object_position)
     reward_context = exploration.reward.GetMyContextFromRoot(context)
     log = EpisodeLog(belief_names=list(exploration.reference_names) if exploration.shape_belief is not None else [])

@@ -2,7 +2,7 @@
 
 ::
 
-    action ─► TactileStation ─► perception (sensor, point cloud, voxel map) ─► ExplorationReward ─► reward
+    action ─► station ────────► perception (sensor, point cloud, voxel map) ─► ExplorationReward ─► reward
                    │ state, body_poses          │ point_cloud
                    │                            ▼
                    │                       ShapeBelief ─► z, z_completed, belief
@@ -30,7 +30,15 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from drake_tactile.config import StationConfig
 from drake_tactile.perception import PerceptionConfig, add_perception
 from drake_tactile.resources import models_dir
-from drake_tactile.station import PAD_NAMES, TactileStation, pad_geometry, reset_episode
+from drake_tactile.station import (
+    ARM_MODEL,
+    GRIPPER_MODEL,
+    PAD_NAMES,
+    finger_bodies,
+    make_station,
+    pad_geometry,
+    reset_episode,
+)
 from drake_tactile.systems.exploration_reward import ExplorationReward
 from drake_tactile.systems.observation_assembler import ObservationAssembler
 
@@ -64,6 +72,7 @@ class Exploration:
     def __init__(
         self,
         station,
+        config,
         perception,
         perception_config,
         observation,
@@ -74,7 +83,7 @@ class Exploration:
         meshcat,
     ):
         self._station = station
-        self.config: StationConfig = station.config
+        self.config: StationConfig = config
         self.perception = perception
         """The perception systems (sensor, cloud, voxel_map)."""
         self.perception_config = perception_config
@@ -86,8 +95,8 @@ class Exploration:
         self.action_input = station.GetInputPort("action")
         self.meshcat = meshcat
 
-    def station(self) -> TactileStation:
-        """The TactileStation."""
+    def station(self) -> Diagram:
+        """The station (``make_station``'s Diagram, subsystem "station")."""
         return self._station
 
     @property
@@ -120,8 +129,8 @@ def add_exploration(
     ``ExplorationDiagram``'s."""
     if observation not in OBSERVATIONS:
         raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
-    station = builder.AddNamedSystem("station", TactileStation(station_config, meshcat))
-    config = station.config
+    config = (station_config or StationConfig()).validate()
+    station = builder.AddNamedSystem("station", make_station(config, meshcat))
     perception = add_perception(builder, station, perception_config)
 
     shape_belief = None
@@ -132,13 +141,13 @@ def add_exploration(
         shape_belief = builder.AddNamedSystem("shape_belief", ShapeBelief(model, config.object_position))
         builder.Connect(perception.cloud.GetOutputPort("point_cloud"), shape_belief.GetInputPort("point_cloud"))
     latent = shape_belief.latent_size if observation == "shape" else 0
-    plant = station.plant()
-    fingers = station.finger_bodies()
+    plant = station.GetSubsystemByName("plant")
+    fingers = finger_bodies(station)
     assembler = builder.AddNamedSystem(
         "observation_assembler",
         ObservationAssembler(
             plant,
-            [station.arm, station.gripper],
+            [plant.GetModelInstanceByName(ARM_MODEL), plant.GetModelInstanceByName(GRIPPER_MODEL)],
             [fingers[s] for s in PAD_NAMES],
             np.array(pad_geometry().p_FFace),
             latent,
@@ -175,6 +184,7 @@ def add_exploration(
             outputs[name] = shape_belief.GetOutputPort(name)
     return Exploration(
         station,
+        config,
         perception,
         perception_config or PerceptionConfig(),
         observation,
@@ -251,8 +261,8 @@ class ExplorationDiagram(Diagram):
         self.set_name("tactile_exploration")
         self.meshcat = meshcat
 
-    def station(self) -> TactileStation:
-        """The TactileStation inside."""
+    def station(self) -> Diagram:
+        """The station inside (``make_station``'s Diagram, subsystem "station")."""
         return self._station
 
     @property
@@ -269,7 +279,7 @@ class ExplorationDiagram(Diagram):
         """``reset_episode`` on this diagram's root ``context``: time 0, default state
         (start pose, empty cloud, fresh voxel map), object ``object_name`` (or a mesh or
         shape for the mesh slot) placed and locked, and the sensor-noise seed if given."""
-        reset_episode(self, context, self._station, object_name, self._perception.sensor, seed)
+        reset_episode(self, context, object_name, seed)
 
     def scalar(self, context, port: str) -> float:
         """The value of a one-element output port."""
@@ -290,8 +300,7 @@ class ExplorationLoop(NamedTuple):
 
     def reset(self, context, object_name=None, seed: int | None = None) -> None:
         """``reset_episode`` on the root ``context`` of ``diagram`` (see there)."""
-        e = self.exploration
-        reset_episode(self.diagram, context, e.station(), object_name, e.perception.sensor, seed)
+        reset_episode(self.diagram, context, object_name, seed)
 
 
 def make_exploration(

@@ -13,7 +13,7 @@ the robot and the object):
   each behind a small copy of its object.
 
 ``add_meshcat_layers(builder, source, meshcat)`` adds the layers that ``source`` (an
-``ExplorationDiagram`` or a ``PerceptionStation`` in the builder, or the ``Exploration``
+``ExplorationDiagram`` or a ``make_perception_station`` Diagram in the builder, or the ``Exploration``
 systems of ``exploration.add_exploration``) has ports for; ``exploration.make_exploration``
 calls it.
 

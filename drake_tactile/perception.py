@@ -1,13 +1,15 @@
 """Tactile perception around the station: the sensor, the point cloud, the voxel map.
 
 ``PerceptionConfig`` configures the three systems; ``add_perception(builder, station,
-config)`` adds them to a DiagramBuilder that holds a ``TactileStation``, and
-``PerceptionStation`` is the ready Diagram: the station plus perception, with the
-station's ports and the perception ports exported by name.
+config)`` adds them to a DiagramBuilder that holds the station (``make_station``), and
+``make_perception_station`` builds the ready Diagram: the station plus perception,
+with the station's ports and the perception ports exported by name. Its systems are
+found by name (``diagram.GetSubsystemByName(VOXEL_MAP)``); ``point_cloud_points`` and
+``scalar`` read its outputs.
 
 Diagram::
 
-    action ─► TactileStation ─ contact_results, query_object ─► FingertipTactileSensor
+    action ─► station ──────── contact_results, query_object ─► FingertipTactileSensor
                                                               │ touch, p_WC, n_W, contact_force, X_WP
                                           ┌───────────────────┴──────────────┐
                                           ▼                                  ▼
@@ -26,7 +28,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_tactile.config import ConfigError, StationConfig, _finite, _nonnegative, _positive, _vector
-from drake_tactile.station import PAD_NAMES, TactileStation, pad_geometry, reset_episode
+from drake_tactile.station import PAD_NAMES, make_station, pad_geometry, pad_geometry_ids
 from drake_tactile.systems.contact_point_cloud import ContactPointCloud
 from drake_tactile.systems.fingertip_tactile_sensor import CENTROID_WEIGHTINGS, FingertipTactileSensor
 from drake_tactile.systems.voxel_entropy_map import VoxelEntropyMap, VoxelGrid
@@ -47,7 +49,7 @@ class SensorNoiseConfig:
     centre of the pad's face)."""
 
     seed: int = 0
-    """Default noise seed (a numeric parameter of the Context; ``PerceptionStation.reset``
+    """Default noise seed (a numeric parameter of the Context; ``station.reset_episode``
     and ``FingertipTactileSensor.set_seed`` change it per episode)."""
 
     def validate(self) -> None:
@@ -187,6 +189,16 @@ class PerceptionConfig:
         return int(round(n))
 
 
+SENSOR = "fingertip_tactile_sensor"
+"""Name of the FingertipTactileSensor that ``add_perception`` adds."""
+
+CLOUD = "contact_point_cloud"
+"""Name of the ContactPointCloud that ``add_perception`` adds."""
+
+VOXEL_MAP = "voxel_entropy_map"
+"""Name of the VoxelEntropyMap that ``add_perception`` adds."""
+
+
 class PerceptionSystems(NamedTuple):
     """The three perception systems that ``add_perception`` added."""
 
@@ -196,21 +208,23 @@ class PerceptionSystems(NamedTuple):
 
 
 def add_perception(
-    builder: DiagramBuilder, station: TactileStation, config: PerceptionConfig | None = None
+    builder: DiagramBuilder, station: Diagram, config: PerceptionConfig | None = None
 ) -> PerceptionSystems:
     """Adds the sensor, the point cloud and the voxel map to ``builder`` (which holds
-    ``station``), connected to the station's ``contact_results`` and ``query_object``.
+    ``station``, a ``make_station`` Diagram), connected to the station's
+    ``contact_results`` and ``query_object``.
 
-    The systems are named "fingertip_tactile_sensor", "contact_point_cloud" and
-    "voxel_entropy_map"; nothing is exported (``PerceptionStation`` does that).
+    The systems are named ``SENSOR``, ``CLOUD`` and ``VOXEL_MAP``; nothing is exported
+    (``make_perception_station`` does that).
     """
-    config = (config or PerceptionConfig()).validate(station.config.action_period)
+    action_period = station.GetSubsystemByName("commander").action_period
+    config = (config or PerceptionConfig()).validate(action_period)
     noise = config.sensor.noise
     pad_size = np.array(pad_geometry().size)
     sensor = builder.AddNamedSystem(
-        "fingertip_tactile_sensor",
+        SENSOR,
         FingertipTactileSensor(
-            station.pad_geometry_ids(),
+            pad_geometry_ids(station),
             pad_size,
             touch_threshold=config.sensor.touch_threshold,
             centroid_weighting=config.sensor.centroid_weighting,
@@ -225,15 +239,15 @@ def add_perception(
     builder.Connect(station.GetOutputPort("contact_results"), sensor.GetInputPort("contact_results"))
     builder.Connect(station.GetOutputPort("query_object"), sensor.GetInputPort("query_object"))
     cloud = builder.AddNamedSystem(
-        "contact_point_cloud",
+        CLOUD,
         ContactPointCloud(config.sample_period, config.cloud.capacity, config.cloud.merge_spacing, len(PAD_NAMES)),
     )
     voxel_map = builder.AddNamedSystem(
-        "voxel_entropy_map",
+        VOXEL_MAP,
         VoxelEntropyMap(
             config.voxels.grid(),
             config.sample_period,
-            config.samples_per_step(station.config.action_period),
+            config.samples_per_step(action_period),
             pad_size,
             len(PAD_NAMES),
         ),
@@ -251,8 +265,12 @@ CLOUD_PORTS = ("point_cloud", "num_points")
 VOXEL_PORTS = ("information_gain", "cumulative_gain", "entropy", "explored_cells", "observed_cells", "voxel_cells")
 
 
-class PerceptionStation(Diagram):
-    """The TactileStation with tactile perception, as one Diagram.
+def make_perception_station(
+    station_config: StationConfig | None = None,
+    perception_config: PerceptionConfig | None = None,
+    meshcat: Meshcat | None = None,
+) -> Diagram:
+    """The station with tactile perception, as one Diagram (defaults where None).
 
     Input ports:
       action (7): as the station's.
@@ -265,134 +283,36 @@ class PerceptionStation(Diagram):
         entropy (1), explored_cells (1), observed_cells (1), voxel_cells (abstract
         VoxelSnapshot): the voxel map's.
 
-    It offers the station accessors that ``drake_tactile.scripted`` uses (``plant``,
-    ``finger_bodies``, ``gripper``, ``commander``, ``set_action``, ``arm_positions``),
-    so scripted motions run on it directly. Call ``reset(context)`` on a fresh context
-    before simulating.
+    Subsystems: "station" (``make_station``'s Diagram), ``SENSOR``, ``CLOUD`` and
+    ``VOXEL_MAP``. The station's operations (``drake_tactile.station``) and the scripted
+    motions (``drake_tactile.scripted``) take this Diagram as they take the station.
+    Call ``reset_episode(diagram, context, object_name, seed)`` on a context before
+    simulating.
     """
-
-    def __init__(
-        self,
-        station_config: StationConfig | None = None,
-        perception_config: PerceptionConfig | None = None,
-        meshcat: Meshcat | None = None,
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", make_station(station_config, meshcat))
+    systems = add_perception(builder, station, perception_config)
+    builder.ExportInput(station.GetInputPort("action"), "action")
+    for name in STATION_PORTS:
+        builder.ExportOutput(station.GetOutputPort(name), name)
+    for system, names in (
+        (systems.sensor, SENSOR_PORTS),
+        (systems.cloud, CLOUD_PORTS),
+        (systems.voxel_map, VOXEL_PORTS),
     ):
-        Diagram.__init__(self)
-        builder = DiagramBuilder()
-        station = builder.AddNamedSystem("station", TactileStation(station_config, meshcat))
-        self.config = station.config
-        self.perception_config = (perception_config or PerceptionConfig()).validate(station.config.action_period)
-        systems = add_perception(builder, station, self.perception_config)
-        self._station = station
-        self._systems = systems
-        builder.ExportInput(station.GetInputPort("action"), "action")
-        for name in STATION_PORTS:
-            builder.ExportOutput(station.GetOutputPort(name), name)
-        for system, names in (
-            (systems.sensor, SENSOR_PORTS),
-            (systems.cloud, CLOUD_PORTS),
-            (systems.voxel_map, VOXEL_PORTS),
-        ):
-            for name in names:
-                builder.ExportOutput(system.GetOutputPort(name), name)
-        builder.BuildInto(self)
-        self.set_name("perception_station")
-        self.meshcat = meshcat
-
-    # ---- subsystems -----------------------------------------------------------------
-
-    def station(self) -> TactileStation:
-        """The TactileStation inside."""
-        return self._station
-
-    def sensor(self) -> FingertipTactileSensor:
-        """The FingertipTactileSensor."""
-        return self._systems.sensor
-
-    def point_cloud_system(self) -> ContactPointCloud:
-        """The ContactPointCloud."""
-        return self._systems.cloud
-
-    def voxel_map(self) -> VoxelEntropyMap:
-        """The VoxelEntropyMap."""
-        return self._systems.voxel_map
-
-    # ---- the station's accessors, for scripted motions ------------------------------
-
-    def plant(self):
-        """The station's MultibodyPlant."""
-        return self._station.plant()
-
-    def scene_graph(self):
-        """The station's SceneGraph."""
-        return self._station.scene_graph()
-
-    def commander(self):
-        """The station's JointDeltaCommander."""
-        return self._station.commander()
-
-    def finger_bodies(self) -> dict:
-        """The finger body carrying each pad, keyed "left" and "right"."""
-        return self._station.finger_bodies()
-
-    def pad_geometry_ids(self) -> dict:
-        """GeometryId of each fingertip pad, keyed "left" and "right"."""
-        return self._station.pad_geometry_ids()
-
-    @property
-    def arm(self):
-        """ModelInstanceIndex of the UR5e."""
-        return self._station.arm
-
-    @property
-    def gripper(self):
-        """ModelInstanceIndex of the gripper."""
-        return self._station.gripper
-
-    def arm_positions(self, context) -> np.ndarray:
-        """The arm's joint angles (rad), from the root ``context``."""
-        return self._station.arm_positions(context)
-
-    def X_WPad(self, context, side: str):
-        """Pose of pad ``side``'s box frame in the world, from the root ``context``."""
-        return self._station.X_WPad(context, side)
-
-    # ---- context helpers ------------------------------------------------------------
-
-    def reset(self, context, object_name: str | None = None, seed: int | None = None) -> None:
-        """Resets the root ``context`` to its defaults (time 0, start pose, empty point
-        cloud, fresh voxel map), puts ``object_name`` (default: the configured one) at
-        the centre, and sets the sensor-noise seed if ``seed`` is given. (Make a new
-        Simulator, or call its Initialize(), after a reset.)"""
-        reset_episode(self, context, self._station, object_name, self._systems.sensor, seed)
-
-    def set_object(self, context, name: str) -> None:
-        """Puts object ``name`` at the workspace centre (root ``context``), parks the others."""
-        self._station.set_object(context, name)
-
-    def current_object(self, context) -> str:
-        """Name of the object at the workspace centre (root ``context``)."""
-        return self._station.current_object(context)
-
-    def set_action(self, context, action) -> None:
-        """Fixes the ``action`` input of the root ``context`` to a checked action."""
-        from drake_tactile.systems.joint_delta_commander import check_action
-
-        self.GetInputPort("action").FixValue(context, check_action(action))
-
-    def point_cloud_points(self, context) -> np.ndarray:
-        """The cloud's points as an (N, 3) array (m, world frame)."""
-        return self.GetOutputPort("point_cloud").Eval(context).xyzs().T.copy()
-
-    def scalar(self, context, port: str) -> float:
-        """The value of a one-element output port (e.g. "information_gain")."""
-        return float(self.GetOutputPort(port).Eval(context)[0])
+        for name in names:
+            builder.ExportOutput(system.GetOutputPort(name), name)
+    diagram = builder.Build()
+    diagram.set_name("perception_station")
+    return diagram
 
 
-def build_perception_station(
-    station_config: StationConfig | None = None,
-    perception_config: PerceptionConfig | None = None,
-    meshcat: Meshcat | None = None,
-) -> PerceptionStation:
-    """Builds the station with tactile perception (defaults where None)."""
-    return PerceptionStation(station_config, perception_config, meshcat)
+def point_cloud_points(diagram: Diagram, context) -> np.ndarray:
+    """The contact point cloud's points as an (N, 3) array (m, world frame), from
+    ``diagram``'s ``point_cloud`` output on its root ``context``."""
+    return diagram.GetOutputPort("point_cloud").Eval(context).xyzs().T.copy()
+
+
+def scalar(diagram: Diagram, context, port: str) -> float:
+    """The value of ``diagram``'s one-element output port ``port`` (e.g. "information_gain")."""
+    return float(diagram.GetOutputPort(port).Eval(context)[0])

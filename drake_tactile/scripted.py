@@ -1,7 +1,9 @@
 """Scripted motions: inverse kinematics for the fingertip pads, and touch trajectories.
 
 These drive the station without a policy: for tests, benchmarks, notebooks and the
-demo until a trained policy exists. A motion is a list of joint waypoints; ``track``
+demo until a trained policy exists. Each function takes the station's Diagram
+(``make_station``) or any Diagram that holds it as subsystem "station" (the
+perception station, the exploration diagrams). A motion is a list of joint waypoints; ``track``
 feeds them to the commander's targets one control period at a time, so the PD
 actuators follow a dense path instead of jumping.
 """
@@ -14,8 +16,17 @@ import numpy as np
 import trimesh
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
+from pydrake.systems.framework import Diagram
 
-from drake_tactile.station import PAD_NAMES, TactileStation, pad_geometry
+from drake_tactile.station import (
+    ARM_MODEL,
+    GRIPPER_MODEL,
+    PAD_NAMES,
+    finger_bodies,
+    pad_geometry,
+    set_action,
+    station_of,
+)
 
 
 class IKError(RuntimeError):
@@ -23,24 +34,29 @@ class IKError(RuntimeError):
 
 
 def solve_pad_ik(
-    station: TactileStation, side: str, p_W: np.ndarray, q_guess: np.ndarray, down_tol: float = 0.01
+    station: Diagram, side: str, p_W: np.ndarray, q_guess: np.ndarray, down_tol: float = 0.01
 ) -> np.ndarray:
     """Arm joint angles that put pad ``side``'s face centre at ``p_W`` with the hand
     pointing down (within ``down_tol`` rad), closest to ``q_guess``. Gripper closed."""
     if side not in PAD_NAMES:
         raise ValueError(f"pad side {side!r}; valid are {PAD_NAMES}")
-    plant = station.plant()
+    plant = station_of(station).GetSubsystemByName("plant")
     context = plant.CreateDefaultContext()
     ik = InverseKinematics(plant, context)
-    finger = station.finger_bodies()[side].body_frame()
+    finger = finger_bodies(station)[side].body_frame()
     p_W = np.asarray(p_W, dtype=float)
     p_FPadFace = np.array(pad_geometry().p_FFace)  # the point that touches
     ik.AddPositionConstraint(finger, p_FPadFace, plant.world_frame(), p_W - 1e-4, p_W + 1e-4)
     ik.AddAngleBetweenVectorsConstraint(
-        plant.GetFrameByName("palm", station.gripper), [0, 0, 1], plant.world_frame(), [0, 0, -1], 0.0, down_tol
+        plant.GetFrameByName("palm", plant.GetModelInstanceByName(GRIPPER_MODEL)),
+        [0, 0, 1],
+        plant.world_frame(),
+        [0, 0, -1],
+        0.0,
+        down_tol,
     )
     q_full = plant.GetPositions(context).copy()
-    arm_slice = _arm_position_slice(station)
+    arm_slice = _arm_position_slice(plant)
     q_full[arm_slice] = q_guess
     prog = ik.prog()
     W = np.zeros((len(q_full), len(q_full)))
@@ -56,10 +72,9 @@ def solve_pad_ik(
     return result.GetSolution(ik.q())[arm_slice]
 
 
-def _arm_position_slice(station: TactileStation) -> slice:
-    plant = station.plant()
-    starts = [plant.GetJointByName(n, station.arm).position_start() for n in
-              ("shoulder_pan_joint", "wrist_3_joint")]  # fmt: skip
+def _arm_position_slice(plant) -> slice:
+    arm = plant.GetModelInstanceByName(ARM_MODEL)
+    starts = [plant.GetJointByName(n, arm).position_start() for n in ("shoulder_pan_joint", "wrist_3_joint")]
     return slice(starts[0], starts[1] + 1)
 
 
@@ -120,7 +135,7 @@ def poke_grid(mesh: trimesh.Trimesh, p_WO: np.ndarray, n: int = 3, margin: float
 
 
 def touch_waypoints(
-    station: TactileStation, touches: list[Touch], q_start: np.ndarray, max_step: float = 0.01
+    station: Diagram, touches: list[Touch], q_start: np.ndarray, max_step: float = 0.01
 ) -> list[np.ndarray]:
     """Dense joint waypoints that perform ``touches`` in order, starting at q_start."""
     path, q = [], np.asarray(q_start, float)
@@ -136,13 +151,14 @@ def touch_waypoints(
     return path
 
 
-def track(simulator, station: TactileStation, waypoints: list[np.ndarray], dt: float, callback=None) -> None:
+def track(simulator, station: Diagram, waypoints: list[np.ndarray], dt: float, callback=None) -> None:
     """Sets the joint targets to each waypoint in turn and simulates ``dt`` seconds for
     each (the action input is held at zero so the commander keeps the targets).
-    ``callback(context)`` is called after each waypoint."""
+    ``station`` is the simulated root Diagram. ``callback(context)`` is called after
+    each waypoint."""
     context = simulator.get_mutable_context()
-    station.set_action(context, np.zeros(7))
-    commander = station.commander()
+    set_action(station, context, np.zeros(7))
+    commander = station_of(station).GetSubsystemByName("commander")
     commander_context = commander.GetMyMutableContextFromRoot(context)
     t0 = context.get_time()
     for k, q in enumerate(waypoints, start=1):
@@ -153,7 +169,7 @@ def track(simulator, station: TactileStation, waypoints: list[np.ndarray], dt: f
 
 
 def sweep_waypoints(
-    station: TactileStation,
+    station: Diagram,
     side: str,
     p_W_from: np.ndarray,
     p_W_to: np.ndarray,

@@ -13,8 +13,25 @@ geometry each Context replaces with ``SceneGraph.ChangeShape`` on that Context
 (``set_object_mesh``). The mesh travels in memory (``InMemoryMesh``: no file per reset),
 keeps the slot's rigid-hydroelastic proximity properties, and MeshcatVisualizer redraws
 it because the change bumps the Context's illustration version. ``SetDefaultContext``
-restores the slot's placeholder, so a mesh is set after every reset (``reset(context,
-shape)`` does both); it costs a few milliseconds (``benchmarks/bench_station.py``).
+restores the slot's placeholder, so a mesh is set after every reset
+(``reset_episode(diagram, context, shape)`` does both); it costs a few milliseconds
+(``benchmarks/bench_station.py``).
+
+``make_station(config, meshcat)`` builds the station as a plain Diagram (in the manner
+of ``manipulation.station.MakeHardwareStation``): subsystems "plant", "scene_graph",
+"commander" (and "meshcat_visualizer"), ports exported by name. The operations on it
+are functions of the Diagram and a root Context (``reset_episode``, ``set_object``,
+``set_object_mesh``, ``set_action``, ``arm_positions``, ``X_WPad``, ...); each takes
+the station's Diagram or any Diagram that holds it as subsystem "station" (the
+perception station, the exploration diagrams), so one set of functions serves them
+all. They find what they need in the plant by name: the model instances
+``ARM_MODEL`` and ``GRIPPER_MODEL``, the bodies ``left_finger`` / ``right_finger``,
+each object's joint ``<name>_placement``. No handle object travels beside the
+Diagram: the Diagram is the one record of what was built, it can be nested in other
+builders as it is, and a look-up by name costs microseconds, far below a reset. The
+``StationConfig`` stays with the caller (``user_mesh(config)`` recomputes the fitted
+user mesh from it); what the operations need of it is in the Diagram (the commander's
+limits and gripper width, the configured object as the one placed by default).
 
 Diagram::
 
@@ -51,7 +68,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, AddMultibodyPlantSceneGraph, CoulombFriction
-from pydrake.multibody.tree import PdControllerGains, PrismaticJoint, SpatialInertia
+from pydrake.multibody.tree import FixedOffsetFrame, PdControllerGains, PrismaticJoint, SpatialInertia
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_tactile.config import ARM_JOINTS, MESH_SLOT, StationConfig
@@ -120,8 +137,19 @@ PARK_DEPTH = 2.0
 """Parked objects sit this far (m) below the floor, each one further down."""
 
 
-class TactileStation(Diagram):
-    """The station Diagram built from a StationConfig (optionally with Meshcat).
+ARM_MODEL = "ur5e"
+"""Name of the UR5e's model instance (the URDF's robot name)."""
+
+GRIPPER_MODEL = "tactile_gripper"
+"""Name of the gripper's model instance (the SDF's model name)."""
+
+PLACEMENT = "_placement"
+"""Suffix of each object's prismatic joint: object ``name`` slides on ``name + PLACEMENT``."""
+
+
+def make_station(config: StationConfig | None = None, meshcat: Meshcat | None = None) -> Diagram:
+    """The station Diagram built from ``config`` (defaults if None), drawn into
+    ``meshcat`` if given.
 
     Input ports:
       action (7): six arm joint increments and a gripper command, each in [-1, 1].
@@ -132,333 +160,370 @@ class TactileStation(Diagram):
       query_object: SceneGraph's QueryObject (for geometry queries by sensors).
       joint_targets (7): the commander's [theta, gripper_open].
 
-    Use ``reset(context, object_name)`` on a context before simulating: it sets the
-    start pose and places and locks the objects (joint locks live in the Context's
-    parameters, which ``SetDefaultContext`` clears).
+    Subsystems: "plant" (MultibodyPlant), "scene_graph", "commander"
+    (JointDeltaCommander) and, with ``meshcat``, "meshcat_visualizer". The operations
+    of this module (``reset_episode``, ``set_object``, ``set_action``, ...) take this
+    Diagram or one that holds it as subsystem "station".
+
+    Call ``reset_episode(diagram, context, object_name)`` on a context before
+    simulating: it sets the start pose and places and locks the objects (joint locks
+    live in the Context's parameters, which ``SetDefaultContext`` clears).
     """
+    config = (config or StationConfig()).validate()
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(config.plant, builder)
+    parser = Parser(plant)
 
-    def __init__(self, config: StationConfig | None = None, meshcat: Meshcat | None = None):
-        Diagram.__init__(self)
-        self.config = config = (config or StationConfig()).validate()
-        builder = DiagramBuilder()
-        plant, scene_graph = AddMultibodyPlant(config.plant, builder)
-        self._plant, self._scene_graph = plant, scene_graph
-        parser = Parser(plant)
+    # The arm, on the table at the world origin.
+    (arm,) = parser.AddModels(airo_models.get_urdf_path("ur5e"))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", arm))
+    (gripper,) = parser.AddModels(str(models_dir("gripper", "tactile_gripper.sdf")))
+    plant.WeldFrames(plant.GetFrameByName("tool0", arm), plant.GetFrameByName("palm", gripper))
+    for model, expected in ((arm, ARM_MODEL), (gripper, GRIPPER_MODEL)):
+        if plant.GetModelInstanceName(model) != expected:  # the operations find the robot by these names
+            raise ValueError(f"model instance {plant.GetModelInstanceName(model)!r} should be named {expected!r}")
+    if config.table:
+        _add_table(plant)
 
-        # The arm, on the table at the world origin.
-        (self._arm,) = parser.AddModels(airo_models.get_urdf_path("ur5e"))
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", self._arm))
-        (self._gripper,) = parser.AddModels(str(models_dir("gripper", "tactile_gripper.sdf")))
-        plant.WeldFrames(plant.GetFrameByName("tool0", self._arm), plant.GetFrameByName("palm", self._gripper))
-        if config.table:
-            self._add_table()
-
-        # The objects, each on a locked prismatic joint (see the module docstring).
-        self._object_joints: dict[str, PrismaticJoint] = {}
-        self._object_bodies = {}
-        X_WCentre = RigidTransform(np.asarray(config.object_position, dtype=float))
-        for name in config.object_names:
-            if name == "user":
-                model = self._add_user_object(parser, config)
-            elif name == MESH_SLOT:
-                model = self._add_mesh_slot()
-            else:
-                (model,) = parser.AddModels(str(models_dir("objects", f"{name}.sdf")))
-            body = plant.GetBodyByName(name, model)
-            joint = plant.AddJoint(
-                PrismaticJoint(
-                    f"{name}_placement",
-                    plant.AddFrame(_fixed_frame(f"{name}_centre", plant.world_frame(), X_WCentre)),
-                    body.body_frame(),
-                    [0.0, 0.0, 1.0],
-                    -1e3,
-                    1e3,
-                )
+    # The objects, each on a locked prismatic joint (see the module docstring).
+    object_joints: dict[str, PrismaticJoint] = {}
+    X_WCentre = RigidTransform(np.asarray(config.object_position, dtype=float))
+    for name in config.object_names:
+        if name == "user":
+            model = _add_user_object(parser, config)
+        elif name == MESH_SLOT:
+            model = _add_mesh_slot(plant)
+        else:
+            (model,) = parser.AddModels(str(models_dir("objects", f"{name}.sdf")))
+        body = plant.GetBodyByName(name, model)
+        joint = plant.AddJoint(
+            PrismaticJoint(
+                f"{name}{PLACEMENT}",
+                plant.AddFrame(FixedOffsetFrame(f"{name}_centre", plant.world_frame(), X_WCentre)),
+                body.body_frame(),
+                [0.0, 0.0, 1.0],
+                -1e3,
+                1e3,
             )
-            plant.set_gravity_enabled(model, False)
-            self._object_joints[name] = joint
-            self._object_bodies[name] = body
-
-        # The real arm's controller compensates gravity; here the arm and gripper are
-        # simply weightless, so the PD actuators track without steady-state error.
-        plant.set_gravity_enabled(self._arm, False)
-        plant.set_gravity_enabled(self._gripper, False)
-        for i, joint_name in enumerate(ARM_JOINTS):
-            actuator = plant.GetJointActuatorByName(joint_name.replace("_joint", "_motor"), self._arm)
-            actuator.set_controller_gains(PdControllerGains(p=config.arm_kp[i], d=config.arm_kd[i]))
-        for joint_name in ("left_finger_slide", "right_finger_slide"):
-            actuator = plant.GetJointActuatorByName(joint_name, self._gripper)
-            actuator.set_controller_gains(PdControllerGains(p=config.gripper_kp, d=config.gripper_kd))
-        plant.Finalize()
-
-        self._arm_joints = [plant.GetJointByName(n, self._arm) for n in ARM_JOINTS]
-        q_lower_urdf = np.array([j.position_lower_limits()[0] for j in self._arm_joints])
-        q_upper_urdf = np.array([j.position_upper_limits()[0] for j in self._arm_joints])
-        q_start = np.asarray(config.q_start, dtype=float)
-        half = np.asarray(config.joint_range, dtype=float)
-        q_lower = np.maximum(q_lower_urdf, q_start - half)
-        q_upper = np.minimum(q_upper_urdf, q_start + half)
-        plant.SetDefaultPositions(self._arm, np.clip(q_start, q_lower, q_upper))
-        self._park_default_objects(config.object)
-
-        self._finger_bodies = {side: plant.GetBodyByName(f"{side}_finger", self._gripper) for side in PAD_NAMES}
-        self._pad_ids = _gripper_pads(plant, scene_graph, self._gripper)
-        self._set_pad_properties()
-        self._filter_collisions()
-
-        commander = builder.AddNamedSystem(
-            "joint_delta_commander",
-            JointDeltaCommander(
-                q_start,
-                q_lower,
-                q_upper,
-                config.max_joint_step,
-                config.action_period,
-                config.gripper_open_width,
-                config.gripper_start_open,
-            ),
         )
-        self._commander = commander
-        builder.Connect(commander.GetOutputPort("arm_desired_state"), plant.get_desired_state_input_port(self._arm))
-        builder.Connect(
-            commander.GetOutputPort("gripper_desired_state"), plant.get_desired_state_input_port(self._gripper)
+        plant.set_gravity_enabled(model, False)
+        object_joints[name] = joint
+
+    # The real arm's controller compensates gravity; here the arm and gripper are
+    # simply weightless, so the PD actuators track without steady-state error.
+    plant.set_gravity_enabled(arm, False)
+    plant.set_gravity_enabled(gripper, False)
+    for i, joint_name in enumerate(ARM_JOINTS):
+        actuator = plant.GetJointActuatorByName(joint_name.replace("_joint", "_motor"), arm)
+        actuator.set_controller_gains(PdControllerGains(p=config.arm_kp[i], d=config.arm_kd[i]))
+    for joint_name in ("left_finger_slide", "right_finger_slide"):
+        actuator = plant.GetJointActuatorByName(joint_name, gripper)
+        actuator.set_controller_gains(PdControllerGains(p=config.gripper_kp, d=config.gripper_kd))
+    plant.Finalize()
+
+    arm_joints = [plant.GetJointByName(n, arm) for n in ARM_JOINTS]
+    q_lower_urdf = np.array([j.position_lower_limits()[0] for j in arm_joints])
+    q_upper_urdf = np.array([j.position_upper_limits()[0] for j in arm_joints])
+    q_start = np.asarray(config.q_start, dtype=float)
+    half = np.asarray(config.joint_range, dtype=float)
+    q_lower = np.maximum(q_lower_urdf, q_start - half)
+    q_upper = np.minimum(q_upper_urdf, q_start + half)
+    plant.SetDefaultPositions(arm, np.clip(q_start, q_lower, q_upper))
+    for i, (name, joint) in enumerate(object_joints.items()):
+        # The mesh slot's placeholder stays parked: only set_object_mesh brings the slot up.
+        at_centre = name == config.object and name != MESH_SLOT
+        joint.set_default_translation(0.0 if at_centre else -(PARK_DEPTH + i))
+
+    _set_pad_properties(plant, scene_graph, _gripper_pads(plant, scene_graph, gripper), config.pad)
+    _filter_collisions(plant, scene_graph, arm, gripper, [j.child_body() for j in object_joints.values()])
+
+    commander = builder.AddNamedSystem(
+        "commander",
+        JointDeltaCommander(
+            q_start,
+            q_lower,
+            q_upper,
+            config.max_joint_step,
+            config.action_period,
+            config.gripper_open_width,
+            config.gripper_start_open,
+        ),
+    )
+    builder.Connect(commander.GetOutputPort("arm_desired_state"), plant.get_desired_state_input_port(arm))
+    builder.Connect(commander.GetOutputPort("gripper_desired_state"), plant.get_desired_state_input_port(gripper))
+    builder.ExportInput(commander.GetInputPort("action"), "action")
+    builder.ExportOutput(plant.get_state_output_port(), "state")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+    builder.ExportOutput(commander.GetOutputPort("joint_targets"), "joint_targets")
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat, MeshcatVisualizerParams(role=Role.kIllustration, prefix="station")
         )
-        builder.ExportInput(commander.GetInputPort("action"), "action")
-        builder.ExportOutput(plant.get_state_output_port(), "state")
-        builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
-        builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
-        builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
-        builder.ExportOutput(commander.GetOutputPort("joint_targets"), "joint_targets")
+        visualizer.set_name("meshcat_visualizer")
+    diagram = builder.Build()
+    diagram.set_name("tactile_station")
+    return diagram
 
-        self.meshcat = meshcat
-        self.visualizer = None
-        if meshcat is not None:
-            self.visualizer = MeshcatVisualizer.AddToBuilder(
-                builder, scene_graph, meshcat, MeshcatVisualizerParams(role=Role.kIllustration, prefix="station")
-            )
-        self._builder_systems = builder.GetSystems()
-        builder.BuildInto(self)
-        self.set_name("tactile_station")
 
-    # ---- construction helpers -------------------------------------------------------
+# ---- construction helpers -----------------------------------------------------------
 
-    def _add_table(self) -> None:
-        plant = self._plant
-        X_WT = RigidTransform([0.25, 0.0, -0.025])
-        table = Box(1.3, 1.2, 0.05)
+
+def _add_table(plant) -> None:
+    X_WT = RigidTransform([0.25, 0.0, -0.025])
+    table = Box(1.3, 1.2, 0.05)
+    props = ProximityProperties()
+    AddRigidHydroelasticProperties(0.05, props)
+    AddContactMaterial(friction=CoulombFriction(0.5, 0.5), properties=props)
+    plant.RegisterCollisionGeometry(plant.world_body(), X_WT, table, "table_collision", props)
+    plant.RegisterVisualGeometry(plant.world_body(), X_WT, table, "table_visual", [0.55, 0.42, 0.3, 1.0])
+
+
+def user_mesh(config: StationConfig):
+    """The user object's trimesh in its frame O, as the station built from ``config``
+    holds it (``config.user_mesh`` fitted by ``user_mesh_scale`` / ``user_mesh_size``)."""
+    if config.user_mesh is None:
+        raise ValueError("this StationConfig has no user_mesh (set StationConfig.user_mesh to a mesh file)")
+    return fit_user_mesh(load_mesh_file(config.user_mesh), scale=config.user_mesh_scale,
+                         target_size=config.user_mesh_size, max_size=MAX_OBJECT_SIZE)  # fmt: skip
+
+
+def _add_user_object(parser: Parser, config: StationConfig):
+    mesh = user_mesh(config)
+    # Drake's rigid hydroelastic meshes are OBJ files: convert whatever we were given.
+    cache = Path(tempfile.mkdtemp(prefix="drake_tactile_user_mesh_"))
+    obj = cache / "user.obj"
+    mesh.export(obj, include_normals=False)
+    (model,) = parser.AddModelsFromString(object_sdf("user", mesh, obj.resolve().as_uri(), USER_OBJECT_COLOR), "sdf")
+    return model
+
+
+def _add_mesh_slot(plant):
+    model = plant.AddModelInstance(MESH_SLOT)
+    # The body is locked and weightless: its inertia only has to be valid.
+    body = plant.AddRigidBody(MESH_SLOT, model, SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
+    props = ProximityProperties()
+    AddRigidHydroelasticProperties(props)  # as the library SDFs: rigid, the pads are the compliant side
+    AddContactMaterial(friction=CoulombFriction(0.6, 0.5), properties=props)
+    placeholder = Box(0.01, 0.01, 0.01)  # parked below the floor until a Context sets a mesh
+    rgba = [float(c) for c in USER_OBJECT_COLOR.split()]
+    plant.RegisterCollisionGeometry(body, RigidTransform(), placeholder, f"{MESH_SLOT}_collision", props)
+    plant.RegisterVisualGeometry(body, RigidTransform(), placeholder, f"{MESH_SLOT}_visual", rgba)
+    return model
+
+
+def _set_pad_properties(plant, scene_graph, pad_ids: dict, pad) -> None:
+    inspector = scene_graph.model_inspector()
+    for gid in pad_ids.values():
         props = ProximityProperties()
-        AddRigidHydroelasticProperties(0.05, props)
-        AddContactMaterial(friction=CoulombFriction(0.5, 0.5), properties=props)
-        plant.RegisterCollisionGeometry(plant.world_body(), X_WT, table, "table_collision", props)
-        plant.RegisterVisualGeometry(plant.world_body(), X_WT, table, "table_visual", [0.55, 0.42, 0.3, 1.0])
-
-    def _add_user_object(self, parser: Parser, config: StationConfig):
-        mesh = fit_user_mesh(load_mesh_file(config.user_mesh), scale=config.user_mesh_scale,
-                             target_size=config.user_mesh_size, max_size=MAX_OBJECT_SIZE)  # fmt: skip
-        # Drake's rigid hydroelastic meshes are OBJ files: convert whatever we were given.
-        cache = Path(tempfile.mkdtemp(prefix="drake_tactile_user_mesh_"))
-        obj = cache / "user.obj"
-        mesh.export(obj, include_normals=False)
-        self.user_mesh = mesh
-        (model,) = parser.AddModelsFromString(
-            object_sdf("user", mesh, obj.resolve().as_uri(), USER_OBJECT_COLOR), "sdf"
+        AddCompliantHydroelasticProperties(pad.mesh_resolution_hint, pad.hydroelastic_modulus, props)
+        AddContactMaterial(
+            dissipation=pad.hunt_crossley_dissipation,
+            friction=CoulombFriction(pad.friction, pad.friction),
+            properties=props,
         )
-        return model
+        assert inspector.GetProximityProperties(gid) is not None
+        scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
 
-    def _add_mesh_slot(self):
-        plant = self._plant
-        model = plant.AddModelInstance(MESH_SLOT)
-        # The body is locked and weightless: its inertia only has to be valid.
-        body = plant.AddRigidBody(MESH_SLOT, model, SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
-        props = ProximityProperties()
-        AddRigidHydroelasticProperties(props)  # as the library SDFs: rigid, the pads are the compliant side
-        AddContactMaterial(friction=CoulombFriction(0.6, 0.5), properties=props)
-        placeholder = Box(0.01, 0.01, 0.01)  # parked below the floor until a Context sets a mesh
-        rgba = [float(c) for c in USER_OBJECT_COLOR.split()]
-        self._slot_geometry_ids = (
-            plant.RegisterCollisionGeometry(body, RigidTransform(), placeholder, f"{MESH_SLOT}_collision", props),
-            plant.RegisterVisualGeometry(body, RigidTransform(), placeholder, f"{MESH_SLOT}_visual", rgba),
-        )
-        return model
 
-    def _set_pad_properties(self) -> None:
-        pad = self.config.pad
-        inspector = self._scene_graph.model_inspector()
-        for gid in self._pad_ids.values():
-            props = ProximityProperties()
-            AddCompliantHydroelasticProperties(pad.mesh_resolution_hint, pad.hydroelastic_modulus, props)
-            AddContactMaterial(
-                dissipation=pad.hunt_crossley_dissipation,
-                friction=CoulombFriction(pad.friction, pad.friction),
-                properties=props,
-            )
-            assert inspector.GetProximityProperties(gid) is not None
-            self._scene_graph.AssignRole(self._plant.get_source_id(), gid, props, RoleAssign.kReplace)
+def _filter_collisions(plant, scene_graph, arm, gripper, object_bodies: list) -> None:
+    robot = plant.CollectRegisteredGeometries(
+        [plant.get_body(b) for m in (arm, gripper) for b in plant.GetBodyIndices(m)]
+    )
+    objects = plant.CollectRegisteredGeometries(object_bodies)
+    world = plant.CollectRegisteredGeometries([plant.world_body()])
+    base = plant.CollectRegisteredGeometries(
+        [plant.GetBodyByName(n, arm) for n in ("base_link_inertia", "shoulder_link")]
+    )
+    decl = CollisionFilterDeclaration()
+    decl.ExcludeWithin(robot)  # no self-collision inside the arm and gripper
+    decl.ExcludeWithin(objects)  # parked objects never touch each other
+    decl.ExcludeBetween(objects, world)  # objects rest on the table without contact cost
+    decl.ExcludeBetween(base, world)  # the base stands on the table
+    scene_graph.collision_filter_manager().Apply(decl)
 
-    def _filter_collisions(self) -> None:
-        plant = self._plant
-        robot = plant.CollectRegisteredGeometries(
-            [plant.get_body(b) for m in (self._arm, self._gripper) for b in plant.GetBodyIndices(m)]
-        )
-        objects = plant.CollectRegisteredGeometries(list(self._object_bodies.values()))
-        world = plant.CollectRegisteredGeometries([plant.world_body()])
-        base = plant.CollectRegisteredGeometries(
-            [plant.GetBodyByName(n, self._arm) for n in ("base_link_inertia", "shoulder_link")]
-        )
-        manager = self._scene_graph.collision_filter_manager()
-        decl = CollisionFilterDeclaration()
-        decl.ExcludeWithin(robot)  # no self-collision inside the arm and gripper
-        decl.ExcludeWithin(objects)  # parked objects never touch each other
-        decl.ExcludeBetween(objects, world)  # objects rest on the table without contact cost
-        decl.ExcludeBetween(base, world)  # the base stands on the table
-        manager.Apply(decl)
-        if MESH_SLOT in self._object_bodies:
-            # ChangeShape on a Context drops the changed geometry's collision filters (Drake
-            # 1.51): set_object_mesh applies the slot's again, or the mesh would touch the table.
-            slot = GeometrySet(self._slot_geometry_ids[0])
-            others = plant.CollectRegisteredGeometries(
-                [b for n, b in self._object_bodies.items() if n != MESH_SLOT] + [plant.world_body()]
-            )
-            self._slot_filter = CollisionFilterDeclaration().ExcludeBetween(slot, others)
 
-    def _park_default_objects(self, chosen: str) -> None:
-        for i, (name, joint) in enumerate(self._object_joints.items()):
-            # The mesh slot's placeholder stays parked: only set_object_mesh brings the slot up.
-            at_centre = name == chosen and name != MESH_SLOT
-            joint.set_default_translation(0.0 if at_centre else -(PARK_DEPTH + i))
+# ---- what the diagram holds, by name --------------------------------------------------
 
-    # ---- accessors ------------------------------------------------------------------
 
-    def plant(self):
-        """The MultibodyPlant."""
-        return self._plant
+def station_of(diagram: Diagram) -> Diagram:
+    """The station Diagram: ``diagram`` itself (a ``make_station`` Diagram) or its
+    subsystem "station" (a ``make_perception_station``, ``ExplorationDiagram`` or
+    ``make_exploration`` Diagram). Its subsystems are "plant", "scene_graph" and
+    "commander"."""
+    if diagram.HasSubsystemNamed("plant"):
+        return diagram
+    if diagram.HasSubsystemNamed("station"):
+        return diagram.GetSubsystemByName("station")
+    raise ValueError(
+        f"diagram {diagram.get_name()!r} holds no station: give the make_station Diagram or one that holds it "
+        "as subsystem 'station'"
+    )
 
-    def scene_graph(self):
-        """The SceneGraph."""
-        return self._scene_graph
 
-    def commander(self) -> JointDeltaCommander:
-        """The JointDeltaCommander that holds the joint targets."""
-        return self._commander
+def _plant(diagram):
+    return station_of(diagram).GetSubsystemByName("plant")
 
-    @property
-    def arm(self):
-        """ModelInstanceIndex of the UR5e."""
-        return self._arm
 
-    @property
-    def gripper(self):
-        """ModelInstanceIndex of the gripper."""
-        return self._gripper
+def _commander(diagram) -> JointDeltaCommander:
+    return station_of(diagram).GetSubsystemByName("commander")
 
-    @property
-    def object_names(self) -> list[str]:
-        """Names of the objects in the plant ("user" for a user mesh)."""
-        return list(self._object_joints)
 
-    def object_body(self, name: str):
-        """The body of object ``name``."""
-        return self._object_bodies[self._check_object(name)]
+def _object_joints(plant) -> dict:
+    """Object name -> its placement joint, in the order the station added them (that
+    order sets each parked object's depth)."""
+    joints = {}
+    for index in plant.GetJointIndices():
+        joint = plant.get_joint(index)
+        name = joint.child_body().name()
+        if isinstance(joint, PrismaticJoint) and joint.name() == name + PLACEMENT:
+            joints[name] = joint
+    return joints
 
-    def pad_geometry_ids(self) -> dict:
-        """GeometryId of each fingertip pad, keyed "left" and "right"."""
-        return dict(self._pad_ids)
 
-    def finger_bodies(self) -> dict:
-        """The finger body carrying each pad, keyed "left" and "right"."""
-        return dict(self._finger_bodies)
+def _check_object(joints: dict, name: str) -> str:
+    if name not in joints:
+        raise ValueError(f"unknown object {name!r}; this station holds {', '.join(joints)}")
+    return name
 
-    @property
-    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
-        """(q_lower, q_upper) the joint targets are clipped to."""
-        return self._commander.q_lower, self._commander.q_upper
 
-    # ---- context helpers ------------------------------------------------------------
+def object_names(diagram: Diagram) -> list[str]:
+    """Names of the objects in the plant ("user" for a user mesh, "mesh" for the mesh slot)."""
+    return list(_object_joints(_plant(diagram)))
 
-    def _check_object(self, name: str) -> str:
-        if name not in self._object_joints:
-            raise ValueError(f"unknown object {name!r}; this station holds {', '.join(self._object_joints)}")
-        return name
 
-    def set_object(self, context, name) -> None:
-        """Moves object ``name`` to the workspace centre, parks the others, locks all.
+def object_body(diagram: Diagram, name: str):
+    """The body of object ``name``."""
+    joints = _object_joints(_plant(diagram))
+    return joints[_check_object(joints, name)].child_body()
 
-        ``name`` may also be a mesh (anything ``set_object_mesh`` takes), which then goes
-        into the mesh slot."""
-        if not isinstance(name, str):
-            self.set_object_mesh(context, name)
-            return
-        self._check_object(name)
-        plant_context = self._plant.GetMyMutableContextFromRoot(context)
-        for i, (other, joint) in enumerate(self._object_joints.items()):
-            joint.Unlock(plant_context)
-            joint.set_translation(plant_context, 0.0 if other == name else -(PARK_DEPTH + i))
-            joint.set_translation_rate(plant_context, 0.0)
-            joint.Lock(plant_context)
 
-    def set_object_mesh(self, context, mesh, name: str | None = None) -> None:
-        """Puts ``mesh`` into the mesh slot of ``context`` and the slot at the workspace
-        centre (the other objects parked, all locked). No rebuild and no file written.
+def pad_geometry_ids(diagram: Diagram) -> dict:
+    """GeometryId of each fingertip pad, keyed "left" and "right"."""
+    station = station_of(diagram)
+    plant = station.GetSubsystemByName("plant")
+    return _gripper_pads(plant, station.GetSubsystemByName("scene_graph"), plant.GetModelInstanceByName(GRIPPER_MODEL))
 
-        Args:
-          mesh: a ``trimesh.Trimesh`` in frame O (footprint centred on the origin, base
-            on z = 0, metres), an object with such a ``.mesh`` (a ``CorpusShape``), or a
-            Drake ``Mesh`` already made by ``mesh_shape``.
-          name: for error messages (default: the shape's ``name`` if it has one).
 
-        The shape lasts until the next ``SetDefaultContext`` (so: set it after every
-        reset; ``reset(context, shape)`` does). Raises ValueError if the station has no
-        mesh slot or the mesh is not a valid object in frame O."""
-        if MESH_SLOT not in self._object_joints:
-            raise ValueError("this station has no mesh slot; build it with StationConfig(mesh_slot=True)")
-        name = name or getattr(mesh, "name", None) or "mesh"
-        shape = mesh if isinstance(mesh, Mesh) else mesh_shape(getattr(mesh, "mesh", mesh), name)
-        sg_context = self._scene_graph.GetMyMutableContextFromRoot(context)
-        for gid in self._slot_geometry_ids:
-            self._scene_graph.ChangeShape(sg_context, self._plant.get_source_id(), gid, shape)
-        self._scene_graph.collision_filter_manager(sg_context).Apply(self._slot_filter)
-        self.set_object(context, MESH_SLOT)
+def finger_bodies(diagram: Diagram) -> dict:
+    """The finger body carrying each pad, keyed "left" and "right"."""
+    plant = _plant(diagram)
+    gripper = plant.GetModelInstanceByName(GRIPPER_MODEL)
+    return {side: plant.GetBodyByName(f"{side}_finger", gripper) for side in PAD_NAMES}
 
-    def current_object(self, context) -> str:
-        """Name of the object at the workspace centre."""
-        plant_context = self._plant.GetMyContextFromRoot(context)
-        for name, joint in self._object_joints.items():
-            if abs(joint.get_translation(plant_context)) < 1e-9:
-                return name
-        raise RuntimeError("no object is at the workspace centre")
 
-    def set_arm_positions(self, context, q: np.ndarray, gripper_open: bool | None = None) -> None:
-        """Puts the arm at ``q`` at rest, with the joint targets there too."""
-        q = np.asarray(q, dtype=float)
-        if q.shape != (6,) or not np.all(np.isfinite(q)):
-            raise ValueError(f"arm positions {q!r} must be 6 finite values (rad)")
-        plant_context = self._plant.GetMyMutableContextFromRoot(context)
-        self._plant.SetPositions(plant_context, self._arm, q)
-        self._plant.SetVelocities(plant_context, self._arm, np.zeros(6))
-        self._commander.set_targets(self._commander.GetMyMutableContextFromRoot(context), q, gripper_open)
-        if gripper_open is not None:
-            w = self.config.gripper_open_width if gripper_open else 0.0
-            self._plant.SetPositions(plant_context, self._gripper, [w, w])
+def joint_limits(diagram: Diagram) -> tuple[np.ndarray, np.ndarray]:
+    """(q_lower, q_upper) the commander clips the arm's joint targets to (rad)."""
+    commander = _commander(diagram)
+    return commander.q_lower, commander.q_upper
 
-    def reset(self, context, object_name=None) -> None:
-        """Time 0, start pose, targets at the start pose, ``object_name`` (default: the
-        configured one) at the centre and every object locked (``reset_episode``).
-        ``object_name`` may be a library name, ``"user"``, or a mesh / ``CorpusShape``
-        for the mesh slot."""
-        reset_episode(self, context, self, object_name)
 
-    def set_action(self, context, action) -> None:
-        """Fixes the ``action`` input to a checked action (see ``check_action``)."""
-        self.GetInputPort("action").FixValue(context, check_action(action))
+def meshcat_visualizer(diagram: Diagram) -> MeshcatVisualizer | None:
+    """The station's MeshcatVisualizer (None if it was built without Meshcat)."""
+    station = station_of(diagram)
+    return station.GetSubsystemByName("meshcat_visualizer") if station.HasSubsystemNamed("meshcat_visualizer") else None
 
-    def arm_positions(self, context) -> np.ndarray:
-        """The arm's joint angles (rad)."""
-        return self._plant.GetPositions(self._plant.GetMyContextFromRoot(context), self._arm)
 
-    def X_WPad(self, context, side: str) -> RigidTransform:
-        """Pose of pad ``side``'s geometry frame in the world."""
-        plant_context = self._plant.GetMyContextFromRoot(context)
-        return self._plant.EvalBodyPoseInWorld(plant_context, self._finger_bodies[side]) @ pad_geometry().X_FP
+# ---- operations on a Context ------------------------------------------------------------
+
+
+def set_object(diagram: Diagram, context, name) -> None:
+    """Moves object ``name`` to the workspace centre, parks the others, locks all (on
+    the root ``context`` of ``diagram``).
+
+    ``name`` may also be a mesh (anything ``set_object_mesh`` takes), which then goes
+    into the mesh slot."""
+    if not isinstance(name, str):
+        set_object_mesh(diagram, context, name)
+        return
+    plant = _plant(diagram)
+    joints = _object_joints(plant)
+    _check_object(joints, name)
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    for i, (other, joint) in enumerate(joints.items()):
+        joint.Unlock(plant_context)
+        joint.set_translation(plant_context, 0.0 if other == name else -(PARK_DEPTH + i))
+        joint.set_translation_rate(plant_context, 0.0)
+        joint.Lock(plant_context)
+
+
+def set_object_mesh(diagram: Diagram, context, mesh, name: str | None = None) -> None:
+    """Puts ``mesh`` into the mesh slot of the root ``context`` and the slot at the
+    workspace centre (the other objects parked, all locked). No rebuild and no file written.
+
+    Args:
+      mesh: a ``trimesh.Trimesh`` in frame O (footprint centred on the origin, base
+        on z = 0, metres), an object with such a ``.mesh`` (a ``CorpusShape``), or a
+        Drake ``Mesh`` already made by ``mesh_shape``.
+      name: for error messages (default: the shape's ``name`` if it has one).
+
+    The shape lasts until the next ``SetDefaultContext`` (so: set it after every
+    reset; ``reset_episode(diagram, context, shape)`` does). Raises ValueError if the
+    station has no mesh slot or the mesh is not a valid object in frame O."""
+    station = station_of(diagram)
+    plant, scene_graph = station.GetSubsystemByName("plant"), station.GetSubsystemByName("scene_graph")
+    joints = _object_joints(plant)
+    if MESH_SLOT not in joints:
+        raise ValueError("this station has no mesh slot; build it with StationConfig(mesh_slot=True)")
+    name = name or getattr(mesh, "name", None) or "mesh"
+    shape = mesh if isinstance(mesh, Mesh) else mesh_shape(getattr(mesh, "mesh", mesh), name)
+    slot = joints[MESH_SLOT].child_body()
+    sg_context = scene_graph.GetMyMutableContextFromRoot(context)
+    for gid in (*plant.GetCollisionGeometriesForBody(slot), *plant.GetVisualGeometriesForBody(slot)):
+        scene_graph.ChangeShape(sg_context, plant.get_source_id(), gid, shape)
+    # ChangeShape on a Context drops the changed geometry's collision filters (Drake
+    # 1.51): apply the slot's again, or the mesh would touch the table.
+    others = [j.child_body() for n, j in joints.items() if n != MESH_SLOT] + [plant.world_body()]
+    slot_filter = CollisionFilterDeclaration().ExcludeBetween(
+        GeometrySet(plant.GetCollisionGeometriesForBody(slot)), plant.CollectRegisteredGeometries(others)
+    )
+    scene_graph.collision_filter_manager(sg_context).Apply(slot_filter)
+    set_object(diagram, context, MESH_SLOT)
+
+
+def current_object(diagram: Diagram, context) -> str:
+    """Name of the object at the workspace centre (root ``context``)."""
+    plant = _plant(diagram)
+    plant_context = plant.GetMyContextFromRoot(context)
+    for name, joint in _object_joints(plant).items():
+        if abs(joint.get_translation(plant_context)) < 1e-9:
+            return name
+    raise RuntimeError("no object is at the workspace centre")
+
+
+def set_arm_positions(diagram: Diagram, context, q: np.ndarray, gripper_open: bool | None = None) -> None:
+    """Puts the arm at ``q`` at rest, with the joint targets there too (root ``context``)."""
+    q = np.asarray(q, dtype=float)
+    if q.shape != (6,) or not np.all(np.isfinite(q)):
+        raise ValueError(f"arm positions {q!r} must be 6 finite values (rad)")
+    plant, commander = _plant(diagram), _commander(diagram)
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    plant.SetPositions(plant_context, plant.GetModelInstanceByName(ARM_MODEL), q)
+    plant.SetVelocities(plant_context, plant.GetModelInstanceByName(ARM_MODEL), np.zeros(6))
+    commander.set_targets(commander.GetMyMutableContextFromRoot(context), q, gripper_open)
+    if gripper_open is not None:
+        w = commander.gripper_open_width if gripper_open else 0.0
+        plant.SetPositions(plant_context, plant.GetModelInstanceByName(GRIPPER_MODEL), [w, w])
+
+
+def set_action(diagram: Diagram, context, action) -> None:
+    """Fixes ``diagram``'s ``action`` input on its root ``context`` to a checked action
+    (see ``check_action``)."""
+    diagram.GetInputPort("action").FixValue(context, check_action(action))
+
+
+def arm_positions(diagram: Diagram, context) -> np.ndarray:
+    """The arm's joint angles (rad), from the root ``context``."""
+    plant = _plant(diagram)
+    return plant.GetPositions(plant.GetMyContextFromRoot(context), plant.GetModelInstanceByName(ARM_MODEL))
+
+
+def X_WPad(diagram: Diagram, context, side: str) -> RigidTransform:
+    """Pose of pad ``side``'s geometry frame in the world, from the root ``context``."""
+    plant = _plant(diagram)
+    plant_context = plant.GetMyContextFromRoot(context)
+    return plant.EvalBodyPoseInWorld(plant_context, finger_bodies(diagram)[side]) @ pad_geometry().X_FP
 
 
 def mesh_shape(mesh, name: str = "mesh") -> Mesh:
@@ -487,33 +552,32 @@ def mesh_shape(mesh, name: str = "mesh") -> Mesh:
     return Mesh(InMemoryMesh(mesh_file=MemoryFile(text, ".obj", f"{name}.obj")))
 
 
-def _fixed_frame(name, parent, X_PF):
-    from pydrake.multibody.tree import FixedOffsetFrame
-
-    return FixedOffsetFrame(name, parent, X_PF)
-
-
-def reset_episode(diagram, context, station: TactileStation, object_name=None, sensor=None, seed=None) -> None:
-    """The one reset of every diagram that holds the station (the station itself, a
-    PerceptionStation, an ExplorationDiagram, a ``make_exploration`` loop, the gym env).
+def reset_episode(diagram: Diagram, context, object_name=None, seed: int | None = None) -> None:
+    """The one reset of every diagram that holds the station (``make_station``,
+    ``make_perception_station``, ``ExplorationDiagram``, ``make_exploration``, the gym env).
 
     On the root ``context`` of ``diagram``: time 0, ``diagram``'s default state (start
     pose, empty point cloud, fresh voxel map, ...), ``object_name`` (default: the
     configured one; a library name, ``"user"``, or a mesh / ``CorpusShape`` for the mesh
     slot) at the centre with every object locked, and, if ``seed`` is given, the
-    sensor-noise seed of ``sensor`` (the FingertipTactileSensor). Make a new Simulator, or
-    call its Initialize(), after a reset."""
+    sensor-noise seed of the diagram's "fingertip_tactile_sensor". Make a new Simulator,
+    or call its Initialize(), after a reset."""
+    from drake_tactile.perception import SENSOR
+
     context.SetTime(0.0)
     diagram.SetDefaultContext(context)
-    if object_name is None and station.config.object == MESH_SLOT:
-        raise ValueError("the configured object is the mesh slot: give reset() a mesh or a CorpusShape")
-    station.set_object(context, station.config.object if object_name is None else object_name)
+    if object_name is None:
+        object_name = _configured_object(diagram)
+    set_object(diagram, context, object_name)
     if seed is not None:
-        if sensor is None:
-            raise ValueError(f"seed = {seed!r} needs the tactile sensor: this diagram has none")
-        sensor.set_seed(context, seed)
+        if not diagram.HasSubsystemNamed(SENSOR):
+            raise ValueError(f"seed = {seed!r} needs the tactile sensor: diagram {diagram.get_name()!r} has none")
+        diagram.GetSubsystemByName(SENSOR).set_seed(context, seed)
 
 
-def build_station(config: StationConfig | None = None, meshcat: Meshcat | None = None) -> TactileStation:
-    """Builds the station Diagram from ``config`` (defaults if None)."""
-    return TactileStation(config, meshcat)
+def _configured_object(diagram: Diagram) -> str:
+    """``StationConfig.object``: the object the plant's default state puts at the centre."""
+    for name, joint in _object_joints(_plant(diagram)).items():
+        if joint.get_default_translation() == 0.0:
+            return name
+    raise ValueError("the configured object is the mesh slot: give reset_episode() a mesh or a CorpusShape")

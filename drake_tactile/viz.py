@@ -12,7 +12,7 @@ from drake_tactile import scripted
 from drake_tactile.config import StationConfig
 from drake_tactile.objects import MESH_SUFFIXES, check_object_name, load_object_mesh
 from drake_tactile.replay_page import slim_replay
-from drake_tactile.station import TactileStation
+from drake_tactile.station import make_station, meshcat_visualizer, object_names, reset_episode, user_mesh
 
 
 def start_meshcat(port: int | None = None) -> Meshcat:
@@ -20,10 +20,11 @@ def start_meshcat(port: int | None = None) -> Meshcat:
     return Meshcat(MeshcatParams(host="localhost", port=port))
 
 
-def hide_parked_objects(meshcat: Meshcat, station: TactileStation, chosen: str) -> None:
+def hide_parked_objects(meshcat: Meshcat, station, chosen: str) -> None:
     """Hides the illustration of every object but ``chosen`` (the others are parked
-    below the floor, where they show through Meshcat's grid), live and in replays."""
-    for name in station.object_names:
+    below the floor, where they show through Meshcat's grid), live and in replays.
+    ``station``: the station's Diagram or one that holds it."""
+    for name in object_names(station):
         if name != chosen:
             meshcat.SetProperty(f"/drake/station/{name}", "visible", False)
 
@@ -47,15 +48,16 @@ def station_config_for(object_arg: str, base: StationConfig | None = None, size:
     return cfg.validate()
 
 
-def object_mesh(station: TactileStation, name: str):
-    """The trimesh of object ``name`` in its frame O (library or user mesh)."""
-    return station.user_mesh if name == "user" else load_object_mesh(name)
+def object_mesh(config: StationConfig, name: str):
+    """The trimesh of object ``name`` in its frame O (library or ``config``'s user mesh)."""
+    return user_mesh(config) if name == "user" else load_object_mesh(name)
 
 
-def scripted_touch_waypoints(station: TactileStation, name: str, n: int = 3) -> list[np.ndarray]:
-    """Joint waypoints of an n x n poke grid over the top of object ``name``."""
-    touches = scripted.poke_grid(object_mesh(station, name), station.config.object_position, n=n)
-    return scripted.touch_waypoints(station, touches, np.asarray(station.config.q_start))
+def scripted_touch_waypoints(station, config: StationConfig, name: str, n: int = 3) -> list[np.ndarray]:
+    """Joint waypoints of an n x n poke grid over the top of object ``name``, for the
+    station (or a Diagram that holds it) built from ``config``."""
+    touches = scripted.poke_grid(object_mesh(config, name), config.object_position, n=n)
+    return scripted.touch_waypoints(station, touches, np.asarray(config.q_start))
 
 
 def record_scripted_exploration(
@@ -69,18 +71,19 @@ def record_scripted_exploration(
     html_path = Path(html_path)
     html_path.parent.mkdir(parents=True, exist_ok=True)
     meshcat = start_meshcat()
-    station = TactileStation(config, meshcat)
+    station = make_station(config, meshcat)
     context = station.CreateDefaultContext()
-    station.reset(context, config.object)
-    waypoints = scripted_touch_waypoints(station, config.object, n=n)
+    reset_episode(station, context, config.object)
+    waypoints = scripted_touch_waypoints(station, config, config.object, n=n)
     simulator = Simulator(station, context)
-    station.visualizer.StartRecording(False)
+    visualizer = meshcat_visualizer(station)
+    visualizer.StartRecording(False)
     simulator.Initialize()
     bar = tqdm(total=len(waypoints), desc=f"exploring {config.object}", unit="wp", disable=not progress)
     scripted.track(simulator, station, waypoints, dt, callback=lambda _c: bar.update())
     bar.close()
-    station.visualizer.StopRecording()
-    station.visualizer.PublishRecording()
+    visualizer.StopRecording()
+    visualizer.PublishRecording()
     hide_parked_objects(meshcat, station, config.object)
     html_path.write_text(slim_replay(meshcat.StaticHtml()))
     return html_path
@@ -136,13 +139,14 @@ def frame_station(meshcat: Meshcat, config: StationConfig | None = None, distanc
 # ---- an exploration with the perception and belief layers ------------------------------
 
 
-def track_waypoints(simulator, diagram, station: TactileStation, waypoints, dt: float, callback=None) -> None:
+def track_waypoints(simulator, diagram, station, waypoints, dt: float, callback=None) -> None:
     """``scripted.track`` for a diagram that holds the station: holds the diagram's
     ``action`` input at zero and steps the commander's joint targets through
-    ``waypoints``, ``dt`` s each; ``callback(context)`` after each."""
+    ``waypoints``, ``dt`` s each; ``callback(context)`` after each. ``station``: the
+    station's Diagram inside ``diagram``."""
     context = simulator.get_mutable_context()
     diagram.GetInputPort("action").FixValue(context, np.zeros(7))
-    commander = station.commander()
+    commander = station.GetSubsystemByName("commander")
     commander_context = commander.GetMyMutableContextFromRoot(context)
     for q in waypoints:
         commander.set_targets(commander_context, q)
@@ -171,16 +175,17 @@ def record_layered_exploration(config: StationConfig, html_path: str | Path, n: 
     diagram, station = loop.diagram, loop.exploration.station()
     context = diagram.CreateDefaultContext()
     loop.reset(context, config.object)
-    waypoints = scripted_touch_waypoints(station, config.object, n=n)
+    waypoints = scripted_touch_waypoints(station, config, config.object, n=n)
     frame_station(meshcat, config, distance=camera_distance)
     simulator = Simulator(diagram, context)
-    station.visualizer.StartRecording(False)
+    visualizer = meshcat_visualizer(station)
+    visualizer.StartRecording(False)
     simulator.Initialize()
     bar = tqdm(total=len(waypoints), desc=f"exploring {config.object}", unit="wp", disable=not progress)
     track_waypoints(simulator, diagram, station, waypoints, dt, callback=lambda _c: bar.update())
     bar.close()
-    station.visualizer.StopRecording()
-    station.visualizer.PublishRecording()
+    visualizer.StopRecording()
+    visualizer.PublishRecording()
     hide_parked_objects(meshcat, station, config.object)
     html_path.write_text(slim_replay(meshcat.StaticHtml()))
     return html_path

@@ -14,7 +14,7 @@ import pytest
 
 from drake_tactile import viz
 from drake_tactile.config import StationConfig
-from drake_tactile.station import TactileStation
+from drake_tactile.station import make_station, reset_episode
 
 if shutil.which("chromium") is None and not os.path.exists(chromium.CHROMIUM):
     if os.environ.get("CI"):
@@ -40,9 +40,10 @@ def test_live_meshcat_renders_the_station(browser, tmp_path):
     empty = browser.screenshot()
     assert empty.std() > 1.0, "the Meshcat page did not load at all"
     assert chromium.coloured_pixels(empty) < 500  # Meshcat's empty scene: grey, and the world axes
-    station = TactileStation(StationConfig(), meshcat)
+    config = StationConfig()
+    station = make_station(config, meshcat)
     context = station.CreateDefaultContext()
-    station.reset(context, "box")
+    reset_episode(station, context, "box")
     station.ForcedPublish(context)
     browser.goto(meshcat.web_url())
     image = chromium.wait_for_render(browser, timeout=40)
@@ -53,11 +54,11 @@ def test_live_meshcat_renders_the_station(browser, tmp_path):
     # The live layers draw into the same page: contact points on the box top, by finger.
     from drake_tactile.meshcat_layers import ContactPointsLayer
 
-    viz.frame_station(meshcat, station.config, distance=0.35)
+    viz.frame_station(meshcat, config, distance=0.35)
     before = chromium.wait_for_render(browser, settle=0.5)
     layer = ContactPointsLayer(meshcat, ("left", "right"))
     layer_context = layer.CreateDefaultContext()
-    top = np.asarray(station.config.object_position) + [0.0, 0.0, 0.1]  # the box's top face
+    top = np.asarray(config.object_position) + [0.0, 0.0, 0.1]  # the box's top face
     layer.GetInputPort("p_WC").FixValue(layer_context, np.concatenate([top - [0.02, 0, 0], top + [0.02, 0, 0]]))
     layer.GetInputPort("touch").FixValue(layer_context, [1.0, 1.0])
     grid = [top + [dx, dy, 0.0] for dx in np.linspace(-0.04, 0.04, 9) for dy in (-0.02, 0.0, 0.02)]

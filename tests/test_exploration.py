@@ -6,7 +6,7 @@ from pydrake.systems.analysis import Simulator
 
 from drake_tactile.config import StationConfig
 from drake_tactile.exploration import LAYERS, ExplorationDiagram, make_exploration
-from drake_tactile.station import TactileStation, reset_episode
+from drake_tactile.station import current_object, make_station, reset_episode
 
 
 def output_names(system) -> list[str]:
@@ -27,7 +27,7 @@ def test_open_loop_exports_the_exploration_diagrams_ports_and_resets_to_time_zer
     simulator.AdvanceTo(0.5)
     loop.reset(context, "box", seed=3)
     assert context.get_time() == 0.0
-    assert exploration.station().current_object(context) == "box"
+    assert current_object(exploration.station(), context) == "box"
     assert diagram.GetOutputPort("num_points").Eval(context)[0] == 0
 
 
@@ -46,10 +46,10 @@ def test_bad_layers_and_layers_without_meshcat_are_named():
 
 
 def test_station_reset_is_reset_episode_and_a_seed_needs_the_sensor():
-    station = TactileStation(StationConfig())
+    station = make_station(StationConfig())
     context = station.CreateDefaultContext()
     context.SetTime(2.0)
-    station.reset(context, "cone")
-    assert context.get_time() == 0.0 and station.current_object(context) == "cone"
+    reset_episode(station, context, "cone")
+    assert context.get_time() == 0.0 and current_object(station, context) == "cone"
     with pytest.raises(ValueError, match="seed = 1 needs the tactile sensor"):
-        reset_episode(station, context, station, "box", seed=1)
+        reset_episode(station, context, "box", seed=1)

@@ -16,7 +16,17 @@ from pydrake.systems.analysis import Simulator
 from drake_tactile import scripted
 from drake_tactile.config import MESH_SLOT, ConfigError, StationConfig
 from drake_tactile.rl.env import TactileExploreEnv
-from drake_tactile.station import TactileStation, mesh_shape
+from drake_tactile.station import (
+    arm_positions,
+    current_object,
+    make_station,
+    mesh_shape,
+    object_body,
+    pad_geometry_ids,
+    reset_episode,
+    set_action,
+    set_object_mesh,
+)
 
 
 @dataclasses.dataclass
@@ -42,13 +52,13 @@ def flat_cylinder() -> Shape:
 
 @pytest.fixture(scope="module")
 def station():
-    return TactileStation(dataclasses.replace(StationConfig(), objects=["box"], mesh_slot=True))
+    return make_station(dataclasses.replace(StationConfig(), objects=["box"], mesh_slot=True))
 
 
 def slot_contact_heights(station, context) -> list[float]:
     """z of every hydroelastic contact between a pad and the mesh slot's geometry."""
-    pads = set(station.pad_geometry_ids().values())
-    slot = set(station.plant().GetCollisionGeometriesForBody(station.object_body(MESH_SLOT)))
+    pads = set(pad_geometry_ids(station).values())
+    slot = set(station.GetSubsystemByName("plant").GetCollisionGeometriesForBody(object_body(station, MESH_SLOT)))
     results = station.GetOutputPort("contact_results").Eval(context)
     heights = []
     for i in range(results.num_hydroelastic_contacts()):
@@ -59,9 +69,9 @@ def slot_contact_heights(station, context) -> list[float]:
 
 
 def touch_top(station, context, simulator, top: float) -> list[float]:
-    p_W = np.asarray(station.config.object_position) + [0.0, 0.0, top]
+    p_W = np.asarray(StationConfig().object_position) + [0.0, 0.0, top]
     waypoints = scripted.touch_waypoints(
-        station, [scripted.Touch("left", p_W, dwell=8)], station.arm_positions(context)
+        station, [scripted.Touch("left", p_W, dwell=8)], arm_positions(station, context)
     )
     seen: list[float] = []
     scripted.track(simulator, station, waypoints, 0.05, lambda c: seen.extend(slot_contact_heights(station, c)))
@@ -72,9 +82,9 @@ def test_two_meshes_in_one_context_are_each_felt_by_the_pads(station):
     context = station.CreateDefaultContext()
     simulator = Simulator(station, context)
     for shape in (tall_box(), flat_cylinder()):
-        station.reset(context, shape)
+        reset_episode(station, context, shape)
         simulator.Initialize()
-        assert station.current_object(context) == MESH_SLOT
+        assert current_object(station, context) == MESH_SLOT
         top = float(shape.mesh.bounds[1, 2])
         heights = touch_top(station, context, simulator, top)
         assert len(heights) >= 3, f"the pad never touched {shape.name}"
@@ -84,23 +94,23 @@ def test_two_meshes_in_one_context_are_each_felt_by_the_pads(station):
 
 def test_library_objects_still_switch_in_a_context_that_held_a_mesh(station):
     context = station.CreateDefaultContext()
-    station.reset(context, tall_box())
-    station.reset(context, "box")
-    assert station.current_object(context) == "box"
-    plant = station.plant()
-    X_WS = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), station.object_body(MESH_SLOT))
+    reset_episode(station, context, tall_box())
+    reset_episode(station, context, "box")
+    assert current_object(station, context) == "box"
+    plant = station.GetSubsystemByName("plant")
+    X_WS = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), object_body(station, MESH_SLOT))
     assert X_WS.translation()[2] < -1.0  # the slot is parked again
     # SetDefaultContext restored the placeholder shape.
     inspector = station.GetOutputPort("query_object").Eval(context).inspector()
-    (gid,) = plant.GetCollisionGeometriesForBody(station.object_body(MESH_SLOT))
+    (gid,) = plant.GetCollisionGeometriesForBody(object_body(station, MESH_SLOT))
     assert type(inspector.GetShape(gid)).__name__ == "Box"
 
 
 def test_the_slot_keeps_its_rigid_hydroelastic_properties(station):
     context = station.CreateDefaultContext()
-    station.reset(context, flat_cylinder())
+    reset_episode(station, context, flat_cylinder())
     inspector = station.GetOutputPort("query_object").Eval(context).inspector()
-    (gid,) = station.plant().GetCollisionGeometriesForBody(station.object_body(MESH_SLOT))
+    (gid,) = station.GetSubsystemByName("plant").GetCollisionGeometriesForBody(object_body(station, MESH_SLOT))
     assert type(inspector.GetShape(gid)).__name__ == "Mesh"
     props = inspector.GetProximityProperties(gid)
     assert props.HasProperty("hydroelastic", "compliance_type")
@@ -113,30 +123,30 @@ def test_a_mesh_on_the_table_is_filtered_against_it_as_the_library_objects_are(s
     them, or a mesh resting on the table makes a rigid-rigid point contact with it."""
     from drake_tactile.shapes import load_objects_spec
 
-    plant = station.plant()
+    plant = station.GetSubsystemByName("plant")
     (table,) = plant.GetCollisionGeometriesForBody(plant.world_body())
-    (slot,) = plant.GetCollisionGeometriesForBody(station.object_body(MESH_SLOT))
-    pad = station.pad_geometry_ids()["left"]
+    (slot,) = plant.GetCollisionGeometriesForBody(object_body(station, MESH_SLOT))
+    pad = pad_geometry_ids(station)["left"]
     context = station.CreateDefaultContext()
-    station.reset(context, load_objects_spec("corpus:test:1")[0])  # a box whose base lies on z = 0
+    reset_episode(station, context, load_objects_spec("corpus:test:1")[0])  # a box whose base lies on z = 0
     query = station.GetOutputPort("query_object").Eval(context)
     assert query.inspector().CollisionFiltered(slot, table) and not query.inspector().CollisionFiltered(slot, pad)
     assert query.ComputePointPairPenetration() == []
     simulator = Simulator(station, context)
     simulator.Initialize()
-    station.set_action(context, np.zeros(7))
+    set_action(station, context, np.zeros(7))
     simulator.AdvanceTo(0.5)
 
 
 def test_meshcat_redraws_the_new_shape():
     meshcat = Meshcat()
-    station = TactileStation(dataclasses.replace(StationConfig(), objects=["box"], mesh_slot=True), meshcat)
+    station = make_station(dataclasses.replace(StationConfig(), objects=["box"], mesh_slot=True), meshcat)
     context = station.CreateDefaultContext()
-    station.reset(context, "box")
+    reset_episode(station, context, "box")
     station.ForcedPublish(context)
     path = f"/drake/station/{MESH_SLOT}/{MESH_SLOT}/{MESH_SLOT}/{MESH_SLOT}_visual"
     placeholder = meshcat._GetPackedObject(path)
-    station.reset(context, flat_cylinder())
+    reset_episode(station, context, flat_cylinder())
     station.ForcedPublish(context)
     cylinder = meshcat._GetPackedObject(path)
     assert placeholder and cylinder and cylinder != placeholder
@@ -151,9 +161,9 @@ def test_bad_meshes_and_a_station_without_slot_are_named():
         mesh_shape(off_origin, "cube")
     with pytest.raises(TypeError, match="not a trimesh.Trimesh"):
         mesh_shape("box.obj")
-    plain = TactileStation(dataclasses.replace(StationConfig(), objects=["box"]))
+    plain = make_station(dataclasses.replace(StationConfig(), objects=["box"]))
     with pytest.raises(ValueError, match="no mesh slot; build it with StationConfig"):
-        plain.set_object_mesh(plain.CreateDefaultContext(), tall_box())
+        set_object_mesh(plain, plain.CreateDefaultContext(), tall_box())
     with pytest.raises(ConfigError, match="mesh_slot is false"):
         dataclasses.replace(StationConfig(), object=MESH_SLOT).validate()
 
@@ -178,7 +188,7 @@ def test_the_env_draws_from_a_list_of_meshes(mesh_env):
         _, info = mesh_env.reset(seed=seed)
         drawn.add(info["object"])
         expected = MESH_SLOT if info["object"] != "box" else "box"
-        assert station.current_object(mesh_env.simulator.get_context()) == expected
+        assert current_object(station, mesh_env.simulator.get_context()) == expected
     assert drawn == {"tall_box", "flat_cylinder", "box"}
     for pick in ("flat_cylinder", tall_box()):  # by name, or any shape itself
         _, info = mesh_env.reset(seed=0, options={"object": pick})

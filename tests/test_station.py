@@ -12,17 +12,29 @@ from pydrake.systems.analysis import Simulator
 from drake_tactile import scripted
 from drake_tactile.config import ConfigError, StationConfig, dump_config, load_config
 from drake_tactile.objects import LIBRARY_OBJECTS, UnknownObjectError, load_object_mesh
-from drake_tactile.station import TactileStation
+from drake_tactile.station import (
+    arm_positions,
+    current_object,
+    joint_limits,
+    make_station,
+    object_body,
+    object_names,
+    pad_geometry_ids,
+    reset_episode,
+    set_action,
+    set_object,
+    user_mesh,
+)
 
 
 @pytest.fixture(scope="module")
 def station():
-    return TactileStation(StationConfig())
+    return make_station(StationConfig())
 
 
 def new_simulator(station, object_name="box"):
     context = station.CreateDefaultContext()
-    station.reset(context, object_name)
+    reset_episode(station, context, object_name)
     simulator = Simulator(station, context)
     simulator.Initialize()
     return simulator, context
@@ -30,19 +42,19 @@ def new_simulator(station, object_name="box"):
 
 def pad_contacts(station, context, side):
     """Hydroelastic contact infos that involve pad ``side``."""
-    gid = station.pad_geometry_ids()[side]
+    gid = pad_geometry_ids(station)[side]
     results = station.GetOutputPort("contact_results").Eval(context)
     infos = [results.hydroelastic_contact_info(i) for i in range(results.num_hydroelastic_contacts())]
     return [c for c in infos if gid in (c.contact_surface().id_M(), c.contact_surface().id_N())]
 
 
 def test_ports_have_documented_sizes(station):
-    plant = station.plant()
+    plant = station.GetSubsystemByName("plant")
     assert station.GetInputPort("action").size() == 7
     assert station.GetOutputPort("state").size() == plant.num_multibody_states()
     assert station.GetOutputPort("joint_targets").size() == 7
     context = station.CreateDefaultContext()
-    station.reset(context)
+    reset_episode(station, context)
     assert len(station.GetOutputPort("body_poses").Eval(context)) == plant.num_bodies()
     assert station.GetOutputPort("contact_results").Eval(context).num_hydroelastic_contacts() == 0
     station.GetOutputPort("query_object").Eval(context)
@@ -51,14 +63,14 @@ def test_ports_have_documented_sizes(station):
 @pytest.mark.parametrize("name", LIBRARY_OBJECTS)
 def test_every_library_object_sits_at_the_centre(station, name):
     context = station.CreateDefaultContext()
-    station.reset(context, name)
-    assert station.current_object(context) == name
-    plant = station.plant()
-    X_WO = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), station.object_body(name))
-    np.testing.assert_allclose(X_WO.translation(), station.config.object_position, atol=1e-12)
-    for other in station.object_names:
+    reset_episode(station, context, name)
+    assert current_object(station, context) == name
+    plant = station.GetSubsystemByName("plant")
+    X_WO = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), object_body(station, name))
+    np.testing.assert_allclose(X_WO.translation(), StationConfig().object_position, atol=1e-12)
+    for other in object_names(station):
         if other != name:
-            X = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), station.object_body(other))
+            X = plant.EvalBodyPoseInWorld(plant.GetMyContextFromRoot(context), object_body(station, other))
             assert X.translation()[2] < -1.0  # parked below the floor
 
 
@@ -67,13 +79,13 @@ def test_user_mesh_becomes_the_object(tmp_path):
     trimesh.creation.capsule(height=0.3, radius=0.1).export(path)  # 0.5 m tall: too big
     config = dataclasses.replace(StationConfig(), objects=["box"], object="user", user_mesh=str(path),
                                  user_mesh_size=0.12)  # fmt: skip
-    station = TactileStation(config)
-    assert station.object_names == ["box", "user"]
-    assert max(station.user_mesh.extents) == pytest.approx(0.12)
-    assert station.user_mesh.bounds[0][2] == pytest.approx(0.0)
+    station = make_station(config)
+    assert object_names(station) == ["box", "user"]
+    assert max(user_mesh(config).extents) == pytest.approx(0.12)
+    assert user_mesh(config).bounds[0][2] == pytest.approx(0.0)
     simulator, context = new_simulator(station, "user")
     simulator.AdvanceTo(1.0)
-    assert station.current_object(context) == "user"
+    assert current_object(station, context) == "user"
 
 
 def test_scripted_touch_makes_a_pad_contact_on_the_box_surface(station):
@@ -83,7 +95,7 @@ def test_scripted_touch_makes_a_pad_contact_on_the_box_surface(station):
 
     p_W_top = np.array([0.45, 0.0, 0.10])  # centre of the box's top face
     waypoints = scripted.touch_waypoints(
-        station, [scripted.Touch("left", p_W_top, dwell=20)], station.arm_positions(context)
+        station, [scripted.Touch("left", p_W_top, dwell=20)], arm_positions(station, context)
     )
     seen = []
 
@@ -105,16 +117,16 @@ def test_scripted_touch_makes_a_pad_contact_on_the_box_surface(station):
 @pytest.mark.parametrize("name", LIBRARY_OBJECTS)
 def test_random_actions_keep_targets_in_limits_for_120_steps(station, name):
     simulator, context = new_simulator(station, name)
-    q_lower, q_upper = station.joint_limits
+    q_lower, q_upper = joint_limits(station)
     rng = np.random.default_rng(7)
     for _ in range(120):
-        station.set_action(context, rng.uniform(-1, 1, 7))
+        set_action(station, context, rng.uniform(-1, 1, 7))
         simulator.AdvanceTo(context.get_time() + 1.0)
         targets = station.GetOutputPort("joint_targets").Eval(context)[:6]
         assert np.all(targets >= q_lower - 1e-12) and np.all(targets <= q_upper + 1e-12)
     assert context.get_time() == pytest.approx(120.0)
     assert np.all(np.isfinite(station.GetOutputPort("state").Eval(context)))
-    assert station.current_object(context) == name  # the object stayed locked in place
+    assert current_object(station, context) == name  # the object stayed locked in place
 
 
 def test_same_actions_give_the_same_trajectory(station):
@@ -122,7 +134,7 @@ def test_same_actions_give_the_same_trajectory(station):
         simulator, context = new_simulator(station, "cylinder")
         rng = np.random.default_rng(3)
         for _ in range(10):
-            station.set_action(context, rng.uniform(-1, 1, 7))
+            set_action(station, context, rng.uniform(-1, 1, 7))
             simulator.AdvanceTo(context.get_time() + 1.0)
         return station.GetOutputPort("state").Eval(context).copy()
 
@@ -132,8 +144,8 @@ def test_same_actions_give_the_same_trajectory(station):
 def test_object_switch_at_reset_needs_no_rebuild(station):
     context = station.CreateDefaultContext()
     for name in ("ball", "screw", "box"):
-        station.reset(context, name)
-        assert station.current_object(context) == name
+        reset_episode(station, context, name)
+        assert current_object(station, context) == name
 
 
 # ---- bad input -----------------------------------------------------------------------
@@ -145,7 +157,7 @@ def test_unknown_object_lists_the_valid_ones(station):
     with pytest.raises(ConfigError, match="'sphere'.*box, ball, cylinder"):
         dataclasses.replace(StationConfig(), object="sphere").validate()
     with pytest.raises(ValueError, match="'sphere'.*box"):
-        station.set_object(station.CreateDefaultContext(), "sphere")
+        set_object(station, station.CreateDefaultContext(), "sphere")
 
 
 def test_missing_and_unreadable_meshes(tmp_path):
@@ -154,7 +166,7 @@ def test_missing_and_unreadable_meshes(tmp_path):
     garbage = tmp_path / "garbage.ply"
     garbage.write_bytes(b"this is not a mesh")
     with pytest.raises(ValueError, match="garbage.ply"):
-        TactileStation(dataclasses.replace(StationConfig(), object="user", user_mesh=str(garbage)))
+        make_station(dataclasses.replace(StationConfig(), object="user", user_mesh=str(garbage)))
     with pytest.raises(ConfigError, match="suffix"):
         dataclasses.replace(StationConfig(), object="user", user_mesh=str(tmp_path / "mesh.fbx")).validate()
 
@@ -197,9 +209,9 @@ def test_config_yaml_round_trip(tmp_path):
 def test_bad_actions_are_rejected_before_drake(station):
     context = station.CreateDefaultContext()
     with pytest.raises(ValueError, match="action has 6 values; it needs 7"):
-        station.set_action(context, np.zeros(6))
+        set_action(station, context, np.zeros(6))
     with pytest.raises(ValueError, match=r"action\[2\] = nan is not finite"):
-        station.set_action(context, [0, 0, np.nan, 0, 0, 0, 0])
+        set_action(station, context, [0, 0, np.nan, 0, 0, 0, 0])
 
 
 def test_pad_geometry_is_read_from_the_gripper_sdf(station):
@@ -214,8 +226,8 @@ def test_pad_geometry_is_read_from_the_gripper_sdf(station):
     assert pad.size == (0.02, 0.015, 0.01)
     assert pad.X_FP.IsExactlyEqualTo(RigidTransform([0.0, 0.0, 0.085]))
     assert pad.p_FFace == (0.0, 0.0, 0.09)
-    inspector = station.scene_graph().model_inspector()
-    for gid in station.pad_geometry_ids().values():
+    inspector = station.GetSubsystemByName("scene_graph").model_inspector()
+    for gid in pad_geometry_ids(station).values():
         box = inspector.GetShape(gid)
         assert (box.width(), box.depth(), box.height()) == pad.size
         assert inspector.GetPoseInFrame(gid).IsExactlyEqualTo(pad.X_FP)

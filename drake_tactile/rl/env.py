@@ -252,7 +252,9 @@ class TactileExploreEnv(DrakeGymEnv):
         if not isinstance(self._entry, str):
             return self._entry.mesh
         if self._entry == "user":
-            return self.exploration.station().user_mesh
+            from drake_tactile.station import user_mesh
+
+            return user_mesh(self.exploration.config)
         return load_object_mesh(self._entry)
 
 

@@ -58,6 +58,7 @@ class JointDeltaCommander(LeafSystem):
         self._q_upper = np.asarray(q_upper, dtype=float)
         self._max_step = float(max_joint_step)
         self._open_width = float(gripper_open_width)
+        self._action_period = float(action_period)
         q0 = np.clip(np.asarray(q_start, dtype=float), self._q_lower, self._q_upper)
         self._action = self.DeclareVectorInputPort("action", ACTION_SIZE)
         self._targets = self.DeclareDiscreteState(np.r_[q0, 1.0 if gripper_start_open else 0.0])
@@ -72,11 +73,23 @@ class JointDeltaCommander(LeafSystem):
 
     @property
     def q_lower(self) -> np.ndarray:
+        """Lower limits (rad) of the arm's joint targets."""
         return self._q_lower.copy()
 
     @property
     def q_upper(self) -> np.ndarray:
+        """Upper limits (rad) of the arm's joint targets."""
         return self._q_upper.copy()
+
+    @property
+    def action_period(self) -> float:
+        """Seconds between two steps of the targets (one action)."""
+        return self._action_period
+
+    @property
+    def gripper_open_width(self) -> float:
+        """Each finger's target (m) when the gripper is open."""
+        return self._open_width
 
     def _step_targets(self, context, discrete_state) -> EventStatus:
         if not self._action.HasValue(context):
