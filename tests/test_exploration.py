@@ -53,3 +53,35 @@ def test_station_reset_is_reset_episode_and_a_seed_needs_the_sensor():
     assert context.get_time() == 0.0 and current_object(station, context) == "cone"
     with pytest.raises(ValueError, match="seed = 1 needs the tactile sensor"):
         reset_episode(station, context, "box", seed=1)
+
+
+def test_the_station_operations_take_every_diagram_that_holds_the_station():
+    """The station's functions find the station (itself or subsystem "station") and its
+    plant, commander and sensor by name, so one call serves the station, the perception
+    station and the exploration diagram alike."""
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from drake_tactile.perception import make_perception_station
+    from drake_tactile.station import GRIPPER_MODEL, arm_positions, set_arm_positions, station_of
+
+    config = StationConfig()
+    q = np.asarray(config.q_start) + [0.1, -0.1, 0.1, 0.0, 0.0, 0.05]
+    for diagram in (make_station(config), make_perception_station(config), make_exploration("robot").diagram):
+        context = diagram.CreateDefaultContext()
+        reset_episode(diagram, context, "cone")
+        assert current_object(diagram, context) == "cone"
+        set_arm_positions(diagram, context, q, gripper_open=True)
+        np.testing.assert_array_equal(arm_positions(diagram, context), q)
+        np.testing.assert_array_equal(diagram.GetOutputPort("joint_targets").Eval(context), np.r_[q, 1.0])
+        plant = station_of(diagram).GetSubsystemByName("plant")
+        fingers = plant.GetPositions(plant.GetMyContextFromRoot(context), plant.GetModelInstanceByName(GRIPPER_MODEL))
+        np.testing.assert_array_equal(fingers, [config.gripper_open_width] * 2)
+    builder = DiagramBuilder()
+    builder.AddSystem(ConstantVectorSource([0.0]))
+    no_station = builder.Build()
+    with pytest.raises(ValueError, match="holds no station"):
+        current_object(no_station, no_station.CreateDefaultContext())
+    slot_first = make_station(StationConfig(objects=["box"], mesh_slot=True, object="mesh"))
+    with pytest.raises(ValueError, match="the configured object is the mesh slot"):
+        reset_episode(slot_first, slot_first.CreateDefaultContext())
