@@ -132,7 +132,7 @@ def _bare_station(env):
 
     from drake_tactile.station import make_station, reset_episode
 
-    station = make_station(env.exploration.config)
+    station = make_station(env.station_config)
     simulator = Simulator(station)
     context = simulator.get_mutable_context()
     reset_episode(station, context, env.current_object)
@@ -168,7 +168,7 @@ def split_episode(observation: str, steps: int, act=None, object_name: str | Non
         readings += TIMER.readings
         set_action(station, context, a)
         start = time.thread_time()
-        simulator.AdvanceTo((k + 1) * env.exploration.config.action_period)
+        simulator.AdvanceTo((k + 1) * env.station_config.action_period)
         plant_t.append(time.thread_time() - start)
     q_env = arm_positions(env.exploration, env.simulator.get_context())
     diff = float(np.abs(arm_positions(station, context) - q_env).max())
@@ -194,8 +194,7 @@ def split_episode(observation: str, steps: int, act=None, object_name: str | Non
         "contact_points": int(info["contact_points"]),
         "plant_trajectory_max_diff": diff,
         "sensor_readings_per_sample": round(
-            readings
-            / (n * round(env.exploration.config.action_period * env.exploration.perception_config.sample_rate)),
+            readings / (n * round(env.station_config.action_period * env.perception_config.sample_rate)),
             3,
         ),
     }

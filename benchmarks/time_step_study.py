@@ -61,6 +61,7 @@ def run_trial(args) -> dict:
 
     from drake_tactile.config import load_config
     from drake_tactile.objects import load_object_mesh
+    from drake_tactile.perception import CLOUD
     from drake_tactile.rl.env import TactileExploreEnv
     from drake_tactile.rl.policy_io import load_policy
 
@@ -82,7 +83,7 @@ def run_trial(args) -> dict:
             break
     cpu = time.process_time() - start
     context = env.simulator.get_context()
-    state = env.exploration.perception.cloud.cloud_state(context)
+    state = env.exploration.GetSubsystemByName(CLOUD).cloud_state(context)
     points = state.points
     p_WO = np.asarray(cfg.object_position, dtype=float)
     on_object = points[points[:, 2] > TABLE_HEIGHT]

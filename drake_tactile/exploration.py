@@ -11,10 +11,15 @@
 
 ``observation="shape"`` is the paper's shape-dependent state (robot configuration, z,
 z'); ``observation="robot"`` leaves the codes out (the DR, single-object and random
-policies). ``add_exploration`` adds these systems to a builder; ``ExplorationDiagram``
-is them as one Diagram (the gym env's); ``make_exploration`` is the one builder of a
-flat Diagram for a plain Simulator, closed by a PolicySystem if given a policy, with
-Meshcat layers if asked for. ``station.reset_episode`` resets any of them.
+policies). ``add_exploration`` adds these systems to a builder; ``make_exploration``
+is the one builder of an exploration Diagram (in the manner of
+``manipulation.station.MakeHardwareStation``). Without a policy it exports the
+``action`` input (the gym env steps it so); with one, a PolicySystem closes the loop
+for a plain Simulator; it adds Meshcat layers if asked for. As for the station, the
+Diagram is the one record of what was built: its systems are found by name
+(``station.station_of``, ``shape_belief``, ``diagram.GetSubsystemByName("reward")``,
+...), the configs stay with the caller, ``station.reset_episode`` resets it and
+``perception.scalar`` reads a one-element output.
 """
 
 from __future__ import annotations
@@ -43,6 +48,9 @@ from drake_tactile.systems.exploration_reward import ExplorationReward
 from drake_tactile.systems.observation_assembler import ObservationAssembler
 
 OBSERVATIONS: tuple[str, ...] = ("shape", "robot")
+
+SHAPE_BELIEF = "shape_belief"
+"""Name of the ShapeBelief that ``add_exploration`` adds (with a shape model)."""
 
 
 def __getattr__(name: str):
@@ -120,13 +128,13 @@ def add_exploration(
     observation: str = "shape",
     shape_model=None,
     meshcat: Meshcat | None = None,
-    with_belief: bool = True,
     contact_reward: float = 0.0,
     reward_scale: float = 1.0,
 ) -> Exploration:
-    """Adds the station, perception, (optional) ShapeBelief, ObservationAssembler and
-    ExplorationReward to ``builder``, connected; exports nothing. The arguments are
-    ``ExplorationDiagram``'s."""
+    """Adds the station, perception, ShapeBelief (for "shape", or with a ``shape_model``),
+    ObservationAssembler and ExplorationReward to ``builder``, connected, named as
+    ``make_exploration`` lists; exports nothing. The arguments are ``make_exploration``'s,
+    except that ``shape_model=None`` means the default encoder for "shape"."""
     if observation not in OBSERVATIONS:
         raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
     config = (station_config or StationConfig()).validate()
@@ -134,11 +142,11 @@ def add_exploration(
     perception = add_perception(builder, station, perception_config)
 
     shape_belief = None
-    if observation == "shape" or (with_belief and shape_model is not None):
+    if observation == "shape" or shape_model is not None:
         from drake_tactile.systems.shape_belief import ShapeBelief
 
         model = shape_model if hasattr(shape_model, "encode") else load_shape_model(shape_model)
-        shape_belief = builder.AddNamedSystem("shape_belief", ShapeBelief(model, config.object_position))
+        shape_belief = builder.AddNamedSystem(SHAPE_BELIEF, ShapeBelief(model, config.object_position))
         builder.Connect(perception.cloud.GetOutputPort("point_cloud"), shape_belief.GetInputPort("point_cloud"))
     latent = shape_belief.latent_size if observation == "shape" else 0
     plant = station.GetSubsystemByName("plant")
@@ -196,96 +204,6 @@ def add_exploration(
     )
 
 
-class ExplorationDiagram(Diagram):
-    """Station + perception + (optional) ShapeBelief + ObservationAssembler, as one
-    Diagram (``add_exploration``'s systems, their ports exported): the gym env's.
-
-    Input ports:
-      action (7).
-    Output ports:
-      observation: 40 values (robot) + 2 x latent size ("shape" variant).
-      reward (1): ``reward_scale`` x (the information gain of the last action step
-        (Eq. 7) + ``contact_reward`` x the step's new contact points); ExplorationReward.
-      information_gain (1): Eq. 7 alone; contact_points (1): the explored area (cloud
-        points above the table), the paper's Table III measure.
-      cumulative_gain (1), entropy (1), explored_cells (1), num_points (1),
-      point_cloud (PointCloud), touch (2), p_WC (6), voxel_cells (abstract),
-      state, body_poses, contact_results, joint_targets: as their sources';
-      z, z_completed, belief: when a shape model is present.
-
-    Args:
-      observation: "shape" or "robot".
-      shape_model: a ShapeBeliefModel, a weights directory, or None for the default
-        (loaded for "shape"; for "robot" only if given, so that the belief can still be
-        reported to callbacks and evaluation).
-      contact_reward: nats of reward per new contact point (0: the reward is Eq. 7).
-      reward_scale: the factor on the whole reward (1: nats).
-    """
-
-    def __init__(
-        self,
-        station_config: StationConfig | None = None,
-        perception_config: PerceptionConfig | None = None,
-        observation: str = "shape",
-        shape_model=None,
-        meshcat: Meshcat | None = None,
-        with_belief: bool = True,
-        contact_reward: float = 0.0,
-        reward_scale: float = 1.0,
-    ):
-        Diagram.__init__(self)
-        builder = DiagramBuilder()
-        systems = add_exploration(
-            builder,
-            station_config,
-            perception_config,
-            observation,
-            shape_model,
-            meshcat,
-            with_belief,
-            contact_reward,
-            reward_scale,
-        )
-        self.observation_variant = observation
-        self.config = systems.config
-        self._station = systems.station()
-        self._perception = systems.perception
-        self.perception_config = systems.perception_config
-        self.shape_belief = systems.shape_belief
-        self.observation_assembler = systems.observation_assembler
-        self.reward = systems.reward
-        builder.ExportInput(systems.action_input, "action")
-        for name, port in systems.outputs.items():
-            builder.ExportOutput(port, name)
-        builder.BuildInto(self)
-        self.set_name("tactile_exploration")
-        self.meshcat = meshcat
-
-    def station(self) -> Diagram:
-        """The station inside (``make_station``'s Diagram, subsystem "station")."""
-        return self._station
-
-    @property
-    def perception(self):
-        """The perception systems (sensor, cloud, voxel_map)."""
-        return self._perception
-
-    @property
-    def reference_names(self) -> list[str]:
-        """The objects the belief is over (empty without a shape model)."""
-        return [] if self.shape_belief is None else list(self.shape_belief.reference_names)
-
-    def reset(self, context, object_name: str | None = None, seed: int | None = None) -> None:
-        """``reset_episode`` on this diagram's root ``context``: time 0, default state
-        (start pose, empty cloud, fresh voxel map), object ``object_name`` (or a mesh or
-        shape for the mesh slot) placed and locked, and the sensor-noise seed if given."""
-        reset_episode(self, context, object_name, seed)
-
-    def scalar(self, context, port: str) -> float:
-        """The value of a one-element output port."""
-        return float(self.GetOutputPort(port).Eval(context)[0])
-
-
 LAYERS: tuple[str, ...] = ("contact_points", "voxels", "shape", "belief")
 """The Meshcat layers of ``drake_tactile.meshcat_layers`` that ``make_exploration`` can add."""
 
@@ -322,13 +240,34 @@ def make_exploration(
     ObservationAssembler and ExplorationReward (``add_exploration``); then, if ``policy``
     is given, a PolicySystem that closes the loop with ``policy(observation) -> action``
     (else the diagram exports the ``action`` input); then, if ``layers`` is given, the
-    Meshcat layers. The diagram exports the ports ``ExplorationDiagram`` does.
+    Meshcat layers. With an ``action`` input it is the gym env's diagram
+    (``rl.env.TactileExploreEnv``).
+
+    Input ports:
+      action (7; only without ``policy``): six joint increments and the gripper command.
+    Output ports:
+      observation: 40 values (robot) + 2 x latent size ("shape" variant).
+      reward (1): ``reward_scale`` x (the information gain of the last action step
+        (Eq. 7) + ``contact_reward`` x the step's new contact points); ExplorationReward.
+      information_gain (1): Eq. 7 alone; contact_points (1): the explored area (cloud
+        points above the table), the paper's Table III measure.
+      cumulative_gain (1), entropy (1), explored_cells (1), num_points (1),
+      point_cloud (PointCloud), touch (2), p_WC (6), voxel_cells (abstract),
+      state, body_poses, contact_results, joint_targets: as their sources';
+      z, z_completed, belief: with a shape model.
+
+    Subsystems (by name): "station" (``station.station_of``), "fingertip_tactile_sensor",
+    "contact_point_cloud", "voxel_entropy_map" (``perception.SENSOR``, ``CLOUD``,
+    ``VOXEL_MAP``), "shape_belief" (with a shape model; ``shape_belief``),
+    "observation_assembler", "reward", "policy" (with ``policy``) and the layers'.
 
     Args:
-      observation: "shape" or "robot" (see ``ExplorationDiagram``).
+      observation: "shape" (robot configuration, z, z') or "robot" (robot state only).
       shape_model: a ShapeBeliefModel, a weights directory, "default" (the committed
-        station encoder) or None (the default for "shape"; no belief for "robot").
-      reward_scale, contact_reward: as ``ExplorationDiagram``'s.
+        station encoder) or None (the default for "shape"; no belief for "robot"). For
+        "robot" a model gives the belief output, reported to callbacks and evaluation.
+      reward_scale: the factor on the whole reward (1: nats).
+      contact_reward: nats of reward per new contact point (0: the reward is Eq. 7).
       policy: a callable from the observation to 7 actions in [-1, 1], e.g. ``load_policy(dir)``.
       meshcat: draw the robot (and the layers) there.
       layers: None (no layers), "all", or some of ``LAYERS``; needs ``meshcat``.
@@ -360,7 +299,6 @@ def make_exploration(
         observation,
         shape_model,
         meshcat,
-        True,
         contact_reward,
         reward_scale,
     )
@@ -387,6 +325,25 @@ def make_exploration(
     diagram = builder.Build()
     diagram.set_name("closed_loop_exploration" if policy is not None else "exploration")
     return ExplorationLoop(diagram, exploration, added)
+
+
+def shape_belief(diagram: Diagram):
+    """The ShapeBelief of a ``make_exploration`` ``diagram`` (subsystem "shape_belief"), or
+    None if it was built without a shape model."""
+    return diagram.GetSubsystemByName(SHAPE_BELIEF) if diagram.HasSubsystemNamed(SHAPE_BELIEF) else None
+
+
+def reference_names(diagram: Diagram) -> list[str]:
+    """The objects the belief of a ``make_exploration`` ``diagram`` is over (empty
+    without a shape model)."""
+    belief = shape_belief(diagram)
+    return [] if belief is None else list(belief.reference_names)
+
+
+def observation_variant(diagram: Diagram) -> str:
+    """The observation of a ``make_exploration`` ``diagram``: "shape" if it holds the
+    codes z, z' (its ObservationAssembler has a latent size), else "robot"."""
+    return "shape" if diagram.GetSubsystemByName("observation_assembler").latent_size else "robot"
 
 
 def observation_size(observation: str, latent_size: int) -> int:

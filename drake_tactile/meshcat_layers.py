@@ -12,8 +12,8 @@ the robot and the object):
 * ``BeliefLayer``: the belief over the reference objects, as bars beside the table,
   each behind a small copy of its object.
 
-``add_meshcat_layers(builder, source, meshcat)`` adds the layers that ``source`` (an
-``ExplorationDiagram`` or a ``make_perception_station`` Diagram in the builder, or the ``Exploration``
+``add_meshcat_layers(builder, source, meshcat)`` adds the layers that ``source`` (a
+``make_exploration`` or ``make_perception_station`` Diagram in the builder, or the ``Exploration``
 systems of ``exploration.add_exploration``) has ports for; ``exploration.make_exploration``
 calls it.
 
@@ -404,10 +404,17 @@ def add_meshcat_layers(builder, source, meshcat: Meshcat, record: bool = False, 
     The belief and shape layers publish every ``max(period, 0.25)`` s (they change
     once per action step at most).
     """
+    from drake_tactile.exploration import Exploration, shape_belief
     from drake_tactile.station import PAD_NAMES
 
     def has(name):
         return source.HasOutputPort(name)
+
+    # The ShapeBelief behind z_completed and belief: the handles' or the Diagram's subsystem.
+    if isinstance(source, Exploration):
+        belief_system = source.shape_belief
+    else:
+        belief_system = shape_belief(source) if hasattr(source, "HasSubsystemNamed") else None
 
     wanted = set(layers) if layers is not None else {"contact_points", "voxels", "shape", "belief"}
     added = {}
@@ -421,13 +428,13 @@ def add_meshcat_layers(builder, source, meshcat: Meshcat, record: bool = False, 
         builder.Connect(source.GetOutputPort("voxel_cells"), layer.GetInputPort("voxel_cells"))
         added["voxels"] = layer
     slow = max(period, 0.25)
-    if "shape" in wanted and shape_model is not None and has("z_completed"):
-        p_WO = source.config.object_position
+    if "shape" in wanted and shape_model is not None and has("z_completed") and belief_system is not None:
+        p_WO = belief_system.p_WO
         layer = builder.AddNamedSystem("shape_layer", ShapeLayer(meshcat, shape_model, p_WO, slow, record))
         builder.Connect(source.GetOutputPort("z_completed"), layer.GetInputPort("z"))
         added["shape"] = layer
     if "belief" in wanted and has("belief"):
-        names = list(getattr(source, "reference_names", None) or [])
+        names = [] if belief_system is None else list(belief_system.reference_names)
         if not names:
             names = [f"object {i}" for i in range(source.GetOutputPort("belief").size())]
         layer = builder.AddNamedSystem("belief_layer", BeliefLayer(meshcat, names, period=slow, record=record))

@@ -349,8 +349,8 @@ def _filter_collisions(plant, scene_graph, arm, gripper, object_bodies: list) ->
 
 def station_of(diagram: Diagram) -> Diagram:
     """The station Diagram: ``diagram`` itself (a ``make_station`` Diagram) or its
-    subsystem "station" (a ``make_perception_station``, ``ExplorationDiagram`` or
-    ``make_exploration`` Diagram). Its subsystems are "plant", "scene_graph" and
+    subsystem "station" (a ``make_perception_station`` or ``make_exploration`` Diagram,
+    the gym env's). Its subsystems are "plant", "scene_graph" and
     "commander"."""
     if diagram.HasSubsystemNamed("plant"):
         return diagram
@@ -554,7 +554,7 @@ def mesh_shape(mesh, name: str = "mesh") -> Mesh:
 
 def reset_episode(diagram: Diagram, context, object_name=None, seed: int | None = None) -> None:
     """The one reset of every diagram that holds the station (``make_station``,
-    ``make_perception_station``, ``ExplorationDiagram``, ``make_exploration``, the gym env).
+    ``make_perception_station``, ``make_exploration``, the gym env's ``exploration``).
 
     On the root ``context`` of ``diagram``: time 0, ``diagram``'s default state (start
     pose, empty point cloud, fresh voxel map, ...), ``object_name`` (default: the

@@ -5,7 +5,14 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from drake_tactile.config import StationConfig
-from drake_tactile.exploration import LAYERS, ExplorationDiagram, make_exploration
+from drake_tactile.exploration import (
+    LAYERS,
+    make_exploration,
+    observation_variant,
+    reference_names,
+    shape_belief,
+)
+from drake_tactile.rl.env import TactileExploreEnv
 from drake_tactile.station import current_object, make_station, reset_episode
 
 
@@ -17,7 +24,8 @@ def test_open_loop_exports_the_exploration_diagrams_ports_and_resets_to_time_zer
     loop = make_exploration("robot")
     diagram, exploration, layers = loop
     assert layers == {}
-    assert output_names(diagram) == output_names(ExplorationDiagram(observation="robot"))
+    env = TactileExploreEnv(["box"], "robot", episode_steps=1, with_belief=False)
+    assert output_names(diagram) == output_names(env.exploration)
     assert diagram.HasInputPort("action") and exploration.shape_belief is None
     context = diagram.CreateDefaultContext()
     loop.reset(context, "ball", seed=3)
@@ -29,6 +37,18 @@ def test_open_loop_exports_the_exploration_diagrams_ports_and_resets_to_time_zer
     assert context.get_time() == 0.0
     assert current_object(exploration.station(), context) == "box"
     assert diagram.GetOutputPort("num_points").Eval(context)[0] == 0
+
+
+def test_the_diagrams_systems_are_found_by_name():
+    """What the diagram holds is read from it: the belief, its objects, the observation."""
+    bare = make_exploration("robot").diagram
+    assert shape_belief(bare) is None and reference_names(bare) == [] and observation_variant(bare) == "robot"
+    with_belief = make_exploration("robot", shape_model="default").diagram
+    assert shape_belief(with_belief) is with_belief.GetSubsystemByName("shape_belief")
+    assert reference_names(with_belief) == shape_belief(with_belief).reference_names != []
+    assert observation_variant(with_belief) == "robot"
+    assert with_belief.GetOutputPort("belief").size() == len(reference_names(with_belief))
+    assert with_belief.GetSubsystemByName("reward").GetOutputPort("reward").size() == 1
 
 
 def test_closed_loop_has_no_action_input():

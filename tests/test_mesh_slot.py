@@ -26,6 +26,7 @@ from drake_tactile.station import (
     reset_episode,
     set_action,
     set_object_mesh,
+    station_of,
 )
 
 
@@ -181,8 +182,8 @@ def mesh_env():
 
 
 def test_the_env_draws_from_a_list_of_meshes(mesh_env):
-    assert mesh_env.exploration.config.mesh_slot and mesh_env.exploration.config.objects == ["box"]
-    station = mesh_env.exploration.station()
+    assert mesh_env.station_config.mesh_slot and mesh_env.station_config.objects == ["box"]
+    station = station_of(mesh_env.exploration)
     drawn = set()
     for seed in range(12):
         _, info = mesh_env.reset(seed=seed)

@@ -1,7 +1,8 @@
 """The Gymnasium env over ``pydrake.gym.DrakeGymEnv``.
 
-``TactileExploreEnv`` steps the ExplorationDiagram one action period (1 s) per
-``step()``; the reward is the information gain of that step (Eq. 7), plus
+``TactileExploreEnv`` steps ``exploration.make_exploration``'s Diagram (its ``action``
+input open; ``env.exploration``) one action period (1 s) per ``step()``; the reward is
+the information gain of that step (Eq. 7), plus
 ``contact_reward`` per new contact point if that is set, times ``reward_scale``
 (1 by default: nats; training scales it, ``TrainConfig.reward_scale``). Episodes last
 ``episode_steps`` steps (120 by default) and then report ``truncated``. At every reset
@@ -35,9 +36,10 @@ from pydrake.gym import DrakeGymEnv
 from pydrake.systems.analysis import Simulator
 
 from drake_tactile.config import MESH_SLOT, StationConfig
-from drake_tactile.exploration import OBSERVATIONS, ExplorationDiagram, load_shape_model
+from drake_tactile.exploration import OBSERVATIONS, load_shape_model, make_exploration, shape_belief
 from drake_tactile.objects import LIBRARY_OBJECTS, TRAINING_OBJECTS
-from drake_tactile.perception import PerceptionConfig
+from drake_tactile.perception import PerceptionConfig, scalar
+from drake_tactile.station import reset_episode
 from drake_tactile.systems.joint_delta_commander import ACTION_SIZE, check_action
 
 ENV_ID = "drake_tactile/TactileExplore-v0"
@@ -112,16 +114,19 @@ class TactileExploreEnv(DrakeGymEnv):
         shape_model = None
         if observation == "shape" or with_belief:
             shape_model = load_shape_model(encoder)
-        self.exploration = ExplorationDiagram(
-            station_config,
-            perception_config,
+        self.station_config: StationConfig = station_config
+        """The station's config as built: ``objects`` narrowed to the library objects drawn."""
+        self.perception_config: PerceptionConfig = perception_config or PerceptionConfig()
+        self.exploration = make_exploration(
             observation,
+            station_config,
+            self.perception_config,
             shape_model,
-            meshcat,
-            with_belief,
-            contact_reward,
             reward_scale,
-        )
+            contact_reward,
+            meshcat=meshcat,
+        ).diagram
+        """The Diagram the env steps (``make_exploration``'s, its ``action`` input open)."""
         self.objects = objects
         """What the env draws from: a list of library names and shapes, or a lazy sequence."""
         self._by_name = {_name(o): o for o in listed}
@@ -161,7 +166,7 @@ class TactileExploreEnv(DrakeGymEnv):
             entry = self.objects[int(self.np_random.choice(len(self.objects), p=self.object_probabilities))]
         self._entry, self._object = entry, _name(entry)
         noise_seed = int(self.np_random.integers(2**31 - 1))
-        self.exploration.reset(context, entry if isinstance(entry, str) else self._mesh(entry), seed=noise_seed)
+        reset_episode(self.exploration, context, entry if isinstance(entry, str) else self._mesh(entry), noise_seed)
         simulator.Initialize()
 
     def _mesh(self, shape):
@@ -191,7 +196,7 @@ class TactileExploreEnv(DrakeGymEnv):
         elif forced is not None:
             if not (hasattr(forced, "mesh") and hasattr(forced, "name")):
                 raise ValueError(f"options['object'] = {forced!r}: give an object name or a shape with name and mesh")
-            if not self.exploration.config.mesh_slot:
+            if not self.station_config.mesh_slot:
                 raise ValueError(f"options['object'] = shape {forced.name!r}, but this env holds no mesh slot: "
                                  "build it with at least one shape among its objects")  # fmt: skip
         self._steps = 0
@@ -226,16 +231,16 @@ class TactileExploreEnv(DrakeGymEnv):
         e = self.exploration
         info = {
             "object": self._object,
-            "reward": e.scalar(context, "reward"),
-            "information_gain": e.scalar(context, "information_gain"),
-            "cumulative_gain": e.scalar(context, "cumulative_gain"),
-            "explored_cells": e.scalar(context, "explored_cells"),
-            "num_points": e.scalar(context, "num_points"),
-            "contact_points": e.scalar(context, "contact_points"),
+            "reward": scalar(e, context, "reward"),
+            "information_gain": scalar(e, context, "information_gain"),
+            "cumulative_gain": scalar(e, context, "cumulative_gain"),
+            "explored_cells": scalar(e, context, "explored_cells"),
+            "num_points": scalar(e, context, "num_points"),
+            "contact_points": scalar(e, context, "contact_points"),
             "simulator_failure": failed,
             "simulator_failures": self.simulator_failures,
         }
-        if e.shape_belief is not None:
+        if shape_belief(e) is not None:
             info["belief"] = np.asarray(e.GetOutputPort("belief").Eval(context)).copy()
         return info
 
@@ -254,7 +259,7 @@ class TactileExploreEnv(DrakeGymEnv):
         if self._entry == "user":
             from drake_tactile.station import user_mesh
 
-            return user_mesh(self.exploration.config)
+            return user_mesh(self.station_config)
         return load_object_mesh(self._entry)
 
 

@@ -232,11 +232,11 @@ def run_episode(env, act, object_name, seed: int, record_belief: bool = False) -
             beliefs.append(info["belief"])
         if terminated or truncated:
             break
-    e = env.exploration
-    above_table = e.reward.counted_points(e.reward.GetMyContextFromRoot(env.simulator.get_context()))
+    reward = env.exploration.GetSubsystemByName("reward")
+    above_table = reward.counted_points(reward.GetMyContextFromRoot(env.simulator.get_context()))
     out = {"contact_points": info["contact_points"], "information_gain": info["cumulative_gain"],
            "explored_cells": info["explored_cells"], "simulator_failures": failures,
-           "coverage": surface_coverage(env.current_mesh, above_table, e.config.object_position)}  # fmt: skip
+           "coverage": surface_coverage(env.current_mesh, above_table, env.station_config.object_position)}  # fmt: skip
     if "belief" in info:
         out["final_belief"] = np.asarray(info["belief"])
     if record_belief:
@@ -342,6 +342,7 @@ def evaluate(
                     bar.update(trials)
         return merge_results(*cells.values())
 
+    from drake_tactile.exploration import reference_names
     from drake_tactile.rl.env import TactileExploreEnv
 
     cache = _PartCache(parts_dir, trials, seed, episode_steps, stochastic)
@@ -374,7 +375,7 @@ def evaluate(
                     ep = run_episode(env, act, obj.entry, seed + trial)
                     for k in METRICS:
                         results[k][obj.row].setdefault(spec.name, []).append(ep[k])
-                    names = env.exploration.reference_names
+                    names = reference_names(env.exploration)
                     if "final_belief" in ep:
                         b = ep["final_belief"]
                         belief = {n: round(float(v), 4) for n, v in zip(names, b)}
@@ -607,14 +608,15 @@ def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, ou
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from drake_tactile.exploration import reference_names
     from drake_tactile.rl.env import TactileExploreEnv
 
     spec = resolve_policy(policy, policies_dir, stochastic)
     env = TactileExploreEnv([object_name], spec.observation, episode_steps, encoder=spec.encoder, with_belief=True)
     ep = run_episode(env, spec.make_act(seed), object_name, seed, record_belief=True)
-    names = env.exploration.reference_names
+    names = reference_names(env.exploration)
     env.close()
-    t = np.arange(len(ep["belief"])) * env.exploration.config.action_period
+    t = np.arange(len(ep["belief"])) * env.station_config.action_period
     fig, ax = plt.subplots(figsize=(6, 3.5))
     for k, name in enumerate(names):
         ax.plot(t, ep["belief"][:, k], label=name, lw=2 if name == object_name else 1)

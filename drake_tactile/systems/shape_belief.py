@@ -61,6 +61,11 @@ class ShapeBelief(LeafSystem):
         """The ShapeBeliefModel (encoder and Hopfield memory) this system evaluates."""
         return self._model
 
+    @property
+    def p_WO(self) -> np.ndarray:
+        """The object frame O's origin in the world (m): where the cloud is shifted from."""
+        return self._p_WO.copy()
+
     def encoding(self, context):
         """The full BeliefOutput (including belief_completed and point counts)."""
         return self._get(context)
