@@ -11,9 +11,7 @@ import trimesh
 
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.data import (
-    FAMILIES,
     contact_like,
-    make_family_shape,
     mesh_folder_shapes,
     random_subset,
     sample_surface,
@@ -23,6 +21,7 @@ from drake_tactile.shape.gmm import GMM, GMMDecoder, rpy_to_matrix
 from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
 from drake_tactile.shape.metrics import chamfer_x1000, fscore
 from drake_tactile.shape.projection import BadPointCloudError, local_projection, prepare_cloud
+from drake_tactile.shapes import CLASSIC_FAMILIES, make_family_shape
 
 torch.set_num_threads(1)
 
@@ -192,7 +191,7 @@ def test_chamfer_and_fscore_values():
 def test_procedural_families_fit_the_workspace():
     rng = np.random.default_rng(0)
     cfg = EncoderConfig()
-    for fam in FAMILIES:
+    for fam in CLASSIC_FAMILIES:
         m = make_family_shape(fam, rng)
         lo, hi = m.bounds
         assert abs(lo[2]) < 1e-9, fam

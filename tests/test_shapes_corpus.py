@@ -153,12 +153,10 @@ def test_folder_corpus(tmp_path):
     assert sc.splits == ("train", "test") and sc.split("test")[0].name == "test_box"
 
 
-def test_legacy_names_are_the_moved_ones():
-    from drake_tactile.shape import data
-    from drake_tactile.shapes import families
+def test_procedural_shapes_cycle_the_classic_families():
+    from drake_tactile.shapes import procedural_shapes
 
-    assert data.FAMILIES == CLASSIC_FAMILIES and data.make_family_shape is families.make_family_shape
-    shapes = data.procedural_shapes(3, seed=4)
+    shapes = procedural_shapes(3, seed=4)
     assert [s.name for s in shapes] == ["box_0000", "sphere_0001", "cylinder_0002"]
     assert shapes[1].category == "sphere"
 

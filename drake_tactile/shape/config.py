@@ -230,9 +230,6 @@ class EncoderConfig:
             raise ValueError(f"unknown encoder config keys {unknown}; valid keys are {sorted(known)}")
         return cls(**d)
 
-    def save_json(self, path: str | Path) -> None:
-        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
-
     @classmethod
     def load(cls, path: str | Path) -> "EncoderConfig":
         """Loads a JSON or YAML config file."""

@@ -16,20 +16,11 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from drake_tactile.objects import LIBRARY_OBJECTS, load_object_mesh
-
-# The procedural families live in drake_tactile.shapes; these names stay for the encoder's callers.
-from drake_tactile.shapes import CLASSIC_FAMILIES as FAMILIES
-from drake_tactile.shapes import (
-    load_fitted_mesh,
-    make_family_shape,
-    mesh_category,
-    mesh_files,
-    procedural_shapes,
-)
+from drake_tactile.shapes import load_fitted_mesh, mesh_category, mesh_files
 
 __all__ = [
-    "FAMILIES", "CloudSampler", "Shape", "contact_like", "make_family_shape", "make_partial", "mesh_folder_shapes",
-    "pad_clouds", "procedural_shapes", "random_subset", "sample_surface", "station_shapes", "surface_patch",
+    "CloudSampler", "Shape", "contact_like", "make_partial", "mesh_folder_shapes", "pad_clouds", "random_subset",
+    "sample_surface", "station_shapes", "surface_patch",
 ]  # fmt: skip
 
 

@@ -31,15 +31,7 @@ from drake_tactile.shape.baselines import (
     predict_pointset,
 )
 from drake_tactile.shape.config import EncoderConfig
-from drake_tactile.shape.data import (
-    FAMILIES,
-    CloudSampler,
-    make_partial,
-    procedural_shapes,
-    random_subset,
-    sample_surface,
-    station_shapes,
-)
+from drake_tactile.shape.data import CloudSampler, make_partial, random_subset, sample_surface, station_shapes
 from drake_tactile.shape.encoder import ShapeVAE
 from drake_tactile.shape.evaluate import complete_codes
 from drake_tactile.shape.gmm import GMMDecoder
@@ -47,6 +39,7 @@ from drake_tactile.shape.metrics import chamfer_and_fscore, chamfer_x1000
 from drake_tactile.shape.model import ShapeBeliefModel
 from drake_tactile.shape.projection import denormalize_points, normalize_points
 from drake_tactile.shape.train import fit_vae, shape_pools
+from drake_tactile.shapes import CLASSIC_FAMILIES, procedural_shapes
 
 PRED_POINTS = 1024
 """Points every model outputs in the decoder table (Table I/II analogue)."""
@@ -133,7 +126,7 @@ def decoder_table(
     wall time (``budget_s`` each, one thread; each model's cosine learning-rate decay
     follows the elapsed fraction of the budget, so every run ends at its final rate).
 
-    Training and test instances of every family (``drake_tactile.shape.data.FAMILIES``)
+    Training and test instances of every family (``drake_tactile.shapes.CLASSIC_FAMILIES``)
     are drawn with different seeds, so the test shapes are unseen. Input: 2,048 surface
     points of the test shape; every model outputs 1,024; ground truth: 16,384 other
     surface points. ``oracle`` is 1,024 true surface samples (the floor at that count);
@@ -152,8 +145,8 @@ def decoder_table(
     out = Path(out)
     tag = tag or f"{budget_s:g}s"
     cfg = EncoderConfig(train_objects=(), memory_objects=(), seed=seed)
-    train = procedural_shapes(train_per_family * len(FAMILIES), seed=1000 + seed)
-    test = procedural_shapes(test_per_family * len(FAMILIES), seed=2000 + seed)
+    train = procedural_shapes(train_per_family * len(CLASSIC_FAMILIES), seed=1000 + seed)
+    test = procedural_shapes(test_per_family * len(CLASSIC_FAMILIES), seed=2000 + seed)
     pools = shape_pools(train, cfg.pool_points, cfg, seed=seed)
     test_in = [sample_surface(s.mesh, 2048, seed=3000 + i) for i, s in enumerate(test)]
     test_gt = [sample_surface(s.mesh, 16384, seed=4000 + i) for i, s in enumerate(test)]
@@ -199,7 +192,7 @@ def decoder_table(
     rows, summary = [], []
     for name, pred in preds.items():
         per = [chamfer_and_fscore(p, g) for p, g in zip(pred, test_gt)]
-        for fam in FAMILIES:
+        for fam in CLASSIC_FAMILIES:
             idx = [i for i, s in enumerate(test) if s.category == fam]
             rows.append(
                 {
@@ -221,13 +214,13 @@ def decoder_table(
         )
     write_csv(out / f"table_{tag}.csv", rows)
     write_csv(out / f"table_{tag}_summary.csv", summary)
-    first = [next(i for i, s in enumerate(test) if s.category == fam) for fam in FAMILIES]
+    first = [next(i for i, s in enumerate(test) if s.category == fam) for fam in CLASSIC_FAMILIES]
     names = [n for n in preds if n != "oracle"]
     grid = [[test_in[i]] + [preds[n][i] for n in names] for i in first]
     scatter_grid(
         out / f"table_{tag}.png",
         grid,
-        list(FAMILIES),
+        list(CLASSIC_FAMILIES),
         ["input", *names],
         title=f"Unseen procedural shapes, {budget_s:.0f} s of training each (Fig. 6 analogue)",
     )

@@ -112,8 +112,3 @@ def local_projection(
     idx = torch.where(valid[..., None], idx, torch.full_like(idx, size))
     out.scatter_(1, idx.reshape(B, -1), 1.0)
     return out[:, :size].view(B, n_maps, R, R)
-
-
-def project_cfg(points: torch.Tensor, mask: torch.Tensor | None, cfg: EncoderConfig) -> torch.Tensor:
-    """``local_projection`` with the config's cells and resolution."""
-    return local_projection(points, mask, cfg.cells_per_axis, cfg.resolution)

@@ -13,17 +13,11 @@ import torch
 from tqdm.auto import tqdm
 
 from drake_tactile.shape.config import EncoderConfig
-from drake_tactile.shape.data import (
-    CloudSampler,
-    Shape,
-    contact_like,
-    procedural_shapes,
-    sample_surface,
-    station_shapes,
-)
+from drake_tactile.shape.data import CloudSampler, Shape, contact_like, sample_surface, station_shapes
 from drake_tactile.shape.encoder import ShapeVAE
 from drake_tactile.shape.model import ShapeBeliefModel
 from drake_tactile.shape.projection import normalize_points
+from drake_tactile.shapes import procedural_shapes
 
 MEMORY_POINTS = 2048  # points in each reference object's full cloud
 

@@ -175,9 +175,6 @@ class VoxelGrid:
         self._block_cache = {}
         self._lower_floats = self.lower.tolist()
         self._stride_ints = [int(v) for v in self._strides]
-        self._centre_coords = [self.lower[k] + (np.arange(self.shape[k]) + 0.5) * resolution for k in range(3)]
-        self._flat_coords = [np.arange(self.shape[k], dtype=np.int64) * self._strides[k] for k in range(3)]
-        self._n = np.array(self.shape, dtype=np.int64)
 
     def cell_of(self, p_W) -> int:
         """Flat index of the cell that contains world point ``p_W``, or -1 outside."""
