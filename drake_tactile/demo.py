@@ -111,9 +111,10 @@ def run_policy_demo(
     if "shape" in layers:  # sparse and translucent, so the contact points show through
         layers["shape"].n_points, layers["shape"].point_size, layers["shape"].opacity = 192, 0.004, 0.45
     context = diagram.CreateDefaultContext()
-    loop.reset(context, object_name)
+    from drake_tactile.station import meshcat_visualizer, reset_episode, user_mesh
+
+    reset_episode(diagram, context, object_name)
     simulator = Simulator(diagram, context)
-    from drake_tactile.station import meshcat_visualizer, user_mesh
 
     station = exploration.station()
     visualizer = meshcat_visualizer(station)

@@ -42,7 +42,6 @@ from drake_tactile.station import (
     finger_bodies,
     make_station,
     pad_geometry,
-    reset_episode,
 )
 from drake_tactile.systems.exploration_reward import ExplorationReward
 from drake_tactile.systems.observation_assembler import ObservationAssembler
@@ -77,31 +76,16 @@ class Exploration:
     It answers ``HasOutputPort`` / ``GetOutputPort`` over ``outputs``, so that
     ``meshcat_layers.add_meshcat_layers`` can connect to it like to a Diagram."""
 
-    def __init__(
-        self,
-        station,
-        config,
-        perception,
-        perception_config,
-        observation,
-        shape_belief,
-        observation_assembler,
-        reward,
-        outputs,
-        meshcat,
-    ):
+    def __init__(self, station, config, perception, shape_belief, observation_assembler, reward, outputs):
         self._station = station
         self.config: StationConfig = config
         self.perception = perception
         """The perception systems (sensor, cloud, voxel_map)."""
-        self.perception_config = perception_config
-        self.observation_variant = observation
         self.shape_belief = shape_belief
         self.observation_assembler = observation_assembler
         self.reward = reward
         self.outputs: dict = outputs
         self.action_input = station.GetInputPort("action")
-        self.meshcat = meshcat
 
     def station(self) -> Diagram:
         """The station (``make_station``'s Diagram, subsystem "station")."""
@@ -190,18 +174,7 @@ def add_exploration(
     if shape_belief is not None:
         for name in ("z", "z_completed", "belief"):
             outputs[name] = shape_belief.GetOutputPort(name)
-    return Exploration(
-        station,
-        config,
-        perception,
-        perception_config or PerceptionConfig(),
-        observation,
-        shape_belief,
-        assembler,
-        reward,
-        outputs,
-        meshcat,
-    )
+    return Exploration(station, config, perception, shape_belief, assembler, reward, outputs)
 
 
 LAYERS: tuple[str, ...] = ("contact_points", "voxels", "shape", "belief")
@@ -215,10 +188,6 @@ class ExplorationLoop(NamedTuple):
     diagram: Diagram
     exploration: Exploration
     layers: dict
-
-    def reset(self, context, object_name=None, seed: int | None = None) -> None:
-        """``reset_episode`` on the root ``context`` of ``diagram`` (see there)."""
-        reset_episode(self.diagram, context, object_name, seed)
 
 
 def make_exploration(
@@ -275,8 +244,9 @@ def make_exploration(
       period: how often the layers redraw (s); one action period by default, which
         keeps a recorded 120 s episode's StaticHtml to a few MB more than the robot's.
 
-    Returns an ``ExplorationLoop`` (diagram, exploration, layers); ``loop.reset(context,
-    object_name)`` resets a context of ``loop.diagram`` for a new episode.
+    Returns an ``ExplorationLoop`` (diagram, exploration, layers);
+    ``station.reset_episode(loop.diagram, context, object_name)`` resets a context of it
+    for a new episode.
     """
     if layers is not None:
         layers = LAYERS if isinstance(layers, str) and layers == "all" else tuple(layers)
@@ -344,8 +314,3 @@ def observation_variant(diagram: Diagram) -> str:
     """The observation of a ``make_exploration`` ``diagram``: "shape" if it holds the
     codes z, z' (its ObservationAssembler has a latent size), else "robot"."""
     return "shape" if diagram.GetSubsystemByName("observation_assembler").latent_size else "robot"
-
-
-def observation_size(observation: str, latent_size: int) -> int:
-    """Size of the observation vector of a variant."""
-    return 40 + (2 * latent_size if observation == "shape" else 0)

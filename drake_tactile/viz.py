@@ -12,7 +12,7 @@ from drake_tactile import scripted
 from drake_tactile.config import StationConfig
 from drake_tactile.objects import MESH_SUFFIXES, check_object_name, load_object_mesh
 from drake_tactile.replay_page import slim_replay
-from drake_tactile.station import make_station, meshcat_visualizer, object_names, reset_episode, user_mesh
+from drake_tactile.station import make_station, meshcat_visualizer, object_names, reset_episode, station_of, user_mesh
 
 
 def start_meshcat(port: int | None = None) -> Meshcat:
@@ -139,14 +139,14 @@ def frame_station(meshcat: Meshcat, config: StationConfig | None = None, distanc
 # ---- an exploration with the perception and belief layers ------------------------------
 
 
-def track_waypoints(simulator, diagram, station, waypoints, dt: float, callback=None) -> None:
-    """``scripted.track`` for a diagram that holds the station: holds the diagram's
-    ``action`` input at zero and steps the commander's joint targets through
-    ``waypoints``, ``dt`` s each; ``callback(context)`` after each. ``station``: the
-    station's Diagram inside ``diagram``."""
+def track_waypoints(simulator, diagram, waypoints, dt: float, callback=None) -> None:
+    """``scripted.track`` for a diagram that holds the station as subsystem "station"
+    (``make_exploration``'s, without a policy): holds the diagram's ``action`` input at
+    zero and steps the commander's joint targets through ``waypoints``, ``dt`` s each;
+    ``callback(context)`` after each."""
     context = simulator.get_mutable_context()
     diagram.GetInputPort("action").FixValue(context, np.zeros(7))
-    commander = station.GetSubsystemByName("commander")
+    commander = station_of(diagram).GetSubsystemByName("commander")
     commander_context = commander.GetMyMutableContextFromRoot(context)
     for q in waypoints:
         commander.set_targets(commander_context, q)
@@ -174,7 +174,7 @@ def record_layered_exploration(config: StationConfig, html_path: str | Path, n: 
     )
     diagram, station = loop.diagram, loop.exploration.station()
     context = diagram.CreateDefaultContext()
-    loop.reset(context, config.object)
+    reset_episode(diagram, context, config.object)
     waypoints = scripted_touch_waypoints(station, config, config.object, n=n)
     frame_station(meshcat, config, distance=camera_distance)
     simulator = Simulator(diagram, context)
@@ -182,7 +182,7 @@ def record_layered_exploration(config: StationConfig, html_path: str | Path, n: 
     visualizer.StartRecording(False)
     simulator.Initialize()
     bar = tqdm(total=len(waypoints), desc=f"exploring {config.object}", unit="wp", disable=not progress)
-    track_waypoints(simulator, diagram, station, waypoints, dt, callback=lambda _c: bar.update())
+    track_waypoints(simulator, diagram, waypoints, dt, callback=lambda _c: bar.update())
     bar.close()
     visualizer.StopRecording()
     visualizer.PublishRecording()

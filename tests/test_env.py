@@ -13,6 +13,7 @@ import drake_tactile.rl  # noqa: F401  (registers the env)
 from drake_tactile.exploration import make_exploration
 from drake_tactile.rl.env import ENV_ID, TactileExploreEnv
 from drake_tactile.rl.policy_io import RandomPolicy, load_policy
+from drake_tactile.station import reset_episode
 
 
 @pytest.fixture(scope="module")
@@ -205,7 +206,7 @@ def test_closed_loop_policy_system_matches_the_gym_env():
     loop = make_exploration("robot", policy=policy)
     diagram = loop.diagram
     context = diagram.CreateDefaultContext()
-    loop.reset(context, "box")
+    reset_episode(diagram, context, "box")
     simulator = Simulator(diagram, context)
     simulator.Initialize()
     simulator.AdvanceTo(3.0)

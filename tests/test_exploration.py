@@ -28,12 +28,12 @@ def test_open_loop_exports_the_exploration_diagrams_ports_and_resets_to_time_zer
     assert output_names(diagram) == output_names(env.exploration)
     assert diagram.HasInputPort("action") and exploration.shape_belief is None
     context = diagram.CreateDefaultContext()
-    loop.reset(context, "ball", seed=3)
+    reset_episode(diagram, context, "ball", seed=3)
     diagram.GetInputPort("action").FixValue(context, np.r_[np.zeros(6), 1.0])
     simulator = Simulator(diagram, context)
     simulator.Initialize()
     simulator.AdvanceTo(0.5)
-    loop.reset(context, "box", seed=3)
+    reset_episode(diagram, context, "box", seed=3)
     assert context.get_time() == 0.0
     assert current_object(exploration.station(), context) == "box"
     assert diagram.GetOutputPort("num_points").Eval(context)[0] == 0
