@@ -7,8 +7,9 @@ import signal
 import sys
 import time
 
-from drake_tactile.config import ConfigError, StationConfig, load_config
+from drake_tactile.config import EPISODE_STEPS, ConfigError, StationConfig, load_config
 from drake_tactile.errors import InputError
+from drake_tactile.objects import DEFAULT_MESH_SIZE
 
 
 def _station_config(args) -> StationConfig:
@@ -31,7 +32,9 @@ def _add_station_args(p: argparse.ArgumentParser, default_object: str = "box") -
     p.add_argument("--object", default=default_object,
                    help="library object (box, ball, cylinder, bell, cone, screw, tetrahedron, diamond) "
                         "or a mesh path (OBJ, STL, PLY, OFF)")  # fmt: skip
-    p.add_argument("--size", type=float, default=None, help="largest extent (m) for a user mesh (default 0.12)")
+    p.add_argument(
+        "--size", type=float, default=None, help=f"largest extent (m) for a user mesh (default {DEFAULT_MESH_SIZE})"
+    )
     p.add_argument("--scale", type=float, default=None, help="uniform scale for a user mesh")
     p.add_argument("--config", default=None, help="StationConfig YAML file")
 
@@ -246,7 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--grid", type=_count, default=3, help="touches per side of the scripted poke grid")
     demo.add_argument("--scripted", action="store_true", help="scripted poke grid instead of a trained policy")
     demo.add_argument("--policy", default=None, help="policy directory (default models/policies/sdp)")
-    demo.add_argument("--steps", type=_count, default=120, help="action steps of the policy episode")
+    demo.add_argument("--steps", type=_count, default=EPISODE_STEPS, help="action steps of the policy episode")
     demo.add_argument("--seed", type=int, default=0, help="seed of the policy's sampled actions")
     demo.add_argument("--mean-action", action="store_true", help="take the policy's mean action instead of sampling")
     demo.set_defaults(func=cmd_demo)
@@ -319,10 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
     export.set_defaults(func=cmd_export_checkpoint)
 
     from drake_tactile.objects import LIBRARY_OBJECTS
-    from drake_tactile.rl.evaluate import (
-        DEFAULT_MESH_SIZE,
-        POLICY_NAMES,
-    )
+    from drake_tactile.rl.evaluate import POLICY_NAMES
 
     ev = sub.add_parser("evaluate", help="the Table III analogue: policies x objects")
     ev.add_argument("--policies", nargs="+", default=list(POLICY_NAMES),
@@ -343,7 +343,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--stochastic", action="store_true",
                     help="trained policies sample their actions (seeded per trial) instead of the mean action")  # fmt: skip
-    ev.add_argument("--episode-steps", type=int, default=120)
+    ev.add_argument("--episode-steps", type=int, default=EPISODE_STEPS)
     ev.add_argument("--policies-dir", default=None, help="folder of policy directories (default models/policies)")
     ev.add_argument("--out", default="out/evaluation", help="output directory")
     ev.add_argument("--no-belief-plot", dest="belief_plot", action="store_false",

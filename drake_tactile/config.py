@@ -30,6 +30,9 @@ ARM_JOINTS: tuple[str, ...] = (
 )
 
 
+EPISODE_STEPS = 120
+"""Action steps of an episode: the paper's 120 s episodes of one action a second."""
+
 MESH_SLOT = "mesh"
 """Name of the mesh slot's object (see ``StationConfig.mesh_slot``)."""
 

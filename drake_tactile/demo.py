@@ -6,7 +6,7 @@ import dataclasses
 import logging
 from pathlib import Path
 
-from drake_tactile.config import StationConfig
+from drake_tactile.config import EPISODE_STEPS, StationConfig
 from drake_tactile.resources import models_dir
 
 DEMO_SPEED = 4.0
@@ -53,7 +53,7 @@ def run_policy_demo(
     html_path: str | Path,
     object_name: str = "box",
     policy_dir: str | Path | None = None,
-    steps: int = 120,
+    steps: int = EPISODE_STEPS,
     base_config: StationConfig | None = None,
     progress: bool = True,
     seed: int | None = 0,

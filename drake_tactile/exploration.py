@@ -44,6 +44,7 @@ from drake_tactile.station import (
     pad_geometry,
 )
 from drake_tactile.systems.exploration_reward import ExplorationReward
+from drake_tactile.systems.joint_delta_commander import ACTION_SIZE
 from drake_tactile.systems.observation_assembler import ObservationAssembler
 
 OBSERVATIONS: tuple[str, ...] = ("shape", "robot")
@@ -277,7 +278,9 @@ def make_exploration(
         from drake_tactile.systems.policy_system import PolicySystem
 
         observation_port = exploration.outputs["observation"]
-        controller = builder.AddNamedSystem("policy", PolicySystem(policy, observation_port.size(), 7, action_period))
+        controller = builder.AddNamedSystem(
+            "policy", PolicySystem(policy, observation_port.size(), ACTION_SIZE, action_period)
+        )
         builder.Connect(observation_port, controller.GetInputPort("observation"))
         builder.Connect(controller.GetOutputPort("action"), exploration.action_input)
     else:

@@ -40,6 +40,10 @@ MAX_OBJECT_SIZE = 0.2
 """Largest extent (m) of an object: the edge of the shape encoder's workspace cube, and
 about the clearance between the table and the fingertips at the start pose."""
 
+DEFAULT_MESH_SIZE = 0.12
+"""Largest extent (m) a mesh file is fitted to unless a size or scale is given: it fits
+between the fingertips and inside the default voxel grid."""
+
 
 class UnknownObjectError(InputError):
     """An object name that is neither a library object nor a mesh path."""

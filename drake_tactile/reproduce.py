@@ -38,6 +38,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from drake_tactile.config import EPISODE_STEPS
 from drake_tactile.objects import LIBRARY_OBJECTS
 from drake_tactile.resources import configs_dir, models_dir
 
@@ -57,7 +58,7 @@ class PolicyBudget:
     """Table III's rows."""
     trials: int = 10
     """Episodes per (policy, object), with sampled actions seeded per trial."""
-    episode_steps: int = 120
+    episode_steps: int = EPISODE_STEPS
     """Action steps per evaluation episode (the paper's 120 s)."""
     deterministic: bool = True
     """Also the table of the mean actions (one trial: policy and simulation are deterministic)."""

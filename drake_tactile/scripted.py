@@ -27,6 +27,7 @@ from drake_tactile.station import (
     set_action,
     station_of,
 )
+from drake_tactile.systems.joint_delta_commander import ACTION_SIZE
 
 
 class IKError(RuntimeError):
@@ -157,7 +158,7 @@ def track(simulator, station: Diagram, waypoints: list[np.ndarray], dt: float, c
     ``station`` is the simulated root Diagram. ``callback(context)`` is called after
     each waypoint."""
     context = simulator.get_mutable_context()
-    set_action(station, context, np.zeros(7))
+    set_action(station, context, np.zeros(ACTION_SIZE))
     commander = station_of(station).GetSubsystemByName("commander")
     commander_context = commander.GetMyMutableContextFromRoot(context)
     t0 = context.get_time()

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
-from drake_tactile.config import ConfigError, dump_config, load_config
+from drake_tactile.config import EPISODE_STEPS, ConfigError, dump_config, load_config
 from drake_tactile.objects import LIBRARY_OBJECTS
 
 
@@ -85,7 +85,7 @@ class SweepConfig:
     trials: int = 10
     """Evaluation episodes per (policy, object) cell."""
 
-    episode_steps: int = 120
+    episode_steps: int = EPISODE_STEPS
     """Action steps per evaluation episode."""
 
     eval_seed: int = 0

@@ -10,9 +10,10 @@ from pydrake.systems.analysis import Simulator
 
 from drake_tactile import scripted
 from drake_tactile.config import StationConfig
-from drake_tactile.objects import MESH_SUFFIXES, check_object_name, load_object_mesh
+from drake_tactile.objects import DEFAULT_MESH_SIZE, MESH_SUFFIXES, check_object_name, load_object_mesh
 from drake_tactile.replay_page import slim_replay
 from drake_tactile.station import make_station, meshcat_visualizer, object_names, reset_episode, station_of, user_mesh
+from drake_tactile.systems.joint_delta_commander import ACTION_SIZE
 
 
 def start_meshcat(port: int | None = None) -> Meshcat:
@@ -38,7 +39,7 @@ def station_config_for(object_arg: str, base: StationConfig | None = None, size:
     base = base or StationConfig()
     if Path(object_arg).suffix.lower() in MESH_SUFFIXES:
         if size is None and scale is None:
-            size = 0.12  # fits between the fingertips and inside the default voxel grid
+            size = DEFAULT_MESH_SIZE
         cfg = dataclasses.replace(
             base, object="user", user_mesh=str(object_arg), user_mesh_size=size, user_mesh_scale=scale
         )
@@ -145,7 +146,7 @@ def track_waypoints(simulator, diagram, waypoints, dt: float, callback=None) -> 
     zero and steps the commander's joint targets through ``waypoints``, ``dt`` s each;
     ``callback(context)`` after each."""
     context = simulator.get_mutable_context()
-    diagram.GetInputPort("action").FixValue(context, np.zeros(7))
+    diagram.GetInputPort("action").FixValue(context, np.zeros(ACTION_SIZE))
     commander = station_of(diagram).GetSubsystemByName("commander")
     commander_context = commander.GetMyMutableContextFromRoot(context)
     for q in waypoints:

@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_tactile.config import EPISODE_STEPS
+
 
 def checkpoint_steps(run_dir: str | Path) -> list[int]:
     """The step counts of a run's checkpoints (its last stage's, for a staged run)."""
@@ -45,7 +47,7 @@ def select_checkpoint(
     objects: str = "corpus:val:20",
     every: int = 10000,
     trials: int = 1,
-    episode_steps: int = 120,
+    episode_steps: int = EPISODE_STEPS,
     workers: int = 1,
     out: str | Path | None = None,
     name: str | None = None,
@@ -143,7 +145,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--objects", default="corpus:val:20", help="validation shapes (default corpus:val:20)")
     p.add_argument("--every", type=int, default=10000, help="steps between compared checkpoints (default 10000)")
     p.add_argument("--trials", type=int, default=1, help="sampled-action episodes per shape (default 1)")
-    p.add_argument("--episode-steps", type=int, default=120, help="action steps per episode (default 120)")
+    p.add_argument(
+        "--episode-steps", type=int, default=EPISODE_STEPS, help=f"action steps per episode (default {EPISODE_STEPS})"
+    )
     p.add_argument("--workers", type=int, default=1, help="evaluation processes (default 1)")
     p.add_argument("--out", default=None, help="output folder (default RUN/selection)")
     p.add_argument("--name", default=None, help="the chosen policy's name (default the run's)")

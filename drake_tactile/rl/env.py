@@ -35,7 +35,7 @@ import numpy as np
 from pydrake.gym import DrakeGymEnv
 from pydrake.systems.analysis import Simulator
 
-from drake_tactile.config import MESH_SLOT, StationConfig
+from drake_tactile.config import EPISODE_STEPS, MESH_SLOT, StationConfig
 from drake_tactile.exploration import OBSERVATIONS, load_shape_model, make_exploration, shape_belief
 from drake_tactile.objects import LIBRARY_OBJECTS, TRAINING_OBJECTS
 from drake_tactile.perception import PerceptionConfig, scalar
@@ -74,7 +74,7 @@ class TactileExploreEnv(DrakeGymEnv):
         self,
         objects: Sequence | str = TRAINING_OBJECTS,
         observation: str = "shape",
-        episode_steps: int = 120,
+        episode_steps: int = EPISODE_STEPS,
         station_config: StationConfig | None = None,
         perception_config: PerceptionConfig | None = None,
         encoder=None,

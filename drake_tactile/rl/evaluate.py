@@ -34,7 +34,9 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from drake_tactile.config import EPISODE_STEPS
 from drake_tactile.objects import (
+    DEFAULT_MESH_SIZE,
     LIBRARY_OBJECTS,
     MAX_OBJECT_SIZE,
     MESH_SUFFIXES,
@@ -55,8 +57,6 @@ METRICS: tuple[str, ...] = ("contact_points", "coverage", "information_gain", "e
                             "simulator_failures")  # fmt: skip
 """Per-episode metrics of every policy; ``belief_top1`` and ``final_belief`` are added for
 policies with a belief. Results written before ``coverage`` existed lack it and still load."""
-DEFAULT_MESH_SIZE = 0.12
-"""Largest extent (m) mesh files are fitted to unless ``size`` says otherwise."""
 
 
 @dataclass
@@ -296,7 +296,7 @@ def evaluate(
     objects: Sequence[str] = LIBRARY_OBJECTS,
     trials: int = 10,
     seed: int = 0,
-    episode_steps: int = 120,
+    episode_steps: int = EPISODE_STEPS,
     policies_dir: str | Path | None = None,
     progress: bool = True,
     workers: int = 1,
@@ -598,7 +598,7 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
 
 
 def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, out: str | Path = "belief.png",
-                episode_steps: int = 120, policies_dir: str | Path | None = None,
+                episode_steps: int = EPISODE_STEPS, policies_dir: str | Path | None = None,
                 stochastic: bool = False) -> Path:  # fmt: skip
     """The Fig. 11 analogue: the belief over the reference objects after each step of
     one episode of ``policy`` on ``object_name``, as a PNG (and the numbers as JSON).

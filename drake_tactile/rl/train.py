@@ -36,7 +36,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from drake_tactile.config import ConfigError, dump_config
+from drake_tactile.config import EPISODE_STEPS, ConfigError, dump_config
 from drake_tactile.objects import LIBRARY_OBJECTS, TRAINING_OBJECTS
 
 VARIANTS: tuple[str, ...] = ("sdp", "dr", "single")
@@ -93,7 +93,7 @@ class TrainConfig:
     seed: int = 0
     """Seed of SAC, the env's object draws and the sensor noise."""
 
-    episode_steps: int = 120
+    episode_steps: int = EPISODE_STEPS
     """Steps per episode (the paper's 120 s episodes of 1 s steps)."""
 
     n_envs: int = 1

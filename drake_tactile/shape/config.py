@@ -8,6 +8,8 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from drake_tactile.objects import TRAINING_OBJECTS
+
 
 @dataclass
 class EncoderConfig:
@@ -77,7 +79,7 @@ class EncoderConfig:
     """Step limit of the Hopfield iteration."""
     hopfield_tol: float = 1e-5
     """The iteration stops when ||z_{t+1} - z_t|| / ||z_t|| falls below this."""
-    memory_objects: tuple[str, ...] = ("box", "ball", "cylinder", "bell", "cone")
+    memory_objects: tuple[str, ...] = TRAINING_OBJECTS
     """Names of the reference objects whose codes form the memory Z (stored with the weights)."""
     completion_patterns: int = 0
     """Size of a separate shape-completion memory (0: none, z' comes from the reference
@@ -91,7 +93,7 @@ class EncoderConfig:
     partial clouds (written back here)."""
 
     # --- training ---
-    train_objects: tuple[str, ...] = ("box", "ball", "cylinder", "bell", "cone")
+    train_objects: tuple[str, ...] = TRAINING_OBJECTS
     """Library objects (or mesh paths) trained on."""
     procedural_shapes: int = 0
     """Extra procedurally generated shapes (random families) added to the training set."""
