@@ -200,7 +200,7 @@ def cmd_evaluate(args) -> int:
             m: {o: {p: round(v[0], 3) for p, v in row.items()} for o, row in t.items()} for m, t in summary.items()
         }
         keys = ("information_gain", "contact_points", "coverage", "explored_cells")
-        out = {k: means[k] for k in keys if k in means}  # results from before coverage lack it
+        out = {k: means[k] for k in keys if k in means}  # results.json may lack coverage
         out["belief_top1"] = {o: row for o, row in means["belief_top1"].items() if row}
         print(json.dumps({**out, "trials": args.trials, "files": {k: str(v) for k, v in paths.items()}}))  # fmt: skip
     else:

@@ -56,7 +56,7 @@ POLICY_NAMES: tuple[str, ...] = TRAINING_OBJECTS + ("dr", "random", "sdp")
 METRICS: tuple[str, ...] = ("contact_points", "coverage", "information_gain", "explored_cells",
                             "simulator_failures")  # fmt: skip
 """Per-episode metrics of every policy; ``belief_top1`` and ``final_belief`` are added for
-policies with a belief. Results written before ``coverage`` existed lack it and still load."""
+policies with a belief. Results without ``coverage`` still load."""
 
 
 @dataclass
@@ -499,7 +499,7 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
     explored cells, the belief's top-1 rate where there is one, the most believed
     reference object per row, and SDP − DR with Welch's test where both are there) and
     table3_heatmap.png (contact points, coverage and information gain) in ``out_dir``.
-    Results without coverage (written before it existed) give tables without it."""
+    Results without coverage give tables without it."""
     import matplotlib
 
     matplotlib.use("Agg")

@@ -7,8 +7,8 @@ loads the weights, so a committed policy never goes through pickle. A CrossQ act
 (``"algo": "crossq"`` in policy.json; none means SAC) is rebuilt with sb3-contrib's
 CrossQ actor, its BatchRenorm running statistics included in the weights.
 
-``training_state.safetensors`` (written by ``save_policy`` since 2026-12-14; policies
-exported before it lack it) holds what SAC needs besides the actor to go on training:
+``training_state.safetensors`` (written by ``save_policy``; a policy directory without it
+loads and runs but cannot be a warm start) holds what SAC needs besides the actor to go on training:
 the two critics, their target copies and the entropy coefficient. With it a policy
 directory is a warm start (``TrainConfig.init_from``) that needs neither the run's
 checkpoints nor its replay buffer; the optimizer moments are not kept.

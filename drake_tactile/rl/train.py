@@ -348,7 +348,7 @@ def _warm_start_policy(cfg: TrainConfig) -> dict:
     ours = cfg.env_kwargs()
     theirs = {"variant": config.get("variant"), "observation": config.get("observation"),
               "net_arch": config.get("net_arch")}  # fmt: skip
-    theirs["algo"] = config.get("algo", "sac")  # policies from before CrossQ are SAC's
+    theirs["algo"] = config.get("algo", "sac")  # no "algo": a SAC policy
     wanted = {"variant": cfg.variant, "observation": ours["observation"], "net_arch": list(cfg.net_arch),
               "algo": cfg.algo}  # fmt: skip
     if (theirs["variant"], theirs["observation"], cfg.variant) == ("dr", "robot", "sdp"):
@@ -464,7 +464,7 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
                 # killed after its last checkpoint, or before its first: start_steps 0)
                 # are run again now: dropped, so that none is logged twice.
                 _write_episode_rows(path, *_episode_rows(path, up_to=start_steps))
-            # A run resumed from before a column was added goes on in its own header.
+            # A file with other columns than EPISODE_COLUMNS goes on in its own header.
             header = list(EPISODE_COLUMNS) if new else _episode_rows(path)[0]
             self.file = path.open("a", newline="")
             self.writer = csv.DictWriter(self.file, fieldnames=header, extrasaction="ignore")
@@ -794,7 +794,7 @@ def inherit_history(base_dir: "str | Path", run_dir: "str | Path", start_steps: 
     if base_episodes.exists():
         base_header, inherited = _episode_rows(base_episodes, up_to=start_steps)
         header, own = _episode_rows(episodes, after=start_steps) if episodes.exists() else (base_header, [])
-        # In the run's own header (a base from before a column was added has it empty).
+        # In the run's own header (a column the base's header lacks is left empty).
         _write_episode_rows(episodes, header, _in_header(header, base_header, inherited) + own)
     timing, base_timing = run_dir / "timing.json", base_dir / "timing.json"
     if base_timing.exists():
@@ -889,7 +889,7 @@ def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
     if not rows:
         return None
     steps = np.array([float(r["timesteps"]) for r in rows])
-    # Runs from before the contact_points column have only the gain panel.
+    # An episodes.csv without the contact_points column gets only the gain panel.
     metrics = [("information_gain", "information gain (nats)")]
     if all(r.get("contact_points") not in (None, "") for r in rows):
         metrics.append(("contact_points", "contact points"))

@@ -134,7 +134,7 @@ def _classic(family: str, rng: np.random.Generator) -> trimesh.Trimesh:
 
 
 # ----------------------------------------------------------------------------------------
-# New families
+# The other families (NEW_FAMILIES)
 # ----------------------------------------------------------------------------------------
 def _superquadric_mesh(axes: np.ndarray, e1: float, e2: float, subdivisions: int = 3) -> trimesh.Trimesh:
     """The superellipsoid |x/a|^(2/e2) + |y/b|^(2/e2))^(e2/e1) + |z/c|^(2/e1) = 1, as an
