@@ -139,6 +139,8 @@ def _weight_files(json_path: Path) -> "list[str] | None":
 
 
 def main(argv: "list[str] | None" = None) -> int:
+    """``python -m drake_tactile.checksums``: records the checksums in each JSON under ``paths``, or with
+    ``--check`` verifies them; returns the exit status (1 if any check fails)."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("paths", nargs="+", type=Path, help="policy or encoder directories, or folders holding them")
     parser.add_argument("--check", action="store_true", help="only verify the recorded checksums")

@@ -233,6 +233,7 @@ def _count(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``drake-tactile`` argument parser: one sub-command per task, each with its ``func``."""
     parser = argparse.ArgumentParser(prog="drake-tactile", description="Active tactile exploration in Drake.")
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -378,6 +379,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The ``drake-tactile`` entry point; returns the exit status (2 for bad input, named on stderr)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

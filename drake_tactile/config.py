@@ -78,6 +78,7 @@ class PadConfig:
     """Coulomb friction coefficient of pad contacts (static and dynamic)."""
 
     def validate(self) -> None:
+        """Raises ConfigError naming the first field out of range."""
         _positive("pad.hydroelastic_modulus", self.hydroelastic_modulus)
         _nonnegative("pad.hunt_crossley_dissipation", self.hunt_crossley_dissipation)
         _positive("pad.mesh_resolution_hint", self.mesh_resolution_hint)

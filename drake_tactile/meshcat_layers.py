@@ -363,6 +363,7 @@ class BeliefLayer(_Layer):
                 m.SetTransform(f"{self.prefix}/{name}/icon", RigidTransform([-0.05, 0.0, 0.0]))
 
     def clear(self) -> None:
+        """Deletes the layer from Meshcat and draws its bars anew at zero height (the next belief redraws them)."""
         self._meshcat.Delete(self.prefix)
         self._last = None
         self._setup()

@@ -270,6 +270,8 @@ def fit_user_mesh(
 
 @dataclass(frozen=True)
 class MassProperties:
+    """Mass (kg), centre of mass p_OScm (m) and rotational inertia I_SScm_O (kg m^2) of a mesh in frame O."""
+
     mass: float
     p_OScm: np.ndarray
     I_SScm_O: np.ndarray  # rotational inertia about the centre of mass, in O
@@ -358,6 +360,7 @@ def write_library(out_dir: Path) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> None:
+    """The ``python -m drake_tactile.objects`` command (``--write DIR`` writes the library's meshes and SDFs)."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--write", type=Path, required=True, help="output folder (models/objects)")
     args = parser.parse_args(argv)

@@ -53,6 +53,7 @@ class SensorNoiseConfig:
     and ``FingertipTactileSensor.set_seed`` change it per episode)."""
 
     def validate(self) -> None:
+        """Raises ConfigError naming the first field out of range."""
         _nonnegative("sensor.noise.position_std", self.position_std)
         for name in ("miss_probability", "false_touch_probability"):
             value = getattr(self, name)
@@ -80,6 +81,7 @@ class SensorConfig:
     """Optional sensor noise."""
 
     def validate(self) -> None:
+        """Raises ConfigError naming the first field out of range."""
         _nonnegative("sensor.touch_threshold", self.touch_threshold)
         if self.centroid_weighting not in CENTROID_WEIGHTINGS:
             raise ConfigError(
@@ -101,6 +103,7 @@ class PointCloudConfig:
     it (is not added): the cloud's points are non-overlapping at this spacing."""
 
     def validate(self) -> None:
+        """Raises ConfigError naming the first field out of range."""
         if isinstance(self.capacity, bool) or int(self.capacity) != self.capacity or self.capacity < 1:
             raise ConfigError(f"cloud.capacity = {self.capacity!r} must be an integer >= 1")
         _nonnegative("cloud.merge_spacing", self.merge_spacing)
@@ -125,6 +128,7 @@ class VoxelGridConfig:
     ceil(extent / resolution) cells."""
 
     def validate(self) -> None:
+        """Raises ConfigError naming the first field out of range."""
         _vector("voxels.centre", self.centre, 3)
         _vector("voxels.extent", self.extent, 3)
         for i, e in enumerate(self.extent):

@@ -45,6 +45,7 @@ class EpisodeLog:
     belief_names: list[str] = field(default_factory=list)
 
     def append(self, t: float, contact_points: int, coverage: float, gain: float, belief=None) -> None:
+        """Adds the readings at time ``t`` (s); ``belief`` only where ``belief_names`` is set."""
         self.time.append(float(t))
         self.contact_points.append(int(contact_points))
         self.coverage.append(float(coverage))

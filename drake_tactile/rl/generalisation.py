@@ -40,10 +40,12 @@ class Verdict:
 
     @property
     def wins_needed(self) -> int:
+        """Corpus shapes ``a`` must be above ``b`` on: ``share`` of them, rounded up."""
         return int(np.ceil(self.share * len(self.shapes)))
 
     @property
     def passed(self) -> dict[str, bool]:
+        """Each part of the rule, by name, and whether it holds."""
         return {
             "above on the corpus": self.wins >= self.wins_needed,
             "never collapses": not self.collapses,

@@ -28,6 +28,7 @@ NEG = -1e4  # value that masked points take before a max-pool
 
 
 def mlp(sizes: list[int], last_act: bool = False) -> nn.Sequential:
+    """Linear layers of ``sizes`` with ReLUs between them (and after the last with ``last_act``)."""
     layers: list[nn.Module] = []
     for i in range(len(sizes) - 1):
         layers.append(nn.Linear(sizes[i], sizes[i + 1]))
@@ -62,6 +63,7 @@ class PointNetEncoder(nn.Module):
         self.head = mlp([widths[-1], code])
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        """(B, code): the global code of ``x`` (B, N, 3); ``mask`` (B, N) marks the real points."""
         return self.head(masked_max(self.point_mlp(x), mask))
 
 
@@ -75,6 +77,7 @@ class PCNEncoder(nn.Module):
         self.mlp2 = mlp([256, 256, code], last_act=False)
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        """(B, code): the global code of ``x`` (B, N, 3); ``mask`` (B, N) marks the real points."""
         f = self.mlp1(x)
         g = masked_max(f, mask)
         f2 = self.mlp2(torch.cat([f, g[:, None].expand_as(f)], dim=-1))
@@ -90,6 +93,7 @@ class DeepSetsEncoder(nn.Module):
         self.rho = mlp([width, hidden, 2 * latent_dim])
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(mu, logvar) of q(z|X), each (B, latent_dim), of ``x`` (B, N, 3) under ``mask`` (B, N)."""
         f = self.phi(x)
         if mask is None:
             mask = torch.ones(x.shape[:2], dtype=torch.bool)
@@ -128,6 +132,8 @@ class SetAbstraction(nn.Module):
         self.mlp = mlp([3 + in_feat, *widths], last_act=True)
 
     def forward(self, x: torch.Tensor, feat: torch.Tensor | None, mask: torch.Tensor):
+        """(centres (B, S, 3), their features (B, S, widths[-1]), their mask (B, S)) of points
+        ``x`` (B, N, 3) with features ``feat`` (or None) and ``mask`` (B, N)."""
         B, N, _ = x.shape
         ci = farthest_point_sample(x, mask, self.n_centres)
         ar = torch.arange(B)[:, None]
@@ -157,6 +163,7 @@ class PointNet2Encoder(nn.Module):
         self.head = mlp([256, hidden, 2 * latent_dim])
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(mu, logvar) of q(z|X), each (B, latent_dim), of ``x`` (B, N, 3) under ``mask`` (B, N)."""
         if mask is None:
             mask = torch.ones(x.shape[:2], dtype=torch.bool)
         if x.shape[1] == 0:
@@ -184,6 +191,7 @@ class FoldingNet(nn.Module):
         self.fold2 = mlp([code + 3, hidden, hidden, 3])
 
     def forward(self, x, mask=None) -> list[torch.Tensor]:
+        """The predicted cloud, [(B, M, 3)], of input ``x`` (B, N, 3)."""
         c = self.encoder(x, mask)
         M = self.grid.shape[0]
         cc = c[:, None].expand(-1, M, -1)
@@ -207,6 +215,7 @@ class PCN(nn.Module):
         self.fine = mlp([code + 2 + 3, hidden, hidden, 3])
 
     def forward(self, x, mask=None) -> list[torch.Tensor]:
+        """[coarse (B, n_coarse, 3), fine (B, n_coarse x grid^2, 3)] clouds of input ``x`` (B, N, 3)."""
         c = self.encoder(x, mask)
         B = c.shape[0]
         coarse = self.coarse(c).view(B, self.n_coarse, 3)
@@ -235,6 +244,7 @@ class TopNet(nn.Module):
         )
 
     def forward(self, x, mask=None) -> list[torch.Tensor]:
+        """The predicted cloud, [(B, prod(degrees), 3)], of input ``x`` (B, N, 3)."""
         c = self.encoder(x, mask)
         B = c.shape[0]
         nodes = torch.tanh(self.root(c).view(B, self.degrees[0], self.feat))
@@ -316,6 +326,7 @@ def predict_pointset(model: nn.Module, clouds: list[np.ndarray]) -> np.ndarray:
 
 
 def n_parameters(model: nn.Module) -> int:
+    """Number of parameters of ``model``."""
     return sum(p.numel() for p in model.parameters())
 
 

@@ -217,6 +217,7 @@ class EncoderConfig:
 
     # ------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
+        """The fields as a JSON-ready dict (tuples as lists)."""
         d = asdict(self)
         for k, v in d.items():
             if isinstance(v, tuple):

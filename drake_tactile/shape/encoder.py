@@ -55,10 +55,13 @@ class ProjectionEncoder(nn.Module):
         return local_projection(points, mask, self.cells_per_axis, self.resolution)
 
     def forward_maps(self, maps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(mu, logvar) of q(z|X), each (B, latent_dim), from the projections ``maps`` (B, n_maps, R, R)."""
         mu, logvar = self.mlp(self.receptors(maps)).chunk(2, dim=-1)
         return mu, logvar.clamp(-12.0, 6.0)
 
     def forward(self, points: torch.Tensor, mask: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(mu, logvar) of q(z|X) of ``points`` (B, N, 3) in the normalised workspace; ``mask`` (B, N)
+        marks the real ones."""
         return self.forward_maps(self.features(points, mask))
 
 
@@ -86,6 +89,7 @@ class ShapeVAE(nn.Module):
 
     @classmethod
     def from_config(cls, cfg: EncoderConfig) -> "ShapeVAE":
+        """The local-projection encoder and GMM decoder sized by ``cfg``, freshly initialised."""
         enc = ProjectionEncoder(
             cfg.n_maps, cfg.resolution, cfg.receptor_channels, cfg.encoder_hidden, cfg.latent_dim, cfg.cells_per_axis
         )
@@ -93,9 +97,11 @@ class ShapeVAE(nn.Module):
         return cls(enc, dec)
 
     def encode(self, points: torch.Tensor, mask: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(mu, logvar) of q(z|X) from the encoder."""
         return self.encoder(points, mask)
 
     def decode(self, z: torch.Tensor) -> GMM:
+        """The GMM p(x|z) of codes ``z`` (B, latent_dim)."""
         return self.decoder(z)
 
     def elbo(

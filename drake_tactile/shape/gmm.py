@@ -33,6 +33,7 @@ class GMM:
 
     @property
     def pi(self) -> torch.Tensor:
+        """(B, K) mixture weights."""
         return self.log_pi.exp()
 
     def covariance(self) -> torch.Tensor:
@@ -122,6 +123,7 @@ class GMMDecoder(nn.Module):
             b[:, 4:7] = math.log(math.expm1(v))
 
     def forward(self, z: torch.Tensor) -> GMM:
+        """The GMM of codes ``z`` (B, latent_dim): weights, means in the unit cube, eigenvalues and rotations."""
         out = self.net(z).view(z.shape[0], self.K, 10)
         log_pi = F.log_softmax(out[..., 0], dim=-1)
         mu = torch.tanh(out[..., 1:4])

@@ -93,6 +93,7 @@ class HopfieldMemory:
 
     @property
     def n_patterns(self) -> int:
+        """Number of stored patterns."""
         return self.patterns.shape[0]
 
     def scores(self, z: torch.Tensor) -> torch.Tensor:

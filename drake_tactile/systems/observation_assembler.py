@@ -60,6 +60,7 @@ class ObservationAssembler(LeafSystem):
 
     @property
     def latent_size(self) -> int:
+        """Size of each of z and z_completed in the observation (0: the robot state alone)."""
         return self._latent_size
 
     def _calc(self, context, output: BasicVector) -> None:
