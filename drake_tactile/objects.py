@@ -312,8 +312,8 @@ SDF_TEMPLATE = """<?xml version="1.0"?>
         <drake:proximity_properties>
           <!-- Rigid: the fingertip pads are the compliant side of every contact. -->
           <drake:rigid_hydroelastic/>
-          <drake:mu_dynamic>0.5</drake:mu_dynamic>
-          <drake:mu_static>0.6</drake:mu_static>
+          <drake:mu_dynamic>{mu_dynamic}</drake:mu_dynamic>
+          <drake:mu_static>{mu_static}</drake:mu_static>
         </drake:proximity_properties>
       </collision>
     </link>
@@ -333,13 +333,16 @@ OBJECT_COLORS = {
 }
 USER_OBJECT_COLOR = "0.75 0.75 0.75 1"
 
+OBJECT_FRICTION: tuple[float, float] = (0.6, 0.5)
+"""(static, dynamic) Coulomb friction of every object: the library SDFs' and the mesh slot's."""
+
 
 def object_sdf(name: str, mesh: trimesh.Trimesh, mesh_file: str, rgba: str) -> str:
     """The SDF text of one object model whose link ``name`` carries ``mesh_file``."""
     mp = mass_properties(mesh)
     I_SScm_O = mp.I_SScm_O
     return SDF_TEMPLATE.format(
-        name=name, mesh_file=mesh_file, rgba=rgba, mass=mp.mass,
+        name=name, mesh_file=mesh_file, rgba=rgba, mass=mp.mass, mu_static=OBJECT_FRICTION[0], mu_dynamic=OBJECT_FRICTION[1],
         cx=mp.p_OScm[0], cy=mp.p_OScm[1], cz=mp.p_OScm[2],
         ixx=I_SScm_O[0, 0], ixy=I_SScm_O[0, 1], ixz=I_SScm_O[0, 2], iyy=I_SScm_O[1, 1], iyz=I_SScm_O[1, 2], izz=I_SScm_O[2, 2],
     )  # fmt: skip

@@ -75,6 +75,7 @@ from drake_tactile.config import ARM_JOINTS, MESH_SLOT, StationConfig
 from drake_tactile.errors import MeshError
 from drake_tactile.objects import (
     MAX_OBJECT_SIZE,
+    OBJECT_FRICTION,
     USER_OBJECT_COLOR,
     fit_user_mesh,
     load_mesh_file,
@@ -305,7 +306,7 @@ def _add_mesh_slot(plant):
     body = plant.AddRigidBody(MESH_SLOT, model, SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
     props = ProximityProperties()
     AddRigidHydroelasticProperties(props)  # as the library SDFs: rigid, the pads are the compliant side
-    AddContactMaterial(friction=CoulombFriction(0.6, 0.5), properties=props)
+    AddContactMaterial(friction=CoulombFriction(*OBJECT_FRICTION), properties=props)
     placeholder = Box(0.01, 0.01, 0.01)  # parked below the floor until a Context sets a mesh
     rgba = [float(c) for c in USER_OBJECT_COLOR.split()]
     plant.RegisterCollisionGeometry(body, RigidTransform(), placeholder, f"{MESH_SLOT}_collision", props)
