@@ -17,8 +17,6 @@ def __getattr__(name: str):
     # Resolved on use (drake_tactile.resources), so the CLI starts without the models folder.
     if name == "DEFAULT_WEIGHTS":  # the committed station encoder
         return models_dir("encoder", "station")
-    if name == "GENERAL_WEIGHTS":  # the committed general (corpus) encoder
-        return models_dir("encoder", "general")
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
