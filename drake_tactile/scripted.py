@@ -1,7 +1,7 @@
 """Scripted motions: inverse kinematics for the fingertip pads, and touch trajectories.
 
 These drive the station without a policy: for tests, benchmarks, notebooks and the
-demo until a trained policy exists. Each function takes the station's Diagram
+``view`` and ``demo --scripted`` replays. Each function takes the station's Diagram
 (``make_station``) or any Diagram that holds it as subsystem "station" (the
 perception station, the exploration diagrams). A motion is a list of joint waypoints; ``track``
 feeds them to the commander's targets one control period at a time, so the PD
@@ -18,6 +18,7 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
 from pydrake.systems.framework import Diagram
 
+from drake_tactile.config import ARM_JOINTS
 from drake_tactile.station import (
     ARM_MODEL,
     GRIPPER_MODEL,
@@ -75,7 +76,7 @@ def solve_pad_ik(
 
 def _arm_position_slice(plant) -> slice:
     arm = plant.GetModelInstanceByName(ARM_MODEL)
-    starts = [plant.GetJointByName(n, arm).position_start() for n in ("shoulder_pan_joint", "wrist_3_joint")]
+    starts = [plant.GetJointByName(n, arm).position_start() for n in (ARM_JOINTS[0], ARM_JOINTS[-1])]
     return slice(starts[0], starts[1] + 1)
 
 
