@@ -14,7 +14,7 @@ from drake_tactile.rl.train import TrainConfig, TrainStage, export_checkpoint, t
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
-POLICIES = ("sdp", "dr", "box", "ball", "cylinder", "bell", "cone")
+POLICIES = ("sdp", "dr", "box", "ball", "cylinder", "bell", "cone", "sdp_gen", "dr_gen")
 RUN_SPECIFIC = ("encoder",)
 """TrainConfig fields that name a run's own files, not part of a recipe."""
 
@@ -67,7 +67,9 @@ def _recipe(name: str) -> TrainConfig:
     return load_config(CONFIGS / "train" / f"{name}.yaml", TrainConfig)
 
 
-COMMITTED = [("policies", name, None) for name in POLICIES] + [("seed1", "sdp", 1), ("seed1", "dr", 1)]
+COMMITTED = [("policies", name, None) for name in POLICIES] + [
+    ("seed1", name, 1) for name in ("sdp", "dr", "sdp_gen", "dr_gen")
+]
 """(models/ folder, recipe, the seed it was trained with instead of the recipe's)."""
 
 
