@@ -230,6 +230,18 @@ def _record(out: Path, artefact: str, settings, started: float, **extra) -> Path
             commit += " with uncommitted changes"
     except (OSError, subprocess.SubprocessError):
         commit = ""
+
+    def relative(value):
+        # The checkout's own paths without the machine's prefix, so records compare across clones.
+        if isinstance(value, dict):
+            return {k: relative(v) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [relative(v) for v in value]
+        if isinstance(value, str) and value.startswith(f"{ROOT}/"):
+            return value[len(str(ROOT)) + 1 :]
+        return value
+
+    extra = relative(extra)
     record = {
         "artefact": artefact,
         "commit": commit or None,
