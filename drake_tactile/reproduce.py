@@ -255,6 +255,41 @@ def _record(out: Path, artefact: str, settings, started: float, **extra) -> Path
     return path
 
 
+def _evaluate_table(
+    dirs: dict[str, str],
+    objects: "list[str] | tuple[str, ...]",
+    trials: int,
+    budget: PolicyBudget,
+    directory: Path,
+    stochastic: bool = True,
+    columns: "dict[str, str] | None" = None,
+) -> tuple[dict, dict[str, Path]]:
+    """Evaluates the policies ``dirs`` (name -> directory) on ``objects`` into a Table III in
+    ``directory`` (cells cached in ``directory/parts`` while it runs, so a stopped
+    evaluation goes on); ``columns`` renames policy columns before the table is written.
+    Returns the results and the files written."""
+    import shutil
+
+    from drake_tactile.rl import evaluate as ev
+    from drake_tactile.rl.seed_stats import rename_columns
+
+    results = ev.evaluate(
+        list(dirs.values()),
+        list(objects),
+        trials,
+        0,
+        budget.episode_steps,
+        workers=budget.workers,
+        stochastic=stochastic,
+        parts_dir=directory / "parts",
+    )
+    if columns:
+        results = rename_columns(results, columns)
+    written = ev.write_table3(results, directory)
+    shutil.rmtree(directory / "parts", ignore_errors=True)
+    return results, written
+
+
 def table3(
     out: str | Path,
     budget: PolicyBudget = FULL.policy,
@@ -265,7 +300,6 @@ def table3(
     """The Table III analogue in ``out`` (``table3.md``, ``table3.csv``, ``results.json``,
     ``table3_heatmap.png``; the mean-action table in ``out/deterministic``). Resumable:
     finished (policy, object) cells are kept in ``out/parts`` until the table is written."""
-    from drake_tactile.rl import evaluate as ev
 
     started = time.monotonic()
     out = Path(out)
@@ -277,20 +311,7 @@ def table3(
             f"evaluating {', '.join(budget.policies)} on {', '.join(budget.objects)}, {trials} trials "
             f"({'sampled' if stochastic else 'mean'} actions) into {directory}"
         )
-        results = ev.evaluate(
-            list(dirs.values()),
-            budget.objects,
-            trials,
-            0,
-            budget.episode_steps,
-            workers=budget.workers,
-            stochastic=stochastic,
-            parts_dir=directory / "parts",
-        )
-        written = ev.write_table3(results, directory)
-        import shutil
-
-        shutil.rmtree(directory / "parts", ignore_errors=True)
+        _, written = _evaluate_table(dirs, budget.objects, trials, budget, directory, stochastic)
         paths.update({f"{key}{'' if stochastic else '_deterministic'}": p for key, p in written.items()})
     paths["record"] = _record(out, "table3", budget, started, policies=dirs)
     return paths
@@ -438,9 +459,7 @@ def seeds(
     (``drake_tactile.rl.seed_stats``). A pair missing from ``SEED_REPLICATES`` (or with
     ``retrain``) is trained from its recipe with that seed into ``runs`` (seed 0) or
     ``runs/seedN``."""
-    import shutil
 
-    from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.seed_stats import plot_seed_differences, rename_columns, seed_table
 
     if budget.trials < 2:
@@ -454,18 +473,7 @@ def seeds(
         dirs = _policy_dirs(pair, train_dir, retrain, log, models_dir(folder), seed)
         directory = out / f"seed{seed}"
         log(f"evaluating seed {seed}'s SDP and DR on {', '.join(budget.objects)}, {budget.trials} trials")
-        results = ev.evaluate(
-            list(dirs.values()),
-            budget.objects,
-            budget.trials,
-            0,
-            budget.episode_steps,
-            workers=budget.workers,
-            stochastic=True,
-            parts_dir=directory / "parts",
-        )
-        ev.write_table3(results, directory)
-        shutil.rmtree(directory / "parts", ignore_errors=True)
+        results, _ = _evaluate_table(dirs, budget.objects, budget.trials, budget, directory)
         columns = list(next(iter(results["contact_points"].values())))  # their policy.json names, e.g. sdp_seed1
         by_seed[f"seed {seed}"] = rename_columns(results, dict(zip(columns, ("sdp", "dr"))))
         used[f"seed{seed}"] = dirs
@@ -527,11 +535,9 @@ def _corpus_policies_of_seed(
     log: Callable[[str], None],
 ) -> dict[str, str]:
     """One seed of ``corpus_policies`` into ``out``; returns the policy directories used."""
-    import shutil
 
     from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.generalisation import write_verdict
-    from drake_tactile.rl.seed_stats import rename_columns
 
     started = time.monotonic()
     policies = dataclasses.replace(budget, policies=(*GENERAL_POLICIES, "random"))
@@ -543,21 +549,9 @@ def _corpus_policies_of_seed(
     ):
         directory = out / part
         log(f"seed {seed}: evaluating {', '.join(dirs)} on {', '.join(objects)}, {trials} trials (sampled actions)")
-        results = ev.evaluate(
-            list(dirs.values()),
-            objects,
-            trials,
-            0,
-            budget.episode_steps,
-            workers=budget.workers,
-            stochastic=True,
-            parts_dir=directory / "parts",
-        )
         # A policy's policy.json name may be its variant or carry the seed: name columns by recipe.
-        results = rename_columns(results, {ev.resolve_policy(d).name: name for name, d in dirs.items()})
-        ev.write_table3(results, directory)
-        shutil.rmtree(directory / "parts", ignore_errors=True)
-        tables[part] = results
+        columns = {ev.resolve_policy(d).name: name for name, d in dirs.items()}
+        tables[part], _ = _evaluate_table(dirs, objects, trials, budget, directory, columns=columns)
     intro = (
         f"Training seed {seed}, written by `drake-tactile reproduce corpus-policies --seed {seed}`; "
         f"{budget.corpus_trials} sampled trials per corpus shape ({budget.corpus_objects}), "

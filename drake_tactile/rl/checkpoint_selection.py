@@ -28,20 +28,6 @@ import numpy as np
 from drake_tactile.config import EPISODE_STEPS
 
 
-def checkpoint_steps(run_dir: str | Path) -> list[int]:
-    """The step counts of a run's checkpoints (its last stage's, for a staged run)."""
-    from drake_tactile.config import load_config
-    from drake_tactile.rl.train import TrainConfig, _checkpoint_steps
-
-    run_dir = Path(run_dir)
-    if not (run_dir / "config.yaml").is_file():
-        raise FileNotFoundError(f"{run_dir} is not a run directory (it has no config.yaml)")
-    cfg = load_config(run_dir / "config.yaml", TrainConfig)
-    if cfg.stages:
-        run_dir = run_dir / f"stage{len(cfg.stages)}"
-    return sorted(_checkpoint_steps(p) for p in (run_dir / "checkpoints").glob("sac_*_steps.zip"))
-
-
 def select_checkpoint(
     run_dir: str | Path,
     objects: str = "corpus:val:20",
@@ -63,14 +49,14 @@ def select_checkpoint(
         FileNotFoundError: ``run_dir`` is not a run directory.
     """
     from drake_tactile.rl import evaluate as ev
-    from drake_tactile.rl.train import export_checkpoint
+    from drake_tactile.rl.train import export_checkpoint, run_checkpoints
 
     if every < 1:
         raise ValueError(f"every = {every!r} must be >= 1 (steps between the checkpoints compared)")
     if trials < 1:
         raise ValueError(f"trials = {trials!r} must be >= 1")
     run_dir = Path(run_dir)
-    steps = checkpoint_steps(run_dir)
+    steps = sorted(run_checkpoints(run_dir)[1])
     chosen = sorted({s for s in steps if s % every == 0} | set(steps[-1:]))
     if not chosen:
         raise ValueError(f"{run_dir} has no checkpoint (checkpoints/sac_*_steps.zip)")

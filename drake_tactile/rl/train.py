@@ -824,6 +824,20 @@ def _save_actor(model, cfg: TrainConfig, directory: Path, name: str) -> Path:
     )
 
 
+def run_checkpoints(run_dir: "str | Path") -> "tuple[Path, dict[int, Path]]":
+    """The folder a run's checkpoints are in (its last stage's, for a staged run) and its
+    model zips by step count. Raises FileNotFoundError for a folder without config.yaml."""
+    from drake_tactile.config import load_config
+
+    run_dir = Path(run_dir)
+    if not (run_dir / "config.yaml").is_file():
+        raise FileNotFoundError(f"{run_dir} is not a run directory (it has no config.yaml)")
+    cfg = load_config(run_dir / "config.yaml", TrainConfig)
+    if cfg.stages:  # a staged run: its last stage's checkpoints
+        run_dir = run_dir / f"stage{len(cfg.stages)}"
+    return run_dir, {_checkpoint_steps(p): p for p in (run_dir / "checkpoints").glob("sac_*_steps.zip")}
+
+
 def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optional[int] = None,
                       name: Optional[str] = None, with_history: bool = False) -> Path:  # fmt: skip
     """Writes one checkpoint of a run (the newest, or the one at ``steps``) as a policy
@@ -842,12 +856,9 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
 
     from drake_tactile.config import load_config
 
-    run_dir, out_dir = Path(run_dir), Path(out_dir)
+    out_dir = Path(out_dir)
+    run_dir, zips = run_checkpoints(run_dir)
     cfg = load_config(run_dir / "config.yaml", TrainConfig)
-    if cfg.stages:  # a staged run: its last stage's checkpoints
-        run_dir = run_dir / f"stage{len(cfg.stages)}"
-        cfg = load_config(run_dir / "config.yaml", TrainConfig)
-    zips = {_checkpoint_steps(p): p for p in (run_dir / "checkpoints").glob("sac_*_steps.zip")}
     if not zips:
         raise FileNotFoundError(f"{run_dir / 'checkpoints'} holds no sac_*_steps.zip")
     steps = max(zips) if steps is None else steps
