@@ -17,7 +17,8 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   against the point-set baselines at equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
 * ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``);
-* ``corpus-policies``: sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
+* ``corpus-policies`` (recipe 1) and ``corpus-policies-warm`` (recipe 2, from the committed
+  DR; ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
   shapes and the library objects, and the generalisation rule's verdict per training seed
   (``models/policies`` and ``models/seed1``; ``--seed N`` for one).
 
@@ -30,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import platform
 import subprocess
@@ -143,19 +145,31 @@ ENCODERS: tuple[str, ...] = ("station", "full_only")
 
 
 def quick_recipe(cfg, total_steps: int, episode_steps: int | None = None):
-    """A TrainConfig shrunk to ``total_steps``: the same stages, their ends scaled in
-    proportion, SAC's warm-up, checkpoint period and buffer cut to fit, and episodes of
-    at most ``episode_steps``. For checking the training path, not for a policy."""
-    scale = total_steps / cfg.total_steps
-    stages, end = [], 0
+    """A TrainConfig shrunk to ``total_steps`` (after a warm start's own steps): the same
+    stages, their ends scaled in proportion, SAC's warm-up, checkpoint period and buffer
+    cut to fit, episodes of at most ``episode_steps``, and a checkpoint selection among
+    every checkpoint on one validation shape. For checking the training path, not for a
+    policy."""
+    import re
+
+    from drake_tactile.rl.train import start_steps
+
+    begin = start_steps(cfg)
+    scale = total_steps / (cfg.total_steps - begin)
+    stages, end = [], begin
     for i, stage in enumerate(cfg.stages):
         last = i == len(cfg.stages) - 1
-        end = total_steps if last else max(end + 1, round(stage.total_steps * scale))
+        end = begin + total_steps if last else max(end + 1, begin + round((stage.total_steps - begin) * scale))
         stages.append(dataclasses.replace(stage, total_steps=end))
+    selection = cfg.selection
+    if selection is not None:
+        one_shape = re.sub(r"^(corpus:[^:@]+)(:[^:@]*)?", r"\1:1", selection.objects)
+        selection = dataclasses.replace(selection, objects=one_shape, every=1, trials=1)
     return dataclasses.replace(
         cfg,
-        total_steps=total_steps,
+        total_steps=begin + total_steps,
         stages=stages,
+        selection=selection,
         learning_starts=min(cfg.learning_starts, max(1, total_steps // 4)),
         checkpoint_every=max(1, min(cfg.checkpoint_every, total_steps // 4)),
         buffer_size=min(cfg.buffer_size, total_steps),
@@ -487,8 +501,23 @@ def seeds(
     return {"md": md, "png": png, "record": _record(out, "seeds", budget, started, policies=used)}
 
 
-GENERAL_POLICIES: tuple[str, str] = ("sdp_gen", "dr_gen")
-"""The policies trained on the shape corpus: models/policies/NAME, recipe configs/train/NAME.yaml."""
+@dataclass(frozen=True)
+class CorpusRecipe:
+    """The policies of one corpus artefact: the pair the generalisation rule judges, each
+    trained from ``configs/train/NAME.yaml`` into ``models/<seed folder>/NAME``, and a
+    committed reference reported beside them (random is always the last column)."""
+
+    pair: tuple[str, str]
+    reference: str | None = None
+    """A policy of ``models/policies`` evaluated beside the pair for every seed (not judged)."""
+
+
+CORPUS_RECIPES: dict[str, CorpusRecipe] = {
+    "corpus-policies": CorpusRecipe(("sdp_gen", "dr_gen")),
+    "corpus-policies-warm": CorpusRecipe(("sdp_gen_warm", "dr_gen_warm"), reference="dr"),
+}
+"""Recipe 1 (trained on the corpus from scratch) and recipe 2 (from the committed DR, the
+checkpoint chosen on validation shapes, reported against that DR): docs/corpus_policies.md."""
 
 
 def corpus_policies(
@@ -498,18 +527,21 @@ def corpus_policies(
     retrain: bool = False,
     log: Callable[[str], None] = print,
     training_seeds: "list[int] | None" = None,
+    artefact: str = "corpus-policies",
 ) -> dict[str, Path]:
-    """sdp_gen and dr_gen (and random) of each training seed of ``SEED_REPLICATES`` (or
-    only ``training_seeds``), on unseen corpus shapes and on the library objects with
-    sampled actions, judged by the generalisation rule (``drake_tactile.rl.generalisation``):
-    per seed ``out/seedN/{corpus,library}/`` and ``out/seedN/verdict.{md,json,png}``;
-    then ``out/verdict.{md,json,png}``, the rule seed by seed over every ``out/seedN``
-    there is. A pair missing from its models folder (or all, with ``retrain``) is trained
-    from its recipe with that seed into ``runs`` (seed 0) or ``runs/seedN``."""
+    """The pair of ``CORPUS_RECIPES[artefact]`` (and its reference, and random) of each
+    training seed of ``SEED_REPLICATES`` (or only ``training_seeds``), on unseen corpus
+    shapes and on the library objects with sampled actions, judged by the generalisation
+    rule (``drake_tactile.rl.generalisation``): per seed ``out/seedN/{corpus,library}/``
+    and ``out/seedN/verdict.{md,json,png}``; then ``out/verdict.{md,json,png}``, the rule
+    seed by seed over every ``out/seedN`` there is. A policy missing from its models
+    folder (or all, with ``retrain``) is trained from its recipe with that seed into
+    ``runs`` (seed 0) or ``runs/seedN``."""
     from drake_tactile.rl.generalisation import write_seed_summary
 
     started = time.monotonic()
     out = Path(out)
+    recipe = CORPUS_RECIPES[artefact]
     chosen = list(SEED_REPLICATES) if training_seeds is None else list(training_seeds)
     unknown = [s for s in chosen if s not in SEED_REPLICATES]
     if unknown or not chosen:
@@ -519,10 +551,10 @@ def corpus_policies(
     for seed in chosen:
         train_dir = Path(runs) / f"seed{seed}" if seed else Path(runs)
         used[f"seed{seed}"] = _corpus_policies_of_seed(
-            out / f"seed{seed}", budget, seed, models_dir(SEED_REPLICATES[seed]), train_dir, retrain, log
+            out / f"seed{seed}", budget, seed, models_dir(SEED_REPLICATES[seed]), train_dir, retrain, log, artefact
         )
-    paths = write_seed_summary(out, *GENERAL_POLICIES)
-    return {**paths, "record": _record(out, "corpus-policies", budget, started, policies=used)}
+    paths = write_seed_summary(out, *recipe.pair, command=f"drake-tactile reproduce {artefact}")
+    return {**paths, "record": _record(out, artefact, budget, started, policies=used)}
 
 
 def _corpus_policies_of_seed(
@@ -533,6 +565,7 @@ def _corpus_policies_of_seed(
     runs: Path,
     retrain: bool,
     log: Callable[[str], None],
+    artefact: str,
 ) -> dict[str, str]:
     """One seed of ``corpus_policies`` into ``out``; returns the policy directories used."""
 
@@ -540,8 +573,11 @@ def _corpus_policies_of_seed(
     from drake_tactile.rl.generalisation import write_verdict
 
     started = time.monotonic()
-    policies = dataclasses.replace(budget, policies=(*GENERAL_POLICIES, "random"))
-    dirs = _policy_dirs(policies, runs, retrain, log, folder, seed)
+    recipe = CORPUS_RECIPES[artefact]
+    dirs = _policy_dirs(dataclasses.replace(budget, policies=recipe.pair), runs, retrain, log, folder, seed)
+    if recipe.reference is not None:
+        dirs[recipe.reference] = str(models_dir("policies") / recipe.reference)
+    dirs["random"] = "random"
     tables = {}
     for part, objects, trials in (
         ("corpus", [budget.corpus_objects], budget.corpus_trials),
@@ -552,13 +588,14 @@ def _corpus_policies_of_seed(
         # A policy's policy.json name may be its variant or carry the seed: name columns by recipe.
         columns = {ev.resolve_policy(d).name: name for name, d in dirs.items()}
         tables[part], _ = _evaluate_table(dirs, objects, trials, budget, directory, columns=columns)
+    reference = "" if recipe.reference is None else f"; beside them, not judged, models/policies/{recipe.reference}"
     intro = (
-        f"Training seed {seed}, written by `drake-tactile reproduce corpus-policies --seed {seed}`; "
+        f"Training seed {seed}, written by `drake-tactile reproduce {artefact} --seed {seed}`; "
         f"{budget.corpus_trials} sampled trials per corpus shape ({budget.corpus_objects}), "
-        f"{budget.library_trials} per library object; the rule is in docs/corpus_policies.md."
+        f"{budget.library_trials} per library object{reference}; the rule is in docs/corpus_policies.md."
     )
-    write_verdict(tables["corpus"], tables["library"], out, intro, *GENERAL_POLICIES)
-    _record(out, "corpus-policies", budget, started, policies=dirs, seed=seed)
+    write_verdict(tables["corpus"], tables["library"], out, intro, *recipe.pair)
+    _record(out, artefact, budget, started, policies=dirs, seed=seed)
     return dirs
 
 
@@ -569,6 +606,7 @@ ARTEFACTS: dict[str, tuple[Callable[..., dict], str]] = {
     "fig11": (fig11, "policy"),
     "seeds": (seeds, "policy"),
     "corpus-policies": (corpus_policies, "policy"),
+    "corpus-policies-warm": (functools.partial(corpus_policies, artefact="corpus-policies-warm"), "policy"),
 }
 """Each artefact's function and the part of ``Budget`` it takes."""
 
@@ -602,8 +640,8 @@ def reproduce(
         raise ValueError(f"--seeds is for table3 (SDP and DR over training seeds), not for {artefact!r}")
     if seeds is not None and seeds < 2:
         raise ValueError(f"--seeds {seeds} must be >= 2: an interval over seeds needs two at least")
-    if training_seeds is not None and artefact != "corpus-policies":
-        raise ValueError(f"--seed is for corpus-policies (one training seed's sdp_gen and dr_gen), not {artefact!r}")
+    if training_seeds is not None and artefact not in CORPUS_RECIPES:
+        raise ValueError(f"--seed is for {' and '.join(CORPUS_RECIPES)} (one training seed's pair), not {artefact!r}")
     if seeds is None and (address is not None or num_cpus is not None):
         raise ValueError("--address and --num-cpus are for the Ray sweep of --seeds N; give --seeds too")
     budget = budget or (QUICK if quick else FULL)
@@ -658,7 +696,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="table3: SDP and DR of training seeds 0..N-1 (committed ones as they are, the others "
                         "trained), every training and evaluation cell a Ray task; seed statistics")  # fmt: skip
     p.add_argument("--seed", type=int, action="append", default=None, dest="training_seeds", metavar="N",
-                   help="corpus-policies: only training seed N's pair (repeatable; default every committed seed)")  # fmt: skip
+                   help="corpus-policies(-warm): only training seed N's pair (repeatable; default every committed seed)")  # fmt: skip
     from drake_tactile.sweep import add_ray_args
 
     add_ray_args(p)

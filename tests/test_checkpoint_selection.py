@@ -47,3 +47,36 @@ def test_bad_selection_arguments_are_named(run, tmp_path, capsys):
         select_checkpoint(run, every=0)
     assert main(["select-checkpoint", str(tmp_path), "--objects", "corpus:val:1"]) == 2
     assert f"{tmp_path} is not a run directory (it has no config.yaml)" in capsys.readouterr().err
+
+
+def test_a_recipe_with_a_selection_trains_then_chooses(tmp_path):
+    """``TrainConfig.selection``: train_policy returns the chosen checkpoint, named by
+    ``policy_name``; the run resumes (and chooses again) under another selection."""
+    from drake_tactile.rl.checkpoint_selection import CheckpointSelection
+
+    cfg = TrainConfig(**TINY, policy_name="dr_sel", selection=CheckpointSelection("corpus:val:1", every=10))
+    best = train_policy(cfg, tmp_path / "run")
+    assert best == tmp_path / "run" / "selection" / "best"
+    rows = list(csv.DictReader((best.parent / "validation.csv").open()))
+    assert [int(r["steps"]) for r in rows] == [10, 20, 30]
+    assert load_policy(best).config["name"] == "dr_sel"
+    assert load_policy(tmp_path / "run" / "policy").config["name"] == "dr_sel"
+    again = TrainConfig(**TINY, selection=CheckpointSelection("corpus:val:1", every=30))
+    assert train_policy(again, tmp_path / "run") == best
+    assert [r["steps"] for r in csv.DictReader((best.parent / "validation.csv").open())] == ["30"]
+
+
+@pytest.mark.parametrize(
+    "selection, message",
+    [
+        (dict(objects="corpus:test:5"), "the test split judges the policy"),
+        (dict(objects="box"), "must be a corpus spec"),
+        (dict(every=0), "selection.every = 0 must be an integer >= 1"),
+    ],
+)
+def test_a_bad_selection_is_named(selection, message):
+    from drake_tactile.config import ConfigError, load_config
+
+    lines = "".join(f"  {k}: {v}\n" for k, v in selection.items())
+    with pytest.raises(ConfigError, match=message):
+        load_config(f"variant: dr\nselection:\n{lines}", TrainConfig, from_string=True)

@@ -46,7 +46,7 @@ def test_quick_recipe_keeps_the_stages():
 def test_unknown_artefact_is_named(capsys):
     assert main(["reproduce", "table4", "--quick"]) == 2
     assert (
-        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, table3, fig11, seeds, corpus-policies, all"
+        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, table3, fig11, seeds, corpus-policies, corpus-policies-warm, all"
         in capsys.readouterr().err
     )
 
@@ -143,6 +143,31 @@ def test_corpus_policies_trains_a_seed_and_summarises_every_seed_folder(monkeypa
     assert "| [seed 1](seed1/verdict.md) |" in (out / "verdict.md").read_text()
     record = json.loads((out / "reproduce.json").read_text())
     assert record["command"] == f"drake-tactile reproduce corpus-policies --quick --retrain --out {out} --seed 1"
+
+
+def test_corpus_policies_warm_trains_from_the_committed_dr_and_reports_it(monkeypatch, tmp_path):
+    """Recipe 2: both policies go on from the committed DR's 230,000 steps, their policy is
+    the checkpoint chosen on validation shapes, and the committed DR is a column beside them."""
+    corpus_budget = rp.dataclasses.replace(
+        TINY.policy, objects=("box",), corpus_objects="corpus:test:1", corpus_trials=1, library_trials=2
+    )
+    monkeypatch.setattr(rp, "QUICK", rp.Budget(corpus_budget, TINY.encoder))
+    out = tmp_path / "warm"
+    assert main(["reproduce", "corpus-policies-warm", "--quick", "--retrain", "--seed", "0", "--out", str(out)]) == 0
+    for name in ("sdp_gen_warm", "dr_gen_warm"):
+        run = out / "runs" / name
+        trained = load_config(run / "config.yaml", TrainConfig)
+        assert (trained.init_from, trained.total_steps, trained.policy_name) == ("models/policies/dr", 230024, name)
+        chosen = [r for r in (run / "selection" / "validation.csv").read_text().splitlines()[1:] if r.endswith("True")]
+        assert len(chosen) == 1 and int(chosen[0].split(",")[0]) > 230000  # the start policy is no candidate
+    record = json.loads((out / "seed0" / "reproduce.json").read_text())
+    assert record["policies"]["sdp_gen_warm"].endswith("runs/sdp_gen_warm/selection/best")
+    assert record["policies"]["dr"] == "models/policies/dr"
+    seed0 = json.loads((out / "seed0" / "corpus" / "results.json").read_text())
+    assert set(next(iter(seed0["contact_points"].values()))) == {"sdp_gen_warm", "dr_gen_warm", "dr", "random"}
+    assert "Generalisation: sdp_gen_warm against dr_gen_warm" in (out / "seed0" / "verdict.md").read_text()
+    summary = (out / "verdict.md").read_text()
+    assert "reproduce corpus-policies-warm" in summary and "| dr points |" in summary
 
 
 def test_corpus_policies_names_an_unknown_seed(capsys):

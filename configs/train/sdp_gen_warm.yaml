@@ -4,8 +4,9 @@
 # DR; then 60,000 steps on the corpus as dr_gen_warm, and the checkpoint with the most
 # contact points on corpus:val:20 (docs/corpus_policies.md, "Recipe 2").
 # Differs from dr_gen_warm only in the shape input.
+# train-policy trains it and then chooses the checkpoint (runs/sdp_gen_warm/selection/best):
 #   drake-tactile train-policy --config configs/train/sdp_gen_warm.yaml --out runs/sdp_gen_warm
-#   drake-tactile select-checkpoint runs/sdp_gen_warm --objects corpus:val:20 --every 10000 --name sdp_gen_warm
+policy_name: sdp_gen_warm
 variant: sdp
 objects: corpus:train
 encoder: models/encoder/general
@@ -16,3 +17,7 @@ contact_reward: 10.0
 n_envs: 2
 gradient_steps: 2
 total_steps: 290000
+selection:
+  objects: corpus:val:20
+  every: 10000
+  trials: 1

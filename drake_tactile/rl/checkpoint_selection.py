@@ -16,16 +16,43 @@ Evaluation cells are cached in ``out/parts``, so a stopped selection, run again,
     drake-tactile select-checkpoint runs/dr_gen --objects corpus:val:20 --every 10000 --workers 2
 """
 
-from __future__ import annotations
-
 import argparse
 import csv
+import json
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from drake_tactile.config import EPISODE_STEPS
+from drake_tactile.config import EPISODE_STEPS, ConfigError
+
+
+@dataclass
+class CheckpointSelection:
+    """How a recipe chooses its policy among its run's checkpoints (``TrainConfig.selection``)."""
+
+    objects: str = "corpus:val:20"
+    """The validation shapes: a corpus spec, never the test split that judges the policy."""
+    every: int = 10000
+    """Steps between the checkpoints compared (the run's last is always one)."""
+    trials: int = 1
+    """Sampled-action episodes per shape."""
+
+    def validate(self) -> "CheckpointSelection":
+        """Checks every field; raises ConfigError naming the bad value."""
+        from drake_tactile.shapes import is_objects_spec
+
+        if not isinstance(self.objects, str) or not is_objects_spec(self.objects):
+            raise ConfigError(f"selection.objects {self.objects!r} must be a corpus spec such as 'corpus:val:20'")
+        if self.objects.split(":")[1:2] == ["test"]:
+            raise ConfigError(f"selection.objects {self.objects!r}: the test split judges the policy; "
+                              "choose its checkpoint on 'corpus:val:N'")  # fmt: skip
+        for name in ("every", "trials"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise ConfigError(f"selection.{name} = {value!r} must be an integer >= 1")
+        return self
 
 
 def select_checkpoint(
@@ -66,7 +93,9 @@ def select_checkpoint(
     candidates = {}
     for n in chosen:
         directory = out / "candidates" / str(n)
-        if not (directory / "policy.json").is_file():
+        exported = directory / "policy.json"
+        if not exported.is_file() or json.loads(exported.read_text()).get("name") != f"{name}@{n}":
+            shutil.rmtree(directory, ignore_errors=True)
             export_checkpoint(run_dir, directory, steps=n, name=f"{name}@{n}")
         candidates[n] = directory
     results = ev.evaluate(

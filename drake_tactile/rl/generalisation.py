@@ -230,10 +230,13 @@ def seed_summary(out: str | Path, a: str = "sdp_gen", b: str = "dr_gen") -> dict
     return summary
 
 
-def write_seed_summary(out: str | Path, a: str = "sdp_gen", b: str = "dr_gen") -> dict[str, Path]:
+def write_seed_summary(
+    out: str | Path, a: str = "sdp_gen", b: str = "dr_gen", command: str = "drake-tactile reproduce corpus-policies"
+) -> dict[str, Path]:
     """``seed_summary`` of ``out`` as ``verdict.md`` (a row per training seed, linking each
-    seed's own verdict), ``verdict.json`` and ``verdict.png`` (each policy's mean contact
-    points and coverage on the corpus shapes, per seed) in ``out``; returns their paths."""
+    seed's own verdict; written by ``command``), ``verdict.json`` and ``verdict.png``
+    (each policy's mean contact points and coverage on the corpus shapes, per seed) in
+    ``out``; returns their paths."""
     import json
 
     import matplotlib
@@ -248,8 +251,7 @@ def write_seed_summary(out: str | Path, a: str = "sdp_gen", b: str = "dr_gen") -
     lines = [
         f"# Generalisation over training seeds: {a} against {b}",
         "",
-        "Written by `drake-tactile reproduce corpus-policies`; the rule is in docs/corpus_policies.md, "
-        "each seed's tables and verdict in `seedN/`.",
+        f"Written by `{command}`; the rule is in docs/corpus_policies.md, each seed's tables and verdict in `seedN/`.",
         "",
         f"**The rule holds in {holds} of {len(summary)} training seeds.**",
         "",

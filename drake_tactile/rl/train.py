@@ -38,6 +38,7 @@ import numpy as np
 
 from drake_tactile.config import EPISODE_STEPS, ConfigError, dump_config
 from drake_tactile.objects import LIBRARY_OBJECTS, TRAINING_OBJECTS
+from drake_tactile.rl.checkpoint_selection import CheckpointSelection
 
 VARIANTS: tuple[str, ...] = ("sdp", "dr", "single")
 
@@ -160,6 +161,15 @@ class TrainConfig:
     The run copies it into ``policy/encoder`` so that the policy keeps the exact
     encoder whose codes it was trained on."""
 
+    policy_name: Optional[str] = None
+    """The trained policy's name (its ``policy.json`` name, an evaluation column), e.g. a
+    recipe's ``sdp_gen_warm``. None: ``name``, the variant or the object."""
+
+    selection: Optional[CheckpointSelection] = None
+    """None: the run's policy is its last step (``policy/``). Else the recipe's policy is
+    the checkpoint with the most contact points on validation shapes, chosen once the
+    run has finished (``drake_tactile.rl.checkpoint_selection``), in ``selection/best``."""
+
     stages: list[TrainStage] = field(default_factory=list)
     """Empty: one stage of ``total_steps``. Otherwise the run trains stage by stage, each
     in its own folder ``stageN/`` of the run directory, the first from scratch (or from
@@ -224,6 +234,10 @@ class TrainConfig:
             raise ConfigError(
                 f"critic_net_arch = {self.critic_net_arch!r} must be a non-empty list of positive integers (or null)"
             )
+        if self.policy_name is not None and not (isinstance(self.policy_name, str) and self.policy_name.strip()):
+            raise ConfigError(f"policy_name = {self.policy_name!r} must be a non-empty name (or null)")
+        if self.selection is not None:
+            self.selection.validate()
         if self.stages:
             ends = [stage.total_steps for stage in self.stages]
             if any(b <= a for a, b in zip([0] + ends, ends)):
@@ -246,7 +260,7 @@ class TrainConfig:
             return [self]
         configs = []
         for i, stage in enumerate(self.stages):
-            changes = {"stages": [], "total_steps": stage.total_steps}
+            changes = {"stages": [], "total_steps": stage.total_steps, "selection": None}
             if stage.object_weights is not None:
                 changes["object_weights"] = list(stage.object_weights)
             if stage.contact_reward is not None:
@@ -262,7 +276,9 @@ class TrainConfig:
 
     @property
     def name(self) -> str:
-        """The policy's name: "sdp", "dr" or the object's name."""
+        """The policy's name: ``policy_name``, else "sdp", "dr" or the object's name."""
+        if self.policy_name is not None:
+            return self.policy_name
         return self.object if self.variant == "single" else self.variant
 
     def env_kwargs(self) -> dict:
@@ -325,6 +341,19 @@ def _is_policy_dir(path: "str | Path") -> bool:
     from drake_tactile.rl.policy_io import POLICY_CONFIG
 
     return (Path(path) / POLICY_CONFIG).is_file()
+
+
+def start_steps(cfg: TrainConfig) -> int:
+    """The step count a run of ``cfg`` starts from: a warm start's (``init_from``, whose
+    steps the run counts on from), else 0."""
+    if cfg.init_from is None:
+        return 0
+    if _is_policy_dir(cfg.init_from):
+        from drake_tactile.rl.policy_io import POLICY_CONFIG
+
+        return int(json.loads((Path(cfg.init_from) / POLICY_CONFIG).read_text())["total_steps"])
+    checkpoint = latest_checkpoint(Path(cfg.init_from))
+    return 0 if checkpoint is None else _checkpoint_steps(checkpoint[0])
 
 
 def _warm_start_policy(cfg: TrainConfig) -> dict:
@@ -567,7 +596,7 @@ def _train_stages(cfg: TrainConfig, run_dir: Path, resume: bool) -> Path:
             last = dataclasses.replace(c.stages[-1], total_steps=0) if c.stages else None
             return dataclasses.replace(c, total_steps=0, stages=c.stages[:-1] + [last] if last else [])
 
-        if comparable(previous) != comparable(cfg):
+        if comparable(_training_part(previous)) != comparable(_training_part(cfg)):
             raise ConfigError(f"{run_dir} holds a run with a different config ({config_path}); "
                               "use another --out directory or --no-resume")  # fmt: skip
     config_path.write_text(dump_config(cfg))
@@ -584,11 +613,27 @@ def _train_stages(cfg: TrainConfig, run_dir: Path, resume: bool) -> Path:
             policy = finished.parent  # done: no need to load its replay buffer again
             continue
         policy = train_policy(stage_cfg, stage_dir, resume=resume)
-    return policy
+    return _select(cfg, stage_dir) if cfg.selection is not None else policy
+
+
+def _training_part(cfg: TrainConfig) -> TrainConfig:
+    """``cfg`` without the fields that leave the training itself unchanged (what the
+    policy is called, how its checkpoint is chosen): a resumed run may change them."""
+    return dataclasses.replace(cfg, policy_name=None, selection=None)
+
+
+def _select(cfg: TrainConfig, run_dir: Path) -> Path:
+    """The recipe's policy of a finished run: its checkpoint chosen by ``cfg.selection``."""
+    from drake_tactile.rl.checkpoint_selection import select_checkpoint
+
+    s = cfg.selection
+    print(f"choosing {cfg.name}'s checkpoint every {s.every} steps on {s.objects} ({run_dir / 'selection'})")
+    return select_checkpoint(run_dir, s.objects, s.every, s.trials, cfg.episode_steps, cfg.n_envs, name=cfg.name)
 
 
 def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
-    """Trains (or resumes) a SAC policy; returns the path of the saved ``policy/``.
+    """Trains (or resumes) a SAC policy; returns the path of the saved ``policy/`` (with
+    ``cfg.selection``, of the chosen checkpoint's ``selection/best``).
 
     A staged config (``cfg.stages``) trains its stages one after the other, in
     ``run_dir/stage1``, ``run_dir/stage2``, ...; the path returned is the last stage's.
@@ -614,7 +659,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
         from drake_tactile.config import load_config
 
         previous = load_config(config_path, TrainConfig)
-        if dataclasses.replace(previous, total_steps=cfg.total_steps) != cfg:
+        if dataclasses.replace(_training_part(previous), total_steps=cfg.total_steps) != _training_part(cfg):
             raise ConfigError(
                 f"{run_dir} holds a run with a different config ({config_path}); "
                 "use another --out directory or --no-resume"
@@ -680,7 +725,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     policy_dir = _save_actor(model, cfg, run_dir / "policy", cfg.name)
     record_session(run_dir, start, int(model.num_timesteps), wall, complete=True)
     plot_learning_curve(run_dir)
-    return policy_dir
+    return _select(cfg, run_dir) if cfg.selection is not None else policy_dir
 
 
 def remove_partial_checkpoints(run_dir: "str | Path") -> "list[Path]":
