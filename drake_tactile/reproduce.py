@@ -186,7 +186,7 @@ def train_recipe(
 ) -> Path:
     """Trains (or resumes) the policy ``name`` from ``configs/train/NAME.yaml`` in
     ``runs/NAME``; returns its policy directory. ``total_steps``: ``quick_recipe``;
-    ``seed``: instead of the recipe's (a seed replicate)."""
+    ``seed``: instead of the recipe's (a seed replicate, named NAME_seedN)."""
     from drake_tactile.config import load_config
     from drake_tactile.rl.train import TrainConfig, train_policy
 
@@ -195,8 +195,8 @@ def train_recipe(
         known = sorted(p.stem for p in configs_dir("train").glob("*.yaml"))
         raise ValueError(f"no recipe for policy {name!r} ({path} missing); the recipes are {', '.join(known)}")
     cfg = load_config(path, TrainConfig)
-    if seed is not None:
-        cfg = dataclasses.replace(cfg, seed=seed)
+    if seed is not None and seed != cfg.seed:
+        cfg = dataclasses.replace(cfg, seed=seed, policy_name=f"{cfg.name}_seed{seed}")
     if total_steps is not None:
         cfg = quick_recipe(cfg, total_steps, episode_steps)
     return train_policy(cfg, Path(runs) / name)

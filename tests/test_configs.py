@@ -82,9 +82,11 @@ def test_committed_policies_were_made_by_their_recipe(folder, name, seed):
         recipe = dataclasses.replace(recipe, seed=seed)
     directory = ROOT / "models" / folder / name
     committed = load_config(directory / "config.yaml", TrainConfig)
-    blank = dict.fromkeys(RUN_SPECIFIC)
+    # A policy committed before policy_name existed was named at export (--name).
+    blank = dict.fromkeys(RUN_SPECIFIC + ("policy_name",) * (committed.policy_name is None))
     assert dataclasses.replace(committed, **blank) == dataclasses.replace(recipe, **blank)
     policy = load_policy(directory)
+    assert policy.config["name"] == recipe.name + (f"_seed{seed}" if seed is not None else "")
     assert policy.config["total_steps"] == recipe.total_steps
     assert policy.config["seed"] == recipe.seed
     last = dataclasses.asdict(recipe.stage_configs("run")[-1])

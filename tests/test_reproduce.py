@@ -131,6 +131,7 @@ def test_corpus_policies_trains_a_seed_and_summarises_every_seed_folder(monkeypa
     for name in ("sdp_gen", "dr_gen"):
         trained = load_config(out / "runs" / "seed1" / name / "config.yaml", TrainConfig)
         assert (trained.seed, trained.objects, trained.total_steps) == (1, "corpus:train", 24)
+        assert trained.policy_name == f"{name}_seed1"  # as the committed seed replicates are named
     seed1 = json.loads((out / "seed1" / "corpus" / "results.json").read_text())
     ((shape, cells),) = seed1["coverage"].items()
     assert shape.startswith("test_0000_") and set(cells) == {"sdp_gen", "dr_gen", "random"}

@@ -2,6 +2,7 @@
 # corpus, by the committed learner (SAC, one update per transition) on two envs; a new corpus training
 # shape at every reset. Differs from sdp_gen only in the shape input.
 #   drake-tactile train-policy --config configs/train/dr_gen.yaml --out runs/dr_gen
+policy_name: dr_gen
 variant: dr
 objects: corpus:train
 algo: sac

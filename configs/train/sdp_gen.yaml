@@ -3,6 +3,7 @@
 # completion memory), by the committed learner (SAC, one update per transition) on two envs; a new corpus
 # training shape at every reset. Differs from dr_gen only in the shape input.
 #   drake-tactile train-policy --config configs/train/sdp_gen.yaml --out runs/sdp_gen
+policy_name: sdp_gen
 variant: sdp
 objects: corpus:train
 encoder: models/encoder/general
