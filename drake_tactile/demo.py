@@ -36,11 +36,14 @@ def _hide_clutter(meshcat, station, object_name: str) -> None:
 def demo_legend(object_name: str) -> list[tuple[str, str]]:
     """The legend of the demo page: (CSS colour, what it shows) for every layer."""
     from drake_tactile.meshcat_layers import FINGER_COLOURS, SHAPE_COLOUR
+    from drake_tactile.objects import OBJECT_COLORS, USER_OBJECT_COLOR
     from drake_tactile.replay_page import _rgb_css
 
+    # The object's own colour in the station: a library object's, else the mesh slot's.
+    rgba = [float(c) for c in OBJECT_COLORS.get(object_name, USER_OBJECT_COLOR).split()]
     return [
         ("rgb(200,200,205)", "UR5e arm and the tactile gripper (its two fingertip pads at the tips)"),
-        ("rgb(217,115,51)" if object_name == "box" else "rgb(150,150,150)", f"the object explored: {object_name}"),
+        (_rgb_css(rgba[:3]), f"the object explored: {object_name}"),
         (_rgb_css(FINGER_COLOURS["left"]), "contact points felt by the left fingertip pad (the blue pad)"),
         (_rgb_css(FINGER_COLOURS["right"]), "contact points felt by the right fingertip pad (the red pad)"),
         (_rgb_css(SHAPE_COLOUR), "predicted shape: points of the encoder's completed shape (translucent)"),

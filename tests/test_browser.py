@@ -261,3 +261,15 @@ def test_demo_page_writes_its_series_and_rejects_bad_input(demo_page):
         slim_replay("<html></html>", fps=0)
     with pytest.raises(ValueError, match="not a Meshcat StaticHtml page"):
         episode_page("<html><body>nothing</body></html>", EpisodeLog(), "t", [])
+
+
+def test_the_demo_legend_shows_each_object_in_its_station_colour():
+    from drake_tactile.demo import demo_legend
+    from drake_tactile.objects import OBJECT_COLORS, USER_OBJECT_COLOR
+
+    def css(rgba: str) -> str:
+        return "rgb({},{},{})".format(*(round(255 * float(c)) for c in rgba.split()[:3]))
+
+    for name in ("box", "ball", "diamond"):
+        assert demo_legend(name)[1] == (css(OBJECT_COLORS[name]), f"the object explored: {name}")
+    assert demo_legend("part.stl")[1][0] == css(USER_OBJECT_COLOR)  # a mesh or corpus shape, in the mesh slot
