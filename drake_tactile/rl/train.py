@@ -687,6 +687,10 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
                 source = models_dir("encoder", "station")
             shutil.copytree(source, frozen)
         cfg = dataclasses.replace(cfg, encoder=str(frozen))
+    finished = run_dir / "policy" / "policy.json"
+    if resume and finished.is_file() and json.loads(finished.read_text()).get("total_steps", 0) >= cfg.total_steps:
+        # Done: no env to build, no replay buffer to load.
+        return _select(cfg, run_dir) if cfg.selection is not None else finished.parent
     checkpoint = latest_checkpoint(run_dir) if resume else None
     if checkpoint is None and cfg.init_from is not None and start_policy is None:
         checkpoint = latest_checkpoint(Path(cfg.init_from))
