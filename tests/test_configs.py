@@ -10,11 +10,11 @@ import pytest
 from drake_tactile.cli import main
 from drake_tactile.config import ConfigError, StationConfig, dump_config, load_config
 from drake_tactile.rl.policy_io import load_policy
-from drake_tactile.rl.train import TrainConfig, TrainStage, export_checkpoint, train_policy
+from drake_tactile.rl.train import TrainConfig, TrainStage, export_checkpoint, start_steps, train_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
-POLICIES = ("sdp", "dr", "box", "ball", "cylinder", "bell", "cone", "sdp_gen", "dr_gen")
+POLICIES = ("sdp", "dr", "box", "ball", "cylinder", "bell", "cone", "sdp_gen", "dr_gen", "sdp_gen_warm", "dr_gen_warm")
 RUN_SPECIFIC = ("encoder",)
 """TrainConfig fields that name a run's own files, not part of a recipe."""
 
@@ -87,7 +87,12 @@ def test_committed_policies_were_made_by_their_recipe(folder, name, seed):
     assert dataclasses.replace(committed, **blank) == dataclasses.replace(recipe, **blank)
     policy = load_policy(directory)
     assert policy.config["name"] == recipe.name + (f"_seed{seed}" if seed is not None else "")
-    assert policy.config["total_steps"] == recipe.total_steps
+    if recipe.selection is None:
+        assert policy.config["total_steps"] == recipe.total_steps
+    else:  # the chosen checkpoint: one of those compared, after the start
+        steps = policy.config["total_steps"]
+        assert start_steps(recipe) < steps <= recipe.total_steps
+        assert steps % recipe.selection.every == 0 or steps == recipe.total_steps
     assert policy.config["seed"] == recipe.seed
     last = dataclasses.asdict(recipe.stage_configs("run")[-1])
     recorded = policy.config["train_config"]

@@ -897,7 +897,7 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
     ``name`` is the policy's column name in evaluations (default: the run's name and
     the step count, e.g. "sdp@150000"). SDP's frozen encoder is copied along.
     ``with_history`` also copies the run's ``config.yaml``, ``timing.json`` and its
-    ``episodes.csv`` up to the checkpoint, so that a run continued from the directory
+    ``episodes.csv`` up to the checkpoint (with its ``learning_curve.png``), so that a run continued from the directory
     has the whole learning curve and wall time. ``run_dir`` may be a staged run (its last
     stage is exported) or one of its stages; either is recorded by the staged config.
     """
@@ -930,6 +930,7 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
             shutil.copyfile(run_dir / "timing.json", out_dir / "timing.json")
         if (run_dir / "episodes.csv").exists():
             _write_episode_rows(out_dir / "episodes.csv", *_episode_rows(run_dir / "episodes.csv", up_to=steps))
+            plot_learning_curve(out_dir)
     return policy_dir
 
 
