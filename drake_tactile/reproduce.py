@@ -150,9 +150,8 @@ def quick_recipe(cfg, total_steps: int, episode_steps: int | None = None):
     cut to fit, episodes of at most ``episode_steps``, and a checkpoint selection among
     every checkpoint on one validation shape. For checking the training path, not for a
     policy."""
-    import re
-
     from drake_tactile.rl.train import start_steps
+    from drake_tactile.shapes.corpus import objects_spec, parse_objects_spec
 
     begin = start_steps(cfg)
     scale = total_steps / (cfg.total_steps - begin)
@@ -163,8 +162,8 @@ def quick_recipe(cfg, total_steps: int, episode_steps: int | None = None):
         stages.append(dataclasses.replace(stage, total_steps=end))
     selection = cfg.selection
     if selection is not None:
-        one_shape = re.sub(r"^(corpus:[^:@]+)(:[^:@]*)?", r"\1:1", selection.objects)
-        selection = dataclasses.replace(selection, objects=one_shape, every=1, trials=1)
+        split, _, corpus_seed = parse_objects_spec(selection.objects)
+        selection = dataclasses.replace(selection, objects=objects_spec(split, 1, corpus_seed), every=1, trials=1)
     return dataclasses.replace(
         cfg,
         total_steps=begin + total_steps,

@@ -71,6 +71,7 @@ def test_a_recipe_with_a_selection_trains_then_chooses(tmp_path):
     [
         (dict(objects="corpus:test:5"), "the test split judges the policy"),
         (dict(objects="box"), "must be a corpus spec"),
+        (dict(objects="corpus:valid:20"), "unknown corpus split 'valid'"),  # caught before hours of training
         (dict(every=0), "selection.every = 0 must be an integer >= 1"),
     ],
 )

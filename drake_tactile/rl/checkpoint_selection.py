@@ -41,11 +41,13 @@ class CheckpointSelection:
 
     def validate(self) -> "CheckpointSelection":
         """Checks every field; raises ConfigError naming the bad value."""
-        from drake_tactile.shapes import is_objects_spec
+        from drake_tactile.shapes.corpus import parse_objects_spec
 
-        if not isinstance(self.objects, str) or not is_objects_spec(self.objects):
-            raise ConfigError(f"selection.objects {self.objects!r} must be a corpus spec such as 'corpus:val:20'")
-        if self.objects.split(":")[1:2] == ["test"]:
+        try:
+            split = parse_objects_spec(self.objects)[0]
+        except ValueError as e:
+            raise ConfigError(f"selection.objects must be a corpus spec such as 'corpus:val:20': {e}") from None
+        if split == "test":
             raise ConfigError(f"selection.objects {self.objects!r}: the test split judges the policy; "
                               "choose its checkpoint on 'corpus:val:N'")  # fmt: skip
         for name in ("every", "trials"):

@@ -603,17 +603,22 @@ def _train_stages(cfg: TrainConfig, run_dir: Path, resume: bool) -> Path:
     policy = None
     for i, stage_cfg in enumerate(cfg.stage_configs(run_dir)):
         stage_dir = run_dir / f"stage{i + 1}"
-        finished = stage_dir / "policy" / "policy.json"
-        if (
-            resume
-            and finished.is_file()
-            and json.loads(finished.read_text()).get("total_steps", 0) >= stage_cfg.total_steps
-            and load_config(stage_dir / "config.yaml", TrainConfig) == stage_cfg
-        ):
-            policy = finished.parent  # done: no need to load its replay buffer again
+        finished = _finished_policy(stage_dir, stage_cfg.total_steps)
+        if resume and finished is not None and load_config(stage_dir / "config.yaml", TrainConfig) == stage_cfg:
+            policy = finished  # done: no need to load its replay buffer again
             continue
         policy = train_policy(stage_cfg, stage_dir, resume=resume)
     return _select(cfg, stage_dir) if cfg.selection is not None else policy
+
+
+def _finished_policy(run_dir: Path, total_steps: int) -> "Path | None":
+    """The run's ``policy/`` if its training has reached ``total_steps``, else None."""
+    from drake_tactile.rl.policy_io import POLICY_CONFIG
+
+    path = run_dir / "policy" / POLICY_CONFIG
+    if path.is_file() and json.loads(path.read_text()).get("total_steps", 0) >= total_steps:
+        return path.parent
+    return None
 
 
 def _training_part(cfg: TrainConfig) -> TrainConfig:
@@ -687,10 +692,9 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
                 source = models_dir("encoder", "station")
             shutil.copytree(source, frozen)
         cfg = dataclasses.replace(cfg, encoder=str(frozen))
-    finished = run_dir / "policy" / "policy.json"
-    if resume and finished.is_file() and json.loads(finished.read_text()).get("total_steps", 0) >= cfg.total_steps:
-        # Done: no env to build, no replay buffer to load.
-        return _select(cfg, run_dir) if cfg.selection is not None else finished.parent
+    finished = _finished_policy(run_dir, cfg.total_steps)
+    if resume and finished is not None:  # done: no env to build, no replay buffer to load
+        return _select(cfg, run_dir) if cfg.selection is not None else finished
     checkpoint = latest_checkpoint(run_dir) if resume else None
     if checkpoint is None and cfg.init_from is not None and start_policy is None:
         checkpoint = latest_checkpoint(Path(cfg.init_from))
@@ -897,8 +901,8 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
     ``name`` is the policy's column name in evaluations (default: the run's name and
     the step count, e.g. "sdp@150000"). SDP's frozen encoder is copied along.
     ``with_history`` also copies the run's ``config.yaml``, ``timing.json`` and its
-    ``episodes.csv`` up to the checkpoint (with its ``learning_curve.png``), so that a run continued from the directory
-    has the whole learning curve and wall time. ``run_dir`` may be a staged run (its last
+    ``episodes.csv`` up to the checkpoint (and its ``learning_curve.png``), so that a run
+    continued from the directory has the whole learning curve and wall time. ``run_dir`` may be a staged run (its last
     stage is exported) or one of its stages; either is recorded by the staged config.
     """
     import shutil

@@ -386,28 +386,43 @@ def is_objects_spec(text: str) -> bool:
     return isinstance(text, str) and text.startswith("corpus:")
 
 
-def load_objects_spec(spec: str, lazy: bool = False) -> list[CorpusShape] | CorpusSplit:
-    """The shapes a spec names: ``corpus:test:50`` is the first 50 test shapes of the
-    default procedural corpus (seed 0), ``corpus:train`` the whole split and
-    ``corpus:val:10@seed=3`` the first 10 validation shapes of the corpus of seed 3.
-    ``lazy``: a CorpusSplit that makes each shape when it is first indexed (an env that
-    draws from thousands of shapes), instead of a list of them all."""
+def parse_objects_spec(spec: str) -> tuple[str, int | None, int]:
+    """(split, shape count or None for the whole split, corpus seed) of a corpus spec;
+    raises ValueError naming what is wrong, with the form (``SPEC_FORMAT``)."""
     m = _SPEC.match(spec) if isinstance(spec, str) else None
     if m is None:
         raise ValueError(f"objects spec {spec!r} is not of the form {SPEC_FORMAT}")
+    if m["split"] not in SPLITS:
+        raise ValueError(f"unknown corpus split {m['split']!r}; valid splits are {', '.join(SPLITS)}")
     seed = 0
     if m["seed"] is not None:
         if not m["seed"].isdigit():
             raise ValueError(f"seed {m['seed']!r} in objects spec {spec!r} must be an integer >= 0; "
                              f"form: {SPEC_FORMAT}")  # fmt: skip
         seed = int(m["seed"])
-    split = ShapeCorpus.procedural(seed=seed).split(m["split"])
     if m["n"] is None:
-        return split if lazy else list(split)
+        return m["split"], None, seed
     if not m["n"].isdigit() or int(m["n"]) < 1:
         raise ValueError(f"shape count {m['n']!r} in objects spec {spec!r} must be an integer >= 1; "
                          f"form: {SPEC_FORMAT}")  # fmt: skip
-    n = int(m["n"])
+    return m["split"], int(m["n"]), seed
+
+
+def objects_spec(split: str, n: int | None = None, seed: int = 0) -> str:
+    """The corpus spec of the first ``n`` shapes (None: all) of ``split`` of the corpus of ``seed``."""
+    return f"corpus:{split}" + (f":{n}" if n is not None else "") + (f"@seed={seed}" if seed else "")
+
+
+def load_objects_spec(spec: str, lazy: bool = False) -> list[CorpusShape] | CorpusSplit:
+    """The shapes a spec names: ``corpus:test:50`` is the first 50 test shapes of the
+    default procedural corpus (seed 0), ``corpus:train`` the whole split and
+    ``corpus:val:10@seed=3`` the first 10 validation shapes of the corpus of seed 3.
+    ``lazy``: a CorpusSplit that makes each shape when it is first indexed (an env that
+    draws from thousands of shapes), instead of a list of them all."""
+    name, n, seed = parse_objects_spec(spec)
+    split = ShapeCorpus.procedural(seed=seed).split(name)
+    if n is None:
+        return split if lazy else list(split)
     if n > len(split):
-        raise ValueError(f"objects spec {spec!r} asks for {n} shapes; split {m['split']!r} has {len(split)}")
+        raise ValueError(f"objects spec {spec!r} asks for {n} shapes; split {name!r} has {len(split)}")
     return CorpusSplit(f"{split.name}[:{n}]", n, split.__getitem__) if lazy else split[:n]
