@@ -102,6 +102,22 @@ def test_committed_policies_were_made_by_their_recipe(folder, name, seed):
         assert recorded[key] == last[key], key
 
 
+@pytest.mark.parametrize("variant", ("sdp", "dr"))
+def test_the_corpus_recipes_differ_only_where_they_say(variant):
+    """Recipe 3 is recipe 2 with the reward reweighted (a contact point pays the same in
+    SAC's units, Eq. 7 a tenth); each pair differs only in the shape input."""
+    warm, touch = (dataclasses.asdict(_recipe(f"{variant}_gen_{r}")) for r in ("warm", "touch"))
+    differing = {key for key in warm if warm[key] != touch[key]}
+    assert differing == {"policy_name", "reward_scale", "contact_reward"}
+    assert touch["reward_scale"] * touch["contact_reward"] == pytest.approx(
+        warm["reward_scale"] * warm["contact_reward"]
+    )
+    assert touch["reward_scale"] == pytest.approx(warm["reward_scale"] / 10)
+    for recipe in ("warm", "touch"):
+        sdp, dr = (dataclasses.asdict(_recipe(f"{v}_gen_{recipe}")) for v in ("sdp", "dr"))
+        assert {key for key in sdp if sdp[key] != dr[key]} == {"policy_name", "variant", "encoder"}
+
+
 @pytest.mark.parametrize("name", ("station", "full_only", "general"))
 def test_committed_encoders_were_made_by_their_recipe(name):
     from drake_tactile.shape.config import EncoderConfig
