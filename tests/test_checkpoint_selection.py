@@ -43,8 +43,12 @@ def test_the_checkpoint_with_most_contact_points_is_chosen(run, tmp_path, capsys
 
 
 def test_bad_selection_arguments_are_named(run, tmp_path, capsys):
-    with pytest.raises(ValueError, match="every = 0 must be >= 1"):
+    with pytest.raises(ValueError, match="every = 0 must be an integer >= 1"):
         select_checkpoint(run, every=0)
+    with pytest.raises(ValueError, match="the test split judges the policy"):
+        select_checkpoint(run, objects="corpus:test:5")
+    assert main(["select-checkpoint", str(run), "--objects", "corpus:test:5"]) == 2
+    assert "choose its checkpoint on 'corpus:val:N'" in capsys.readouterr().err
     assert main(["select-checkpoint", str(tmp_path), "--objects", "corpus:val:1"]) == 2
     assert f"{tmp_path} is not a run directory (it has no config.yaml)" in capsys.readouterr().err
 

@@ -73,17 +73,15 @@ def select_checkpoint(
     highest mean contact points to ``out/best``; returns that policy directory.
 
     Raises:
-        ValueError: ``every`` or ``trials`` below 1, or a run without checkpoints at
-            multiples of ``every``.
+        ConfigError: ``objects`` not a corpus spec or the test split, ``every`` or
+            ``trials`` below 1 (``CheckpointSelection.validate``).
+        ValueError: a run without checkpoints.
         FileNotFoundError: ``run_dir`` is not a run directory.
     """
     from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.train import export_checkpoint, run_checkpoints
 
-    if every < 1:
-        raise ValueError(f"every = {every!r} must be >= 1 (steps between the checkpoints compared)")
-    if trials < 1:
-        raise ValueError(f"trials = {trials!r} must be >= 1")
+    CheckpointSelection(objects, every, trials).validate()
     run_dir = Path(run_dir)
     steps = sorted(run_checkpoints(run_dir)[1])
     chosen = sorted({s for s in steps if s % every == 0} | set(steps[-1:]))
