@@ -277,11 +277,14 @@ def _evaluate_table(
     directory: Path,
     stochastic: bool = True,
     columns: "dict[str, str] | None" = None,
+    cells: Path | None = None,
 ) -> tuple[dict, dict[str, Path]]:
     """Evaluates the policies ``dirs`` (name -> directory) on ``objects`` into a Table III in
     ``directory`` (cells cached in ``directory/parts`` while it runs, so a stopped
     evaluation goes on); ``columns`` renames policy columns before the table is written.
-    Returns the results and the files written."""
+    ``cells``: keep the cells there instead, for other tables that share them (a cell is
+    keyed by the policy's and the object's hashes and the trial settings). Returns the
+    results and the files written."""
     import shutil
 
     from drake_tactile.rl import evaluate as ev
@@ -295,12 +298,13 @@ def _evaluate_table(
         budget.episode_steps,
         workers=budget.workers,
         stochastic=stochastic,
-        parts_dir=directory / "parts",
+        parts_dir=cells or directory / "parts",
     )
     if columns:
         results = rename_columns(results, columns)
     written = ev.write_table3(results, directory)
-    shutil.rmtree(directory / "parts", ignore_errors=True)
+    if cells is None:
+        shutil.rmtree(directory / "parts", ignore_errors=True)
     return results, written
 
 
@@ -522,6 +526,12 @@ checkpoint chosen on validation shapes, reported against that DR) and recipe 3 (
 with Eq. 7 weighted a tenth against the contact points): docs/corpus_policies.md."""
 
 
+CORPUS_CELLS = "evaluation-cells"
+"""The folder of ``runs`` where the corpus artefacts keep their evaluation cells: the
+reference DR's and random's cells are the same for every seed and recipe, so each is
+run once (``_PartCache`` keys a cell by the policy's and the object's hashes)."""
+
+
 def corpus_policies(
     out: str | Path,
     budget: PolicyBudget = FULL.policy,
@@ -538,7 +548,8 @@ def corpus_policies(
     and ``out/seedN/verdict.{md,json,png}``; then ``out/verdict.{md,json,png}``, the rule
     seed by seed over every ``out/seedN`` there is. A policy missing from its models
     folder (or all, with ``retrain``) is trained from its recipe with that seed into
-    ``runs`` (seed 0) or ``runs/seedN``."""
+    ``runs`` (seed 0) or ``runs/seedN``. Evaluation cells are kept in ``runs/evaluation-cells``
+    (``CORPUS_CELLS``) and reused by every seed and recipe that has them."""
     from drake_tactile.rl.generalisation import write_seed_summary
 
     started = time.monotonic()
@@ -553,7 +564,15 @@ def corpus_policies(
     for seed in chosen:
         train_dir = Path(runs) / f"seed{seed}" if seed else Path(runs)
         used[f"seed{seed}"] = _corpus_policies_of_seed(
-            out / f"seed{seed}", budget, seed, models_dir(SEED_REPLICATES[seed]), train_dir, retrain, log, artefact
+            out / f"seed{seed}",
+            budget,
+            seed,
+            models_dir(SEED_REPLICATES[seed]),
+            train_dir,
+            retrain,
+            log,
+            artefact,
+            cells=Path(runs) / CORPUS_CELLS,
         )
     paths = write_seed_summary(out, *recipe.pair, command=f"drake-tactile reproduce {artefact}")
     return {**paths, "record": _record(out, artefact, budget, started, policies=used)}
@@ -568,8 +587,10 @@ def _corpus_policies_of_seed(
     retrain: bool,
     log: Callable[[str], None],
     artefact: str,
+    cells: Path | None = None,
 ) -> dict[str, str]:
-    """One seed of ``corpus_policies`` into ``out``; returns the policy directories used."""
+    """One seed of ``corpus_policies`` into ``out`` (evaluation cells kept in ``cells``);
+    returns the policy directories used."""
 
     from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.generalisation import write_verdict
@@ -589,7 +610,7 @@ def _corpus_policies_of_seed(
         log(f"seed {seed}: evaluating {', '.join(dirs)} on {', '.join(objects)}, {trials} trials (sampled actions)")
         # A policy's policy.json name may be its variant or carry the seed: name columns by recipe.
         columns = {ev.resolve_policy(d).name: name for name, d in dirs.items()}
-        tables[part], _ = _evaluate_table(dirs, objects, trials, budget, directory, columns=columns)
+        tables[part], _ = _evaluate_table(dirs, objects, trials, budget, directory, columns=columns, cells=cells)
     reference = "" if recipe.reference is None else f"; beside them, not judged, models/policies/{recipe.reference}"
     intro = (
         f"Training seed {seed}, written by `drake-tactile reproduce {artefact} --seed {seed}`; "

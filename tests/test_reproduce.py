@@ -169,6 +169,12 @@ def test_corpus_policies_warm_trains_from_the_committed_dr_and_reports_it(monkey
     assert "Generalisation: sdp_gen_warm against dr_gen_warm" in (out / "seed0" / "verdict.md").read_text()
     summary = (out / "verdict.md").read_text()
     assert "reproduce corpus-policies-warm" in summary and "| dr points |" in summary
+    # The cells stay in runs/evaluation-cells: run again, nothing is evaluated twice.
+    cells = {p: p.stat().st_mtime_ns for p in (out / "runs" / rp.CORPUS_CELLS).glob("*.json")}
+    assert len(cells) == 4 * 2  # four policies, on one corpus shape and the box
+    assert main(["reproduce", "corpus-policies-warm", "--quick", "--retrain", "--seed", "0", "--out", str(out)]) == 0
+    assert {p: p.stat().st_mtime_ns for p in (out / "runs" / rp.CORPUS_CELLS).glob("*.json")} == cells
+    assert json.loads((out / "seed0" / "corpus" / "results.json").read_text()) == seed0
 
 
 def test_corpus_policies_names_an_unknown_seed(capsys):
