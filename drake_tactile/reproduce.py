@@ -13,6 +13,8 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   10 trials, and with the mean actions in ``deterministic/``; with ``--seeds N`` instead,
   SDP and DR over training seeds 0..N-1 as a sweep on Ray with seed-level statistics
   (``drake_tactile.sweep.table3_seeds``, ``docs/sweeps.md``) in ``docs/results/table3-seeds``;
+* ``table3-60k``: the cheaper 60,000-step recipe of SDP and DR beside the committed ones,
+  and its adoption rule (``CHEAPER_TABLE3``, ``docs/learner.md``);
 * ``general-encoder``: the encoder trained on the shape corpus, on unseen corpus shapes,
   against the point-set baselines at equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
@@ -622,10 +624,53 @@ def _corpus_policies_of_seed(
     return dirs
 
 
+CHEAPER_TABLE3: dict[str, str] = {"sdp_60k": "sdp", "dr_60k": "dr"}
+"""The cheaper Table III recipe of docs/learner.md: each candidate (``configs/train/NAME.yaml``,
+committed in ``models/policies/NAME``) and the committed policy it would replace."""
+
+
+def table3_60k(
+    out: str | Path,
+    budget: PolicyBudget = FULL.policy,
+    runs: str | Path = "runs",
+    retrain: bool = False,
+    log: Callable[[str], None] = print,
+) -> dict[str, Path]:
+    """The cheaper Table III recipe against the committed one (docs/learner.md): the
+    candidates of ``CHEAPER_TABLE3`` (trained from their recipes into ``runs`` if missing
+    from models/policies, or with ``retrain``) and the committed SDP and DR, evaluated as
+    Table III (sampled actions) into ``out``, and the adoption rule's result
+    (``drake_tactile.rl.recipe_adoption``) in ``out/adoption.{md,json,png}``."""
+    from drake_tactile.rl.recipe_adoption import judge_adoption, write_adoption
+
+    if budget.trials < 2:
+        raise ValueError(
+            f"the adoption rule's noise test needs at least 2 trials per cell; the budget has {budget.trials}"
+        )
+    started = time.monotonic()
+    out = Path(out)
+    dirs = _policy_dirs(dataclasses.replace(budget, policies=tuple(CHEAPER_TABLE3)), Path(runs), retrain, log)
+    dirs.update({name: str(models_dir("policies") / name) for name in CHEAPER_TABLE3.values()})
+    log(
+        f"evaluating {', '.join(dirs)} on {', '.join(budget.objects)}, {budget.trials} trials (sampled actions) into {out}"
+    )
+    results, written = _evaluate_table(dirs, budget.objects, budget.trials, budget, out)
+    intro = (
+        "Written by `drake-tactile reproduce table3-60k`: the 60,000-step recipe "
+        f"({', '.join(f'configs/train/{c}.yaml' for c in CHEAPER_TABLE3)}) against the committed one, "
+        f"{budget.trials} sampled trials per object; the rule, fixed before this result, is in docs/learner.md. "
+        "The Table III of all four is in `table3.md`."
+    )
+    adoption = write_adoption(judge_adoption(results, CHEAPER_TABLE3), out, intro)
+    record = _record(out, "table3-60k", budget, started, policies=dirs)
+    return {**written, **{f"adoption_{k}": p for k, p in adoption.items()}, "record": record}
+
+
 ARTEFACTS: dict[str, tuple[Callable[..., dict], str]] = {
     "encoder-tables": (encoder_tables, "encoder"),
     "general-encoder": (general_encoder, "encoder"),
     "table3": (table3, "policy"),
+    "table3-60k": (table3_60k, "policy"),
     "fig11": (fig11, "policy"),
     "seeds": (seeds, "policy"),
     "corpus-policies": (corpus_policies, "policy"),

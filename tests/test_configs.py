@@ -118,6 +118,16 @@ def test_the_corpus_recipes_differ_only_where_they_say(variant):
         assert {key for key in sdp if sdp[key] != dr[key]} == {"policy_name", "variant", "encoder"}
 
 
+@pytest.mark.parametrize("variant", ("sdp", "dr"))
+def test_the_60k_recipe_is_the_committed_one_stopped_at_60000_steps(variant):
+    """docs/learner.md's cheaper Table III recipe: only the budget (and so the cone stage,
+    which began at 130,000 steps) and the name differ from the committed recipe."""
+    committed, cheaper = _recipe(variant), _recipe(f"{variant}_60k")
+    assert (cheaper.total_steps, cheaper.stages, cheaper.policy_name) == (60000, [], f"{variant}_60k")
+    blank = dict(total_steps=0, stages=[], policy_name=None)
+    assert dataclasses.replace(cheaper, **blank) == dataclasses.replace(committed, **blank)
+
+
 @pytest.mark.parametrize("name", ("station", "full_only", "general"))
 def test_committed_encoders_were_made_by_their_recipe(name):
     from drake_tactile.shape.config import EncoderConfig

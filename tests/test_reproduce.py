@@ -46,7 +46,7 @@ def test_quick_recipe_keeps_the_stages():
 def test_unknown_artefact_is_named(capsys):
     assert main(["reproduce", "table4", "--quick"]) == 2
     assert (
-        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, table3, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, all"
+        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, table3, table3-60k, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, all"
         in capsys.readouterr().err
     )
 
@@ -65,6 +65,23 @@ def test_table3_retrains_from_the_recipes_and_evaluates(tiny_quick, tmp_path, ca
     assert record["budget"] == "quick" and record["settings"]["trials"] == 1
     assert record["policies"]["box"] == str(out / "runs" / "box" / "policy")
     assert record["policies"]["random"] == "random"
+
+
+def test_table3_60k_trains_the_cheaper_recipe_and_judges_it_against_the_committed_pair(monkeypatch, tmp_path):
+    monkeypatch.setattr(rp, "QUICK", rp.dataclasses.replace(TINY, policy=rp.dataclasses.replace(TINY.policy, trials=2)))
+    out = tmp_path / "table3-60k"
+    assert main(["reproduce", "table3-60k", "--quick", "--retrain", "--out", str(out)]) == 0
+    for name, variant in (("sdp_60k", "sdp"), ("dr_60k", "dr")):
+        trained = load_config(out / "runs" / name / "config.yaml", TrainConfig)
+        assert (trained.variant, trained.total_steps, trained.policy_name, trained.stages) == (variant, 24, name, [])
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["contact_points"]["box"]) == {"sdp_60k", "dr_60k", "sdp", "dr"}
+    adoption = json.loads((out / "adoption.json").read_text())
+    assert adoption["needed"] == 1 and set(adoption["candidates"]) == {"sdp_60k", "dr_60k"}
+    assert adoption["candidates"]["sdp_60k"]["replaces"] == "sdp"
+    assert "reproduce table3-60k" in (out / "adoption.md").read_text() and (out / "adoption.png").is_file()
+    record = json.loads((out / "reproduce.json").read_text())
+    assert record["policies"]["sdp"] == "models/policies/sdp"
 
 
 def test_fig11_uses_the_committed_sdp(tiny_quick, tmp_path):

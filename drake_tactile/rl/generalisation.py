@@ -53,6 +53,16 @@ class Verdict:
         }
 
 
+def below_beyond_noise(a: "list[float]", b: "list[float]", row: str = "") -> tuple[float, bool]:
+    """The trial-noise test of one row: the standard error of mean(a) - mean(b) over the
+    trials, and whether mean(a) + 2 se < mean(b) (``a`` below ``b`` beyond noise)."""
+    x, y = np.asarray(a, float), np.asarray(b, float)
+    if min(len(x), len(y)) < 2:
+        raise ValueError(f"row {row!r} has {min(len(x), len(y))} trial(s); the noise test needs >= 2")
+    se = float(np.sqrt(x.var(ddof=1) / len(x) + y.var(ddof=1) / len(y)))
+    return se, bool(x.mean() + 2 * se < y.mean())
+
+
 def _columns(results: dict, a: str, b: str) -> None:
     for metric in ("contact_points", "coverage"):
         if metric not in results:
@@ -87,12 +97,10 @@ def judge(corpus: dict, library: dict, a: str = "sdp_gen", b: str = "dr_gen", sh
             verdict.collapses.append(row)
         verdict.shapes.append(entry)
     for row, cells in library["contact_points"].items():
-        x, y = np.asarray(cells[a], float), np.asarray(cells[b], float)
-        if min(len(x), len(y)) < 2:
-            raise ValueError(f"library row {row!r} has {min(len(x), len(y))} trial(s); the noise test needs >= 2")
-        se = np.sqrt(x.var(ddof=1) / len(x) + y.var(ddof=1) / len(y))
-        below = bool(x.mean() + 2 * se < y.mean())
-        verdict.library.append({"object": row, a: float(x.mean()), b: float(y.mean()), "se": float(se), "below": below})
+        se, below = below_beyond_noise(cells[a], cells[b], row)
+        verdict.library.append(
+            {"object": row, a: float(np.mean(cells[a])), b: float(np.mean(cells[b])), "se": se, "below": below}
+        )
         if below:
             verdict.below.append(row)
     return verdict
