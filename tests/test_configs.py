@@ -14,7 +14,21 @@ from drake_tactile.rl.train import TrainConfig, TrainStage, export_checkpoint, s
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
-POLICIES = ("sdp", "dr", "box", "ball", "cylinder", "bell", "cone", "sdp_gen", "dr_gen", "sdp_gen_warm", "dr_gen_warm")
+POLICIES = (
+    "sdp",
+    "dr",
+    "box",
+    "ball",
+    "cylinder",
+    "bell",
+    "cone",
+    "sdp_gen",
+    "dr_gen",
+    "sdp_gen_warm",
+    "dr_gen_warm",
+    "sdp_60k",
+    "dr_60k",
+)
 RUN_SPECIFIC = ("encoder",)
 """TrainConfig fields that name a run's own files, not part of a recipe."""
 
