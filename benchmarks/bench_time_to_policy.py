@@ -87,12 +87,9 @@ def fastest_session_rate(run_dir: Path) -> float | None:
 
 
 def plot(curves: dict, level: float, window: int, path: Path) -> None:
-    import matplotlib
+    from drake_tactile.figures import save_figure, subplots
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax_wall, ax_steps) = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    fig, (ax_wall, ax_steps) = subplots(1, 2, figsize=(11, 4), sharey=True)
     for name, curve in curves.items():
         mean = running_mean(curve["points"], window)
         ax_wall.plot(curve["wall"] / 60, mean, label=name)
@@ -105,9 +102,7 @@ def plot(curves: dict, level: float, window: int, path: Path) -> None:
     ax_wall.set_ylabel(f"contact points, mean of last {window} episodes")
     ax_steps.legend()
     fig.suptitle("Time to the committed DR's training level")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
 
 
 def main() -> None:

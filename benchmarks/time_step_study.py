@@ -177,14 +177,11 @@ def verdict(rows: list[dict], objects, candidate: str) -> dict:
 
 
 def plot(rows: list[dict], objects, labels, out_dir: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from drake_tactile.figures import save_figure, subplots
 
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    fig, ax = plt.subplots(figsize=(10, 4))
+    fig, ax = subplots(figsize=(10, 4))
     width = 0.8 / len(labels)
     for j, label in enumerate(labels):
         means, errs = [], []
@@ -198,12 +195,9 @@ def plot(rows: list[dict], objects, labels, out_dir: Path) -> list[Path]:
     ax.set_ylabel("contact points (mean ± SE)")
     ax.set_title("DR policy, sampled actions: contact points per object")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths.append(out_dir / "time_step_contact_points.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(save_figure(fig, out_dir / "time_step_contact_points.png", dpi=110))
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig, axes = subplots(1, 2, figsize=(10, 3.8))
     bins = np.linspace(0, 6, 61)
     ref = {(r["object"], r["trial"]): r["touch_samples"] for r in rows if _label(r) == REFERENCE}
     for label in labels:
@@ -222,10 +216,7 @@ def plot(rows: list[dict], objects, labels, out_dir: Path) -> list[Path]:
     axes[1].set_xlabel("touch samples at 0.01 s (same trial)")
     axes[1].set_ylabel("touch samples at the candidate")
     axes[1].legend(fontsize=8)
-    fig.tight_layout()
-    paths.append(out_dir / "time_step_points_touch.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(save_figure(fig, out_dir / "time_step_points_touch.png", dpi=110))
     return paths
 
 

@@ -170,15 +170,11 @@ def episode_plots_png(log: EpisodeLog, dpi: int = 80) -> tuple[str, list[tuple[f
     """The episode's plots as one PNG (base64) of four panels (belief over time as the
     paper's Fig. 11, contact points, surface coverage, cumulative information gain),
     and each panel's axes box in figure fractions (x0, y0, x1, y1; y from the top)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from drake_tactile.figures import save_figure, subplots
     from drake_tactile.meshcat_layers import _palette
 
     t = np.asarray(log.time)
-    fig, axes = plt.subplots(2, 2, figsize=(6.4, 4.6), dpi=dpi, sharex=True)
+    fig, axes = subplots(2, 2, figsize=(6.4, 4.6), dpi=dpi, sharex=True)
     ax = axes[0, 0]
     if log.belief:
         b = np.asarray(log.belief)
@@ -205,8 +201,7 @@ def episode_plots_png(log: EpisodeLog, dpi: int = 80) -> tuple[str, list[tuple[f
         p = a.get_position()
         boxes.append((p.x0, 1 - p.y1, p.x1, 1 - p.y0))
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi)
-    plt.close(fig)
+    save_figure(fig, buffer, dpi=dpi, tight_layout=False, format="png")
     return base64.b64encode(buffer.getvalue()).decode(), boxes
 
 

@@ -82,12 +82,9 @@ def main() -> None:
             rows.append(row)
     write_csv(args.out / "beta_sweep.csv", rows)
 
-    import matplotlib
+    from drake_tactile.figures import save_figure, subplots
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    fig, axes = subplots(1, 2, figsize=(9, 3.4))
     for ax, sim in zip(axes, ("cosine", "dot")):
         sel = [r for r in rows if r["similarity"] == sim]
         x = [r["beta"] for r in sel]
@@ -106,8 +103,7 @@ def main() -> None:
         ax.set_ylim(0, 1.02)
     axes[0].legend(fontsize=6)
     fig.suptitle("Hopfield beta: recognition from 1/8 clouds of the five training objects", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(args.out / "beta_sweep.png", dpi=110)
+    save_figure(fig, args.out / "beta_sweep.png", dpi=110)
     for r in rows:
         print({k: (round(v, 3) if isinstance(v, float) else v) for k, v in r.items()})
 

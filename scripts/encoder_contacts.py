@@ -61,12 +61,9 @@ def main() -> None:
             print(rows[-1])
     write_csv(args.out / "contacts.csv", rows)
 
-    import matplotlib
+    from drake_tactile.figures import save_figure, subplots
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5, 3.2))
+    fig, ax = subplots(figsize=(5, 3.2))
     for w in args.weights:
         sel = [r for r in rows if r["weights"] == w.name]
         x = [max(r["touches"], 0.5) for r in sel]
@@ -77,8 +74,7 @@ def main() -> None:
     ax.set_ylim(0, 1.02)
     ax.legend(fontsize=6)
     ax.set_title("Recognition of the five training objects from touches", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(args.out / "contacts.png", dpi=110)
+    save_figure(fig, args.out / "contacts.png", dpi=110)
 
 
 if __name__ == "__main__":

@@ -128,12 +128,9 @@ def select_checkpoint(
 
 
 def _plot(rows: list[dict], best: dict, objects: str, path: Path) -> None:
-    import matplotlib
+    from drake_tactile.figures import save_figure, subplots
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    fig, axes = subplots(1, 2, figsize=(9, 3.4))
     steps = [r["steps"] for r in rows]
     for ax, key, label in zip(axes, ("contact_points", "coverage"), ("contact points", "coverage")):
         ax.plot(steps, [r[key] for r in rows], "o-")
@@ -143,9 +140,7 @@ def _plot(rows: list[dict], best: dict, objects: str, path: Path) -> None:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.suptitle(f"Checkpoints on {objects} (sampled actions)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save_figure(fig, path, dpi=100)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -500,10 +500,7 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
     reference object per row, and SDP − DR with Welch's test where both are there) and
     table3_heatmap.png (contact points, coverage and information gain) in ``out_dir``.
     Results without coverage give tables without it."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from drake_tactile.figures import save_figure, subplots
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -573,7 +570,7 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
     paths["md"] = out_dir / "table3.md"
 
     panels = [m for m in ("contact_points", "coverage", "information_gain") if m in summary]
-    fig, axes = plt.subplots(1, len(panels), figsize=(len(panels) * (1.5 + 0.9 * len(policies)),
+    fig, axes = subplots(1, len(panels), figsize=(len(panels) * (1.5 + 0.9 * len(policies)),
                                                       0.8 + 0.5 * len(objects)), squeeze=False)  # fmt: skip
     for ax, metric in zip(axes[0], panels):
         data = np.array([[summary[metric][o][p][0] for p in policies] for o in objects])
@@ -590,10 +587,7 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
         ax.set_title({"contact_points": "Contact points (Table III measure)", "coverage": "Surface coverage (5 mm)",
                       "information_gain": "Information gain (nats)"}[metric])  # fmt: skip
         fig.colorbar(im, ax=ax)
-    fig.tight_layout()
-    fig.savefig(out_dir / "table3_heatmap.png", dpi=100)
-    plt.close(fig)
-    paths["png"] = out_dir / "table3_heatmap.png"
+    paths["png"] = save_figure(fig, out_dir / "table3_heatmap.png", dpi=100)
     return paths
 
 
@@ -603,12 +597,8 @@ def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, ou
     """The Fig. 11 analogue: the belief over the reference objects after each step of
     one episode of ``policy`` on ``object_name``, as a PNG (and the numbers as JSON).
     ``stochastic``: sampled actions seeded with ``seed`` (see ``resolve_policy``)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from drake_tactile.exploration import reference_names
+    from drake_tactile.figures import save_figure, subplots
     from drake_tactile.rl.env import TactileExploreEnv
 
     spec = resolve_policy(policy, policies_dir, stochastic)
@@ -617,7 +607,7 @@ def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, ou
     names = reference_names(env.exploration)
     env.close()
     t = np.arange(len(ep["belief"])) * env.station_config.action_period
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+    fig, ax = subplots(figsize=(6, 3.5))
     for k, name in enumerate(names):
         ax.plot(t, ep["belief"][:, k], label=name, lw=2 if name == object_name else 1)
     ax.set_xlabel("time (s)")
@@ -626,11 +616,7 @@ def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, ou
     actions = f"sampled actions, seed {seed}" if stochastic else "mean actions"
     ax.set_title(f"Belief during a {spec.name} episode ({actions}); ground truth: {object_name}", fontsize=10)
     ax.legend(loc="upper left", ncol=len(names), fontsize=8)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
+    out = save_figure(fig, Path(out), dpi=100)
     (out.with_suffix(".json")).write_text(json.dumps({"object": object_name, "policy": spec.name, "names": names,
                                                       "stochastic": stochastic, "seed": seed,
                                                       "contact_points": ep["contact_points"],

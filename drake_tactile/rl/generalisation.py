@@ -142,12 +142,9 @@ def verdict_markdown(v: Verdict) -> str:
 
 def plot_verdict(v: Verdict, path: str | Path) -> Path:
     """Per corpus shape, ``a`` against ``b`` in contact points and in coverage."""
-    import matplotlib
+    from drake_tactile.figures import save_figure, subplots
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
+    fig, axes = subplots(1, 2, figsize=(10, 4.6))
     for ax, metric, label in zip(axes, ("points", "coverage"), ("contact points", "coverage")):
         x = np.array([s[f"{v.b}_{metric}"] for s in v.shapes])
         y = np.array([s[f"{v.a}_{metric}"] for s in v.shapes])
@@ -165,12 +162,7 @@ def plot_verdict(v: Verdict, path: str | Path) -> Path:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.suptitle(f"Corpus test shapes: {v.wins} of {len(v.shapes)} won (needed {v.wins_needed})")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def write_verdict(corpus: dict, library: dict, out: str | Path, intro: str, a: str = "sdp_gen", b: str = "dr_gen"):
@@ -247,10 +239,7 @@ def write_seed_summary(
     ``out``; returns their paths."""
     import json
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from drake_tactile.figures import save_figure, subplots
 
     summary = seed_summary(out, a, b)
     out = Path(out)
@@ -289,7 +278,7 @@ def write_seed_summary(
     paths = {"md": out / "verdict.md", "json": out / "verdict.json", "png": out / "verdict.png"}
     paths["md"].write_text("\n".join(lines) + "\n")
     paths["json"].write_text(json.dumps({"holds_in": holds, "seeds": summary}, indent=1) + "\n")
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    fig, axes = subplots(1, 2, figsize=(9, 3.8))
     width = 0.8 / len(policies)
     for ax, key, label in zip(axes, ("corpus_points", "corpus_coverage"), ("contact points", "coverage")):
         for k, p in enumerate(policies):
@@ -300,7 +289,5 @@ def write_seed_summary(
         ax.grid(axis="y", alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.suptitle(f"Corpus test shapes per training seed: the rule holds in {holds} of {len(summary)}")
-    fig.tight_layout()
-    fig.savefig(paths["png"], dpi=110)
-    plt.close(fig)
+    save_figure(fig, paths["png"], dpi=110)
     return paths

@@ -110,12 +110,9 @@ def adoption_markdown(a: Adoption) -> str:
 def plot_adoption(a: Adoption, path: str | Path) -> Path:
     """Per object, candidate minus committed mean contact points with a 2 se bar, one
     panel per candidate: a bar whose top is below zero is "below beyond noise"."""
-    import matplotlib
+    from drake_tactile.figures import save_figure, subplots
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(a.pairs), figsize=(5 * len(a.pairs), 4), squeeze=False)
+    fig, axes = subplots(1, len(a.pairs), figsize=(5 * len(a.pairs), 4), squeeze=False)
     for ax, (candidate, committed) in zip(axes[0], a.pairs.items()):
         rows = [r for r in a.rows if r["candidate"] == candidate]
         x = np.arange(len(rows))
@@ -127,12 +124,7 @@ def plot_adoption(a: Adoption, path: str | Path) -> Path:
         ax.set_ylabel(f"{candidate} − {committed}, contact points")
         ax.set_title(f"{candidate}: not below on {a.not_below(candidate)} of {len(rows)} (needed {a.needed})")
         ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def write_adoption(a: Adoption, out: str | Path, intro: str) -> dict[str, Path]:

@@ -172,15 +172,12 @@ def plot_per_seed(stats: dict, out: str | Path) -> Path:
     mean with the seed-level 95% interval, per object; right (with a pair), each seed's
     A − B with Welch's interval over its trials, and the mean over seeds with the t
     interval over seeds."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from drake_tactile.figures import save_figure, subplots
 
     objects, policies, seeds = stats["objects"], stats["policies"], stats["seeds"]
     markers = "osD^v<>phX*"
     panels = 2 if "difference" in stats else 1
-    fig, axes = plt.subplots(1, panels, figsize=(panels * (1.5 + 0.9 * len(objects)), 4), squeeze=False)
+    fig, axes = subplots(1, panels, figsize=(panels * (1.5 + 0.9 * len(objects)), 4), squeeze=False)
     ax = axes[0][0]
     width = 0.8 / len(policies)
     for j, p in enumerate(policies):
@@ -219,12 +216,7 @@ def plot_per_seed(stats: dict, out: str | Path) -> Path:
         ax.set_ylabel(f"{A} − {B}")
         ax.set_title(f"{A} − {B}: per seed (Welch 95%) and over seeds (t 95%)", fontsize=10)
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=100)
 
 
 def write_seed_stats(
@@ -345,14 +337,11 @@ def plot_seed_differences(
     title: str | None = None,
 ) -> Path:
     """Draws each seed's A − B per object with its 95% interval into the PNG ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from drake_tactile.figures import save_figure, subplots
 
     comparisons, _, objects = _comparisons(seeds, a, b, metric)
     A, B = a.upper(), b.upper()
-    fig, ax = plt.subplots(figsize=(1.2 + 0.8 * len(objects), 3.6))
+    fig, ax = subplots(figsize=(1.2 + 0.8 * len(objects), 3.6))
     width = 0.8 / len(seeds)
     for k, (label, c) in enumerate(comparisons.items()):
         x = np.arange(len(objects)) - 0.4 + width * (k + 0.5)
@@ -364,12 +353,7 @@ def plot_seed_differences(
     ax.set_ylabel(f"{A} − {B}, {metric.replace('_', ' ')}")
     ax.set_title(title or f"{A} − {B} per training seed (difference of means, 95% interval)")
     ax.legend()
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=100)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -941,10 +941,7 @@ def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optio
 def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
     """learning_curve.png from episodes.csv: information gain and contact points per
     episode and their running means, against env steps."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from drake_tactile.figures import save_figure, subplots
 
     run_dir = Path(run_dir)
     path = run_dir / "episodes.csv"
@@ -958,7 +955,7 @@ def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
     metrics = [("information_gain", "information gain (nats)")]
     if all(r.get("contact_points") not in (None, "") for r in rows):
         metrics.append(("contact_points", "contact points"))
-    fig, axes = plt.subplots(1, len(metrics), figsize=(6 * len(metrics), 3.5), squeeze=False)
+    fig, axes = subplots(1, len(metrics), figsize=(6 * len(metrics), 3.5), squeeze=False)
     for ax, (key, label) in zip(axes[0], metrics):
         value = np.array([float(r[key]) for r in rows])
         k = min(10, len(value))
@@ -969,11 +966,7 @@ def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
         ax.set_ylabel(f"{label} per episode")
         ax.legend()
     fig.suptitle(f"SAC learning curve: {run_dir.name}")
-    fig.tight_layout()
-    out = run_dir / "learning_curve.png"
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return save_figure(fig, run_dir / "learning_curve.png", dpi=100)
 
 
 def plot_learning_curves(
@@ -988,10 +981,7 @@ def plot_learning_curves(
     (default: each run's folder name). ``by_object``: one panel per object instead, of
     the contact points of that object's episodes (running mean over ``window`` of them),
     which shows where runs that look alike on the mean differ."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from drake_tactile.figures import save_figure, subplots
 
     run_dirs = [Path(d) for d in run_dirs]
     labels = [d.name for d in run_dirs] if labels is None else list(labels)
@@ -1010,7 +1000,7 @@ def plot_learning_curves(
     else:
         panels = [(None, "information_gain", "information gain (nats)"), (None, "contact_points", "contact points")]
     width = 4 * len(panels) if by_object else 12
-    fig, axes = plt.subplots(1, len(panels), figsize=(width, 4), squeeze=False)
+    fig, axes = subplots(1, len(panels), figsize=(width, 4), squeeze=False)
     for ax, (name, key, quantity) in zip(axes[0], panels):
         for label, rows in runs:
             rows = [r for r in rows if name is None or r["object"] == name]
@@ -1026,9 +1016,4 @@ def plot_learning_curves(
             ax.set_title(name)
         ax.legend(fontsize=8)
     fig.suptitle("SAC learning curves" + (" by object" if by_object else ""))
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=100)

@@ -78,13 +78,12 @@ def scatter_grid(
     max_points: int = 1200,
 ) -> Path:
     """A grid of 3-D scatter plots of point clouds in metres (None leaves a cell empty)."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from drake_tactile.figures import save_figure
 
     nr, nc = len(grid), len(grid[0])
-    fig = plt.figure(figsize=(1.9 * nc, 1.9 * nr))
+    fig = Figure(figsize=(1.9 * nc, 1.9 * nr))
     rng = np.random.default_rng(0)
     for i, row in enumerate(grid):
         for j, pts in enumerate(row):
@@ -104,11 +103,7 @@ def scatter_grid(
     fig.tight_layout(rect=(0, 0, 1, 1 - 0.35 / (1.9 * nr)))
     if title:
         fig.suptitle(title, fontsize=9, y=0.998)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110, tight_layout=False)
 
 
 def decoder_table(

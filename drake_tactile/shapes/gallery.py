@@ -24,11 +24,11 @@ def render_gallery(
     Every panel spans the same ``extent`` (m) in x, y and z (None: each panel fits its
     shape), so the panels compare sizes; the title gives the name and largest extent.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.colors
+    from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    from drake_tactile.figures import save_figure
 
     if not shapes:
         raise ValueError("a gallery needs at least one shape")
@@ -36,7 +36,7 @@ def render_gallery(
         raise ValueError(f"gallery columns {cols!r} must be >= 1")
     cols = min(cols, len(shapes))
     rows = math.ceil(len(shapes) / cols)
-    fig = plt.figure(figsize=(cols * panel_size, rows * panel_size * 1.05))
+    fig = Figure(figsize=(cols * panel_size, rows * panel_size * 1.05))
     light = np.array([-0.3, -0.6, 0.75])  # from the viewer's upper left
     light /= np.linalg.norm(light)
     base = np.array(matplotlib.colors.to_rgb("tab:blue"))
@@ -57,8 +57,4 @@ def render_gallery(
         ax.text2D(0.5, 0.97, f"{s.name}\n{100 * m.extents.max():.1f} cm", transform=ax.transAxes, ha="center",
                   va="top", fontsize=7)  # fmt: skip
     fig.subplots_adjust(left=0, right=1, bottom=0.03, top=0.97, wspace=0, hspace=0.1)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=dpi, tight_layout=False)

@@ -1,0 +1,35 @@
+"""Figures written to files.
+
+The library draws with matplotlib's object-oriented API and never through ``pyplot``:
+writing a figure then neither switches the backend of the caller's session (a notebook
+keeps its inline backend) nor leaves the figure open in pyplot's registry.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import IO
+
+from matplotlib.figure import Figure
+
+
+def subplots(
+    nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float] | None = None, dpi: float | None = None, **kwargs
+):
+    """A new figure and its grid of axes, as ``pyplot.subplots`` (other keyword arguments
+    go to ``Figure.subplots``: ``squeeze``, ``sharex``, ``subplot_kw``, ...)."""
+    fig = Figure(figsize=figsize, dpi=dpi)
+    return fig, fig.subplots(nrows, ncols, **kwargs)
+
+
+def save_figure(fig: Figure, path: str | Path | IO[bytes], *, dpi: int = 100, tight_layout: bool = True, **kwargs):
+    """Lays ``fig`` out (``tight_layout``, unless False because the caller placed the axes
+    itself) and writes it to ``path``, creating its folder; a binary stream is written as
+    is (``format=`` then names the format). Returns ``path``."""
+    if tight_layout:
+        fig.tight_layout()
+    if isinstance(path, (str, Path)):
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi, **kwargs)
+    return path
