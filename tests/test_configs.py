@@ -28,6 +28,7 @@ POLICIES = (
     "dr_gen_warm",
     "sdp_60k",
     "dr_60k",
+    "sdp_gen_touch",
 )
 RUN_SPECIFIC = ("encoder",)
 """TrainConfig fields that name a run's own files, not part of a recipe."""
