@@ -1,0 +1,18 @@
+# The general encoder's recipe (configs/encoder/general.yaml) trained longer on more
+# shapes: all 4,000 shapes of the corpus's training split (was 2,000) and 30,000 steps
+# (was 4,700; its loss was still falling at the end). Everything else is general.yaml's.
+# Adopted only if its mean Chamfer distance on corpus:val:200 (full clouds) is below
+# general's (docs/general_encoder.md, "A longer training").
+#   drake-tactile train-encoder --config configs/encoder/general_long.yaml --out models/encoder/general_long
+seed: 0
+steps: 30000
+n_components: 64
+train_objects: [box, ball, cylinder, bell, cone]
+train_corpus: "corpus:train"
+memory_objects: [box, ball, cylinder, bell, cone]
+completion_patterns: 256
+val_corpus: "corpus:val:50"
+min_fraction: 0.125
+patch_probability: 0.25
+contact_probability: 0.25
+chamfer_weight: 0.1
