@@ -29,6 +29,7 @@ POLICIES = (
     "sdp_60k",
     "dr_60k",
     "sdp_gen_touch",
+    "dr_gen_touch",
 )
 RUN_SPECIFIC = ("encoder",)
 """TrainConfig fields that name a run's own files, not part of a recipe."""
