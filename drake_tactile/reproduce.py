@@ -19,8 +19,9 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   against the point-set baselines at equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
 * ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``);
-* ``corpus-policies`` (recipe 1), ``corpus-policies-warm`` (recipe 2, from the committed DR)
-  and ``corpus-policies-touch`` (recipe 3, recipe 2 with a reward weighted towards touching;
+* ``corpus-policies`` (recipe 1), ``corpus-policies-warm`` (recipe 2, from the committed DR),
+  ``corpus-policies-touch`` (recipe 3, recipe 2 with a reward weighted towards touching) and
+  ``corpus-policies-scaled`` (recipe 4, recipe 3 with the shape codes scaled;
   ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
   shapes and the library objects, and the generalisation rule's verdict per training seed
   (``models/policies`` and ``models/seed1``; ``--seed N`` for one).
@@ -522,10 +523,13 @@ CORPUS_RECIPES: dict[str, CorpusRecipe] = {
     "corpus-policies": CorpusRecipe(("sdp_gen", "dr_gen")),
     "corpus-policies-warm": CorpusRecipe(("sdp_gen_warm", "dr_gen_warm"), reference="dr"),
     "corpus-policies-touch": CorpusRecipe(("sdp_gen_touch", "dr_gen_touch"), reference="dr"),
+    "corpus-policies-scaled": CorpusRecipe(("sdp_gen_scaled", "dr_gen_touch"), reference="dr"),
 }
 """Recipe 1 (trained on the corpus from scratch), recipe 2 (from the committed DR, the
-checkpoint chosen on validation shapes, reported against that DR) and recipe 3 (recipe 2
-with Eq. 7 weighted a tenth against the contact points): docs/corpus_policies.md."""
+checkpoint chosen on validation shapes, reported against that DR), recipe 3 (recipe 2
+with Eq. 7 weighted a tenth against the contact points) and recipe 4 (recipe 3 with the
+shape codes scaled by 0.1 inside SAC's networks; its DR twin is recipe 3's):
+docs/corpus_policies.md."""
 
 
 CORPUS_CELLS = "evaluation-cells"
@@ -676,6 +680,7 @@ ARTEFACTS: dict[str, tuple[Callable[..., dict], str]] = {
     "corpus-policies": (corpus_policies, "policy"),
     "corpus-policies-warm": (functools.partial(corpus_policies, artefact="corpus-policies-warm"), "policy"),
     "corpus-policies-touch": (functools.partial(corpus_policies, artefact="corpus-policies-touch"), "policy"),
+    "corpus-policies-scaled": (functools.partial(corpus_policies, artefact="corpus-policies-scaled"), "policy"),
 }
 """Each artefact's function and the part of ``Budget`` it takes."""
 
@@ -765,7 +770,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="table3: SDP and DR of training seeds 0..N-1 (committed ones as they are, the others "
                         "trained), every training and evaluation cell a Ray task; seed statistics")  # fmt: skip
     p.add_argument("--seed", type=int, action="append", default=None, dest="training_seeds", metavar="N",
-                   help="corpus-policies(-warm, -touch): only training seed N's pair (repeatable; default every committed seed)")  # fmt: skip
+                   help="corpus-policies(-warm, -touch, -scaled): only training seed N's pair (repeatable; default every committed seed)")  # fmt: skip
     from drake_tactile.sweep import add_ray_args
 
     add_ray_args(p)

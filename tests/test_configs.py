@@ -134,6 +134,15 @@ def test_the_corpus_recipes_differ_only_where_they_say(variant):
         assert {key for key in sdp if sdp[key] != dr[key]} == {"policy_name", "variant", "encoder"}
 
 
+def test_recipe_4_is_recipe_3_with_the_shape_codes_scaled():
+    """sdp_gen_scaled differs from sdp_gen_touch only in the factor on the shape codes;
+    its DR twin is dr_gen_touch, which has no shape codes to scale."""
+    touch, scaled = (dataclasses.asdict(_recipe(name)) for name in ("sdp_gen_touch", "sdp_gen_scaled"))
+    assert {key for key in touch if touch[key] != scaled[key]} == {"policy_name", "shape_input_scale"}
+    assert scaled["shape_input_scale"] == 0.1
+    assert _recipe("dr_gen_touch").shape_input_scale == 1.0
+
+
 @pytest.mark.parametrize("variant", ("sdp", "dr"))
 def test_the_60k_recipe_is_the_committed_one_stopped_at_60000_steps(variant):
     """docs/learner.md's cheaper Table III recipe: only the budget (and so the cone stage,

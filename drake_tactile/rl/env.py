@@ -141,6 +141,8 @@ class TactileExploreEnv(DrakeGymEnv):
         # DrakeGymEnv writes into self.metadata: give it an instance copy, not the class's.
         self.metadata = dict(type(self).metadata)
         n_obs = self.exploration.GetOutputPort("observation").size()
+        self.shape_input_size: int = 2 * self.exploration.GetSubsystemByName("observation_assembler").latent_size
+        """How many of the observation's values, its last, are the shape codes z, z' (0: "robot")."""
         super().__init__(
             simulator=simulator,
             time_step=station_config.action_period,

@@ -42,10 +42,12 @@ def save_policy(model, directory: str | Path, **metadata) -> Path:
     with ``metadata`` (whose ``algo``, default "sac", says which)."""
     from safetensors.torch import save_file
 
+    from drake_tactile.rl.input_scale import fold, input_scale
+
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     actor = model.policy.actor
-    state = {k: v.detach().cpu().contiguous() for k, v in actor.state_dict().items()}
+    state = {k: v.detach().cpu().contiguous() for k, v in fold(actor.state_dict(), input_scale(actor)).items()}
     save_file(state, str(directory / POLICY_WEIGHTS))
     save_file(training_state(model), str(directory / TRAINING_STATE))
     config = {
@@ -64,10 +66,15 @@ def save_policy(model, directory: str | Path, **metadata) -> Path:
 def training_state(model) -> dict:
     """The tensors of SAC ``model`` besides its actor that training goes on from: the
     critics (``critic.*``), their targets (``critic_target.*``; CrossQ has none) and,
-    where the entropy coefficient is learned, ``log_ent_coef``."""
-    state = {f"critic.{k}": v for k, v in model.critic.state_dict().items()}
-    if getattr(model, "critic_target", None) is not None:
-        state.update({f"critic_target.{k}": v for k, v in model.critic_target.state_dict().items()})
+    where the entropy coefficient is learned, ``log_ent_coef``. A ScaledInputs factor is
+    folded into the first layers, as for the actor."""
+    from drake_tactile.rl.input_scale import fold, input_scale
+
+    state = {}
+    for name in ("critic", "critic_target"):
+        module = getattr(model, name, None)
+        if module is not None:
+            state.update({f"{name}.{k}": v for k, v in fold(module.state_dict(), input_scale(module)).items()})
     if getattr(model, "log_ent_coef", None) is not None:
         state["log_ent_coef"] = model.log_ent_coef.detach().reshape(1)
     return {k: v.detach().cpu().contiguous() for k, v in state.items()}
@@ -97,8 +104,11 @@ def load_training_state(model, directory: str | Path, extra_inputs: int = 0) -> 
 
     ``extra_inputs``: ``model``'s observation is the directory's followed by this many
     more values (SDP's shape codes after DR's robot state); their weights start at zero
-    (``widen_inputs``), so the model starts as the saved policy and critics."""
+    (``widen_inputs``), so the model starts as the saved policy and critics. A model
+    with ScaledInputs gets the weights of the unscaled observation divided by its factors."""
     import torch
+
+    from drake_tactile.rl.input_scale import input_scale, unfold
 
     directory = Path(directory)
     doc = read_json(directory / POLICY_CONFIG, "policy file")
@@ -107,7 +117,8 @@ def load_training_state(model, directory: str | Path, extra_inputs: int = 0) -> 
     at = int(doc["observation_size"])
 
     def fit(tensors: dict, module) -> dict:
-        return widen_inputs(tensors, module.state_dict(), at, extra_inputs) if extra_inputs else tensors
+        widened = widen_inputs(tensors, module.state_dict(), at, extra_inputs) if extra_inputs else tensors
+        return unfold(widened, input_scale(module))
 
     try:
         model.policy.actor.load_state_dict(fit(actor, model.policy.actor))

@@ -130,6 +130,13 @@ class TrainConfig:
     [256, 256] one on one CPU core, against 1.2x with [256, 256] critics
     (``benchmarks/bench_learner.py``)."""
 
+    shape_input_scale: float = 1.0
+    """"sdp" with SAC: a factor on the shape codes z, z' inside the actor and critics (1:
+    as observed). Below 1 their first-layer weights change the networks' features more
+    slowly against the robot state's, as if trained at that fraction of the learning
+    rate (``drake_tactile.rl.input_scale``). Exported policies hold it folded into their
+    weights and take the observation as it is."""
+
     reward_scale: float = 0.05
     """The reward (nats per step, up to ~100) is multiplied by this for SAC (the env's
     ``reward_scale``), so SB3's logged episode returns (``rollout/ep_rew_mean``) are in
@@ -215,6 +222,12 @@ class TrainConfig:
         for name in ("learning_rate", "tau", "reward_scale"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} = {getattr(self, name)!r} must be > 0")
+        if not (np.isfinite(self.shape_input_scale) and self.shape_input_scale > 0):
+            raise ConfigError(f"shape_input_scale = {self.shape_input_scale!r} must be a finite number > 0")
+        if self.shape_input_scale != 1.0 and (self.variant != "sdp" or self.algo != "sac"):
+            raise ConfigError(f"shape_input_scale = {self.shape_input_scale!r} scales SDP's shape codes in SAC's "
+                              f"networks; variant {self.variant!r} with algo {self.algo!r} must keep 1.0 "
+                              "(CrossQ's batch renormalisation would undo it)")  # fmt: skip
         if not self.contact_reward >= 0:
             raise ConfigError(f"contact_reward = {self.contact_reward!r} must be >= 0 (nats per contact point)")
         if not 0 < self.gamma <= 1:
@@ -430,6 +443,14 @@ def new_model(cfg: TrainConfig, env):
         kwargs["policy_kwargs"] = dict(
             net_arch=list(cfg.net_arch) if same else dict(pi=list(cfg.net_arch), qf=cfg.critic_arch())
         )
+        if cfg.shape_input_scale != 1.0:
+            from drake_tactile.rl.input_scale import ScaledInputs
+
+            n_obs = env.observation_space.shape[0]
+            n_shape = int(env.get_attr("shape_input_size")[0])  # z and z', the observation's last values
+            scale = [1.0] * (n_obs - n_shape) + [float(cfg.shape_input_scale)] * n_shape
+            kwargs["policy_kwargs"].update(features_extractor_class=ScaledInputs,
+                                           features_extractor_kwargs=dict(scale=scale))  # fmt: skip
     return algo_class(cfg.algo)("MlpPolicy", env, **kwargs)
 
 
