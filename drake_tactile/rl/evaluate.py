@@ -616,7 +616,7 @@ def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, ou
     actions = f"sampled actions, seed {seed}" if stochastic else "mean actions"
     ax.set_title(f"Belief during a {spec.name} episode ({actions}); ground truth: {object_name}", fontsize=10)
     ax.legend(loc="upper left", ncol=len(names), fontsize=8)
-    out = save_figure(fig, Path(out), dpi=100)
+    out = save_figure(fig, out, dpi=100)
     (out.with_suffix(".json")).write_text(json.dumps({"object": object_name, "policy": spec.name, "names": names,
                                                       "stochastic": stochastic, "seed": seed,
                                                       "contact_points": ep["contact_points"],
