@@ -21,7 +21,8 @@ GENERAL_TRAINED_ON = "e7341c42c12acd152838ed2735b1c17f17c0e22c2c976cf6eb7b27f83b
     [("policies/sdp", "station", TRAINED_ON), ("seed1/sdp", "station", TRAINED_ON),
      ("policies/sdp_gen", "general", GENERAL_TRAINED_ON), ("seed1/sdp_gen", "general", GENERAL_TRAINED_ON),
      ("policies/sdp_gen_warm", "general", GENERAL_TRAINED_ON), ("policies/sdp_60k", "station", TRAINED_ON),
-     ("policies/sdp_gen_touch", "general", GENERAL_TRAINED_ON)],
+     ("policies/sdp_gen_touch", "general", GENERAL_TRAINED_ON),
+     ("policies/sdp_gen_scaled", "general", GENERAL_TRAINED_ON)],
 )  # fmt: skip
 def test_committed_sdp_reads_the_encoder_it_was_trained_on(policy, encoder_name, trained_on):
     directory = MODELS / policy

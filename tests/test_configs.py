@@ -30,6 +30,7 @@ POLICIES = (
     "dr_60k",
     "sdp_gen_touch",
     "dr_gen_touch",
+    "sdp_gen_scaled",
 )
 RUN_SPECIFIC = ("encoder",)
 """TrainConfig fields that name a run's own files, not part of a recipe."""

@@ -8,7 +8,7 @@ import torch
 from stable_baselines3 import SAC
 
 from drake_tactile.config import ConfigError
-from drake_tactile.rl.input_scale import ScaledInputs, input_scale
+from drake_tactile.rl.input_scale import ScaledInputs, first_layer_spread, input_scale
 from drake_tactile.rl.policy_io import SavedPolicy, load_policy, load_training_state, save_policy
 from drake_tactile.rl.train import TrainConfig, algo_class, run_checkpoints, train_policy
 
@@ -101,3 +101,7 @@ def test_scaled_sdp_from_dr_exports_what_it_learned(tmp_path):
     with torch.no_grad():
         expected = model.policy.actor(torch.as_tensor(obs), deterministic=True).numpy()
     np.testing.assert_allclose(np.stack([sdp(o) for o in obs]), expected, atol=1e-5)
+    # The shape columns start at zero: before the first update they move no feature.
+    spread = first_layer_spread(tmp_path / "sdp")
+    assert sorted(spread) == sorted(zips) and all(s["robot"] > 0 for s in spread.values())
+    assert spread[min(spread)]["shape"] <= spread[50]["shape"] and spread[50]["shape"] > 0

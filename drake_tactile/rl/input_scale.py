@@ -75,3 +75,59 @@ def _columns_times(state: dict, factors: torch.Tensor | None) -> dict:
         weight = state[key]
         out[key] = torch.cat([weight[:, :n] * factors.to(weight.dtype), weight[:, n:]], dim=1)
     return out
+
+
+def first_layer_spread(run_dir, steps=None) -> dict[int, dict[str, float]]:
+    """How much the robot state and the shape codes each move an SDP run's actor features:
+    for each checkpoint of ``run_dir`` (or those at ``steps``), the standard deviation over
+    the observations of the run's newest replay buffer of the robot-state part and of the
+    shape part of the first layer's pre-activations (ScaledInputs' factor included), mean
+    over the layer's units. ``python -m drake_tactile.rl.input_scale RUN_DIR`` prints it."""
+    import pickle
+    from pathlib import Path
+
+    from drake_tactile.rl.train import algo_class, run_checkpoints
+
+    folder, zips = run_checkpoints(run_dir)
+    buffers = sorted(Path(folder, "checkpoints").glob("*replay_buffer_*_steps.pkl"))
+    if not buffers:
+        raise FileNotFoundError(f"{folder / 'checkpoints'} holds no replay buffer")
+    with open(buffers[-1], "rb") as f:
+        buffer = pickle.load(f)
+    filled = buffer.buffer_size if buffer.full else buffer.pos
+    obs = buffer.observations[:filled].reshape(-1, buffer.observations.shape[-1])
+    chosen = sorted(zips) if steps is None else list(steps)
+    out = {}
+    for step in chosen:
+        model = algo_class("sac").load(zips[step], device="cpu")
+        n_shape = _shape_size(folder)
+        actor = model.policy.actor
+        weight = fold(actor.state_dict(), input_scale(actor))[ACTOR_FIRST_LAYER].numpy()
+        robot, shape = obs[:, :-n_shape] @ weight[:, :-n_shape].T, obs[:, -n_shape:] @ weight[:, -n_shape:].T
+        out[step] = {"robot": float(robot.std(0).mean()), "shape": float(shape.std(0).mean())}
+    return out
+
+
+def _shape_size(folder) -> int:
+    """2 x the latent size of the encoder an SDP run copied into ``folder/policy/encoder``."""
+    import json
+    from pathlib import Path
+
+    path = Path(folder, "policy", "encoder", "config.json")
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} does not exist: {folder} is not an SDP run (it has no encoder copy)")
+    return 2 * int(json.loads(path.read_text())["encoder_config"]["latent_dim"])
+
+
+if __name__ == "__main__":
+    import argparse
+    import json
+
+    # The package's own module, not this __main__ copy: checkpoints hold its ScaledInputs.
+    from drake_tactile.rl import input_scale as module
+
+    parser = argparse.ArgumentParser(description="first_layer_spread of an SDP run, as JSON")
+    parser.add_argument("run_dir")
+    parser.add_argument("--steps", type=int, nargs="*", help="checkpoints (default: every one)")
+    args = parser.parse_args()
+    print(json.dumps(module.first_layer_spread(args.run_dir, args.steps), indent=1))
