@@ -83,8 +83,9 @@ def first_layer_spread(run_dir, steps=None) -> dict[int, dict[str, float]]:
     the observations of the run's newest replay buffer of the robot-state part and of the
     shape part of the first layer's pre-activations (ScaledInputs' factor included), mean
     over the layer's units. ``python -m drake_tactile.rl.input_scale RUN_DIR`` prints it."""
-    import pickle
     from pathlib import Path
+
+    from stable_baselines3.common.save_util import load_from_pkl
 
     from drake_tactile.rl.train import algo_class, run_checkpoints
 
@@ -92,8 +93,8 @@ def first_layer_spread(run_dir, steps=None) -> dict[int, dict[str, float]]:
     buffers = sorted(Path(folder, "checkpoints").glob("*replay_buffer_*_steps.pkl"))
     if not buffers:
         raise FileNotFoundError(f"{folder / 'checkpoints'} holds no replay buffer")
-    with open(buffers[-1], "rb") as f:
-        buffer = pickle.load(f)
+    # SB3's own replay-buffer format (a run's checkpoint, never a committed file).
+    buffer = load_from_pkl(buffers[-1])
     filled = buffer.buffer_size if buffer.full else buffer.pos
     obs = buffer.observations[:filled].reshape(-1, buffer.observations.shape[-1])
     chosen = sorted(zips) if steps is None else list(steps)
