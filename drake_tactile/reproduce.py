@@ -21,8 +21,8 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
 * ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``);
 * ``corpus-policies`` (recipe 1), ``corpus-policies-warm`` (recipe 2, from the committed DR),
   ``corpus-policies-touch`` (recipe 3, recipe 2 with a reward weighted towards touching) and
-  ``corpus-policies-scaled`` (recipe 4, recipe 3 with the shape codes scaled;
-  ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
+  ``corpus-policies-scaled`` (recipe 4, recipe 3 with the shape codes scaled) and
+  ``corpus-policies-long`` (recipe 5, recipe 4 with the longer-trained encoder; ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
   shapes and the library objects, and the generalisation rule's verdict per training seed
   (``models/policies`` and ``models/seed1``; ``--seed N`` for one).
 
@@ -524,11 +524,13 @@ CORPUS_RECIPES: dict[str, CorpusRecipe] = {
     "corpus-policies-warm": CorpusRecipe(("sdp_gen_warm", "dr_gen_warm"), reference="dr"),
     "corpus-policies-touch": CorpusRecipe(("sdp_gen_touch", "dr_gen_touch"), reference="dr"),
     "corpus-policies-scaled": CorpusRecipe(("sdp_gen_scaled", "dr_gen_touch"), reference="dr"),
+    "corpus-policies-long": CorpusRecipe(("sdp_gen_long", "dr_gen_touch"), reference="dr"),
 }
 """Recipe 1 (trained on the corpus from scratch), recipe 2 (from the committed DR, the
 checkpoint chosen on validation shapes, reported against that DR), recipe 3 (recipe 2
-with Eq. 7 weighted a tenth against the contact points) and recipe 4 (recipe 3 with the
-shape codes scaled by 0.1 inside SAC's networks; its DR twin is recipe 3's):
+with Eq. 7 weighted a tenth against the contact points), recipe 4 (recipe 3 with the
+shape codes scaled by 0.1 inside SAC's networks; its DR twin is recipe 3's) and recipe 5
+(recipe 4 with the longer-trained general encoder, the same DR twin):
 docs/corpus_policies.md."""
 
 
@@ -677,10 +679,7 @@ ARTEFACTS: dict[str, tuple[Callable[..., dict], str]] = {
     "table3-60k": (table3_60k, "policy"),
     "fig11": (fig11, "policy"),
     "seeds": (seeds, "policy"),
-    "corpus-policies": (corpus_policies, "policy"),
-    "corpus-policies-warm": (functools.partial(corpus_policies, artefact="corpus-policies-warm"), "policy"),
-    "corpus-policies-touch": (functools.partial(corpus_policies, artefact="corpus-policies-touch"), "policy"),
-    "corpus-policies-scaled": (functools.partial(corpus_policies, artefact="corpus-policies-scaled"), "policy"),
+    **{name: (functools.partial(corpus_policies, artefact=name), "policy") for name in CORPUS_RECIPES},
 }
 """Each artefact's function and the part of ``Budget`` it takes."""
 

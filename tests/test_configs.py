@@ -144,6 +144,13 @@ def test_recipe_4_is_recipe_3_with_the_shape_codes_scaled():
     assert _recipe("dr_gen_touch").shape_input_scale == 1.0
 
 
+def test_recipe_5_is_recipe_4_with_the_longer_trained_encoder():
+    """sdp_gen_long differs from sdp_gen_scaled only in the encoder it reads."""
+    scaled, long = (dataclasses.asdict(_recipe(name)) for name in ("sdp_gen_scaled", "sdp_gen_long"))
+    assert {key for key in scaled if scaled[key] != long[key]} == {"policy_name", "encoder"}
+    assert long["encoder"] == "models/encoder/general_long"
+
+
 @pytest.mark.parametrize("variant", ("sdp", "dr"))
 def test_the_60k_recipe_is_the_committed_one_stopped_at_60000_steps(variant):
     """docs/learner.md's cheaper Table III recipe: only the budget (and so the cone stage,
