@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 TORCH := torch==2.13.0
 TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
 
-.PHONY: setup browser lint demo test bench objects clean
+.PHONY: setup browser lint demo picture test bench objects clean
 
 # torch's CPU build is installed first: the default torch wheel for Linux is the CUDA
 # build, which pulls about 3 GB of NVIDIA libraries. PyTorch's CPU wheel index (TORCH_INDEX)
@@ -27,6 +27,10 @@ setup: $(STAMP)
 
 demo: setup
 	$(VENV)/bin/drake-tactile demo --html out/demo.html
+
+# The README's picture: the demo's replay at its last step, in headless chromium.
+picture: demo browser
+	$(PY) tests/headless_chromium.py out/demo.html docs/img/demo.png --seek 1000 --width 1100 --height 640
 
 # The browser tests (tests/test_browser.py) screenshot Meshcat in Debian's headless
 # chromium; CI runs as root on a fresh machine, so install it there.

@@ -238,3 +238,16 @@ def meshcat_children(browser: HeadlessChromium, path: str) -> list[str] | None:
         f" for (const p of {json.dumps(parts)}) {{ if (!(p in n.children)) return null; n = n.children[p]; }}"
         " return Object.keys(n.children); })()"
     )
+
+
+if __name__ == "__main__":
+    import argparse
+
+    parser = argparse.ArgumentParser(description="Screenshot a Meshcat page (e.g. the README's picture).")
+    parser.add_argument("page", help="a Meshcat StaticHtml file or URL")
+    parser.add_argument("png", help="the PNG to write")
+    parser.add_argument("--seek", type=float, default=None, help="pause a replay at this time (s) first")
+    parser.add_argument("--width", type=int, default=800)
+    parser.add_argument("--height", type=int, default=600)
+    args = parser.parse_args()
+    screenshot_meshcat(args.page, args.png, seek=args.seek, width=args.width, height=args.height, timeout=60.0)
