@@ -15,6 +15,9 @@ TRAINED_ON = "e58d022b9f13853f17905fea0b4e1cd81447b618349c22904cf3decede27ca02"
 GENERAL_TRAINED_ON = "e7341c42c12acd152838ed2735b1c17f17c0e22c2c976cf6eb7b27f83bdbd6d4"
 """SHA-256 of the general encoder's weights that sdp_gen was trained with (frozen)."""
 
+GENERAL_LONG_TRAINED_ON = "87d79d2a89f1722c0772d5ad222c1f90eb01193696e250c81fded5a5fafbe611"
+"""SHA-256 of the longer-trained general encoder's weights that sdp_gen_long was trained with (frozen)."""
+
 
 @pytest.mark.parametrize(
     "policy, encoder_name, trained_on",
@@ -22,7 +25,8 @@ GENERAL_TRAINED_ON = "e7341c42c12acd152838ed2735b1c17f17c0e22c2c976cf6eb7b27f83b
      ("policies/sdp_gen", "general", GENERAL_TRAINED_ON), ("seed1/sdp_gen", "general", GENERAL_TRAINED_ON),
      ("policies/sdp_gen_warm", "general", GENERAL_TRAINED_ON), ("policies/sdp_60k", "station", TRAINED_ON),
      ("policies/sdp_gen_touch", "general", GENERAL_TRAINED_ON),
-     ("policies/sdp_gen_scaled", "general", GENERAL_TRAINED_ON)],
+     ("policies/sdp_gen_scaled", "general", GENERAL_TRAINED_ON),
+     ("policies/sdp_gen_long", "general_long", GENERAL_LONG_TRAINED_ON)],
 )  # fmt: skip
 def test_committed_sdp_reads_the_encoder_it_was_trained_on(policy, encoder_name, trained_on):
     directory = MODELS / policy

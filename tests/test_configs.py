@@ -31,6 +31,7 @@ POLICIES = (
     "sdp_gen_touch",
     "dr_gen_touch",
     "sdp_gen_scaled",
+    "sdp_gen_long",
 )
 RUN_SPECIFIC = ("encoder",)
 """TrainConfig fields that name a run's own files, not part of a recipe."""
