@@ -22,7 +22,8 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
 * ``corpus-policies`` (recipe 1), ``corpus-policies-warm`` (recipe 2, from the committed DR),
   ``corpus-policies-touch`` (recipe 3, recipe 2 with a reward weighted towards touching) and
   ``corpus-policies-scaled`` (recipe 4, recipe 3 with the shape codes scaled) and
-  ``corpus-policies-long`` (recipe 5, recipe 4 with the longer-trained encoder; ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
+  ``corpus-policies-long`` (recipe 5, recipe 4 with the longer-trained encoder;
+  ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
   shapes and the library objects, and the generalisation rule's verdict per training seed
   (``models/policies`` and ``models/seed1``; ``--seed N`` for one).
 

@@ -98,10 +98,10 @@ def first_layer_spread(run_dir, steps=None) -> dict[int, dict[str, float]]:
     filled = buffer.buffer_size if buffer.full else buffer.pos
     obs = buffer.observations[:filled].reshape(-1, buffer.observations.shape[-1])
     chosen = sorted(zips) if steps is None else list(steps)
+    n_shape = _shape_size(folder)
     out = {}
     for step in chosen:
         model = algo_class("sac").load(zips[step], device="cpu")
-        n_shape = _shape_size(folder)
         actor = model.policy.actor
         weight = fold(actor.state_dict(), input_scale(actor))[ACTOR_FIRST_LAYER].numpy()
         robot, shape = obs[:, :-n_shape] @ weight[:, :-n_shape].T, obs[:, -n_shape:] @ weight[:, -n_shape:].T
