@@ -140,8 +140,9 @@ def _bare_station(env):
     return station, simulator, context
 
 
-def split_episode(observation: str, steps: int, act=None, object_name: str | None = None, config=None,
-                  seed: int = 0) -> dict:  # fmt: skip
+def split_episode(
+    observation: str, steps: int, act=None, object_name: str | None = None, config=None, seed: int = 0
+) -> dict:
     """One episode split by component (see the module docstring). ``act(obs)``: the
     policy (None: random actions seeded with ``seed``)."""
     from drake_tactile.objects import TRAINING_OBJECTS
@@ -149,8 +150,13 @@ def split_episode(observation: str, steps: int, act=None, object_name: str | Non
     from drake_tactile.station import arm_positions, set_action
 
     objects = [object_name] if object_name else list(TRAINING_OBJECTS)
-    env = TactileExploreEnv(objects=objects, observation=observation, with_belief=False, episode_steps=steps,
-                            station_config=_station_config(config))  # fmt: skip
+    env = TactileExploreEnv(
+        objects=objects,
+        observation=observation,
+        with_belief=False,
+        episode_steps=steps,
+        station_config=_station_config(config),
+    )
     observation_vec, _ = env.reset(seed=seed)
     station, simulator, context = _bare_station(env)
     rng = np.random.default_rng(seed)
@@ -212,11 +218,17 @@ def lockstep_ratio(steps: int, baseline: Path, seed: int = 0) -> dict:
     from drake_tactile.rl.env import TactileExploreEnv
 
     envs = {
-        "default": TactileExploreEnv(objects=list(TRAINING_OBJECTS), observation="robot", with_belief=False,
-                                     episode_steps=steps),
-        "baseline": TactileExploreEnv(objects=list(TRAINING_OBJECTS), observation="robot", with_belief=False,
-                                      episode_steps=steps, station_config=_station_config(baseline)),
-    }  # fmt: skip
+        "default": TactileExploreEnv(
+            objects=list(TRAINING_OBJECTS), observation="robot", with_belief=False, episode_steps=steps
+        ),
+        "baseline": TactileExploreEnv(
+            objects=list(TRAINING_OBJECTS),
+            observation="robot",
+            with_belief=False,
+            episode_steps=steps,
+            station_config=_station_config(baseline),
+        ),
+    }
     for env in envs.values():
         env.reset(seed=seed)
     rng = np.random.default_rng(seed)
@@ -244,8 +256,9 @@ def episode_cpu(steps: int, config: str | None, seed: int = 0) -> float:
     from drake_tactile.rl.env import TactileExploreEnv
 
     kwargs = {"station_config": _station_config(config)} if config else {}
-    env = TactileExploreEnv(objects=list(TRAINING_OBJECTS), observation="robot", with_belief=False,
-                            episode_steps=steps, **kwargs)  # fmt: skip
+    env = TactileExploreEnv(
+        objects=list(TRAINING_OBJECTS), observation="robot", with_belief=False, episode_steps=steps, **kwargs
+    )
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1, 1, (steps, 7))
@@ -262,16 +275,27 @@ def old_tree_ratio(steps: int, old_tree: Path, repeats: int) -> dict:
         for name in ("old", "new") if r % 2 == 0 else ("new", "old"):
             tree = old_tree if name == "old" else ROOT
             env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS="1")
-            out = subprocess.run([sys.executable, __file__, "--episode-cpu", "--steps", str(steps)], cwd=tree,
-                                 env=env, capture_output=True, text=True, check=True)  # fmt: skip
+            out = subprocess.run(
+                [sys.executable, __file__, "--episode-cpu", "--steps", str(steps)],
+                cwd=tree,
+                env=env,
+                capture_output=True,
+                text=True,
+                check=True,
+            )
             line = json.loads(out.stdout.strip().splitlines()[-1])
             if not Path(line["module"]).resolve().is_relative_to(tree.resolve()):
                 raise RuntimeError(f"the {name} episode imported {line['module']}, not the code under {tree}")
             cpu[name].append(line["cpu_s"])
     old, new = float(np.median(cpu["old"])), float(np.median(cpu["new"]))
-    return {"old_tree": str(old_tree), "steps_per_s_old_tree": round(steps / old, 2),
-            "steps_per_s_new_tree": round(steps / new, 2), "speedup_vs_old_tree": round(old / new, 3),
-            "old_tree_cpu_s": [round(v, 3) for v in cpu["old"]], "new_tree_cpu_s": [round(v, 3) for v in cpu["new"]]}  # fmt: skip
+    return {
+        "old_tree": str(old_tree),
+        "steps_per_s_old_tree": round(steps / old, 2),
+        "steps_per_s_new_tree": round(steps / new, 2),
+        "speedup_vs_old_tree": round(old / new, 3),
+        "old_tree_cpu_s": [round(v, 3) for v in cpu["old"]],
+        "new_tree_cpu_s": [round(v, 3) for v in cpu["new"]],
+    }
 
 
 def learner_ms(observation_size: int, repeats: int = 50) -> float:
@@ -284,13 +308,26 @@ def learner_ms(observation_size: int, repeats: int = 50) -> float:
         observation_space = gym.spaces.Box(-np.inf, np.inf, (observation_size,), np.float64)
         action_space = gym.spaces.Box(-1.0, 1.0, (7,), np.float32)
 
-    model = SAC("MlpPolicy", Spaces(), batch_size=256, policy_kwargs={"net_arch": [256, 256]}, seed=0,
-                device="cpu", learning_starts=0)  # fmt: skip
+    model = SAC(
+        "MlpPolicy",
+        Spaces(),
+        batch_size=256,
+        policy_kwargs={"net_arch": [256, 256]},
+        seed=0,
+        device="cpu",
+        learning_starts=0,
+    )
     model.set_logger(configure(folder=None, format_strings=[]))
     rng = np.random.default_rng(0)
     for _ in range(1000):
-        model.replay_buffer.add(rng.normal(size=(1, observation_size)), rng.normal(size=(1, observation_size)),
-                                rng.uniform(-1, 1, (1, 7)), rng.normal(size=1), np.zeros(1), [{}])  # fmt: skip
+        model.replay_buffer.add(
+            rng.normal(size=(1, observation_size)),
+            rng.normal(size=(1, observation_size)),
+            rng.uniform(-1, 1, (1, 7)),
+            rng.normal(size=1),
+            np.zeros(1),
+            [{}],
+        )
     model.train(gradient_steps=5, batch_size=256)
     start = time.thread_time()
     model.train(gradient_steps=repeats, batch_size=256)
@@ -346,8 +383,7 @@ def bench_subproc(steps: int) -> float:
 
     from drake_tactile.rl.env import make_env
 
-    venv = SubprocVecEnv([functools.partial(make_env, torch_threads=1, observation="shape")] * 2,
-                         start_method="spawn")  # fmt: skip
+    venv = SubprocVecEnv([functools.partial(make_env, torch_threads=1, observation="shape")] * 2, start_method="spawn")
     venv.reset()
     rng = np.random.default_rng(0)
     start = time.perf_counter()
@@ -366,8 +402,15 @@ def bench_sac(steps: int) -> float:
 
     torch.set_num_threads(1)
     env = TactileExploreEnv(observation="shape")
-    model = SAC("MlpPolicy", env, learning_starts=256, batch_size=256, policy_kwargs={"net_arch": [256, 256]},
-                seed=0, device="cpu")  # fmt: skip
+    model = SAC(
+        "MlpPolicy",
+        env,
+        learning_starts=256,
+        batch_size=256,
+        policy_kwargs={"net_arch": [256, 256]},
+        seed=0,
+        device="cpu",
+    )
     model.learn(300)  # fill past learning_starts
     start = time.perf_counter()
     model.learn(steps, reset_num_timesteps=False)
@@ -421,8 +464,10 @@ def main() -> None:
         result["env_steps_per_second_subproc2"] = round(bench_subproc(2 * args.steps), 2)
     if args.sac:
         result["sac_steps_per_second"] = round(bench_sac(args.steps), 2)
-    result["machine"] = (f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-                         f"load average {os.getloadavg()[0]:.1f}")  # fmt: skip
+    result["machine"] = (
+        f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+        f"load average {os.getloadavg()[0]:.1f}"
+    )
     if args.json:
         print(json.dumps(result))
     else:

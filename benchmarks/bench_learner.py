@@ -72,8 +72,15 @@ def _gradient_model(algo: str, observation_size: int, critic: "list[int] | None"
     if algo == "sac":
         from stable_baselines3 import SAC
 
-        model = SAC("MlpPolicy", Spaces(), batch_size=256, policy_kwargs={"net_arch": [256, 256]}, seed=0,
-                    device="cpu", learning_starts=0)  # fmt: skip
+        model = SAC(
+            "MlpPolicy",
+            Spaces(),
+            batch_size=256,
+            policy_kwargs={"net_arch": [256, 256]},
+            seed=0,
+            device="cpu",
+            learning_starts=0,
+        )
     else:
         from sb3_contrib import CrossQ
 
@@ -82,8 +89,14 @@ def _gradient_model(algo: str, observation_size: int, critic: "list[int] | None"
     model.set_logger(configure(folder=None, format_strings=[]))
     rng = np.random.default_rng(0)
     for _ in range(2000):
-        model.replay_buffer.add(rng.normal(size=(1, observation_size)), rng.normal(size=(1, observation_size)),
-                                rng.uniform(-1, 1, (1, 7)), rng.normal(size=1), np.zeros(1), [{}])  # fmt: skip
+        model.replay_buffer.add(
+            rng.normal(size=(1, observation_size)),
+            rng.normal(size=(1, observation_size)),
+            rng.uniform(-1, 1, (1, 7)),
+            rng.normal(size=1),
+            np.zeros(1),
+            [{}],
+        )
     model.train(gradient_steps=6, batch_size=256)  # warm-up (allocations, first-call costs)
     return model
 
@@ -93,9 +106,11 @@ def gradient_part(observation_size: int, steps: int, repeats: int) -> dict:
     import torch
 
     torch.set_num_threads(1)
-    models = {"sac": _gradient_model("sac", observation_size, None),
-              "crossq": _gradient_model("crossq", observation_size, None),
-              "crossq_qf256": _gradient_model("crossq", observation_size, [256, 256])}  # fmt: skip
+    models = {
+        "sac": _gradient_model("sac", observation_size, None),
+        "crossq": _gradient_model("crossq", observation_size, None),
+        "crossq_qf256": _gradient_model("crossq", observation_size, [256, 256]),
+    }
     samples = {name: [] for name in models}
     for _ in range(repeats):
         for name, model in models.items():
@@ -123,8 +138,16 @@ TRAINING_CONFIGS = {  # name: TrainConfig changes
 def _config(total_steps: int, learning_starts: int, **changes):
     from drake_tactile.rl.train import TrainConfig
 
-    return TrainConfig(variant="dr", total_steps=total_steps, learning_starts=learning_starts, episode_steps=120,
-                       checkpoint_every=10**7, buffer_size=20000, seed=0, **changes)  # fmt: skip
+    return TrainConfig(
+        variant="dr",
+        total_steps=total_steps,
+        learning_starts=learning_starts,
+        episode_steps=120,
+        checkpoint_every=10**7,
+        buffer_size=20000,
+        seed=0,
+        **changes,
+    )
 
 
 def _last_session_wall(run_dir: Path) -> float:
@@ -163,19 +186,26 @@ def training_part(work: Path, learning_starts: int, train_steps: int, names: "li
             train_policy(_config(learning_starts + train_steps, learning_starts, **changes), run)
             cpu = _cpu_seconds() - cpu
             updates = _updates(run)
-            sample = {"wall_s": round(_last_session_wall(run), 1), "cpu_s": round(cpu, 1),
-                      "gradient_steps_logged": None if updates is None else updates - updates_before,
-                      "load_average_after": round(os.getloadavg()[0], 2)}  # fmt: skip
+            sample = {
+                "wall_s": round(_last_session_wall(run), 1),
+                "cpu_s": round(cpu, 1),
+                "gradient_steps_logged": None if updates is None else updates - updates_before,
+                "load_average_after": round(os.getloadavg()[0], 2),
+            }
             samples[name].append(sample)
             print(f"round {r} {name}: {sample}", file=sys.stderr, flush=True)
     out = {}
     for name, rows in samples.items():
         wall = statistics.median(row["wall_s"] for row in rows)
-        out[name] = {**TRAINING_CONFIGS[name], "train_steps": train_steps, "wall_s": round(wall, 1),
-                     "wall_s_per_1000_steps": round(1000 * wall / train_steps, 1),
-                     "env_steps_per_s": round(train_steps / wall, 2),
-                     "cpu_s_per_1000_steps": round(1000 * statistics.median(row["cpu_s"] for row in rows)
-                                                   / train_steps, 1), "rounds": rows}  # fmt: skip
+        out[name] = {
+            **TRAINING_CONFIGS[name],
+            "train_steps": train_steps,
+            "wall_s": round(wall, 1),
+            "wall_s_per_1000_steps": round(1000 * wall / train_steps, 1),
+            "env_steps_per_s": round(train_steps / wall, 2),
+            "cpu_s_per_1000_steps": round(1000 * statistics.median(row["cpu_s"] for row in rows) / train_steps, 1),
+            "rounds": rows,
+        }
     base = out.get("sac_1env", {}).get("wall_s")
     if base:
         for row in out.values():
@@ -195,10 +225,14 @@ def probe_part(work: Path, steps: int, last: int = 5) -> dict:
         rows = list(csv.DictReader((run / "episodes.csv").open()))
         points = [float(r["contact_points"]) for r in rows]
         learned = [float(r["contact_points"]) for r in rows if float(r["timesteps"]) > 1000]
-        out[algo] = {"env_steps": steps, "episodes": len(rows), f"mean_contact_points_last_{last}":
-                     round(float(np.mean(points[-last:])), 1), "mean_contact_points_after_learning_starts":
-                     round(float(np.mean(learned)), 1) if learned else None,
-                     "contact_points_per_episode": points, "wall_s": round(time.monotonic() - t0, 1)}  # fmt: skip
+        out[algo] = {
+            "env_steps": steps,
+            "episodes": len(rows),
+            f"mean_contact_points_last_{last}": round(float(np.mean(points[-last:])), 1),
+            "mean_contact_points_after_learning_starts": round(float(np.mean(learned)), 1) if learned else None,
+            "contact_points_per_episode": points,
+            "wall_s": round(time.monotonic() - t0, 1),
+        }
         print(f"probe {algo}: {out[algo]}", file=sys.stderr, flush=True)
     return out
 
@@ -222,17 +256,23 @@ def main(argv=None) -> int:
     names = [c for c in args.configs.split(",") if c]
     bad += [c for c in names if c not in TRAINING_CONFIGS]
     if bad:
-        parser.error(f"unknown part or config {', '.join(bad)}; valid are gradient, training, probe and "
-                     f"{', '.join(TRAINING_CONFIGS)}")  # fmt: skip
+        parser.error(
+            f"unknown part or config {', '.join(bad)}; valid are gradient, training, probe and "
+            f"{', '.join(TRAINING_CONFIGS)}"
+        )
     import sb3_contrib
     import stable_baselines3
     import torch
 
-    result = {"machine": platform.processor() or platform.machine(), "cpu_count": os.cpu_count(),
-              "load_average_start": [round(x, 2) for x in os.getloadavg()],
-              "started_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
-              "stable_baselines3": stable_baselines3.__version__, "sb3_contrib": sb3_contrib.__version__,
-              "torch": torch.__version__}  # fmt: skip
+    result = {
+        "machine": platform.processor() or platform.machine(),
+        "cpu_count": os.cpu_count(),
+        "load_average_start": [round(x, 2) for x in os.getloadavg()],
+        "started_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
+        "stable_baselines3": stable_baselines3.__version__,
+        "sb3_contrib": sb3_contrib.__version__,
+        "torch": torch.__version__,
+    }
     with tempfile.TemporaryDirectory(prefix="bench_learner_") as tmp:
         work = Path(args.workdir or tmp)
         if "gradient" in parts:

@@ -113,8 +113,9 @@ def bench_resets(n_corpus: int = 20, repeats: int = 7) -> dict:
                 fn(item)
                 times[key].append(time.perf_counter() - start)
     result = {f"reset_ms_{k}": round(1e3 * float(np.median(v)), 2) for k, v in times.items()}
-    result["slot_corpus_cached_over_library"] = round(result["reset_ms_slot_corpus_cached"]
-                                                      / result["reset_ms_library"], 2)  # fmt: skip
+    result["slot_corpus_cached_over_library"] = round(
+        result["reset_ms_slot_corpus_cached"] / result["reset_ms_library"], 2
+    )
     result["corpus_faces_median"] = int(np.median([len(s.mesh.faces) for s in corpus]))
     result["build_s"] = round(build_s, 2)
     return result

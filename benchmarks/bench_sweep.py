@@ -93,8 +93,15 @@ def main() -> int:
             for kind, fn, target in (("by_hand", by_hand, recipe), ("sweep", sweep, config)):
                 load_before = os.getloadavg()[0]
                 wall = fn(target, root / f"{kind}{k}", args.workers)
-                runs.append({"kind": kind, "repeat": k, "wall_seconds": round(wall, 2),
-                             "load_before": round(load_before, 2), "load_after": round(os.getloadavg()[0], 2)})  # fmt: skip
+                runs.append(
+                    {
+                        "kind": kind,
+                        "repeat": k,
+                        "wall_seconds": round(wall, 2),
+                        "load_before": round(load_before, 2),
+                        "load_after": round(os.getloadavg()[0], 2),
+                    }
+                )
                 print(json.dumps(runs[-1]), flush=True)
     finally:
         shutil.rmtree(root, ignore_errors=True)

@@ -30,8 +30,9 @@ def run(args) -> dict:
 
     torch.set_num_threads(1)
     cfg = load_config(config) if config else StationConfig()
-    env = TactileExploreEnv(objects=list(LIBRARY_OBJECTS), observation="robot", with_belief=False,
-                            episode_steps=steps, station_config=cfg)  # fmt: skip
+    env = TactileExploreEnv(
+        objects=list(LIBRARY_OBJECTS), observation="robot", with_belief=False, episode_steps=steps, station_config=cfg
+    )
     env.reset(seed=episode)
     rng = np.random.default_rng(episode)
     done = 0
@@ -40,8 +41,13 @@ def run(args) -> dict:
         done += 1
         if terminated or truncated:
             break
-    out = {"episode": episode, "object": env.current_object, "steps": done,
-           "failures": env.simulator_failures, "contact_points": int(info["contact_points"])}  # fmt: skip
+    out = {
+        "episode": episode,
+        "object": env.current_object,
+        "steps": done,
+        "failures": env.simulator_failures,
+        "contact_points": int(info["contact_points"]),
+    }
     env.close()
     return out
 
@@ -59,12 +65,20 @@ def main() -> None:
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(run, [(e, args.steps, args.config) for e in range(args.episodes)]))
     failures = sum(r["failures"] for r in rows)
-    print(json.dumps({
-        "episodes": len(rows), "steps_per_episode": args.steps, "total_steps": sum(r["steps"] for r in rows),
-        "simulator_failures": failures, "failed_episodes": [r["episode"] for r in rows if r["failures"]],
-        "config": args.config or "StationConfig()", "wall_s": round(time.perf_counter() - start, 1),
-        "mean_contact_points": round(float(np.mean([r["contact_points"] for r in rows])), 1),
-    }))  # fmt: skip
+    print(
+        json.dumps(
+            {
+                "episodes": len(rows),
+                "steps_per_episode": args.steps,
+                "total_steps": sum(r["steps"] for r in rows),
+                "simulator_failures": failures,
+                "failed_episodes": [r["episode"] for r in rows if r["failures"]],
+                "config": args.config or "StationConfig()",
+                "wall_s": round(time.perf_counter() - start, 1),
+                "mean_contact_points": round(float(np.mean([r["contact_points"] for r in rows])), 1),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

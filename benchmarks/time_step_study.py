@@ -70,8 +70,9 @@ def run_trial(args) -> dict:
     cfg.plant.time_step = time_step  # MultibodyPlantConfig is a pybind class, not a dataclass
     cfg.plant.use_sampled_output_ports = sampled
     cfg.validate()
-    env = TactileExploreEnv(objects=[obj], observation="robot", with_belief=False, station_config=cfg,
-                            episode_steps=episode_steps)  # fmt: skip
+    env = TactileExploreEnv(
+        objects=[obj], observation="robot", with_belief=False, station_config=cfg, episode_steps=episode_steps
+    )
     act = load_policy(policy_dir).stochastic(trial)
     start = time.process_time()
     observation, info = env.reset(seed=trial, options={"object": obj})
@@ -130,8 +131,13 @@ def verdict(rows: list[dict], objects, candidate: str) -> dict:
         b = [r["contact_points"] for r in ref if r["object"] == obj]
         se = two_sample_se(a, b)
         diff = float(np.mean(a) - np.mean(b))
-        per_object[obj] = {"ref_mean": float(np.mean(b)), "cand_mean": float(np.mean(a)), "diff": diff, "se": se,
-                           "within_3se": abs(diff) <= 3 * se}  # fmt: skip
+        per_object[obj] = {
+            "ref_mean": float(np.mean(b)),
+            "cand_mean": float(np.mean(a)),
+            "diff": diff,
+            "se": se,
+            "within_3se": abs(diff) <= 3 * se,
+        }
     checks["per_object_contact_points_within_3se"] = all(v["within_3se"] for v in per_object.values())
     pooled = {}
     for measure in ("contact_points", "touch_samples"):
@@ -170,10 +176,13 @@ def verdict(rows: list[dict], objects, candidate: str) -> dict:
         "per_object": per_object,
         "pooled": pooled,
         "surface_distance_mm": dist,
-        "first_point_shift_mm": {"median": float(np.median(first)) if first else None,
-                                 "p90": float(np.percentile(first, 90)) if first else None, "n": len(first)},
+        "first_point_shift_mm": {
+            "median": float(np.median(first)) if first else None,
+            "p90": float(np.percentile(first, 90)) if first else None,
+            "n": len(first),
+        },
         "cpu_ratio_ref_over_cand": cpu_ref / cpu_cand if cpu_cand else None,
-    }  # fmt: skip
+    }
 
 
 def plot(rows: list[dict], objects, labels, out_dir: Path) -> list[Path]:
@@ -189,8 +198,14 @@ def plot(rows: list[dict], objects, labels, out_dir: Path) -> list[Path]:
             v = np.array([r["contact_points"] for r in rows if r["object"] == obj and _label(r) == label], float)
             means.append(v.mean())
             errs.append(v.std(ddof=1) / math.sqrt(len(v)))
-        ax.bar(np.arange(len(objects)) + (j - (len(labels) - 1) / 2) * width, means, width, yerr=errs,
-               capsize=2, label=_legend(label))  # fmt: skip
+        ax.bar(
+            np.arange(len(objects)) + (j - (len(labels) - 1) / 2) * width,
+            means,
+            width,
+            yerr=errs,
+            capsize=2,
+            label=_legend(label),
+        )
     ax.set_xticks(np.arange(len(objects)), objects)
     ax.set_ylabel("contact points (mean ± SE)")
     ax.set_title("DR policy, sampled actions: contact points per object")
@@ -205,8 +220,12 @@ def plot(rows: list[dict], objects, labels, out_dir: Path) -> list[Path]:
         d = np.concatenate([r["surface_distance_mm"] for r in sel])
         axes[0].hist(d, bins=bins, histtype="step", density=True, label=_legend(label))
         if label != REFERENCE:
-            axes[1].scatter([ref[(r["object"], r["trial"])] for r in sel], [r["touch_samples"] for r in sel], s=8,
-                            label=_legend(label))  # fmt: skip
+            axes[1].scatter(
+                [ref[(r["object"], r["trial"])] for r in sel],
+                [r["touch_samples"] for r in sel],
+                s=8,
+                label=_legend(label),
+            )
     lim = max(r["touch_samples"] for r in rows) * 1.05
     axes[1].plot([0, lim], [0, lim], "k:", lw=1)
     axes[0].set_xlabel("distance of a cloud point to the object surface (mm)")
@@ -222,33 +241,44 @@ def plot(rows: list[dict], objects, labels, out_dir: Path) -> list[Path]:
 
 def markdown(rows: list[dict], objects, labels, verdicts) -> str:
     """The study's tables in markdown (what docs/time_step_study.md quotes)."""
-    lines = ["| object | " + " | ".join(_legend(label) for label in labels) + " |",
-             "|---|" + "---|" * len(labels)]  # fmt: skip
+    lines = ["| object | " + " | ".join(_legend(label) for label in labels) + " |", "|---|" + "---|" * len(labels)]
     for obj in objects:
         cells = []
         for label in labels:
             v = np.array([r["contact_points"] for r in rows if r["object"] == obj and _label(r) == label], float)
             cells.append(f"{v.mean():.1f} ± {v.std(ddof=1):.1f}")
         lines.append(f"| {obj} | " + " | ".join(cells) + " |")
-    lines += ["", "| check | " + " | ".join(_legend(v["config"]) for v in verdicts) + " |",
-              "|---|" + "---|" * len(verdicts)]  # fmt: skip
+    lines += [
+        "",
+        "| check | " + " | ".join(_legend(v["config"]) for v in verdicts) + " |",
+        "|---|" + "---|" * len(verdicts),
+    ]
     for check in verdicts[0]["checks"]:
         lines.append(
             f"| {check} | " + " | ".join("pass" if v["checks"][check] else "**fail**" for v in verdicts) + " |"
         )
     rows_of = [
-        ("objects within 3 SE", lambda v: f"{sum(p['within_3se'] for p in v['per_object'].values())} of {len(objects)}"),
+        (
+            "objects within 3 SE",
+            lambda v: f"{sum(p['within_3se'] for p in v['per_object'].values())} of {len(objects)}",
+        ),
         ("pooled contact points change", lambda v: f"{100 * v['pooled']['contact_points']['relative_change']:+.1f}%"),
         ("pooled touch samples change", lambda v: f"{100 * v['pooled']['touch_samples']['relative_change']:+.1f}%"),
-        ("surface distance median / p95 (mm), reference",
-         lambda v: f"{v['surface_distance_mm']['ref_median']:.3f} / {v['surface_distance_mm']['ref_p95']:.2f}"),
-        ("surface distance median / p95 (mm), candidate",
-         lambda v: f"{v['surface_distance_mm']['cand_median']:.3f} / {v['surface_distance_mm']['cand_p95']:.2f}"),
-        ("first contact point shift, median / p90 (mm)",
-         lambda v: f"{v['first_point_shift_mm']['median']:.1f} / {v['first_point_shift_mm']['p90']:.1f}"),
+        (
+            "surface distance median / p95 (mm), reference",
+            lambda v: f"{v['surface_distance_mm']['ref_median']:.3f} / {v['surface_distance_mm']['ref_p95']:.2f}",
+        ),
+        (
+            "surface distance median / p95 (mm), candidate",
+            lambda v: f"{v['surface_distance_mm']['cand_median']:.3f} / {v['surface_distance_mm']['cand_p95']:.2f}",
+        ),
+        (
+            "first contact point shift, median / p90 (mm)",
+            lambda v: f"{v['first_point_shift_mm']['median']:.1f} / {v['first_point_shift_mm']['p90']:.1f}",
+        ),
         ("episode CPU time, reference / candidate", lambda v: f"{v['cpu_ratio_ref_over_cand']:.2f}x"),
         ("**accepted**", lambda v: "**yes**" if v["accepted"] else "no"),
-    ]  # fmt: skip
+    ]
     for name, fn in rows_of:
         lines.append(f"| {name} | " + " | ".join(fn(v) for v in verdicts) + " |")
     return "\n".join(lines) + "\n"
@@ -291,35 +321,69 @@ def main() -> None:
         for line in cache.read_text().splitlines():
             r = json.loads(line)
             done[(r["object"], _label(r), r["trial"], r.get("episode_steps", 120))] = r
-    jobs = [(obj, label, trial, args.policy, args.episode_steps)
-            for trial in range(args.trials) for obj in args.objects for label in labels
-            if (obj, label, trial, args.episode_steps) not in done]  # fmt: skip
+    jobs = [
+        (obj, label, trial, args.policy, args.episode_steps)
+        for trial in range(args.trials)
+        for obj in args.objects
+        for label in labels
+        if (obj, label, trial, args.episode_steps) not in done
+    ]
     start = time.perf_counter()
     with ProcessPoolExecutor(args.jobs) as pool, cache.open("a") as f:
         for r in pool.map(run_trial, jobs):
             f.write(json.dumps(r) + "\n")
             f.flush()
             done[(r["object"], r["config"], r["trial"], r["episode_steps"])] = r
-    rows = [done[(obj, label, trial, args.episode_steps)]
-            for trial in range(args.trials) for obj in args.objects for label in labels]  # fmt: skip
+    rows = [
+        done[(obj, label, trial, args.episode_steps)]
+        for trial in range(args.trials)
+        for obj in args.objects
+        for label in labels
+    ]
     verdicts = [verdict(rows, args.objects, label) for label in labels[1:]]
     result = {
-        "command": "python benchmarks/time_step_study.py " + " ".join(
-            [f"--trials {args.trials}", "--time-steps " + " ".join(map(str, args.time_steps)),
-             f"--episode-steps {args.episode_steps}"] + (["--unsampled"] if args.unsampled else [])),
-        "objects": args.objects, "configs": labels, "trials": args.trials, "policy": args.policy,
-        "wall_s_new_episodes": time.perf_counter() - start, "verdicts": verdicts,
+        "command": "python benchmarks/time_step_study.py "
+        + " ".join(
+            [
+                f"--trials {args.trials}",
+                "--time-steps " + " ".join(map(str, args.time_steps)),
+                f"--episode-steps {args.episode_steps}",
+            ]
+            + (["--unsampled"] if args.unsampled else [])
+        ),
+        "objects": args.objects,
+        "configs": labels,
+        "trials": args.trials,
+        "policy": args.policy,
+        "wall_s_new_episodes": time.perf_counter() - start,
+        "verdicts": verdicts,
         "episodes": str(cache.relative_to(ROOT) if cache.resolve().is_relative_to(ROOT) else cache),
-    }  # fmt: skip
+    }
     (out / "results.json").write_text(json.dumps(result, indent=1))
     (out / "summary.md").write_text(markdown(rows, args.objects, labels, verdicts))
     plot(rows, args.objects, labels, Path(args.img))
     for v in verdicts:
-        print(json.dumps({k: v[k] for k in ("config", "accepted", "checks", "pooled", "surface_distance_mm",
-                                            "first_point_shift_mm", "cpu_ratio_ref_over_cand")}))  # fmt: skip
+        print(
+            json.dumps(
+                {
+                    k: v[k]
+                    for k in (
+                        "config",
+                        "accepted",
+                        "checks",
+                        "pooled",
+                        "surface_distance_mm",
+                        "first_point_shift_mm",
+                        "cpu_ratio_ref_over_cand",
+                    )
+                }
+            )
+        )
         for obj, p in v["per_object"].items():
-            print(f"  {obj:12s} ref {p['ref_mean']:7.1f}  cand {p['cand_mean']:7.1f}  diff {p['diff']:+7.1f}  "
-                  f"3SE {3 * p['se']:6.1f}  {'ok' if p['within_3se'] else 'FAIL'}")  # fmt: skip
+            print(
+                f"  {obj:12s} ref {p['ref_mean']:7.1f}  cand {p['cand_mean']:7.1f}  diff {p['diff']:+7.1f}  "
+                f"3SE {3 * p['se']:6.1f}  {'ok' if p['within_3se'] else 'FAIL'}"
+            )
 
 
 if __name__ == "__main__":

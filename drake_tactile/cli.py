@@ -23,15 +23,20 @@ def _station_config(args) -> StationConfig:
         check_object_name(args.object)
         for flag, value in (("--size", args.size), ("--scale", args.scale)):
             if value is not None:
-                raise InputError(f"{flag} {value:g} is for a mesh path (--object FILE.obj); the library object "
-                                 f"{args.object!r} has its own size")  # fmt: skip
+                raise InputError(
+                    f"{flag} {value:g} is for a mesh path (--object FILE.obj); the library object "
+                    f"{args.object!r} has its own size"
+                )
     return station_config_for(args.object, base, size=args.size, scale=args.scale)
 
 
 def _add_station_args(p: argparse.ArgumentParser, default_object: str = "box") -> None:
-    p.add_argument("--object", default=default_object,
-                   help="library object (box, ball, cylinder, bell, cone, screw, tetrahedron, diamond) "
-                        "or a mesh path (OBJ, STL, PLY, OFF)")  # fmt: skip
+    p.add_argument(
+        "--object",
+        default=default_object,
+        help="library object (box, ball, cylinder, bell, cone, screw, tetrahedron, diamond) "
+        "or a mesh path (OBJ, STL, PLY, OFF)",
+    )
     p.add_argument(
         "--size", type=float, default=None, help=f"largest extent (m) for a user mesh (default {DEFAULT_MESH_SIZE})"
     )
@@ -92,10 +97,18 @@ def cmd_demo(args) -> int:
 
     args.policy = args.policy or str(models_dir("policies", "sdp"))
     if not (Path(args.policy) / "policy.json").is_file():
-        raise FileNotFoundError(f"no policy at {args.policy!r} (policy.json missing); train one with "
-                                "`drake-tactile train-policy` or run `drake-tactile demo --scripted`")  # fmt: skip
-    summary = run_policy_demo(args.html, config.object, args.policy, args.steps, base_config=config,
-                              seed=None if args.mean_action else args.seed)  # fmt: skip
+        raise FileNotFoundError(
+            f"no policy at {args.policy!r} (policy.json missing); train one with "
+            "`drake-tactile train-policy` or run `drake-tactile demo --scripted`"
+        )
+    summary = run_policy_demo(
+        args.html,
+        config.object,
+        args.policy,
+        args.steps,
+        base_config=config,
+        seed=None if args.mean_action else args.seed,
+    )
     from drake_tactile.demo import format_summary
 
     print(format_summary(summary))
@@ -129,9 +142,16 @@ def cmd_train_policy(args) -> int:
 
     cfg = load_config(args.config, TrainConfig) if args.config else TrainConfig()
     # A flag overrides the config only when it is given (every default is None).
-    fields = {"algo": "algo", "gradient_steps": "gradient_steps", "object": "object", "seed": "seed",
-              "steps": "total_steps", "n_envs": "n_envs", "contact_reward": "contact_reward",
-              "init_from": "init_from"}  # fmt: skip
+    fields = {
+        "algo": "algo",
+        "gradient_steps": "gradient_steps",
+        "object": "object",
+        "seed": "seed",
+        "steps": "total_steps",
+        "n_envs": "n_envs",
+        "contact_reward": "contact_reward",
+        "init_from": "init_from",
+    }
     changes = {field: getattr(args, flag) for flag, field in fields.items() if getattr(args, flag) is not None}
     if args.variant is not None:
         changes["variant"] = args.variant
@@ -184,17 +204,33 @@ def cmd_evaluate(args) -> int:
         shutil.rmtree(parts)
     elif parts.is_dir():
         print(f"resuming: reusing the finished cells in {parts} that match these settings", file=sys.stderr)
-    results = ev.evaluate(args.policies, args.objects, args.trials, args.seed, args.episode_steps,
-                          args.policies_dir, workers=args.workers, stochastic=args.stochastic,
-                          parts_dir=parts, size=args.size)  # fmt: skip
+    results = ev.evaluate(
+        args.policies,
+        args.objects,
+        args.trials,
+        args.seed,
+        args.episode_steps,
+        args.policies_dir,
+        workers=args.workers,
+        stochastic=args.stochastic,
+        parts_dir=parts,
+        size=args.size,
+    )
     if old:
         results = ev.merge_results(old, results)
     paths = ev.write_table3(results, args.out)
     shutil.rmtree(parts, ignore_errors=True)
     summary = ev.summarize(results)
     if "sdp" in args.policies and args.belief_plot and "box" in args.objects:
-        paths["belief"] = ev.belief_plot("sdp", "box", args.seed, f"{args.out}/belief_box.png", args.episode_steps,
-                                         args.policies_dir, stochastic=args.stochastic)  # fmt: skip
+        paths["belief"] = ev.belief_plot(
+            "sdp",
+            "box",
+            args.seed,
+            f"{args.out}/belief_box.png",
+            args.episode_steps,
+            args.policies_dir,
+            stochastic=args.stochastic,
+        )
     if args.json:
         means = {
             m: {o: {p: round(v[0], 3) for p, v in row.items()} for o, row in t.items()} for m, t in summary.items()
@@ -202,7 +238,7 @@ def cmd_evaluate(args) -> int:
         keys = ("information_gain", "contact_points", "coverage", "explored_cells")
         out = {k: means[k] for k in keys if k in means}  # results.json may lack coverage
         out["belief_top1"] = {o: row for o, row in means["belief_top1"].items() if row}
-        print(json.dumps({**out, "trials": args.trials, "files": {k: str(v) for k, v in paths.items()}}))  # fmt: skip
+        print(json.dumps({**out, "trials": args.trials, "files": {k: str(v) for k, v in paths.items()}}))
     else:
         print(paths["md"].read_text())
         print("wrote " + ", ".join(str(p) for p in paths.values()))
@@ -216,8 +252,10 @@ def _port(text: str) -> int:
     except ValueError:
         port = None
     if port is None or not 1024 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a port Meshcat can use: give an integer in 1024..65535 "
-                                         "(or leave --port out to let Drake pick a free one)")  # fmt: skip
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a port Meshcat can use: give an integer in 1024..65535 "
+            "(or leave --port out to let Drake pick a free one)"
+        )
     return port
 
 
@@ -302,9 +340,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="warm start from a run directory's newest checkpoint (model and replay buffer) or "
         "from a policy directory with its training_state.safetensors (empty replay buffer)",
     )
-    train.add_argument("--config", default=None,
-                       help="TrainConfig YAML file, e.g. configs/train/sdp.yaml (the committed SDP's recipe); "
-                            "the flags given override it")  # fmt: skip
+    train.add_argument(
+        "--config",
+        default=None,
+        help="TrainConfig YAML file, e.g. configs/train/sdp.yaml (the committed SDP's recipe); "
+        "the flags given override it",
+    )
     train.add_argument("--print-config", action="store_true", help="print the resolved config (YAML) and exit")
     train.add_argument("--out", default=None, help="run directory (default runs/NAME)")
     train.add_argument("--no-resume", action="store_true", help="start over even if checkpoints exist")
@@ -317,23 +358,38 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("out", help="policy directory to write")
     export.add_argument("--steps", type=int, default=None, help="the checkpoint's step count (default: the newest)")
     export.add_argument("--name", default=None, help="the policy's name in evaluations (default NAME@STEPS)")
-    export.add_argument("--with-history", action="store_true",
-                        help="also copy config.yaml, timing.json and episodes.csv (up to the checkpoint), "
-                             "so that a run continued with --init-from OUT keeps its learning curve")  # fmt: skip
+    export.add_argument(
+        "--with-history",
+        action="store_true",
+        help="also copy config.yaml, timing.json and episodes.csv (up to the checkpoint), "
+        "so that a run continued with --init-from OUT keeps its learning curve",
+    )
     export.set_defaults(func=cmd_export_checkpoint)
 
     from drake_tactile.objects import LIBRARY_OBJECTS
     from drake_tactile.rl.evaluate import POLICY_NAMES
 
     ev = sub.add_parser("evaluate", help="the Table III analogue: policies x objects")
-    ev.add_argument("--policies", nargs="+", default=list(POLICY_NAMES),
-                    help="policy names under --policies-dir, policy directories, or 'random'")  # fmt: skip
-    ev.add_argument("--objects", nargs="+", default=list(LIBRARY_OBJECTS),
-                    help="library objects, mesh files (OBJ, STL, PLY, OFF), folders of them, or a corpus spec "
-                         "corpus:SPLIT[:N] (e.g. corpus:test:50); see docs/own_objects.md")  # fmt: skip
-    ev.add_argument("--size", type=float, default=DEFAULT_MESH_SIZE,
-                    help=f"largest extent (m) mesh files are fitted to (default {DEFAULT_MESH_SIZE}); "
-                         "library objects and corpus shapes keep their own sizes")  # fmt: skip
+    ev.add_argument(
+        "--policies",
+        nargs="+",
+        default=list(POLICY_NAMES),
+        help="policy names under --policies-dir, policy directories, or 'random'",
+    )
+    ev.add_argument(
+        "--objects",
+        nargs="+",
+        default=list(LIBRARY_OBJECTS),
+        help="library objects, mesh files (OBJ, STL, PLY, OFF), folders of them, or a corpus spec "
+        "corpus:SPLIT[:N] (e.g. corpus:test:50); see docs/own_objects.md",
+    )
+    ev.add_argument(
+        "--size",
+        type=float,
+        default=DEFAULT_MESH_SIZE,
+        help=f"largest extent (m) mesh files are fitted to (default {DEFAULT_MESH_SIZE}); "
+        "library objects and corpus shapes keep their own sizes",
+    )
     ev.add_argument("--trials", type=int, default=10)
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument(
@@ -342,16 +398,26 @@ def build_parser() -> argparse.ArgumentParser:
         default=1,
         help="processes to spread the (policy, object) pairs over (the results do not depend on it)",
     )
-    ev.add_argument("--stochastic", action="store_true",
-                    help="trained policies sample their actions (seeded per trial) instead of the mean action")  # fmt: skip
+    ev.add_argument(
+        "--stochastic",
+        action="store_true",
+        help="trained policies sample their actions (seeded per trial) instead of the mean action",
+    )
     ev.add_argument("--episode-steps", type=int, default=EPISODE_STEPS)
     ev.add_argument("--policies-dir", default=None, help="folder of policy directories (default models/policies)")
     ev.add_argument("--out", default="out/evaluation", help="output directory")
-    ev.add_argument("--no-belief-plot", dest="belief_plot", action="store_false",
-                    help="skip the Fig. 11 belief plot (an SDP episode on the box)")  # fmt: skip
-    ev.add_argument("--update", action="store_true",
-                    help="merge into the results.json in --out: these policies' columns are replaced, "
-                         "the others kept (same objects and --trials required)")  # fmt: skip
+    ev.add_argument(
+        "--no-belief-plot",
+        dest="belief_plot",
+        action="store_false",
+        help="skip the Fig. 11 belief plot (an SDP episode on the box)",
+    )
+    ev.add_argument(
+        "--update",
+        action="store_true",
+        help="merge into the results.json in --out: these policies' columns are replaced, "
+        "the others kept (same objects and --trials required)",
+    )
     ev.add_argument(
         "--no-resume",
         action="store_true",

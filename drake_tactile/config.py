@@ -246,8 +246,11 @@ class StationConfig:
     @property
     def object_names(self) -> list[str]:
         """Names of all objects in the plant, in plant order (``"user"``, then the mesh slot, last)."""
-        return (list(self.objects) + (["user"] if self.user_mesh is not None else [])
-                + ([MESH_SLOT] if self.mesh_slot else []))  # fmt: skip
+        return (
+            list(self.objects)
+            + (["user"] if self.user_mesh is not None else [])
+            + ([MESH_SLOT] if self.mesh_slot else [])
+        )
 
 
 def _finite(name: str, value) -> float:

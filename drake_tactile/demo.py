@@ -104,9 +104,14 @@ def run_policy_demo(
     # The contact points by finger, the voxel map and the predicted shape are Meshcat
     # layers that change over time in the replay too; the belief is drawn in the page.
     loop = make_exploration(
-        policy.config["observation"], config, shape_model=encoder, policy=policy, meshcat=meshcat,
-        layers=("contact_points", "voxels", "shape"), record=True,
-    )  # fmt: skip
+        policy.config["observation"],
+        config,
+        shape_model=encoder,
+        policy=policy,
+        meshcat=meshcat,
+        layers=("contact_points", "voxels", "shape"),
+        record=True,
+    )
     diagram, exploration, layers = loop
     if "voxels" in layers:  # only the cells that inform: occupied or uncertain, small and light
         voxels = layers["voxels"]
@@ -129,13 +134,22 @@ def run_policy_demo(
     reward_context = exploration.reward.GetMyContextFromRoot(context)
     log = EpisodeLog(belief_names=list(exploration.reference_names) if exploration.shape_belief is not None else [])
     period = config.action_period
-    for k in tqdm(range(steps), desc=f"{policy.config.get('name', 'policy')} exploring {object_name}", unit="step",
-                  disable=not progress, leave=False):  # fmt: skip
+    for k in tqdm(
+        range(steps),
+        desc=f"{policy.config.get('name', 'policy')} exploring {object_name}",
+        unit="step",
+        disable=not progress,
+        leave=False,
+    ):
         simulator.AdvanceTo((k + 1) * period)
         belief = diagram.GetOutputPort("belief").Eval(context) if log.belief_names else None
-        log.append(context.get_time(), diagram.GetOutputPort("contact_points").Eval(context)[0],
-                   coverage(exploration.reward.counted_points(reward_context)),
-                   diagram.GetOutputPort("cumulative_gain").Eval(context)[0], belief)  # fmt: skip
+        log.append(
+            context.get_time(),
+            diagram.GetOutputPort("contact_points").Eval(context)[0],
+            coverage(exploration.reward.counted_points(reward_context)),
+            diagram.GetOutputPort("cumulative_gain").Eval(context)[0],
+            belief,
+        )
     visualizer.StopRecording()
     visualizer.PublishRecording()
     _hide_clutter(meshcat, station, object_name)
@@ -156,11 +170,22 @@ def run_policy_demo(
     }
     if log.belief_names:
         summary["belief"] = dict(zip(log.belief_names, np.round(log.belief[-1], 3).tolist()))
-    shown = {"policy": name, "object": object_name, "steps": steps,
-             "information gain (nats)": f"{summary['information_gain']:.0f}",
-             "contact points": summary["contact_points"], "surface coverage": f"{100 * summary['coverage']:.1f} %"}  # fmt: skip
-    page = episode_page(slim_replay(meshcat.StaticHtml()), log, f"{name} policy exploring the {object_name}",
-                        demo_legend(object_name), shown, speed=DEMO_SPEED)  # fmt: skip
+    shown = {
+        "policy": name,
+        "object": object_name,
+        "steps": steps,
+        "information gain (nats)": f"{summary['information_gain']:.0f}",
+        "contact points": summary["contact_points"],
+        "surface coverage": f"{100 * summary['coverage']:.1f} %",
+    }
+    page = episode_page(
+        slim_replay(meshcat.StaticHtml()),
+        log,
+        f"{name} policy exploring the {object_name}",
+        demo_legend(object_name),
+        shown,
+        speed=DEMO_SPEED,
+    )
     html_path.write_text(page)
     log.write_csv(csv_path)
     summary["html"] = str(html_path)
@@ -171,14 +196,21 @@ def run_policy_demo(
 
 def format_summary(summary: dict) -> str:
     """The demo's summary as a short table with rounded numbers and the output paths."""
-    rows = [("policy", f"{summary['policy']} ({summary['actions']} actions)"), ("object", summary["object"]),
-            ("steps", summary["steps"]), ("information gain", f"{summary['information_gain']:.0f} nats"),
-            ("contact points", summary["contact_points"]), ("explored cells", summary["explored_cells"]),
-            ("surface coverage", f"{100 * summary['coverage']:.1f} %")]  # fmt: skip
+    rows = [
+        ("policy", f"{summary['policy']} ({summary['actions']} actions)"),
+        ("object", summary["object"]),
+        ("steps", summary["steps"]),
+        ("information gain", f"{summary['information_gain']:.0f} nats"),
+        ("contact points", summary["contact_points"]),
+        ("explored cells", summary["explored_cells"]),
+        ("surface coverage", f"{100 * summary['coverage']:.1f} %"),
+    ]
     if "belief" in summary:
         top = sorted(summary["belief"].items(), key=lambda kv: -kv[1])[:3]
         rows.append(("belief", ", ".join(f"{n} {p:.2f}" for n, p in top)))
-    rows += [("episode page", f"{summary['html']} ({summary['html_mb']:.1f} MB; open it in a browser)"),
-             ("per-step series", summary["csv"])]  # fmt: skip
+    rows += [
+        ("episode page", f"{summary['html']} ({summary['html_mb']:.1f} MB; open it in a browser)"),
+        ("per-step series", summary["csv"]),
+    ]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)

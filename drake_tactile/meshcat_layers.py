@@ -168,8 +168,15 @@ class ContactPointsLayer(_Layer):
       touch (n): the sensor's touch flags (pads that touch are preferred).
     """
 
-    def __init__(self, meshcat: Meshcat, pad_names=("left", "right"), period: float = 0.05, record: bool = False,
-                 point_size: float = 0.01, prefix: str = "contact_points"):  # fmt: skip
+    def __init__(
+        self,
+        meshcat: Meshcat,
+        pad_names=("left", "right"),
+        period: float = 0.05,
+        record: bool = False,
+        point_size: float = 0.01,
+        prefix: str = "contact_points",
+    ):
         super().__init__(meshcat, prefix, period, record)
         self.pad_names = tuple(pad_names)
         n = len(self.pad_names)
@@ -242,9 +249,18 @@ class VoxelLayer(_Layer):
     the points (1 opaque).
     """
 
-    def __init__(self, meshcat: Meshcat, period: float = 0.1, record: bool = False, colour_by: str = "p",
-                 min_p: float = 0.0, point_scale: float = 0.9, free_scale: float = 0.3,
-                 prefix: str = "voxels", opacity: float = 1.0):  # fmt: skip
+    def __init__(
+        self,
+        meshcat: Meshcat,
+        period: float = 0.1,
+        record: bool = False,
+        colour_by: str = "p",
+        min_p: float = 0.0,
+        point_scale: float = 0.9,
+        free_scale: float = 0.3,
+        prefix: str = "voxels",
+        opacity: float = 1.0,
+    ):
         super().__init__(meshcat, prefix, period, record)
         if colour_by not in VOXEL_COLOUR_MODES:
             raise ValueError(f"colour_by {colour_by!r}; valid are {', '.join(VOXEL_COLOUR_MODES)}")
@@ -279,8 +295,9 @@ class VoxelLayer(_Layer):
         p_W, p = np.asarray(snap.p_W)[keep], np.asarray(snap.p)[keep]
         resolution = snap.resolution or 0.0075
         for part, mask, scale in (("occupied", p >= 0.5, self.point_scale), ("free", p < 0.5, self.free_scale)):
-            self._meshcat.SetObject(f"{path}/{part}", _cloud(p_W[mask], rgb[mask]), scale * resolution,
-                                    Rgba(1, 1, 1, self.opacity))  # fmt: skip
+            self._meshcat.SetObject(
+                f"{path}/{part}", _cloud(p_W[mask], rgb[mask]), scale * resolution, Rgba(1, 1, 1, self.opacity)
+            )
         self._recorded_show(path, t, replace=True)
 
 
@@ -293,9 +310,19 @@ class ShapeLayer(_Layer):
       z (latent size): a latent code (connect the ShapeBelief's z_completed, or z).
     """
 
-    def __init__(self, meshcat: Meshcat, model, p_WO, period: float = 0.25, record: bool = False,
-                 n_points: int = 512, point_size: float = 0.0025, seed: int = 0, prefix: str = "predicted_shape",
-                 opacity: float = 0.9):  # fmt: skip
+    def __init__(
+        self,
+        meshcat: Meshcat,
+        model,
+        p_WO,
+        period: float = 0.25,
+        record: bool = False,
+        n_points: int = 512,
+        point_size: float = 0.0025,
+        seed: int = 0,
+        prefix: str = "predicted_shape",
+        opacity: float = 0.9,
+    ):
         super().__init__(meshcat, prefix, period, record)
         self._model = model
         self._p_WO = np.asarray(p_WO, float).reshape(3)
@@ -330,8 +357,17 @@ class BeliefLayer(_Layer):
       belief (number of references).
     """
 
-    def __init__(self, meshcat: Meshcat, reference_names, p_W_base=(0.45, 0.42, 0.0), period: float = 0.25,
-                 record: bool = False, max_height: float = 0.2, spacing: float = 0.07, prefix: str = "belief"):  # fmt: skip
+    def __init__(
+        self,
+        meshcat: Meshcat,
+        reference_names,
+        p_W_base=(0.45, 0.42, 0.0),
+        period: float = 0.25,
+        record: bool = False,
+        max_height: float = 0.2,
+        spacing: float = 0.07,
+        prefix: str = "belief",
+    ):
         super().__init__(meshcat, prefix, period, record)
         self.reference_names = list(reference_names)
         self.max_height = float(max_height)
@@ -358,8 +394,9 @@ class BeliefLayer(_Layer):
             if name in LIBRARY_OBJECTS:
                 mesh = load_object_mesh(name)
                 v = np.asarray(mesh.vertices) * (0.035 / max(float(np.ptp(mesh.vertices, axis=0).max()), 1e-9))
-                m.SetTriangleMesh(f"{self.prefix}/{name}/icon", v.T, np.asarray(mesh.faces, np.int32).T,
-                                  Rgba(*colour, 1.0))  # fmt: skip
+                m.SetTriangleMesh(
+                    f"{self.prefix}/{name}/icon", v.T, np.asarray(mesh.faces, np.int32).T, Rgba(*colour, 1.0)
+                )
                 m.SetTransform(f"{self.prefix}/{name}/icon", RigidTransform([-0.05, 0.0, 0.0]))
 
     def clear(self) -> None:
@@ -383,8 +420,18 @@ class BeliefLayer(_Layer):
 
 
 def _palette(i: int) -> tuple[float, float, float]:
-    colours = [(0.89, 0.47, 0.1), (0.17, 0.63, 0.17), (0.58, 0.4, 0.74), (0.84, 0.15, 0.16), (0.12, 0.47, 0.71),
-               (0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.5, 0.5, 0.5), (0.74, 0.74, 0.13), (0.09, 0.75, 0.81)]  # fmt: skip
+    colours = [
+        (0.89, 0.47, 0.1),
+        (0.17, 0.63, 0.17),
+        (0.58, 0.4, 0.74),
+        (0.84, 0.15, 0.16),
+        (0.12, 0.47, 0.71),
+        (0.55, 0.34, 0.29),
+        (0.89, 0.47, 0.76),
+        (0.5, 0.5, 0.5),
+        (0.74, 0.74, 0.13),
+        (0.09, 0.75, 0.81),
+    ]
     return colours[i % len(colours)]
 
 
@@ -394,8 +441,16 @@ def _abstract(value):
     return AbstractValue.Make(value)
 
 
-def add_meshcat_layers(builder, source, meshcat: Meshcat, record: bool = False, period: float = 0.1,
-                       shape_model=None, voxel_colour_by: str = "p", layers=None) -> dict:  # fmt: skip
+def add_meshcat_layers(
+    builder,
+    source,
+    meshcat: Meshcat,
+    record: bool = False,
+    period: float = 0.1,
+    shape_model=None,
+    voxel_colour_by: str = "p",
+    layers=None,
+) -> dict:
     """Adds the layers that ``source`` (a system in ``builder`` with the exploration's
     output ports: point_cloud, p_WC, touch; voxel_cells; z_completed, belief) can feed,
     connected to it. ``shape_model`` (a ShapeBeliefModel) enables the predicted-shape

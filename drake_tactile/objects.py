@@ -342,10 +342,22 @@ def object_sdf(name: str, mesh: trimesh.Trimesh, mesh_file: str, rgba: str) -> s
     mp = mass_properties(mesh)
     I_SScm_O = mp.I_SScm_O
     return SDF_TEMPLATE.format(
-        name=name, mesh_file=mesh_file, rgba=rgba, mass=mp.mass, mu_static=OBJECT_FRICTION[0], mu_dynamic=OBJECT_FRICTION[1],
-        cx=mp.p_OScm[0], cy=mp.p_OScm[1], cz=mp.p_OScm[2],
-        ixx=I_SScm_O[0, 0], ixy=I_SScm_O[0, 1], ixz=I_SScm_O[0, 2], iyy=I_SScm_O[1, 1], iyz=I_SScm_O[1, 2], izz=I_SScm_O[2, 2],
-    )  # fmt: skip
+        name=name,
+        mesh_file=mesh_file,
+        rgba=rgba,
+        mass=mp.mass,
+        mu_static=OBJECT_FRICTION[0],
+        mu_dynamic=OBJECT_FRICTION[1],
+        cx=mp.p_OScm[0],
+        cy=mp.p_OScm[1],
+        cz=mp.p_OScm[2],
+        ixx=I_SScm_O[0, 0],
+        ixy=I_SScm_O[0, 1],
+        ixz=I_SScm_O[0, 2],
+        iyy=I_SScm_O[1, 1],
+        iyz=I_SScm_O[1, 2],
+        izz=I_SScm_O[2, 2],
+    )
 
 
 def write_library(out_dir: Path) -> list[Path]:

@@ -59,12 +59,21 @@ class EpisodeLog:
 
         with open(path, "w", newline="") as f:
             writer = csv.writer(f)
-            writer.writerow(["time_s", "contact_points", "coverage", "information_gain"]
-                            + [f"belief_{n}" for n in self.belief_names])  # fmt: skip
+            writer.writerow(
+                ["time_s", "contact_points", "coverage", "information_gain"]
+                + [f"belief_{n}" for n in self.belief_names]
+            )
             for k, t in enumerate(self.time):
                 beliefs = [f"{b:.4f}" for b in self.belief[k]] if self.belief else []
-                writer.writerow([f"{t:g}", self.contact_points[k], f"{self.coverage[k]:.4f}",
-                                 f"{self.information_gain[k]:.1f}", *beliefs])  # fmt: skip
+                writer.writerow(
+                    [
+                        f"{t:g}",
+                        self.contact_points[k],
+                        f"{self.coverage[k]:.4f}",
+                        f"{self.information_gain[k]:.1f}",
+                        *beliefs,
+                    ]
+                )
 
 
 # ---- slimming the replay's commands ---------------------------------------------------------------
@@ -183,9 +192,11 @@ def episode_plots_png(log: EpisodeLog, dpi: int = 80) -> tuple[str, list[tuple[f
         ax.set_ylim(-0.02, 1.02)
         ax.legend(fontsize=7, loc="center right", frameon=False)
     ax.set_title("belief over the objects", fontsize=9)
-    panels = ((axes[0, 1], log.contact_points, "contact points", "tab:gray"),
-              (axes[1, 0], 100 * np.asarray(log.coverage), "surface coverage (%)", "tab:green"),
-              (axes[1, 1], log.information_gain, "cumulative information gain (nats)", "tab:blue"))  # fmt: skip
+    panels = (
+        (axes[0, 1], log.contact_points, "contact points", "tab:gray"),
+        (axes[1, 0], 100 * np.asarray(log.coverage), "surface coverage (%)", "tab:green"),
+        (axes[1, 1], log.information_gain, "cumulative information gain (nats)", "tab:blue"),
+    )
     for a, y, title, colour in panels:
         a.plot(t, y, color=colour, lw=1.6)
         a.set_title(title, fontsize=9)
@@ -276,8 +287,14 @@ _JS = """
 """
 
 
-def episode_page(replay_html: str, log: EpisodeLog, title: str, legend: list[tuple[str, str]],
-                 summary: dict | None = None, speed: float = 4.0) -> str:  # fmt: skip
+def episode_page(
+    replay_html: str,
+    log: EpisodeLog,
+    title: str,
+    legend: list[tuple[str, str]],
+    summary: dict | None = None,
+    speed: float = 4.0,
+) -> str:
     """The replay page ``replay_html`` (a StaticHtml page) with the side panel: title,
     time slider and speed buttons (starting at ``speed``), ``legend`` (pairs of a CSS
     colour and what it means), belief bars synced to the replay's time, and the plots
@@ -286,8 +303,10 @@ def episode_page(replay_html: str, log: EpisodeLog, title: str, legend: list[tup
         raise ValueError("replay_html is not a Meshcat StaticHtml page (no <body> or meshcat-pane)")
     png, boxes = episode_plots_png(log) if log.time else ("", [])
     esc = html_lib.escape
-    rows = "".join(f'<div class="dt-row"><span class="dt-swatch" style="background:{c}"></span>{esc(text)}</div>'
-                   for c, text in legend)  # fmt: skip
+    rows = "".join(
+        f'<div class="dt-row"><span class="dt-swatch" style="background:{c}"></span>{esc(text)}</div>'
+        for c, text in legend
+    )
     from drake_tactile.meshcat_layers import _palette
 
     bars = "".join(
@@ -306,9 +325,11 @@ def episode_page(replay_html: str, log: EpisodeLog, title: str, legend: list[tup
     )
     table = ""
     if summary:
-        table = "<table class='dt-small'>" + "".join(
-            f"<tr><td>{esc(str(k))}</td><td>{esc(str(v))}</td></tr>" for k, v in summary.items()
-        ) + "</table>"  # fmt: skip
+        table = (
+            "<table class='dt-small'>"
+            + "".join(f"<tr><td>{esc(str(k))}</td><td>{esc(str(v))}</td></tr>" for k, v in summary.items())
+            + "</table>"
+        )
     speeds = "".join(f'<button class="dt-speed" data-speed="{s:g}">{s:g}x</button>' for s in (1, 4, 16))
     panel = f"""<div id="dt-panel">
 <h1>{esc(title)}</h1>
@@ -320,13 +341,21 @@ def episode_page(replay_html: str, log: EpisodeLog, title: str, legend: list[tup
 <h2>Belief (at the replay's time)</h2>{bars or '<div class="dt-small">no shape belief in this episode</div>'}
 <h2>Episode</h2>{plots}{table}
 </div>"""
-    data = {"time": log.time, "contacts": log.contact_points, "coverage": log.coverage, "belief": log.belief,
-            "names": log.belief_names, "speed": float(speed), "duration": log.time[-1] if log.time else 0.0}  # fmt: skip
+    data = {
+        "time": log.time,
+        "contacts": log.contact_points,
+        "coverage": log.coverage,
+        "belief": log.belief,
+        "names": log.belief_names,
+        "speed": float(speed),
+        "duration": log.time[-1] if log.time else 0.0,
+    }
     page = replay_html.replace("<body>", f'<body>\n<style>{_CSS}</style>\n<div id="dt-main"><div id="dt-view">', 1)
     # The view's container closes after the meshcat pane (whose size our CSS sets, a more
     # specific rule than StaticHtml's); the panel follows it.
-    page = re.sub(r'(<div id="meshcat-pane">\s*</div>)', lambda m: m.group(1) + "</div>" + panel + "</div>", page,
-                  count=1)  # fmt: skip
+    page = re.sub(
+        r'(<div id="meshcat-pane">\s*</div>)', lambda m: m.group(1) + "</div>" + panel + "</div>", page, count=1
+    )
     script = "<script>" + _JS.replace("__DATA__", json.dumps(data)) + "</script>"
     return page.replace("</body>", script + "\n</body>", 1)
 

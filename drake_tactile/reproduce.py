@@ -567,8 +567,10 @@ def corpus_policies(
     chosen = list(SEED_REPLICATES) if training_seeds is None else list(training_seeds)
     unknown = [s for s in chosen if s not in SEED_REPLICATES]
     if unknown or not chosen:
-        raise ValueError(f"training seed(s) {unknown or chosen} have no models folder; the seeds are "
-                         f"{', '.join(map(str, SEED_REPLICATES))} (SEED_REPLICATES)")  # fmt: skip
+        raise ValueError(
+            f"training seed(s) {unknown or chosen} have no models folder; the seeds are "
+            f"{', '.join(map(str, SEED_REPLICATES))} (SEED_REPLICATES)"
+        )
     used = {}
     for seed in chosen:
         train_dir = Path(runs) / f"seed{seed}" if seed else Path(runs)
@@ -766,11 +768,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--runs", default=None, help="training folder (default runs/, with --quick OUT/runs)")
     p.add_argument("--workers", type=int, default=None, help="evaluation processes (default 1)")
-    p.add_argument("--seeds", type=int, default=None, metavar="N",
-                   help="table3: SDP and DR of training seeds 0..N-1 (committed ones as they are, the others "
-                        "trained), every training and evaluation cell a Ray task; seed statistics")  # fmt: skip
-    p.add_argument("--seed", type=int, action="append", default=None, dest="training_seeds", metavar="N",
-                   help="corpus-policies(-warm, -touch, -scaled): only training seed N's pair (repeatable; default every committed seed)")  # fmt: skip
+    p.add_argument(
+        "--seeds",
+        type=int,
+        default=None,
+        metavar="N",
+        help="table3: SDP and DR of training seeds 0..N-1 (committed ones as they are, the others "
+        "trained), every training and evaluation cell a Ray task; seed statistics",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        action="append",
+        default=None,
+        dest="training_seeds",
+        metavar="N",
+        help="corpus-policies(-warm, -touch, -scaled): only training seed N's pair (repeatable; default every committed seed)",
+    )
     from drake_tactile.sweep import add_ray_args
 
     add_ray_args(p)

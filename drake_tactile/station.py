@@ -286,8 +286,12 @@ def user_mesh(config: StationConfig):
     holds it (``config.user_mesh`` fitted by ``user_mesh_scale`` / ``user_mesh_size``)."""
     if config.user_mesh is None:
         raise ValueError("this StationConfig has no user_mesh (set StationConfig.user_mesh to a mesh file)")
-    return fit_user_mesh(load_mesh_file(config.user_mesh), scale=config.user_mesh_scale,
-                         target_size=config.user_mesh_size, max_size=MAX_OBJECT_SIZE)  # fmt: skip
+    return fit_user_mesh(
+        load_mesh_file(config.user_mesh),
+        scale=config.user_mesh_scale,
+        target_size=config.user_mesh_size,
+        max_size=MAX_OBJECT_SIZE,
+    )
 
 
 def _add_user_object(parser: Parser, config: StationConfig):
@@ -541,14 +545,18 @@ def mesh_shape(mesh, name: str = "mesh") -> Mesh:
     lo, hi = mesh.bounds
     extent = float(np.max(hi - lo))
     if not 0 < extent <= MAX_OBJECT_SIZE:
-        raise MeshError(f"object mesh {name!r} has largest extent {extent:.3f} m; valid is (0, {MAX_OBJECT_SIZE}] m "
-                         "(fit it with drake_tactile.objects.fit_user_mesh)")  # fmt: skip
+        raise MeshError(
+            f"object mesh {name!r} has largest extent {extent:.3f} m; valid is (0, {MAX_OBJECT_SIZE}] m "
+            "(fit it with drake_tactile.objects.fit_user_mesh)"
+        )
     # Frame O, loosely (a footprint centred by area rather than by bounds passes): base on
     # the table, the object over the origin.
     if abs(lo[2]) > 1e-3 + 0.01 * extent or np.any(np.abs(lo[:2] + hi[:2]) / 2 > 0.25 * extent):
-        raise MeshError(f"object mesh {name!r} is not in frame O (bounds {np.round(mesh.bounds, 4).tolist()} m): "
-                         "its footprint must be centred on the origin and its base on z = 0; "
-                         "fit it with drake_tactile.objects.fit_user_mesh")  # fmt: skip
+        raise MeshError(
+            f"object mesh {name!r} is not in frame O (bounds {np.round(mesh.bounds, 4).tolist()} m): "
+            "its footprint must be centred on the origin and its base on z = 0; "
+            "fit it with drake_tactile.objects.fit_user_mesh"
+        )
     text = trimesh.exchange.obj.export_obj(mesh, include_normals=False, include_texture=False)
     return Mesh(InMemoryMesh(mesh_file=MemoryFile(text, ".obj", f"{name}.obj")))
 

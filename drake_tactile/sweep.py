@@ -119,15 +119,18 @@ class SweepConfig:
         names = [v.name for v in self.variants]
         for v in self.variants:
             if not v.name or not all(c.isalnum() or c in "_-." for c in v.name) or v.name.startswith("."):
-                raise ConfigError(f"variant name {v.name!r} must be a non-empty folder name of letters, digits, "
-                                  "'_', '-' or '.'")  # fmt: skip
+                raise ConfigError(
+                    f"variant name {v.name!r} must be a non-empty folder name of letters, digits, '_', '-' or '.'"
+                )
             if not v.recipe and len(v.committed) < len(self.seeds):
-                raise ConfigError(f"variant {v.name!r} has no recipe; give a TrainConfig YAML or the name of "
-                                  "one in configs/train")  # fmt: skip
+                raise ConfigError(
+                    f"variant {v.name!r} has no recipe; give a TrainConfig YAML or the name of one in configs/train"
+                )
             for c in v.committed:
                 if not (Path(c.policy) / "policy.json").is_file():
-                    raise ConfigError(f"variant {v.name!r}: committed seed {c.seed} policy {c.policy!r} has no "
-                                      "policy.json")  # fmt: skip
+                    raise ConfigError(
+                        f"variant {v.name!r}: committed seed {c.seed} policy {c.policy!r} has no policy.json"
+                    )
         if len(set(names)) != len(names):
             raise ConfigError(f"variant names {names} must be unique")
         if not self.seeds or len(set(self.seeds)) != len(self.seeds):
@@ -180,8 +183,9 @@ def train_config(sweep: SweepConfig, variant: SweepVariant, seed: int):
         path = configs_dir("train", f"{variant.recipe}.yaml")
         if not path.is_file():
             known = sorted(p.stem for p in configs_dir("train").glob("*.yaml"))
-            raise ConfigError(f"variant {variant.name!r}: recipe {variant.recipe!r} is neither a file nor one of "
-                              f"{', '.join(known)}")  # fmt: skip
+            raise ConfigError(
+                f"variant {variant.name!r}: recipe {variant.recipe!r} is neither a file nor one of {', '.join(known)}"
+            )
     cfg = dataclasses.replace(load_config(path, TrainConfig), seed=seed)
     for name in ("init_from", "encoder"):  # absolute, for tasks that run in another working directory
         value = getattr(cfg, name)
@@ -246,8 +250,11 @@ def _train_task(cfg, run_dir: str, progress, key: str) -> str:
 
     progress.start.remote(key, os.getpid())  # not waited for: a task blocked in ray.get lends its CPU to another
     Path(run_dir).mkdir(parents=True, exist_ok=True)
-    with open(Path(run_dir) / "train.log", "a") as log, contextlib.redirect_stdout(log), \
-            contextlib.redirect_stderr(log):  # fmt: skip
+    with (
+        open(Path(run_dir) / "train.log", "a") as log,
+        contextlib.redirect_stdout(log),
+        contextlib.redirect_stderr(log),
+    ):
         policy = train_policy(cfg, run_dir)
     progress.compute.remote(key)
     return str(policy)
@@ -263,8 +270,16 @@ def _evaluate_task(policy_dir: str, obj, sweep: SweepConfig, parts_dir: str, pro
     torch.set_num_threads(1)
     cache = ev._PartCache(parts_dir, sweep.trials, sweep.eval_seed, sweep.episode_steps, sweep.stochastic)
     cached = cache.load(ev.resolve_policy(policy_dir, stochastic=sweep.stochastic), obj) is not None
-    results = ev.evaluate([policy_dir], [obj], sweep.trials, sweep.eval_seed, sweep.episode_steps, progress=False,
-                          stochastic=sweep.stochastic, parts_dir=parts_dir)  # fmt: skip
+    results = ev.evaluate(
+        [policy_dir],
+        [obj],
+        sweep.trials,
+        sweep.eval_seed,
+        sweep.episode_steps,
+        progress=False,
+        stochastic=sweep.stochastic,
+        parts_dir=parts_dir,
+    )
     if not cached:
         progress.compute.remote(key)
     return results
@@ -370,8 +385,9 @@ def run_sweep(
             spec = None
             if (v.name, seed) in policies:
                 spec = ev.resolve_policy(policies[v.name, seed], stochastic=sweep.stochastic)
-                cache = ev._PartCache(cache_of[v.name, seed], sweep.trials, sweep.eval_seed, sweep.episode_steps,
-                                      sweep.stochastic)  # fmt: skip
+                cache = ev._PartCache(
+                    cache_of[v.name, seed], sweep.trials, sweep.eval_seed, sweep.episode_steps, sweep.stochastic
+                )
             for obj in objects:
                 key = _task_key("evaluate", v.name, seed, obj.row)
                 part = cache.load(spec, obj) if spec is not None else None
@@ -395,8 +411,10 @@ def run_sweep(
     failed = {k: t for k, t in tasks.items() if t["status"] == "failed"}
     if failed:
         lines = "\n".join(f"  {k}: {t.get('error', '')}" for k, t in failed.items())
-        raise SweepFailed(f"{len(failed)} of {total} tasks failed (the others are kept in {out}; run the same "
-                          f"command again to retry them):\n{lines}")  # fmt: skip
+        raise SweepFailed(
+            f"{len(failed)} of {total} tasks failed (the others are kept in {out}; run the same "
+            f"command again to retry them):\n{lines}"
+        )
     paths: dict = {"tasks": out / "tasks.json"}
     by_seed = {}
     if objects:
@@ -410,9 +428,11 @@ def run_sweep(
             by_seed[f"seed {seed}"] = ev.merge_results(*parts)
             paths[f"seed{seed}"] = ev.write_table3(by_seed[f"seed {seed}"], out / f"seed{seed}")["md"]
         a, b = sweep.pair()
-        intro = (f"{len(sweep.variants)} variants x {len(sweep.seeds)} seeds x {len(objects)} objects, "
-                 f"{sweep.trials} trials per cell ({'sampled' if sweep.stochastic else 'mean'} actions, "
-                 f"{sweep.episode_steps} steps); each seed's Table III in `seedN/`.")  # fmt: skip
+        intro = (
+            f"{len(sweep.variants)} variants x {len(sweep.seeds)} seeds x {len(objects)} objects, "
+            f"{sweep.trials} trials per cell ({'sampled' if sweep.stochastic else 'mean'} actions, "
+            f"{sweep.episode_steps} steps); each seed's Table III in `seedN/`."
+        )
         paths.update(write_seed_stats(by_seed, out, a, b, sweep.metric, title, intro))
     return SweepResult(tasks, paths, by_seed)
 
@@ -515,10 +535,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def add_ray_args(p: argparse.ArgumentParser) -> None:
     """``--address`` and ``--num-cpus``, for every command that runs on Ray."""
-    p.add_argument("--address", default=None,
-                   help="an existing Ray cluster (e.g. auto, or HOST:6379); default: a local Ray started here")  # fmt: skip
-    p.add_argument("--num-cpus", type=int, default=None,
-                   help="CPUs of the local Ray (default: this machine's cores); one task per CPU")  # fmt: skip
+    p.add_argument(
+        "--address",
+        default=None,
+        help="an existing Ray cluster (e.g. auto, or HOST:6379); default: a local Ray started here",
+    )
+    p.add_argument(
+        "--num-cpus",
+        type=int,
+        default=None,
+        help="CPUs of the local Ray (default: this machine's cores); one task per CPU",
+    )
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -526,8 +553,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     sweep = load_sweep_config(args.config)
     out = Path(args.out) if args.out else Path("out") / "sweeps" / Path(args.config).stem
     try:
-        result = run_sweep(sweep, out, args.address, args.num_cpus, args.runs, progress=not args.no_progress,
-                           log=lambda s: print(s, flush=True))  # fmt: skip
+        result = run_sweep(
+            sweep,
+            out,
+            args.address,
+            args.num_cpus,
+            args.runs,
+            progress=not args.no_progress,
+            log=lambda s: print(s, flush=True),
+        )
     except SweepFailed as e:
         print(f"drake-tactile sweep: {e}", file=sys.stderr)
         return 1
@@ -583,8 +617,18 @@ def table3_seeds(
         train_episode_steps=budget.episode_steps if budget.train_steps is not None else None,
     )
     started = time.monotonic()
-    result = run_sweep(sweep, out, address, num_cpus, runs=runs, log=log,
-                       title=f"Table III over {n_seeds} training seeds: SDP and DR")  # fmt: skip
+    result = run_sweep(
+        sweep, out, address, num_cpus, runs=runs, log=log, title=f"Table III over {n_seeds} training seeds: SDP and DR"
+    )
     policies = {key: task.get("policy") for key, task in result.tasks.items() if task["kind"] == "train"}
-    return {**result.paths, "record": _record(Path(out), "table3", dataclasses.replace(budget, policies=("sdp", "dr")), started,
-                                                seeds=n_seeds, policies=policies)}  # fmt: skip
+    return {
+        **result.paths,
+        "record": _record(
+            Path(out),
+            "table3",
+            dataclasses.replace(budget, policies=("sdp", "dr")),
+            started,
+            seeds=n_seeds,
+            policies=policies,
+        ),
+    }

@@ -30,8 +30,9 @@ def hide_parked_objects(meshcat: Meshcat, station, chosen: str) -> None:
             meshcat.SetProperty(f"/drake/station/{name}", "visible", False)
 
 
-def station_config_for(object_arg: str, base: StationConfig | None = None, size: float | None = None,
-                       scale: float | None = None) -> StationConfig:  # fmt: skip
+def station_config_for(
+    object_arg: str, base: StationConfig | None = None, size: float | None = None, scale: float | None = None
+) -> StationConfig:
     """A StationConfig whose start object is ``object_arg``: a library name, or a mesh
     path (OBJ, STL, PLY, OFF) that becomes the "user" object (fitted by size or scale)."""
     import dataclasses
@@ -156,9 +157,17 @@ def track_waypoints(simulator, diagram, waypoints, dt: float, callback=None) -> 
             callback(context)
 
 
-def record_layered_exploration(config: StationConfig, html_path: str | Path, n: int = 3, dt: float = 0.05,
-                               period: float = 0.25, shape_model="default", progress: bool = True,
-                               meshcat: Meshcat | None = None, camera_distance: float = 0.6) -> Path:  # fmt: skip
+def record_layered_exploration(
+    config: StationConfig,
+    html_path: str | Path,
+    n: int = 3,
+    dt: float = 0.05,
+    period: float = 0.25,
+    shape_model="default",
+    progress: bool = True,
+    meshcat: Meshcat | None = None,
+    camera_distance: float = 0.6,
+) -> Path:
     """Runs the scripted n x n poke grid over ``config.object`` with the Meshcat layers
     (contact points by finger, voxel map by p_c, predicted shape and belief when the
     encoder is there), records it, and writes a standalone replay (``StaticHtml``) to

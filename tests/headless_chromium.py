@@ -59,11 +59,20 @@ class HeadlessChromium:
             os.dup2(b, 4)
 
         self._proc = subprocess.Popen(
-            [executable, *CHROMIUM_FLAGS, f"--user-data-dir={self._user_dir}", f"--window-size={width},{height}",
-             "--remote-debugging-pipe", "about:blank"],
-            preexec_fn=_child_fds, close_fds=False, stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )  # fmt: skip
+            [
+                executable,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={self._user_dir}",
+                f"--window-size={width},{height}",
+                "--remote-debugging-pipe",
+                "about:blank",
+            ],
+            preexec_fn=_child_fds,
+            close_fds=False,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         os.close(to_child)
         os.close(from_child)
         self._write, self._read = from_parent, to_parent
@@ -73,8 +82,9 @@ class HeadlessChromium:
             targets = self.call("Target.getTargets")["targetInfos"]
             page = next(t for t in targets if t["type"] == "page")
             self._session = self.call("Target.attachToTarget", targetId=page["targetId"], flatten=True)["sessionId"]
-            self.page("Emulation.setDeviceMetricsOverride", width=width, height=height, deviceScaleFactor=1,
-                      mobile=False)  # fmt: skip
+            self.page(
+                "Emulation.setDeviceMetricsOverride", width=width, height=height, deviceScaleFactor=1, mobile=False
+            )
         except Exception:
             self.close()
             raise
@@ -185,8 +195,14 @@ def wait_for_render(browser: HeadlessChromium, timeout: float = 30.0, settle: fl
     raise TimeoutError(f"the page did not settle within {timeout} s")
 
 
-def screenshot_meshcat(url: str, png_path: str | Path | None = None, seek: float | None = None,
-                       width: int = 800, height: int = 600, timeout: float = 30.0) -> np.ndarray:  # fmt: skip
+def screenshot_meshcat(
+    url: str,
+    png_path: str | Path | None = None,
+    seek: float | None = None,
+    width: int = 800,
+    height: int = 600,
+    timeout: float = 30.0,
+) -> np.ndarray:
     """A screenshot of a Meshcat page (a live ``meshcat.web_url()`` or a StaticHtml file
     path/URL) once it has rendered; ``seek`` pauses a replay at that time (s) first.
     Writes a PNG to ``png_path`` if given and returns the RGB array."""

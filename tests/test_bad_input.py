@@ -24,7 +24,7 @@ from drake_tactile.errors import (
     MeshError,
     OpenMeshWarning,
     UnverifiedWeightsWarning,
-    WeightsFileError,  # fmt: skip
+    WeightsFileError,
 )
 from drake_tactile.objects import MAX_OBJECT_SIZE, fit_user_mesh, load_mesh_file, load_object_mesh
 
@@ -95,16 +95,23 @@ def test_an_open_mesh_loads_with_a_warning(tmp_path):
 
 
 # ---------------------------------------------------------------------------- YAML configs
-@pytest.mark.parametrize("text, schema, message", [
-    ("object_position: 3", "station", r"object_position = 3 must be a list of numbers"),
-    ("net_arch: 256", "train", r"net_arch = 256 must be a list of integers"),
-    ("action_period: fast", "station", r"action_period = 'fast' must be a number"),
-    ("pad:\n  friction: x\n", "station", r"pad.friction = 'x' must be a number"),
-    ("objects: box", "station", r"objects = 'box' must be a list of strings"),
-    ("object: [box, ball\n", "station", r"not valid YAML at line 2, column 1"),
-    ("object: box\n  bad indent: 1\n", "station", r"not valid YAML at line 2"),
-    ("plant:\n  bogus: 1\n", "station", r"unknown field 'plant.bogus'; the fields of MultibodyPlantConfig are time_st"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "text, schema, message",
+    [
+        ("object_position: 3", "station", r"object_position = 3 must be a list of numbers"),
+        ("net_arch: 256", "train", r"net_arch = 256 must be a list of integers"),
+        ("action_period: fast", "station", r"action_period = 'fast' must be a number"),
+        ("pad:\n  friction: x\n", "station", r"pad.friction = 'x' must be a number"),
+        ("objects: box", "station", r"objects = 'box' must be a list of strings"),
+        ("object: [box, ball\n", "station", r"not valid YAML at line 2, column 1"),
+        ("object: box\n  bad indent: 1\n", "station", r"not valid YAML at line 2"),
+        (
+            "plant:\n  bogus: 1\n",
+            "station",
+            r"unknown field 'plant.bogus'; the fields of MultibodyPlantConfig are time_st",
+        ),
+    ],
+)
 def test_yaml_type_and_syntax_errors_name_the_file_and_field(tmp_path, text, schema, message):
     from drake_tactile.rl.train import TrainConfig
 
@@ -165,8 +172,11 @@ def _load_encoder(d):
 @pytest.mark.parametrize("which", ["policy", "encoder"])
 @pytest.mark.parametrize("damage", ["truncated", "header", "data"])
 def test_damaged_weights_are_rejected_naming_the_file(policy_dir, encoder_dir, which, damage):
-    d, name, load = ((policy_dir, "policy.safetensors", _load_policy) if which == "policy"
-                     else (encoder_dir, "model.safetensors", _load_encoder))  # fmt: skip
+    d, name, load = (
+        (policy_dir, "policy.safetensors", _load_policy)
+        if which == "policy"
+        else (encoder_dir, "model.safetensors", _load_encoder)
+    )
     path = d / name
     data = bytearray(path.read_bytes())
     if damage == "truncated":
@@ -184,8 +194,9 @@ def test_damaged_weights_are_rejected_naming_the_file(policy_dir, encoder_dir, w
 @pytest.mark.parametrize("which", ["policy", "encoder"])
 @pytest.mark.parametrize("cut", [0, 30])
 def test_empty_or_truncated_json_is_rejected_naming_the_file(policy_dir, encoder_dir, which, cut):
-    d, name, load = ((policy_dir, "policy.json", _load_policy) if which == "policy"
-                     else (encoder_dir, "config.json", _load_encoder))  # fmt: skip
+    d, name, load = (
+        (policy_dir, "policy.json", _load_policy) if which == "policy" else (encoder_dir, "config.json", _load_encoder)
+    )
     path = d / name
     path.write_text(path.read_text()[:cut])
     with pytest.raises(WeightsFileError, match=rf"{name}' \({cut} bytes\) is not valid JSON"):
@@ -227,25 +238,34 @@ def test_new_directories_record_checksums_and_old_ones_load_with_a_warning(tmp_p
 
 def test_every_committed_weights_directory_records_checksums_that_match():
     """The committed models load without UnverifiedWeightsWarning (docs/weights_checksums.md)."""
-    result = subprocess.run([sys.executable, "-m", "drake_tactile.checksums", "--check", "models"], cwd=ROOT,
-                            capture_output=True, text=True, timeout=120)  # fmt: skip
+    result = subprocess.run(
+        [sys.executable, "-m", "drake_tactile.checksums", "--check", "models"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 0, result.stderr
     listed = sorted(p for p in (ROOT / "models").rglob("*.safetensors"))
     assert listed, "no committed weights?"
     for weights in listed:
-        doc = json.loads((weights.parent / ("policy.json" if weights.name != "model.safetensors"
-                                            else "config.json")).read_text())  # fmt: skip
+        doc = json.loads(
+            (weights.parent / ("policy.json" if weights.name != "model.safetensors" else "config.json")).read_text()
+        )
         assert weights.name in doc.get("sha256", {}), weights
 
 
 # ---------------------------------------------------------------------------- CLI arguments
-@pytest.mark.parametrize("argv, message", [
-    (["view", "--port", "99999"], "'99999' is not a port Meshcat can use: give an integer in 1024..65535"),
-    (["view", "--port", "80"], "give an integer in 1024..65535"),
-    (["demo", "--steps", "0"], "argument --steps: '0': give an integer >= 1"),
-    (["demo", "--steps", "-5"], "argument --steps: '-5': give an integer >= 1"),
-    (["demo", "--scripted", "--grid", "0"], "argument --grid: '0': give an integer >= 1"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["view", "--port", "99999"], "'99999' is not a port Meshcat can use: give an integer in 1024..65535"),
+        (["view", "--port", "80"], "give an integer in 1024..65535"),
+        (["demo", "--steps", "0"], "argument --steps: '0': give an integer >= 1"),
+        (["demo", "--steps", "-5"], "argument --steps: '-5': give an integer >= 1"),
+        (["demo", "--scripted", "--grid", "0"], "argument --grid: '0': give an integer >= 1"),
+    ],
+)
 def test_out_of_range_arguments_are_usage_errors(argv, message, capsys):
     with pytest.raises(SystemExit) as exited:
         main(argv)
@@ -271,8 +291,15 @@ def test_input_errors_are_value_errors_of_one_type():
 
 
 # ---------------------------------------------------------------------------- training logs
-TINY = dict(variant="single", object="box", episode_steps=10, learning_starts=10, batch_size=8, net_arch=[16, 16],
-            buffer_size=1000)  # fmt: skip
+TINY = dict(
+    variant="single",
+    object="box",
+    episode_steps=10,
+    learning_starts=10,
+    batch_size=8,
+    net_arch=[16, 16],
+    buffer_size=1000,
+)
 
 
 def _logged_steps(run: Path) -> list[int]:
@@ -363,9 +390,26 @@ def test_station_config_replace_of_a_bad_type_is_named():
 
 
 def test_a_warm_start_from_a_damaged_policy_json_names_it(tmp_path, capsys):
-    policy = Path(shutil.copytree(ROOT / "models" / "policies" / "dr", tmp_path / "dr",
-                                  ignore=shutil.ignore_patterns("*.png", "*.csv")))  # fmt: skip
+    policy = Path(
+        shutil.copytree(
+            ROOT / "models" / "policies" / "dr", tmp_path / "dr", ignore=shutil.ignore_patterns("*.png", "*.csv")
+        )
+    )
     (policy / "policy.json").write_text("{")
-    assert main(["train-policy", "--variant", "dr", "--init-from", str(policy), "--out", str(tmp_path / "run"),
-                 "--steps", "10"]) == 2  # fmt: skip
+    assert (
+        main(
+            [
+                "train-policy",
+                "--variant",
+                "dr",
+                "--init-from",
+                str(policy),
+                "--out",
+                str(tmp_path / "run"),
+                "--steps",
+                "10",
+            ]
+        )
+        == 2
+    )
     assert "policy.json' (1 bytes) is not valid JSON" in capsys.readouterr().err

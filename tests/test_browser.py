@@ -70,8 +70,9 @@ def test_live_meshcat_renders_the_station(browser, tmp_path):
 
 
 def test_standalone_replay_renders_and_its_layers_grow(browser, tmp_path):
-    html = viz.record_layered_exploration(StationConfig(), tmp_path / "layers.html", n=1, progress=False,
-                                          camera_distance=0.3)  # fmt: skip
+    html = viz.record_layered_exploration(
+        StationConfig(), tmp_path / "layers.html", n=1, progress=False, camera_distance=0.3
+    )
     text = html.read_text()
     assert "<script" in text
     assert not re.search(r"<(script|link)[^>]+(src|href)=[\"']?(https?:)?//", text), (
@@ -150,8 +151,14 @@ def test_recording_layers_draw_each_change_into_a_new_path():
     voxels = VoxelLayer(meshcat, record=True)
     context = voxels.CreateDefaultContext()
     for t, n in ((0.0, 1), (0.5, 1), (1.0, 3)):  # the second is unchanged: no new path
-        snap = VoxelSnapshot(np.arange(n), np.zeros((n, 3)) + [[0.01 * i, 0, 0] for i in range(n)],
-                             np.linspace(0, 1, n), np.ones(n, np.int32), np.ones(n, np.int32), 0.0075)  # fmt: skip
+        snap = VoxelSnapshot(
+            np.arange(n),
+            np.zeros((n, 3)) + [[0.01 * i, 0, 0] for i in range(n)],
+            np.linspace(0, 1, n),
+            np.ones(n, np.int32),
+            np.ones(n, np.int32),
+            0.0075,
+        )
         voxels.GetInputPort("voxel_cells").FixValue(context, snap)
         context.SetTime(t)
         voxels.ForcedPublish(context)

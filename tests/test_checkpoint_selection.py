@@ -10,8 +10,16 @@ from drake_tactile.rl.checkpoint_selection import select_checkpoint
 from drake_tactile.rl.policy_io import load_policy
 from drake_tactile.rl.train import TrainConfig, train_policy
 
-TINY = dict(variant="dr", episode_steps=10, learning_starts=10, batch_size=8, net_arch=[16, 16],
-            checkpoint_every=10, buffer_size=1000, total_steps=30)  # fmt: skip
+TINY = dict(
+    variant="dr",
+    episode_steps=10,
+    learning_starts=10,
+    batch_size=8,
+    net_arch=[16, 16],
+    checkpoint_every=10,
+    buffer_size=1000,
+    total_steps=30,
+)
 
 
 @pytest.fixture(scope="module")

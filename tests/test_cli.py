@@ -9,8 +9,9 @@ from drake_tactile.cli import main
 
 
 def run_cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "drake_tactile.cli", *args], capture_output=True, text=True,
-                          timeout=timeout)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "drake_tactile.cli", *args], capture_output=True, text=True, timeout=timeout
+    )
 
 
 def test_view_prints_a_localhost_meshcat_url():

@@ -21,13 +21,18 @@ GENERAL_LONG_TRAINED_ON = "87d79d2a89f1722c0772d5ad222c1f90eb01193696e250c81fded
 
 @pytest.mark.parametrize(
     "policy, encoder_name, trained_on",
-    [("policies/sdp", "station", TRAINED_ON), ("seed1/sdp", "station", TRAINED_ON),
-     ("policies/sdp_gen", "general", GENERAL_TRAINED_ON), ("seed1/sdp_gen", "general", GENERAL_TRAINED_ON),
-     ("policies/sdp_gen_warm", "general", GENERAL_TRAINED_ON), ("policies/sdp_60k", "station", TRAINED_ON),
-     ("policies/sdp_gen_touch", "general", GENERAL_TRAINED_ON),
-     ("policies/sdp_gen_scaled", "general", GENERAL_TRAINED_ON),
-     ("policies/sdp_gen_long", "general_long", GENERAL_LONG_TRAINED_ON)],
-)  # fmt: skip
+    [
+        ("policies/sdp", "station", TRAINED_ON),
+        ("seed1/sdp", "station", TRAINED_ON),
+        ("policies/sdp_gen", "general", GENERAL_TRAINED_ON),
+        ("seed1/sdp_gen", "general", GENERAL_TRAINED_ON),
+        ("policies/sdp_gen_warm", "general", GENERAL_TRAINED_ON),
+        ("policies/sdp_60k", "station", TRAINED_ON),
+        ("policies/sdp_gen_touch", "general", GENERAL_TRAINED_ON),
+        ("policies/sdp_gen_scaled", "general", GENERAL_TRAINED_ON),
+        ("policies/sdp_gen_long", "general_long", GENERAL_LONG_TRAINED_ON),
+    ],
+)
 def test_committed_sdp_reads_the_encoder_it_was_trained_on(policy, encoder_name, trained_on):
     directory = MODELS / policy
     encoder = directory / json.loads((directory / "policy.json").read_text())["encoder"]

@@ -99,8 +99,11 @@ def test_the_check_finds_a_dangling_link_and_a_moved_results_path(tmp_path):
         "Old: `git worktree add /tmp/x 56b974d` holds `results/dr_scratch/`.\n\n"
         "Once: `git show 56b974d:results/seeds/README.md`, written to `/tmp/x/results/y`.\n"
     )
-    assert _problems(page, set()) == ["link (results/nowhere/table3.md)", "path results/nowhere/table3.md",
-                                      "path results/table3/table3.md"]  # fmt: skip
+    assert _problems(page, set()) == [
+        "link (results/nowhere/table3.md)",
+        "path results/nowhere/table3.md",
+        "path results/table3/table3.md",
+    ]
 
 
 def test_no_results_are_committed_in_a_top_level_results_folder():

@@ -217,14 +217,25 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.train import TrainConfig, train_policy
 
-    cfg = TrainConfig(variant="single", object="ball", total_steps=30, episode_steps=10, learning_starts=10,
-                      batch_size=8, net_arch=[16, 16], checkpoint_every=20, buffer_size=1000)  # fmt: skip
+    cfg = TrainConfig(
+        variant="single",
+        object="ball",
+        total_steps=30,
+        episode_steps=10,
+        learning_starts=10,
+        batch_size=8,
+        net_arch=[16, 16],
+        checkpoint_every=20,
+        buffer_size=1000,
+    )
     run = tmp_path / "run"
     policy_dir = train_policy(cfg, run)
     assert (policy_dir / "policy.safetensors").is_file()
     # The periodic checkpoint at 20 steps and the final one at 30, after the last gradient step.
     assert sorted(p.name for p in (run / "checkpoints").glob("sac_*_steps.zip")) == [
-        "sac_20_steps.zip", "sac_30_steps.zip"]  # fmt: skip
+        "sac_20_steps.zip",
+        "sac_30_steps.zip",
+    ]
     from drake_tactile.rl.train import export_checkpoint
 
     final = load_policy(export_checkpoint(run, tmp_path / "at30", steps=30))
@@ -263,8 +274,9 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     action = policy(np.zeros(40))
     assert action.shape == (7,) and np.all(np.abs(action) <= 1)
 
-    results = ev.evaluate([str(policy_dir), "random", "sdp"], ["ball", "diamond"], trials=2, episode_steps=3,
-                          progress=False)  # fmt: skip
+    results = ev.evaluate(
+        [str(policy_dir), "random", "sdp"], ["ball", "diamond"], trials=2, episode_steps=3, progress=False
+    )
     assert set(results["information_gain"]) == {"ball", "diamond"}
     assert set(results["information_gain"]["ball"]) == {"ball", "random", "sdp"}
     assert len(results["information_gain"]["ball"]["random"]) == 2
@@ -286,8 +298,21 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     saved = json.loads(paths["json"].read_text())
     saved["contact_points"]["ball"]["random"] = [-1.0, -1.0]  # stale column, to be replaced
     paths["json"].write_text(json.dumps(saved))
-    base = ["evaluate", "--policies", "random", "--objects", "ball", "diamond", "--episode-steps", "3",
-            "--out", str(tmp_path / "eval"), "--update", "--no-belief-plot", "--json"]  # fmt: skip
+    base = [
+        "evaluate",
+        "--policies",
+        "random",
+        "--objects",
+        "ball",
+        "diamond",
+        "--episode-steps",
+        "3",
+        "--out",
+        str(tmp_path / "eval"),
+        "--update",
+        "--no-belief-plot",
+        "--json",
+    ]
     assert main(base + ["--trials", "1"]) == 2  # 2 trials per cell there: refused before simulating
     assert main(base[:5] + base[6:] + ["--trials", "2"]) == 2  # objects differ
     assert json.loads(paths["json"].read_text()) == saved  # nothing lost
@@ -321,8 +346,17 @@ def test_a_killed_session_keeps_its_time_up_to_its_last_checkpoint(tmp_path, mon
 
     callbacks = train._callbacks
     monkeypatch.setattr(train, "_callbacks", lambda *a: callbacks(*a) + [KillAt35()])
-    cfg = train.TrainConfig(variant="single", object="box", total_steps=40, episode_steps=10, learning_starts=10,
-                            batch_size=8, net_arch=[16, 16], checkpoint_every=20, buffer_size=1000)  # fmt: skip
+    cfg = train.TrainConfig(
+        variant="single",
+        object="box",
+        total_steps=40,
+        episode_steps=10,
+        learning_starts=10,
+        batch_size=8,
+        net_arch=[16, 16],
+        checkpoint_every=20,
+        buffer_size=1000,
+    )
     run = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
         train.train_policy(cfg, run)
@@ -335,7 +369,9 @@ def test_a_killed_session_keeps_its_time_up_to_its_last_checkpoint(tmp_path, mon
     assert logged == [10, 20, 30, 40]
     timing = json.loads((run / "timing.json").read_text())
     assert [(s["start_steps"], s["end_steps"], s.get("complete")) for s in timing["sessions"]] == [
-        (0, 20, False), (20, 40, None)]  # fmt: skip
+        (0, 20, False),
+        (20, 40, None),
+    ]
     assert timing["wall_seconds_total"] == pytest.approx(sum(s["wall_seconds"] for s in timing["sessions"]))
     assert all(s["wall_seconds"] > 0 for s in timing["sessions"])
 
@@ -357,8 +393,17 @@ def test_ctrl_c_or_sigterm_stops_training_with_a_checkpoint_of_that_step(tmp_pat
 
     callbacks = train._callbacks
     monkeypatch.setattr(train, "_callbacks", lambda *a: [SignalAt25()] + callbacks(*a))
-    cfg = train.TrainConfig(variant="single", object="box", total_steps=40, episode_steps=10, learning_starts=10,
-                            batch_size=8, net_arch=[16, 16], checkpoint_every=10, buffer_size=1000)  # fmt: skip
+    cfg = train.TrainConfig(
+        variant="single",
+        object="box",
+        total_steps=40,
+        episode_steps=10,
+        learning_starts=10,
+        batch_size=8,
+        net_arch=[16, 16],
+        checkpoint_every=10,
+        buffer_size=1000,
+    )
     run = tmp_path / "run"
     handlers = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     with pytest.raises(train.TrainingInterrupted, match=f"{signum}: stopped at step 25") as stopped:
@@ -390,11 +435,27 @@ def test_ctrl_c_on_train_policy_with_two_workers_stops_with_a_checkpoint_and_say
     from drake_tactile.rl.train import _checkpoint_steps, latest_checkpoint
 
     config = tmp_path / "tiny.yaml"
-    config.write_text("total_steps: 100000\nepisode_steps: 10\nlearning_starts: 10\nbatch_size: 8\n"
-                      "net_arch: [16, 16]\ncheckpoint_every: 1000\nbuffer_size: 1000\n")  # fmt: skip
+    config.write_text(
+        "total_steps: 100000\nepisode_steps: 10\nlearning_starts: 10\nbatch_size: 8\n"
+        "net_arch: [16, 16]\ncheckpoint_every: 1000\nbuffer_size: 1000\n"
+    )
     run = tmp_path / "run"
-    command = [sys.executable, "-m", "drake_tactile.cli", "train-policy", "--variant", "single", "--object", "box",
-               "--n-envs", "2", "--config", str(config), "--out", str(run)]  # fmt: skip
+    command = [
+        sys.executable,
+        "-m",
+        "drake_tactile.cli",
+        "train-policy",
+        "--variant",
+        "single",
+        "--object",
+        "box",
+        "--n-envs",
+        "2",
+        "--config",
+        str(config),
+        "--out",
+        str(run),
+    ]
     # Its own process group, as a terminal's job: Ctrl+C reaches the SubprocVecEnv workers too.
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, start_new_session=True)
     episodes = run / "episodes.csv"
@@ -425,8 +486,17 @@ def test_a_run_killed_while_saving_a_checkpoint_resumes_from_the_one_before(tmp_
         save_buffer(self, path)
 
     monkeypatch.setattr(SAC, "save_replay_buffer", killed_while_saving)
-    cfg = train.TrainConfig(variant="single", object="box", total_steps=40, episode_steps=10, learning_starts=10,
-                            batch_size=8, net_arch=[16, 16], checkpoint_every=10, buffer_size=1000)  # fmt: skip
+    cfg = train.TrainConfig(
+        variant="single",
+        object="box",
+        total_steps=40,
+        episode_steps=10,
+        learning_starts=10,
+        batch_size=8,
+        net_arch=[16, 16],
+        checkpoint_every=10,
+        buffer_size=1000,
+    )
     run = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
         train.train_policy(cfg, run)
@@ -444,8 +514,16 @@ def test_warm_start_from_another_run(tmp_path):
     from drake_tactile.config import ConfigError
     from drake_tactile.rl.train import TrainConfig, train_policy
 
-    cfg = TrainConfig(variant="dr", total_steps=20, episode_steps=10, learning_starts=10, batch_size=8,
-                      net_arch=[16, 16], checkpoint_every=20, buffer_size=1000)  # fmt: skip
+    cfg = TrainConfig(
+        variant="dr",
+        total_steps=20,
+        episode_steps=10,
+        learning_starts=10,
+        batch_size=8,
+        net_arch=[16, 16],
+        checkpoint_every=20,
+        buffer_size=1000,
+    )
     train_policy(cfg, tmp_path / "base")
     with pytest.raises(ConfigError, match=r"object_weights has 2 values; give one per object \(box, ball, cyl"):
         TrainConfig(variant="dr", object_weights=[1.0, 2.0]).validate()
@@ -453,8 +531,9 @@ def test_warm_start_from_another_run(tmp_path):
         train_policy(TrainConfig(variant="dr", init_from=str(tmp_path / "none")), tmp_path / "bad")
     assert not (tmp_path / "bad").exists()  # refused before anything was written
     weights = [0.0, 0.0, 0.0, 0.0, 1.0]  # cone only
-    tuned = TrainConfig(**{**cfg.__dict__, "total_steps": 40, "object_weights": weights,
-                           "init_from": str(tmp_path / "base")})  # fmt: skip
+    tuned = TrainConfig(
+        **{**cfg.__dict__, "total_steps": 40, "object_weights": weights, "init_from": str(tmp_path / "base")}
+    )
     policy = load_policy(train_policy(tuned, tmp_path / "tuned"))
     # Steps count on from the base run's 20-step checkpoint; every new episode drew the cone.
     assert policy.config["total_steps"] == 40
@@ -485,8 +564,9 @@ def test_warm_start_from_another_run(tmp_path):
     # The command line, with the history a later run continues from: episodes up to the checkpoint.
     assert main(["export-checkpoint", str(tmp_path / "tuned"), str(tmp_path / "kept"), "--with-history"]) == 0
     kept = tmp_path / "kept"
-    assert (kept / TRAINING_STATE).exists() and (kept / "config.yaml").read_text() == \
-        (tmp_path / "tuned" / "config.yaml").read_text()  # fmt: skip
+    assert (kept / TRAINING_STATE).exists() and (kept / "config.yaml").read_text() == (
+        tmp_path / "tuned" / "config.yaml"
+    ).read_text()
     assert (kept / "episodes.csv").read_text() == (tmp_path / "tuned" / "episodes.csv").read_text()
     assert json.loads((kept / "timing.json").read_text()) == json.loads(
         (tmp_path / "tuned" / "timing.json").read_text()
@@ -498,9 +578,17 @@ def test_policy_weights_that_do_not_match_their_config(tmp_path):
     import torch
     from safetensors.torch import save_file
 
-    (tmp_path / "policy.json").write_text(json.dumps({
-        "observation_size": 40, "action_size": 7, "net_arch": [16, 16],
-        "observation_low": [-1e9] * 40, "observation_high": [1e9] * 40}))  # fmt: skip
+    (tmp_path / "policy.json").write_text(
+        json.dumps(
+            {
+                "observation_size": 40,
+                "action_size": 7,
+                "net_arch": [16, 16],
+                "observation_low": [-1e9] * 40,
+                "observation_high": [1e9] * 40,
+            }
+        )
+    )
     save_file({"latent_pi.0.weight": torch.zeros(3, 3)}, str(tmp_path / "policy.safetensors"))
     with pytest.raises(ValueError, match="do not match"):
         load_policy(tmp_path)
@@ -518,7 +606,8 @@ def test_evaluate_spreads_policy_object_pairs_over_workers_with_the_same_results
     assert list(two["contact_points"]["ball"]) == ["random", "sdp"]
     # One policy on two objects uses both workers; the same episodes again.
     assert ev.evaluate(["sdp"], ["ball", "diamond"], workers=2, **kwargs)["contact_points"] == {
-        o: {"sdp": row["sdp"]} for o, row in one["contact_points"].items()}  # fmt: skip
+        o: {"sdp": row["sdp"]} for o, row in one["contact_points"].items()
+    }
     with pytest.raises(ValueError, match="trials = 0 must be >= 1"):
         ev.evaluate(["random"], ["ball", "box"], trials=0, workers=2, progress=False)
     with pytest.raises(ValueError, match="unknown object 'teapot'; valid are box, ball"):
@@ -600,8 +689,20 @@ def test_evaluate_cli_resumes_from_out_parts_unless_no_resume(tmp_path, capsys):
     record = json.loads(part.read_text())
     record["results"]["contact_points"]["ball"]["random"] = [-1]  # marks the saved cell
     part.write_text(json.dumps(record))
-    args = ["evaluate", "--policies", "random", "--objects", "ball", "--trials", "1", "--episode-steps", "3",
-            "--out", str(out), "--json"]  # fmt: skip
+    args = [
+        "evaluate",
+        "--policies",
+        "random",
+        "--objects",
+        "ball",
+        "--trials",
+        "1",
+        "--episode-steps",
+        "3",
+        "--out",
+        str(out),
+        "--json",
+    ]
     assert main(args) == 0
     assert "resuming" in capsys.readouterr().err
     assert json.loads((out / "results.json").read_text())["contact_points"]["ball"]["random"] == [-1]
@@ -644,7 +745,9 @@ def test_compare_policies_tells_a_real_difference_from_noise(tmp_path):
     with pytest.raises(KeyError, match="information_gain"):
         ev.compare_policies(results, "sdp", "dr", metric="information_gain")
     # write_table3 reports it whenever both SDP and DR are evaluated.
-    full = {m: {o: {"sdp": [1.0, 2.0, 3.0], "dr": [0.0, 1.0, 1.5]} for o in ("box", "ball")}
-            for m in ("contact_points", "information_gain", "explored_cells")}  # fmt: skip
+    full = {
+        m: {o: {"sdp": [1.0, 2.0, 3.0], "dr": [0.0, 1.0, 1.5]} for o in ("box", "ball")}
+        for m in ("contact_points", "information_gain", "explored_cells")
+    }
     md = ev.write_table3(full, tmp_path)["md"].read_text()
     assert "### SDP − DR" in md and "| box | +1.2 |" in md

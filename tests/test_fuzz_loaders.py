@@ -41,8 +41,10 @@ def _random_value(rng: np.random.Generator, depth: int = 0):
     if kind in (6, 7):
         return [_random_value(rng, depth + 1) for _ in range(int(rng.integers(0, 5)))]
     if kind == 8:
-        return {str(rng.choice(["a", "time_step", "friction", "x"])): _random_value(rng, depth + 1)
-                for _ in range(int(rng.integers(0, 3)))}  # fmt: skip
+        return {
+            str(rng.choice(["a", "time_step", "friction", "x"])): _random_value(rng, depth + 1)
+            for _ in range(int(rng.integers(0, 3)))
+        }
     return [int(v) for v in rng.integers(-2, 300, int(rng.integers(0, 4)))]
 
 
@@ -121,14 +123,48 @@ def test_fuzz_mesh_loader(tmp_path):
     _run("mesh", cases(), load_mesh_file)
 
 
-_STATION_FIELDS = ["object", "objects", "user_mesh", "user_mesh_scale", "user_mesh_size", "object_position", "table",
-                   "plant", "action_period", "max_joint_step", "q_start", "joint_range", "arm_kp", "gripper_open_width",
-                   "pad", "not_a_field"]  # fmt: skip
-_TRAIN_FIELDS = ["variant", "object", "total_steps", "seed", "episode_steps", "net_arch", "object_weights", "gamma",
-                 "learning_rate", "init_from", "stages", "encoder",
-                 "bogus"]  # fmt: skip
-_PLANT_FIELDS = ["time_step", "contact_model", "discrete_contact_approximation", "penetration_allowance",
-                 "contact_surface_representation", "stiction_tolerance", "frobnicate"]  # fmt: skip
+_STATION_FIELDS = [
+    "object",
+    "objects",
+    "user_mesh",
+    "user_mesh_scale",
+    "user_mesh_size",
+    "object_position",
+    "table",
+    "plant",
+    "action_period",
+    "max_joint_step",
+    "q_start",
+    "joint_range",
+    "arm_kp",
+    "gripper_open_width",
+    "pad",
+    "not_a_field",
+]
+_TRAIN_FIELDS = [
+    "variant",
+    "object",
+    "total_steps",
+    "seed",
+    "episode_steps",
+    "net_arch",
+    "object_weights",
+    "gamma",
+    "learning_rate",
+    "init_from",
+    "stages",
+    "encoder",
+    "bogus",
+]
+_PLANT_FIELDS = [
+    "time_step",
+    "contact_model",
+    "discrete_contact_approximation",
+    "penetration_allowance",
+    "contact_surface_representation",
+    "stiction_tolerance",
+    "frobnicate",
+]
 
 
 def test_fuzz_yaml_config_loader(tmp_path):
@@ -197,8 +233,11 @@ def _fuzz_weights_dir(name: str, source: Path, json_name: str, load, tmp_path: P
             (directory / file_name).write_bytes(changes.get(file_name, data))
         return directory
 
-    _run(name, ((what, changes) for what, changes in _weights_cases(rng, files, json_name)),
-         lambda changes: load(fed(changes)))  # fmt: skip
+    _run(
+        name,
+        ((what, changes) for what, changes in _weights_cases(rng, files, json_name)),
+        lambda changes: load(fed(changes)),
+    )
 
 
 def test_fuzz_policy_loader(tmp_path):
@@ -210,5 +249,6 @@ def test_fuzz_policy_loader(tmp_path):
 def test_fuzz_encoder_loader(tmp_path):
     from drake_tactile.shape.model import ShapeBeliefModel
 
-    _fuzz_weights_dir("encoder", ROOT / "models" / "encoder" / "station", "config.json",
-                      ShapeBeliefModel.from_pretrained, tmp_path)  # fmt: skip
+    _fuzz_weights_dir(
+        "encoder", ROOT / "models" / "encoder" / "station", "config.json", ShapeBeliefModel.from_pretrained, tmp_path
+    )

@@ -25,13 +25,15 @@ def _library(rows):
 
 
 def test_a_win_needs_both_contact_points_and_coverage():
-    corpus = _corpus({
-        "s0": (200, 100, 0.3, 0.2),  # win
-        "s1": (200, 100, 0.1, 0.2),  # more points, less coverage: no win
-        "s2": (40, 100, 0.1, 0.2),   # collapse: below half
-        "s3": (60, 100, 0.3, 0.2),   # less points: no win, no collapse
-        "s4": (300, 100, 0.5, 0.2),  # win
-    })  # fmt: skip
+    corpus = _corpus(
+        {
+            "s0": (200, 100, 0.3, 0.2),  # win
+            "s1": (200, 100, 0.1, 0.2),  # more points, less coverage: no win
+            "s2": (40, 100, 0.1, 0.2),  # collapse: below half
+            "s3": (60, 100, 0.3, 0.2),  # less points: no win, no collapse
+            "s4": (300, 100, 0.5, 0.2),  # win
+        }
+    )
     library = _library({"box": ([500, 510, 490], [500, 505, 495])})
     v = judge(corpus, library)
     assert v.wins == 2 and v.wins_needed == 4

@@ -53,9 +53,11 @@ def test_training_state_round_trips_through_a_scaled_model(tmp_path):
     load_training_state(again, directory)
     np.testing.assert_allclose(_q(again, obs, act), _q(model, obs, act), atol=1e-5)
     with torch.no_grad():
-        np.testing.assert_allclose(again.policy.actor(torch.as_tensor(obs), deterministic=True).numpy(),
-                                   model.policy.actor(torch.as_tensor(obs), deterministic=True).numpy(),
-                                   atol=1e-6)  # fmt: skip
+        np.testing.assert_allclose(
+            again.policy.actor(torch.as_tensor(obs), deterministic=True).numpy(),
+            model.policy.actor(torch.as_tensor(obs), deterministic=True).numpy(),
+            atol=1e-6,
+        )
 
 
 def test_scale_of_the_wrong_size_is_refused():
@@ -77,8 +79,9 @@ def test_bad_shape_input_scale_names_the_value(changes, message):
         TrainConfig(**changes).validate()
 
 
-TINY = dict(episode_steps=10, learning_starts=10, batch_size=8, net_arch=[16, 16], checkpoint_every=10,
-            buffer_size=1000)  # fmt: skip
+TINY = dict(
+    episode_steps=10, learning_starts=10, batch_size=8, net_arch=[16, 16], checkpoint_every=10, buffer_size=1000
+)
 
 
 def test_scaled_sdp_from_dr_exports_what_it_learned(tmp_path):

@@ -13,8 +13,18 @@ from drake_tactile.rl.train import TrainConfig, algo_class, export_checkpoint, l
 
 
 def _tiny(**changes) -> TrainConfig:
-    base = dict(variant="single", object="ball", total_steps=30, episode_steps=10, learning_starts=10, batch_size=8,
-                net_arch=[16, 16], critic_net_arch=[16, 16], checkpoint_every=20, buffer_size=1000)  # fmt: skip
+    base = dict(
+        variant="single",
+        object="ball",
+        total_steps=30,
+        episode_steps=10,
+        learning_starts=10,
+        batch_size=8,
+        net_arch=[16, 16],
+        critic_net_arch=[16, 16],
+        checkpoint_every=20,
+        buffer_size=1000,
+    )
     return TrainConfig(**{**base, **changes})
 
 
@@ -65,8 +75,9 @@ def test_bad_algo_names_the_valid_ones(tmp_path):
 
 
 def _cli(*args) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "drake_tactile.cli", "train-policy", *args],
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "drake_tactile.cli", "train-policy", *args], capture_output=True, text=True, timeout=120
+    )
 
 
 def test_cli_algo_flag():

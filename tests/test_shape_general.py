@@ -15,9 +15,21 @@ from drake_tactile.shape.train import shape_pools, train_encoder
 
 torch.set_num_threads(1)
 
-TINY = dict(resolution=8, receptor_channels=(4, 4), encoder_hidden=32, latent_dim=8, decoder_hidden=32,
-            n_components=6, pool_points=256, points_per_cloud=128, batch_size=8, steps=20, kl_warmup_steps=10,
-            train_objects=("box", "ball", "cone"), memory_objects=("box", "ball", "cone"))  # fmt: skip
+TINY = dict(
+    resolution=8,
+    receptor_channels=(4, 4),
+    encoder_hidden=32,
+    latent_dim=8,
+    decoder_hidden=32,
+    n_components=6,
+    pool_points=256,
+    points_per_cloud=128,
+    batch_size=8,
+    steps=20,
+    kl_warmup_steps=10,
+    train_objects=("box", "ball", "cone"),
+    memory_objects=("box", "ball", "cone"),
+)
 
 
 def test_masked_chamfer_ignores_padding_and_matches_a_hand_computed_value():

@@ -179,9 +179,15 @@ def test_errors_name_the_bad_value_and_the_valid_ones(tmp_path):
         ShapeCorpus(seed=0, n_test=-1)
     with pytest.raises(ValueError, match="size range"):
         ShapeCorpus(seed=0, size_range=(0.1, 0.05))
-    for bad, what in [("corpus", "corpus:SPLIT"), ("test:5", "corpus:SPLIT"), ("corpus:tst:5", "'tst'"),
-                      ("corpus:test:0", "'0'"), ("corpus:test:x", "'x'"), ("corpus:test:5@seed=q", "'q'"),
-                      ("corpus:val:201", "has 200")]:  # fmt: skip
+    for bad, what in [
+        ("corpus", "corpus:SPLIT"),
+        ("test:5", "corpus:SPLIT"),
+        ("corpus:tst:5", "'tst'"),
+        ("corpus:test:0", "'0'"),
+        ("corpus:test:x", "'x'"),
+        ("corpus:test:5@seed=q", "'q'"),
+        ("corpus:val:201", "has 200"),
+    ]:
         with pytest.raises(ValueError, match=what):
             load_objects_spec(bad)
     (tmp_path / "empty").mkdir()
@@ -204,8 +210,22 @@ def test_cli_corpus_lists_writes_and_draws(tmp_path, capsys):
 
     from drake_tactile.cli import main
 
-    rc = main(["corpus", "--split", "val", "--n", "3", "--start", "2", "--write", str(tmp_path / "m"),
-               "--gallery", str(tmp_path / "g.png"), "--json"])  # fmt: skip
+    rc = main(
+        [
+            "corpus",
+            "--split",
+            "val",
+            "--n",
+            "3",
+            "--start",
+            "2",
+            "--write",
+            str(tmp_path / "m"),
+            "--gallery",
+            str(tmp_path / "g.png"),
+            "--json",
+        ]
+    )
     assert rc == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert [r["name"] for r in out["shapes"]] == ["val_0002_cylinder", "val_0003_cone", "val_0004_bell"]

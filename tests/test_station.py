@@ -77,8 +77,9 @@ def test_every_library_object_sits_at_the_centre(station, name):
 def test_user_mesh_becomes_the_object(tmp_path):
     path = tmp_path / "capsule.stl"
     trimesh.creation.capsule(height=0.3, radius=0.1).export(path)  # 0.5 m tall: too big
-    config = dataclasses.replace(StationConfig(), objects=["box"], object="user", user_mesh=str(path),
-                                 user_mesh_size=0.12)  # fmt: skip
+    config = dataclasses.replace(
+        StationConfig(), objects=["box"], object="user", user_mesh=str(path), user_mesh_size=0.12
+    )
     station = make_station(config)
     assert object_names(station) == ["box", "user"]
     assert max(user_mesh(config).extents) == pytest.approx(0.12)

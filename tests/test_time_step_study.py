@@ -24,12 +24,19 @@ def _rows(label, objects, points, touches, distances, failures=0, seed=0):
     rows = []
     for obj in objects:
         for trial in range(3):
-            rows.append({
-                "object": obj, "config": label, "trial": trial,
-                "contact_points": int(points + rng.integers(-5, 6)), "touch_samples": int(touches),
-                "surface_distance_mm": list(distances), "first_point": [0.45, 0.0, 0.1 + 1e-3 * trial],
-                "simulator_failures": failures, "cpu_s": 1.0,
-            })  # fmt: skip
+            rows.append(
+                {
+                    "object": obj,
+                    "config": label,
+                    "trial": trial,
+                    "contact_points": int(points + rng.integers(-5, 6)),
+                    "touch_samples": int(touches),
+                    "surface_distance_mm": list(distances),
+                    "first_point": [0.45, 0.0, 0.1 + 1e-3 * trial],
+                    "simulator_failures": failures,
+                    "cpu_s": 1.0,
+                }
+            )
     return rows
 
 

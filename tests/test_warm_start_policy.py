@@ -11,8 +11,15 @@ from drake_tactile.config import ConfigError
 from drake_tactile.rl.policy_io import TRAINING_STATE, load_policy
 from drake_tactile.rl.train import TrainConfig, train_policy
 
-TINY = dict(variant="dr", episode_steps=10, learning_starts=10, batch_size=8, net_arch=[16, 16],
-            checkpoint_every=10, buffer_size=1000)  # fmt: skip
+TINY = dict(
+    variant="dr",
+    episode_steps=10,
+    learning_starts=10,
+    batch_size=8,
+    net_arch=[16, 16],
+    checkpoint_every=10,
+    buffer_size=1000,
+)
 
 
 @pytest.fixture(scope="module")
@@ -35,9 +42,10 @@ def test_policy_directory_keeps_its_critics(base_policy):
     assert any(k.startswith("critic.qf0.") for k in state) and any(k.startswith("critic.qf1.") for k in state)
     assert any(k.startswith("critic_target.") for k in state) and state["log_ent_coef"].shape == (1,)
     # The critics learned in 10 gradient steps; the targets trail them (tau 0.005).
-    assert not _same_tensors({k: v for k, v in state.items() if k.startswith("critic.")},
-                             {k.replace("critic_target.", "critic."): v for k, v in state.items()
-                              if k.startswith("critic_target.")})  # fmt: skip
+    assert not _same_tensors(
+        {k: v for k, v in state.items() if k.startswith("critic.")},
+        {k.replace("critic_target.", "critic."): v for k, v in state.items() if k.startswith("critic_target.")},
+    )
 
 
 def test_warm_start_with_critics_fills_the_buffer_before_updating(base_policy, tmp_path):
@@ -68,8 +76,9 @@ def test_warm_start_without_critics_is_refused(base_policy, tmp_path):
 
 def test_warm_start_with_critics_trains_on(base_policy, tmp_path):
     observation = np.linspace(-1, 1, 40)
-    tuned = load_policy(train_policy(TrainConfig(total_steps=40, init_from=str(base_policy), **TINY),
-                                     tmp_path / "tuned"))  # fmt: skip
+    tuned = load_policy(
+        train_policy(TrainConfig(total_steps=40, init_from=str(base_policy), **TINY), tmp_path / "tuned")
+    )
     assert tuned.config["total_steps"] == 40
     assert not np.allclose(tuned(observation), load_policy(base_policy)(observation), atol=1e-6)
 
@@ -97,8 +106,9 @@ def test_warm_start_from_an_unfit_policy_is_refused(base_policy, tmp_path):
     with pytest.raises(ConfigError, match=r"is a policy with net_arch \[16, 16\]; this run has net_arch \[8, 8\]"):
         train_policy(TrainConfig(**{**TINY, "net_arch": [8, 8], "init_from": str(base_policy)}), tmp_path / "a")
     with pytest.raises(ConfigError, match="is a policy with variant 'dr'; this run has variant 'single'"):
-        train_policy(TrainConfig(**{**TINY, "variant": "single", "object": "box", "init_from": str(base_policy)}),
-                     tmp_path / "b")  # fmt: skip
+        train_policy(
+            TrainConfig(**{**TINY, "variant": "single", "object": "box", "init_from": str(base_policy)}), tmp_path / "b"
+        )
     assert not any((tmp_path / name).exists() for name in "ab")  # refused before anything was written
 
 

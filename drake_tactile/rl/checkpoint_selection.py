@@ -48,8 +48,10 @@ class CheckpointSelection:
         except ValueError as e:
             raise ConfigError(f"selection.objects must be a corpus spec such as 'corpus:val:20': {e}") from None
         if split == "test":
-            raise ConfigError(f"selection.objects {self.objects!r}: the test split judges the policy; "
-                              "choose its checkpoint on 'corpus:val:N'")  # fmt: skip
+            raise ConfigError(
+                f"selection.objects {self.objects!r}: the test split judges the policy; "
+                "choose its checkpoint on 'corpus:val:N'"
+            )
         for name in ("every", "trials"):
             value = getattr(self, name)
             if int(value) != value or value < 1:

@@ -89,8 +89,9 @@ class TactileExploreEnv(DrakeGymEnv):
             raise ValueError(f"render_mode {render_mode!r}; valid are None, 'human' (Meshcat) and 'ansi'")
         objects = object_pool(objects)
         if not len(objects):
-            raise ValueError("objects is empty; give at least one of " + ", ".join(LIBRARY_OBJECTS)
-                             + " or corpus shapes")  # fmt: skip
+            raise ValueError(
+                "objects is empty; give at least one of " + ", ".join(LIBRARY_OBJECTS) + " or corpus shapes"
+            )
         self.object_probabilities = object_probabilities(objects, object_weights)
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
@@ -192,15 +193,19 @@ class TactileExploreEnv(DrakeGymEnv):
         if isinstance(forced, str):
             if forced not in self._by_name:
                 listed = ", ".join(self._by_name) if len(self._by_name) <= 20 else f"{len(self._by_name)} names"
-                raise ValueError(f"options['object'] = {forced!r}; this env draws from {listed or 'a lazy corpus'}"
-                                 " (pass a shape itself to pick one of a lazy corpus)")  # fmt: skip
+                raise ValueError(
+                    f"options['object'] = {forced!r}; this env draws from {listed or 'a lazy corpus'}"
+                    " (pass a shape itself to pick one of a lazy corpus)"
+                )
             forced = self._by_name[forced]
         elif forced is not None:
             if not (hasattr(forced, "mesh") and hasattr(forced, "name")):
                 raise ValueError(f"options['object'] = {forced!r}: give an object name or a shape with name and mesh")
             if not self.station_config.mesh_slot:
-                raise ValueError(f"options['object'] = shape {forced.name!r}, but this env holds no mesh slot: "
-                                 "build it with at least one shape among its objects")  # fmt: skip
+                raise ValueError(
+                    f"options['object'] = shape {forced.name!r}, but this env holds no mesh slot: "
+                    "build it with at least one shape among its objects"
+                )
         self._steps = 0
         self._forced_object = forced
         try:

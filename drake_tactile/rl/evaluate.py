@@ -53,8 +53,7 @@ def __getattr__(name: str):
 
 
 POLICY_NAMES: tuple[str, ...] = TRAINING_OBJECTS + ("dr", "random", "sdp")
-METRICS: tuple[str, ...] = ("contact_points", "coverage", "information_gain", "explored_cells",
-                            "simulator_failures")  # fmt: skip
+METRICS: tuple[str, ...] = ("contact_points", "coverage", "information_gain", "explored_cells", "simulator_failures")
 """Per-episode metrics of every policy; ``belief_top1`` and ``final_belief`` are added for
 policies with a belief. Results without ``coverage`` still load."""
 
@@ -94,8 +93,9 @@ def resolve_policy(name: str, policies_dir: str | Path | None = None, stochastic
     encoder = directory / policy.config["encoder"] if policy.config.get("encoder") else None
     make_act = (lambda seed: policy.stochastic(seed)) if stochastic else (lambda seed: policy)
     files = [directory / "policy.json", directory / "policy.safetensors"] + ([encoder] if encoder else [])
-    return PolicySpec(policy.config.get("name", directory.name), make_act, policy.config["observation"], encoder,
-                      _sha256(*files))  # fmt: skip
+    return PolicySpec(
+        policy.config.get("name", directory.name), make_act, policy.config["observation"], encoder, _sha256(*files)
+    )
 
 
 def _sha256(*paths: Path) -> str:
@@ -134,8 +134,10 @@ def check_mesh_size(size: float) -> float:
     except (TypeError, ValueError):
         raise ValueError(f"mesh size {size!r} is not a number (m)") from None
     if not 0 < size <= MAX_OBJECT_SIZE:
-        raise ValueError(f"mesh size {size!r} m is out of range: valid sizes are > 0 and <= {MAX_OBJECT_SIZE} m "
-                         "(a larger object does not fit the workspace)")  # fmt: skip
+        raise ValueError(
+            f"mesh size {size!r} m is out of range: valid sizes are > 0 and <= {MAX_OBJECT_SIZE} m "
+            "(a larger object does not fit the workspace)"
+        )
     return size
 
 
@@ -210,9 +212,11 @@ def _check_policy_names(policies: Sequence[str], specs: Sequence[PolicySpec]) ->
     for p, spec in zip(policies, specs):
         name = spec.name
         if name in names:
-            raise ValueError(f"policies {names[name]!r} and {p!r} are both named {name!r}, so their results would "
-                             "share a column; evaluate them in separate calls, or give one another name with "
-                             "drake-tactile export-checkpoint RUN OUT --name NAME")  # fmt: skip
+            raise ValueError(
+                f"policies {names[name]!r} and {p!r} are both named {name!r}, so their results would "
+                "share a column; evaluate them in separate calls, or give one another name with "
+                "drake-tactile export-checkpoint RUN OUT --name NAME"
+            )
         names[name] = p
 
 
@@ -234,9 +238,13 @@ def run_episode(env, act, object_name, seed: int, record_belief: bool = False) -
             break
     reward = env.exploration.GetSubsystemByName("reward")
     above_table = reward.counted_points(reward.GetMyContextFromRoot(env.simulator.get_context()))
-    out = {"contact_points": info["contact_points"], "information_gain": info["cumulative_gain"],
-           "explored_cells": info["explored_cells"], "simulator_failures": failures,
-           "coverage": surface_coverage(env.current_mesh, above_table, env.station_config.object_position)}  # fmt: skip
+    out = {
+        "contact_points": info["contact_points"],
+        "information_gain": info["cumulative_gain"],
+        "explored_cells": info["explored_cells"],
+        "simulator_failures": failures,
+        "coverage": surface_coverage(env.current_mesh, above_table, env.station_config.object_position),
+    }
     if "belief" in info:
         out["final_belief"] = np.asarray(info["belief"])
     if record_belief:
@@ -257,8 +265,13 @@ class _PartCache:
         self.settings = {"trials": trials, "seed": seed, "episode_steps": episode_steps, "stochastic": stochastic}
 
     def _key(self, spec: PolicySpec, obj: EvalObject) -> dict:
-        return {"policy": spec.name, "policy_sha256": spec.fingerprint, "object": obj.row,
-                "object_sha256": obj.fingerprint, **self.settings}  # fmt: skip
+        return {
+            "policy": spec.name,
+            "policy_sha256": spec.fingerprint,
+            "object": obj.row,
+            "object_sha256": obj.fingerprint,
+            **self.settings,
+        }
 
     def _path(self, key: dict) -> Path:
         return self.directory / (hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:20] + ".json")
@@ -333,10 +346,20 @@ def evaluate(
         cells = {(p, o): cache.load(spec, o) for p, spec in zip(policies, specs) for o in objects}
         todo = [pair for pair, part in cells.items() if part is None]
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = {pool.submit(_evaluate_star, ([p], [o], trials, seed, episode_steps, policies_dir, False, 1,
-                                                    stochastic, parts_dir, size)): (p, o) for p, o in todo}  # fmt: skip
-            with tqdm(total=len(cells) * trials, initial=(len(cells) - len(todo)) * trials, desc="evaluating",
-                      unit="episode", disable=not progress) as bar:  # fmt: skip
+            futures = {
+                pool.submit(
+                    _evaluate_star,
+                    ([p], [o], trials, seed, episode_steps, policies_dir, False, 1, stochastic, parts_dir, size),
+                ): (p, o)
+                for p, o in todo
+            }
+            with tqdm(
+                total=len(cells) * trials,
+                initial=(len(cells) - len(todo)) * trials,
+                desc="evaluating",
+                unit="episode",
+                disable=not progress,
+            ) as bar:
                 for done in as_completed(futures):
                     cells[futures[done]] = done.result()
                     bar.update(trials)
@@ -366,8 +389,14 @@ def evaluate(
         for group in (library, meshes):
             if group:
                 entries = list({_entry_name(o.entry): o.entry for o in group}.values())
-                envs.append((TactileExploreEnv(entries, spec.observation, episode_steps, encoder=spec.encoder,
-                                               with_belief=False), group))  # fmt: skip
+                envs.append(
+                    (
+                        TactileExploreEnv(
+                            entries, spec.observation, episode_steps, encoder=spec.encoder, with_belief=False
+                        ),
+                        group,
+                    )
+                )
         for env, objs in envs:
             for obj in objs:
                 for trial in range(trials):
@@ -407,8 +436,9 @@ def merge_results(*parts: dict) -> dict:
     return merged
 
 
-def load_results_for_update(out_dir: str | Path, objects: Sequence[str], trials: int,
-                            size: float = DEFAULT_MESH_SIZE) -> dict:  # fmt: skip
+def load_results_for_update(
+    out_dir: str | Path, objects: Sequence[str], trials: int, size: float = DEFAULT_MESH_SIZE
+) -> dict:
     """The results.json already in ``out_dir``, checked to be mergeable with a new
     evaluation of ``objects`` over ``trials`` (same objects, same trial count), so that a
     retrained policy's column can replace the old one without re-running the others.
@@ -423,12 +453,16 @@ def load_results_for_update(out_dir: str | Path, objects: Sequence[str], trials:
         raise ValueError(f"{path} is not an evaluate results.json ({e!r}); use another --out") from None
     keys = [o.row for o in resolve_objects(objects, size)]
     if sorted(rows) != sorted(keys):
-        raise ValueError(f"{path} holds objects {sorted(rows)}, not the requested {sorted(keys)}; "
-                         "evaluate the same objects or use another --out")  # fmt: skip
+        raise ValueError(
+            f"{path} holds objects {sorted(rows)}, not the requested {sorted(keys)}; "
+            "evaluate the same objects or use another --out"
+        )
     counts = {len(v) for row in rows.values() for v in row.values()}
     if counts != {trials}:
-        raise ValueError(f"{path} holds {'/'.join(map(str, sorted(counts)))} trials per cell, not --trials {trials}; "
-                         "use the same --trials or another --out")  # fmt: skip
+        raise ValueError(
+            f"{path} holds {'/'.join(map(str, sorted(counts)))} trials per cell, not --trials {trials}; "
+            "use the same --trials or another --out"
+        )
     return old
 
 
@@ -489,8 +523,11 @@ def compare_policies(results: dict, a: str, b: str, metric: str = "contact_point
             continue
         test = stats.ttest_ind(x, y, equal_var=False)
         ci = test.confidence_interval(0.95)
-        out[obj] = {"difference": float(x.mean() - y.mean()), "ci95": (float(ci.low), float(ci.high)),
-                    "p_value": float(test.pvalue)}  # fmt: skip
+        out[obj] = {
+            "difference": float(x.mean() - y.mean()),
+            "ci95": (float(ci.low), float(ci.high)),
+            "p_value": float(test.pvalue),
+        }
     return out
 
 
@@ -516,31 +553,44 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
         w.writerow(["metric", "object"] + [f"{p}_{s}" for p in policies for s in ("mean", "std")])
         for metric in metrics:
             for obj in objects:
-                w.writerow([metric, obj] + [f"{x:.{digits.get(metric, 2)}f}" for p in policies
-                                            for x in summary[metric][obj][p]])  # fmt: skip
+                w.writerow(
+                    [metric, obj]
+                    + [f"{x:.{digits.get(metric, 2)}f}" for p in policies for x in summary[metric][obj][p]]
+                )
     paths["csv"] = out_dir / "table3.csv"
     lines = []
-    titles = {"contact_points": "Explored area (non-overlapping contact points, the paper's Table III measure)",
-              "coverage": "Surface coverage (fraction of the object's surface within 5 mm of a contact point)",
-              "information_gain": "Accumulated information gain (Eq. 7, nats)",
-              "explored_cells": "Explored voxel cells (distinct cells with a contact)"}  # fmt: skip
+    titles = {
+        "contact_points": "Explored area (non-overlapping contact points, the paper's Table III measure)",
+        "coverage": "Surface coverage (fraction of the object's surface within 5 mm of a contact point)",
+        "information_gain": "Accumulated information gain (Eq. 7, nats)",
+        "explored_cells": "Explored voxel cells (distinct cells with a contact)",
+    }
     for metric in metrics:
         title = titles[metric]
-        lines += [f"### {title}, mean ± std over {len(next(iter(results[metric].values()))[policies[0]])} trials",
-                  "", "| object | " + " | ".join(policies) + " |", "|---" * (len(policies) + 1) + "|"]  # fmt: skip
+        lines += [
+            f"### {title}, mean ± std over {len(next(iter(results[metric].values()))[policies[0]])} trials",
+            "",
+            "| object | " + " | ".join(policies) + " |",
+            "|---" * (len(policies) + 1) + "|",
+        ]
         for obj in objects:
             row = summary[metric][obj]
             best = max(row[p][0] for p in policies)
             d = 3 if metric == "coverage" else 1
-            cells = [(f"**{row[p][0]:.{d}f}**" if row[p][0] == best else f"{row[p][0]:.{d}f}")
-                     + f" ± {row[p][1]:.{d}f}" for p in policies]  # fmt: skip
+            cells = [
+                (f"**{row[p][0]:.{d}f}**" if row[p][0] == best else f"{row[p][0]:.{d}f}") + f" ± {row[p][1]:.{d}f}"
+                for p in policies
+            ]
             lines.append(f"| {obj} | " + " | ".join(cells) + " |")
         lines.append("")
     belief = {o: row for o, row in results.get("belief_top1", {}).items() if row}
     if belief:
-        lines += ["### Belief: fraction of trials whose final belief is strictly highest on the true object", "",
-                  "| object | " + " | ".join(next(iter(belief.values()))) + " |",
-                  "|---" * (len(next(iter(belief.values()))) + 1) + "|"]  # fmt: skip
+        lines += [
+            "### Belief: fraction of trials whose final belief is strictly highest on the true object",
+            "",
+            "| object | " + " | ".join(next(iter(belief.values()))) + " |",
+            "|---" * (len(next(iter(belief.values()))) + 1) + "|",
+        ]
         for obj, row in belief.items():
             lines.append(f"| {obj} | " + " | ".join(f"{np.mean(v):.2f}" for v in row.values()) + " |")
         lines.append("")
@@ -554,24 +604,33 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
             "|---" * (len(belief_policies) + 1) + "|",
         ]
         for obj, row in believed.items():
-            lines.append(f"| {obj} | " + " | ".join(f"{row[p][0]} {row[p][1]:.2f}" if p in row else "–"
-                                                     for p in belief_policies) + " |")  # fmt: skip
+            lines.append(
+                f"| {obj} | "
+                + " | ".join(f"{row[p][0]} {row[p][1]:.2f}" if p in row else "–" for p in belief_policies)
+                + " |"
+            )
         lines.append("")
     sdp_vs_dr = compare_policies(results, "sdp", "dr") if "contact_points" in results else {}
     if sdp_vs_dr:
         # The paper's central claim is SDP above DR; say per object whether the trials show it.
-        lines += ["### SDP − DR, contact points: difference of means, its 95% interval and Welch's p", "",
-                  "| object | SDP − DR | 95% interval | p |", "|---|---|---|---|"]  # fmt: skip
+        lines += [
+            "### SDP − DR, contact points: difference of means, its 95% interval and Welch's p",
+            "",
+            "| object | SDP − DR | 95% interval | p |",
+            "|---|---|---|---|",
+        ]
         for obj, c in sdp_vs_dr.items():
-            lines.append(f"| {obj} | {c['difference']:+.1f} | [{c['ci95'][0]:+.1f}, {c['ci95'][1]:+.1f}] | "
-                         f"{c['p_value']:.3f} |")  # fmt: skip
+            lines.append(
+                f"| {obj} | {c['difference']:+.1f} | [{c['ci95'][0]:+.1f}, {c['ci95'][1]:+.1f}] | {c['p_value']:.3f} |"
+            )
         lines.append("")
     (out_dir / "table3.md").write_text("\n".join(lines))
     paths["md"] = out_dir / "table3.md"
 
     panels = [m for m in ("contact_points", "coverage", "information_gain") if m in summary]
-    fig, axes = subplots(1, len(panels), figsize=(len(panels) * (1.5 + 0.9 * len(policies)),
-                                                      0.8 + 0.5 * len(objects)), squeeze=False)  # fmt: skip
+    fig, axes = subplots(
+        1, len(panels), figsize=(len(panels) * (1.5 + 0.9 * len(policies)), 0.8 + 0.5 * len(objects)), squeeze=False
+    )
     for ax, metric in zip(axes[0], panels):
         data = np.array([[summary[metric][o][p][0] for p in policies] for o in objects])
         im = ax.imshow(data, cmap="viridis", aspect="auto")
@@ -580,20 +639,38 @@ def write_table3(results: dict, out_dir: str | Path) -> dict[str, Path]:
         for i in range(len(objects)):
             for j in range(len(policies)):
                 label = f"{data[i, j]:.2f}" if metric == "coverage" else f"{data[i, j]:.0f}"
-                ax.text(j, i, label, ha="center", va="center",
-                        color="white" if data[i, j] < data.max() * 0.6 else "black", fontsize=8)  # fmt: skip
+                ax.text(
+                    j,
+                    i,
+                    label,
+                    ha="center",
+                    va="center",
+                    color="white" if data[i, j] < data.max() * 0.6 else "black",
+                    fontsize=8,
+                )
         ax.set_xlabel("policy")
         ax.set_ylabel("test object")
-        ax.set_title({"contact_points": "Contact points (Table III measure)", "coverage": "Surface coverage (5 mm)",
-                      "information_gain": "Information gain (nats)"}[metric])  # fmt: skip
+        ax.set_title(
+            {
+                "contact_points": "Contact points (Table III measure)",
+                "coverage": "Surface coverage (5 mm)",
+                "information_gain": "Information gain (nats)",
+            }[metric]
+        )
         fig.colorbar(im, ax=ax)
     paths["png"] = save_figure(fig, out_dir / "table3_heatmap.png", dpi=100)
     return paths
 
 
-def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, out: str | Path = "belief.png",
-                episode_steps: int = EPISODE_STEPS, policies_dir: str | Path | None = None,
-                stochastic: bool = False) -> Path:  # fmt: skip
+def belief_plot(
+    policy: str = "sdp",
+    object_name: str = "box",
+    seed: int = 0,
+    out: str | Path = "belief.png",
+    episode_steps: int = EPISODE_STEPS,
+    policies_dir: str | Path | None = None,
+    stochastic: bool = False,
+) -> Path:
     """The Fig. 11 analogue: the belief over the reference objects after each step of
     one episode of ``policy`` on ``object_name``, as a PNG (and the numbers as JSON).
     ``stochastic``: sampled actions seeded with ``seed`` (see ``resolve_policy``)."""
@@ -617,8 +694,17 @@ def belief_plot(policy: str = "sdp", object_name: str = "box", seed: int = 0, ou
     ax.set_title(f"Belief during a {spec.name} episode ({actions}); ground truth: {object_name}", fontsize=10)
     ax.legend(loc="upper left", ncol=len(names), fontsize=8)
     out = save_figure(fig, out, dpi=100)
-    (out.with_suffix(".json")).write_text(json.dumps({"object": object_name, "policy": spec.name, "names": names,
-                                                      "stochastic": stochastic, "seed": seed,
-                                                      "contact_points": ep["contact_points"],
-                                                      "belief": ep["belief"].tolist()}))  # fmt: skip
+    (out.with_suffix(".json")).write_text(
+        json.dumps(
+            {
+                "object": object_name,
+                "policy": spec.name,
+                "names": names,
+                "stochastic": stochastic,
+                "seed": seed,
+                "contact_points": ep["contact_points"],
+                "belief": ep["belief"].tolist(),
+            }
+        )
+    )
     return out

@@ -175,8 +175,13 @@ def write_verdict(corpus: dict, library: dict, out: str | Path, intro: str, a: s
     out.mkdir(parents=True, exist_ok=True)
     paths = {"md": out / "verdict.md", "json": out / "verdict.json", "png": out / "verdict.png"}
     paths["md"].write_text(f"# Generalisation: {a} against {b}\n\n{intro.strip()}\n\n" + verdict_markdown(verdict))
-    summary = {"passed": verdict.passed, "wins": verdict.wins, "wins_needed": verdict.wins_needed,
-               "collapses": verdict.collapses, "below": verdict.below}  # fmt: skip
+    summary = {
+        "passed": verdict.passed,
+        "wins": verdict.wins,
+        "wins_needed": verdict.wins_needed,
+        "collapses": verdict.collapses,
+        "below": verdict.below,
+    }
     paths["json"].write_text(json.dumps(summary, indent=1) + "\n")
     plot_verdict(verdict, paths["png"])
     return paths

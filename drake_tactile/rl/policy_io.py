@@ -158,20 +158,25 @@ class SavedPolicy:
         config_path, weights_path = directory / POLICY_CONFIG, directory / POLICY_WEIGHTS
         for p in (config_path, weights_path):
             if not p.is_file():
-                raise FileNotFoundError(f"policy file {str(p)!r} does not exist (a policy directory holds "
-                                        f"{POLICY_CONFIG} and {POLICY_WEIGHTS})")  # fmt: skip
+                raise FileNotFoundError(
+                    f"policy file {str(p)!r} does not exist (a policy directory holds "
+                    f"{POLICY_CONFIG} and {POLICY_WEIGHTS})"
+                )
         self.config = read_json(config_path, "policy file")
         n_obs, n_act, net_arch, low, high = _checked_sizes(self.config, config_path)
         algo = self.config.get("algo", "sac")
         if algo not in ALGOS:
-            raise WeightsFileError(f"policy file {str(config_path)!r}: algo = {algo!r:.80} must be one of "
-                                   f"{', '.join(ALGOS)}")  # fmt: skip
+            raise WeightsFileError(
+                f"policy file {str(config_path)!r}: algo = {algo!r:.80} must be one of {', '.join(ALGOS)}"
+            )
         sizes = f"(algo={algo}, observation_size={n_obs}, action_size={n_act}, net_arch={net_arch})"
         n_params = sum(int(np.prod(s)) for s in safetensors_shapes(weights_path).values())
         expected = _actor_parameters(n_obs, n_act, net_arch, algo)
         if n_params != expected:  # before building a net of those sizes
-            raise WeightsFileError(f"weights {str(weights_path)!r} ({n_params} parameters) do not match "
-                                   f"{str(config_path)!r} {sizes}, whose actor has {expected}")  # fmt: skip
+            raise WeightsFileError(
+                f"weights {str(weights_path)!r} ({n_params} parameters) do not match "
+                f"{str(config_path)!r} {sizes}, whose actor has {expected}"
+            )
         obs_space = gym.spaces.Box(low, high)
         act_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
         policy = _actor_policy(algo, obs_space, act_space, net_arch)

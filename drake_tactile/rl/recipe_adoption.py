@@ -89,8 +89,10 @@ def adoption_markdown(a: Adoption) -> str:
     ]
     for candidate, committed in a.pairs.items():
         n = sum(r["candidate"] == candidate for r in a.rows)
-        lines.append(f"| {candidate} | {committed} | {a.not_below(candidate)} of {n} | {a.needed} | "
-                     f"{'yes' if a.passed[candidate] else 'no'} |")  # fmt: skip
+        lines.append(
+            f"| {candidate} | {committed} | {a.not_below(candidate)} of {n} | {a.needed} | "
+            f"{'yes' if a.passed[candidate] else 'no'} |"
+        )
     lines += [
         "",
         f"**{'Adopted' if a.adopted else 'Not adopted'}**: "
@@ -132,8 +134,9 @@ def write_adoption(a: Adoption, out: str | Path, intro: str) -> dict[str, Path]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"md": out / "adoption.md", "json": out / "adoption.json", "png": out / "adoption.png"}
-    paths["md"].write_text(f"# The adoption rule\n\n{intro.strip()}\n\n![per object](adoption.png)\n\n"
-                           + adoption_markdown(a))  # fmt: skip
+    paths["md"].write_text(
+        f"# The adoption rule\n\n{intro.strip()}\n\n![per object](adoption.png)\n\n" + adoption_markdown(a)
+    )
     summary = {
         "adopted": a.adopted,
         "needed": a.needed,

@@ -83,19 +83,32 @@ def seed_statistics(
     policies = [p for p in first[objects[0]] if all(p in t[o] for t in tables.values() for o in objects)]
     for p in (a, b):
         if p is not None and p not in policies:
-            raise ValueError(f"policy {p!r} is not in every seed's results; the policies all seeds hold are "
-                             f"{', '.join(policies) or 'none'}")  # fmt: skip
+            raise ValueError(
+                f"policy {p!r} is not in every seed's results; the policies all seeds hold are "
+                f"{', '.join(policies) or 'none'}"
+            )
     policies = [p for p in (a, b) if p is not None] + [p for p in policies if p not in (a, b)]
     means = {}
     for obj in objects:
         means[obj] = {}
         for p in policies:
             per_seed = [float(np.mean(t[obj][p])) for t in tables.values()]
-            means[obj][p] = {"per_seed": per_seed, "mean": float(np.mean(per_seed)),
-                             "std": float(np.std(per_seed, ddof=1)) if len(per_seed) > 1 else math.nan,
-                             "ci95": _interval(per_seed)}  # fmt: skip
-    out = {"metric": metric, "seeds": list(by_seed), "objects": objects, "policies": policies, "alpha": alpha,
-           "a": a, "b": b, "means": means}  # fmt: skip
+            means[obj][p] = {
+                "per_seed": per_seed,
+                "mean": float(np.mean(per_seed)),
+                "std": float(np.std(per_seed, ddof=1)) if len(per_seed) > 1 else math.nan,
+                "ci95": _interval(per_seed),
+            }
+    out = {
+        "metric": metric,
+        "seeds": list(by_seed),
+        "objects": objects,
+        "policies": policies,
+        "alpha": alpha,
+        "a": a,
+        "b": b,
+        "means": means,
+    }
     if a is None or b is None:
         return out
     welch = {label: compare_policies(results, a, b, metric) for label, results in by_seed.items()}
@@ -133,37 +146,52 @@ def seed_stats_markdown(stats: dict) -> str:
     n = len(stats["seeds"])
     digits = 3 if stats["metric"] == "coverage" else 0
     metric = stats["metric"].replace("_", " ")
-    lines = [f"### {metric}: mean over {n} seeds [95% interval over seeds]; per-seed means in parentheses", "",
-             "| object | " + " | ".join(stats["policies"]) + " |", "|---" * (len(stats["policies"]) + 1) + "|"]  # fmt: skip
+    lines = [
+        f"### {metric}: mean over {n} seeds [95% interval over seeds]; per-seed means in parentheses",
+        "",
+        "| object | " + " | ".join(stats["policies"]) + " |",
+        "|---" * (len(stats["policies"]) + 1) + "|",
+    ]
     for obj in stats["objects"]:
         cells = []
         for p in stats["policies"]:
             m = stats["means"][obj][p]
             per_seed = ", ".join(_num(v, digits) for v in m["per_seed"])
-            cells.append(f"{_num(m['mean'], digits)} [{_num(m['ci95'][0], digits)}, {_num(m['ci95'][1], digits)}] "
-                         f"({per_seed})")  # fmt: skip
+            cells.append(
+                f"{_num(m['mean'], digits)} [{_num(m['ci95'][0], digits)}, {_num(m['ci95'][1], digits)}] ({per_seed})"
+            )
         lines.append(f"| {obj} | " + " | ".join(cells) + " |")
     lines.append("")
     if "difference" not in stats:
         return "\n".join(lines)
     A, B, alpha = stats["a"].upper(), stats["b"].upper(), stats["alpha"]
-    lines += [f"### {A} − {B}, {metric}: per seed (Welch's p over its trials), and over seeds (paired t-test, "
-              f"{n} seeds, {max(n - 1, 0)} degree{'s' * (n != 2)} of freedom)", "",
-              "| object | " + " | ".join(f"{s} (p)" for s in stats["seeds"])
-              + f" | mean over seeds | 95% interval over seeds | paired p | seeds {A} > {B} / {A} < {B} "
-              f"(Welch p < {alpha}) |",
-              "|---" * (n + 5) + "|"]  # fmt: skip
+    lines += [
+        f"### {A} − {B}, {metric}: per seed (Welch's p over its trials), and over seeds (paired t-test, "
+        f"{n} seeds, {max(n - 1, 0)} degree{'s' * (n != 2)} of freedom)",
+        "",
+        "| object | "
+        + " | ".join(f"{s} (p)" for s in stats["seeds"])
+        + f" | mean over seeds | 95% interval over seeds | paired p | seeds {A} > {B} / {A} < {B} "
+        f"(Welch p < {alpha}) |",
+        "|---" * (n + 5) + "|",
+    ]
     above_mean = paired = 0
     for obj in stats["objects"]:
         d = stats["difference"][obj]
         cells = [(_num(w["difference"], digits, True) + f" ({w['p_value']:.3f})") if w else "–" for w in d["welch"]]
-        lines.append(f"| {obj} | " + " | ".join(cells) + f" | {_num(d['mean'], digits, True)} | "
-                     f"[{_num(d['ci95'][0], digits, True)}, {_num(d['ci95'][1], digits, True)}] | "
-                     f"{_num(d['p_paired'], 3)} | {d['seeds_above']} / {d['seeds_below']} |")  # fmt: skip
+        lines.append(
+            f"| {obj} | " + " | ".join(cells) + f" | {_num(d['mean'], digits, True)} | "
+            f"[{_num(d['ci95'][0], digits, True)}, {_num(d['ci95'][1], digits, True)}] | "
+            f"{_num(d['p_paired'], 3)} | {d['seeds_above']} / {d['seeds_below']} |"
+        )
         above_mean += d["mean"] > 0
         paired += d["mean"] > 0 and math.isfinite(d["p_paired"]) and d["p_paired"] < alpha
-    lines += ["", f"{A} is above {B} on {above_mean} of {len(stats['objects'])} objects on the mean over {n} seeds, "
-              f"and beyond seed noise (paired p < {alpha}) on {paired}.", ""]  # fmt: skip
+    lines += [
+        "",
+        f"{A} is above {B} on {above_mean} of {len(stats['objects'])} objects on the mean over {n} seeds, "
+        f"and beyond seed noise (paired p < {alpha}) on {paired}.",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -185,8 +213,15 @@ def plot_per_seed(stats: dict, out: str | Path) -> Path:
         color = f"C{j}"
         for k, label in enumerate(seeds):
             y = [stats["means"][o][p]["per_seed"][k] for o in objects]
-            ax.plot(x, y, markers[k % len(markers)], color=color, alpha=0.5, ms=5,
-                    label=f"{p}, {label}" if len(policies) * len(seeds) <= 12 else None)  # fmt: skip
+            ax.plot(
+                x,
+                y,
+                markers[k % len(markers)],
+                color=color,
+                alpha=0.5,
+                ms=5,
+                label=f"{p}, {label}" if len(policies) * len(seeds) <= 12 else None,
+            )
         mean = np.array([stats["means"][o][p]["mean"] for o in objects])
         ci = np.array([stats["means"][o][p]["ci95"] for o in objects], float)
         err = np.nan_to_num(np.abs(np.stack([mean - ci[:, 0], ci[:, 1] - mean])))
@@ -202,8 +237,9 @@ def plot_per_seed(stats: dict, out: str | Path) -> Path:
             x = np.arange(len(objects)) - 0.4 + width * (k + 0.5)
             welch = [stats["difference"][o]["welch"][k] for o in objects]
             d = np.array([w["difference"] if w else np.nan for w in welch])
-            err = np.array([[w["difference"] - w["ci95"][0], w["ci95"][1] - w["difference"]] if w else [0, 0]
-                            for w in welch]).T  # fmt: skip
+            err = np.array(
+                [[w["difference"] - w["ci95"][0], w["ci95"][1] - w["difference"]] if w else [0, 0] for w in welch]
+            ).T
             ax.errorbar(x, d, yerr=err, fmt=markers[k % len(markers)], capsize=2, alpha=0.7, label=label)
         x = np.arange(len(objects)) + 0.4 - width / 2
         d = np.array([stats["difference"][o]["mean"] for o in objects])
@@ -364,8 +400,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("results", nargs="+", metavar="LABEL=PATH[:OLD=NEW]",
-                   help="each seed's results.json (or its folder), e.g. 'seed 0=docs/results/table3'")  # fmt: skip
+    p.add_argument(
+        "results",
+        nargs="+",
+        metavar="LABEL=PATH[:OLD=NEW]",
+        help="each seed's results.json (or its folder), e.g. 'seed 0=docs/results/table3'",
+    )
     p.add_argument("--a", default="sdp", help="policy A of the difference A − B (default sdp)")
     p.add_argument("--b", default="dr", help="policy B (default dr)")
     p.add_argument("--metric", default="contact_points", help="the metric (default contact_points)")
@@ -380,8 +420,9 @@ def cmd_seed_stats(args: argparse.Namespace) -> int:
     command = "drake-tactile seed-stats " + " ".join(f"'{r}'" if " " in r else r for r in args.results)
     command += f" --a {args.a} --b {args.b} --metric {args.metric} --out {args.out}"
     command += f" --title '{args.title}'" if args.title != "Seed statistics" else ""
-    paths = write_seed_stats(by_seed, args.out, args.a, args.b, args.metric, args.title,
-                             intro=f"Written by `{command}`.")  # fmt: skip
+    paths = write_seed_stats(
+        by_seed, args.out, args.a, args.b, args.metric, args.title, intro=f"Written by `{command}`."
+    )
     print(paths["md"].read_text())
     print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0

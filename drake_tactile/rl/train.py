@@ -45,8 +45,15 @@ VARIANTS: tuple[str, ...] = ("sdp", "dr", "single")
 ALGOS: tuple[str, ...] = ("sac", "crossq")
 """The learners of ``TrainConfig.algo``."""
 
-EPISODE_COLUMNS: tuple[str, ...] = ("timesteps", "object", "information_gain", "explored_cells",
-                                    "simulator_failures", "wall_seconds", "contact_points")  # fmt: skip
+EPISODE_COLUMNS: tuple[str, ...] = (
+    "timesteps",
+    "object",
+    "information_gain",
+    "explored_cells",
+    "simulator_failures",
+    "wall_seconds",
+    "contact_points",
+)
 """The columns of ``episodes.csv``, one row per training episode. A run whose file has
 other columns (fewer, or more) goes on in its own header: a column it lacks is left out,
 one it has that these lack is left empty."""
@@ -212,8 +219,15 @@ class TrainConfig:
                 raise ConfigError(
                     f"object_weights weigh the five training objects; they do not apply to objects {self.objects!r}"
                 )
-        for name in ("total_steps", "episode_steps", "n_envs", "buffer_size", "batch_size", "checkpoint_every",
-                     "gradient_steps"):  # fmt: skip
+        for name in (
+            "total_steps",
+            "episode_steps",
+            "n_envs",
+            "buffer_size",
+            "batch_size",
+            "checkpoint_every",
+            "gradient_steps",
+        ):
             value = getattr(self, name)
             if int(value) != value or value < 1:
                 raise ConfigError(f"{name} = {value!r} must be an integer >= 1")
@@ -225,9 +239,11 @@ class TrainConfig:
         if not (np.isfinite(self.shape_input_scale) and self.shape_input_scale > 0):
             raise ConfigError(f"shape_input_scale = {self.shape_input_scale!r} must be a finite number > 0")
         if self.shape_input_scale != 1.0 and (self.variant != "sdp" or self.algo != "sac"):
-            raise ConfigError(f"shape_input_scale = {self.shape_input_scale!r} scales SDP's shape codes in SAC's "
-                              f"networks; variant {self.variant!r} with algo {self.algo!r} must keep 1.0 "
-                              "(CrossQ's batch renormalisation would undo it)")  # fmt: skip
+            raise ConfigError(
+                f"shape_input_scale = {self.shape_input_scale!r} scales SDP's shape codes in SAC's "
+                f"networks; variant {self.variant!r} with algo {self.algo!r} must keep 1.0 "
+                "(CrossQ's batch renormalisation would undo it)"
+            )
         if not self.contact_reward >= 0:
             raise ConfigError(f"contact_reward = {self.contact_reward!r} must be >= 0 (nats per contact point)")
         if not 0 < self.gamma <= 1:
@@ -256,8 +272,10 @@ class TrainConfig:
             if any(b <= a for a, b in zip([0] + ends, ends)):
                 raise ConfigError(f"stages end at total_steps {ends}; each must be above the one before (and 0)")
             if ends[-1] != self.total_steps:
-                raise ConfigError(f"the last stage ends at {ends[-1]} steps but total_steps = {self.total_steps}; "
-                                  "they must agree (total_steps is the run's total)")  # fmt: skip
+                raise ConfigError(
+                    f"the last stage ends at {ends[-1]} steps but total_steps = {self.total_steps}; "
+                    "they must agree (total_steps is the run's total)"
+                )
             for i, stage_cfg in enumerate(self.stage_configs("run")):
                 try:
                     stage_cfg.validate()
@@ -299,11 +317,23 @@ class TrainConfig:
         weights = None if self.object_weights is None else list(self.object_weights)
         drawn = self.objects if self.objects is not None else list(TRAINING_OBJECTS)
         if self.variant == "sdp":
-            return dict(objects=drawn, observation="shape", episode_steps=self.episode_steps,
-                        encoder=self.encoder, contact_reward=self.contact_reward, object_weights=weights)  # fmt: skip
+            return dict(
+                objects=drawn,
+                observation="shape",
+                episode_steps=self.episode_steps,
+                encoder=self.encoder,
+                contact_reward=self.contact_reward,
+                object_weights=weights,
+            )
         objects = drawn if self.variant == "dr" else [self.object]
-        return dict(objects=objects, observation="robot", episode_steps=self.episode_steps, with_belief=False,
-                    contact_reward=self.contact_reward, object_weights=weights)  # fmt: skip
+        return dict(
+            objects=objects,
+            observation="robot",
+            episode_steps=self.episode_steps,
+            with_belief=False,
+            contact_reward=self.contact_reward,
+            object_weights=weights,
+        )
 
 
 def _make_monitored_env(env_kwargs: dict, reward_scale: float, seed: int):
@@ -329,8 +359,10 @@ def make_vec_env(cfg: TrainConfig):
 
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    fns = [functools.partial(_make_monitored_env, cfg.env_kwargs(), cfg.reward_scale, cfg.seed + i)
-           for i in range(cfg.n_envs)]  # fmt: skip
+    fns = [
+        functools.partial(_make_monitored_env, cfg.env_kwargs(), cfg.reward_scale, cfg.seed + i)
+        for i in range(cfg.n_envs)
+    ]
     return SubprocVecEnv(fns, start_method="spawn") if cfg.n_envs > 1 else DummyVecEnv(fns)
 
 
@@ -388,19 +420,27 @@ def _warm_start_policy(cfg: TrainConfig) -> dict:
         )
     config = read_json(directory / POLICY_CONFIG, "policy file")  # WeightsFileError naming it when damaged
     ours = cfg.env_kwargs()
-    theirs = {"variant": config.get("variant"), "observation": config.get("observation"),
-              "net_arch": config.get("net_arch")}  # fmt: skip
+    theirs = {
+        "variant": config.get("variant"),
+        "observation": config.get("observation"),
+        "net_arch": config.get("net_arch"),
+    }
     theirs["algo"] = config.get("algo", "sac")  # no "algo": a SAC policy
-    wanted = {"variant": cfg.variant, "observation": ours["observation"], "net_arch": list(cfg.net_arch),
-              "algo": cfg.algo}  # fmt: skip
+    wanted = {
+        "variant": cfg.variant,
+        "observation": ours["observation"],
+        "net_arch": list(cfg.net_arch),
+        "algo": cfg.algo,
+    }
     if (theirs["variant"], theirs["observation"], cfg.variant) == ("dr", "robot", "sdp"):
         # SDP's observation is DR's robot state followed by the shape codes: SDP starts as
         # the DR policy, its shape inputs weighted zero (``_load_start_policy``).
         wanted.update(variant="dr", observation="robot")
     for key, value in wanted.items():
         if theirs[key] != value:
-            raise ConfigError(f"init_from = {cfg.init_from!r} is a policy with {key} {theirs[key]!r}; this run "
-                              f"has {key} {value!r}")  # fmt: skip
+            raise ConfigError(
+                f"init_from = {cfg.init_from!r} is a policy with {key} {theirs[key]!r}; this run has {key} {value!r}"
+            )
     if not isinstance(config.get("total_steps"), int):
         raise ConfigError(f"init_from = {cfg.init_from!r}: its policy.json has no total_steps to count on from")
     return config
@@ -432,9 +472,16 @@ def algo_class(algo: str = "sac"):
 
 def new_model(cfg: TrainConfig, env):
     """A new (untrained) SAC or CrossQ model of run ``cfg`` on ``env``."""
-    kwargs = dict(learning_rate=cfg.learning_rate, buffer_size=cfg.buffer_size, batch_size=cfg.batch_size,
-                  learning_starts=cfg.learning_starts, gamma=cfg.gamma, gradient_steps=cfg.gradient_steps,
-                  seed=cfg.seed, device="cpu")  # fmt: skip
+    kwargs = dict(
+        learning_rate=cfg.learning_rate,
+        buffer_size=cfg.buffer_size,
+        batch_size=cfg.batch_size,
+        learning_starts=cfg.learning_starts,
+        gamma=cfg.gamma,
+        gradient_steps=cfg.gradient_steps,
+        seed=cfg.seed,
+        device="cpu",
+    )
     if cfg.algo == "crossq":
         kwargs["policy_kwargs"] = dict(net_arch=dict(pi=list(cfg.net_arch), qf=cfg.critic_arch()))
     else:
@@ -449,8 +496,9 @@ def new_model(cfg: TrainConfig, env):
             n_obs = env.observation_space.shape[0]
             n_shape = int(env.get_attr("shape_input_size")[0])  # z and z', the observation's last values
             scale = [1.0] * (n_obs - n_shape) + [float(cfg.shape_input_scale)] * n_shape
-            kwargs["policy_kwargs"].update(features_extractor_class=ScaledInputs,
-                                           features_extractor_kwargs=dict(scale=scale))  # fmt: skip
+            kwargs["policy_kwargs"].update(
+                features_extractor_class=ScaledInputs, features_extractor_kwargs=dict(scale=scale)
+            )
     return algo_class(cfg.algo)("MlpPolicy", env, **kwargs)
 
 
@@ -460,8 +508,10 @@ class TrainingInterrupted(Exception):
 
     def __init__(self, run_dir: Path, steps: int, signal_name: str):
         self.run_dir, self.steps, self.signal_name = Path(run_dir), int(steps), signal_name
-        super().__init__(f"{signal_name}: stopped at step {steps:,} with a checkpoint in {run_dir / 'checkpoints'}; "
-                         "run the same command again to resume")  # fmt: skip
+        super().__init__(
+            f"{signal_name}: stopped at step {steps:,} with a checkpoint in {run_dir / 'checkpoints'}; "
+            "run the same command again to resume"
+        )
 
 
 class StopRequest:
@@ -491,8 +541,11 @@ class StopRequest:
         if self.received is not None and signum == signal.SIGINT:
             raise KeyboardInterrupt
         self.received = signal.Signals(signum).name
-        print(f"\n{self.received}: stopping after this step, with a checkpoint (Ctrl+C again: stop at once)",
-              file=sys.stderr, flush=True)  # fmt: skip
+        print(
+            f"\n{self.received}: stopping after this step, with a checkpoint (Ctrl+C again: stop at once)",
+            file=sys.stderr,
+            flush=True,
+        )
 
 
 def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopRequest"):
@@ -527,13 +580,17 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
             self.bar.update(self.training_env.num_envs)
             for done, info in zip(self.locals["dones"], self.locals["infos"]):
                 if done:
-                    self.writer.writerow({
-                        "timesteps": self.num_timesteps, "object": info.get("object"),
-                        "information_gain": info.get("cumulative_gain"), "explored_cells": info.get("explored_cells"),
-                        "simulator_failures": info.get("simulator_failures"),
-                        "wall_seconds": round(time.monotonic() - self.t0, 1),
-                        "contact_points": info.get("contact_points"),
-                    })  # fmt: skip
+                    self.writer.writerow(
+                        {
+                            "timesteps": self.num_timesteps,
+                            "object": info.get("object"),
+                            "information_gain": info.get("cumulative_gain"),
+                            "explored_cells": info.get("explored_cells"),
+                            "simulator_failures": info.get("simulator_failures"),
+                            "wall_seconds": round(time.monotonic() - self.t0, 1),
+                            "contact_points": info.get("contact_points"),
+                        }
+                    )
                     self.file.flush()
                     self.logger.record("episode/information_gain", info.get("cumulative_gain"))
                     self.logger.record("episode/explored_cells", info.get("explored_cells"))
@@ -618,8 +675,10 @@ def _train_stages(cfg: TrainConfig, run_dir: Path, resume: bool) -> Path:
             return dataclasses.replace(c, total_steps=0, stages=c.stages[:-1] + [last] if last else [])
 
         if comparable(_training_part(previous)) != comparable(_training_part(cfg)):
-            raise ConfigError(f"{run_dir} holds a run with a different config ({config_path}); "
-                              "use another --out directory or --no-resume")  # fmt: skip
+            raise ConfigError(
+                f"{run_dir} holds a run with a different config ({config_path}); "
+                "use another --out directory or --no-resume"
+            )
     config_path.write_text(dump_config(cfg))
     policy = None
     for i, stage_cfg in enumerate(cfg.stage_configs(run_dir)):
@@ -675,8 +734,10 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
         if _is_policy_dir(cfg.init_from):
             start_policy = _warm_start_policy(cfg)
         elif latest_checkpoint(Path(cfg.init_from)) is None:
-            raise ConfigError(f"init_from = {cfg.init_from!r} is neither a run directory with "
-                              "checkpoints/sac_*_steps.zip nor a policy directory with policy.json")  # fmt: skip
+            raise ConfigError(
+                f"init_from = {cfg.init_from!r} is neither a run directory with "
+                "checkpoints/sac_*_steps.zip nor a policy directory with policy.json"
+            )
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     remove_partial_checkpoints(run_dir)
@@ -837,14 +898,16 @@ def _write_timing(path: Path, sessions: list) -> None:
     path.write_text(json.dumps(record, indent=2))
 
 
-def _episode_rows(path: Path, up_to: Optional[int] = None,
-                  after: Optional[int] = None) -> "tuple[list[str], list[list[str]]]":  # fmt: skip
+def _episode_rows(
+    path: Path, up_to: Optional[int] = None, after: Optional[int] = None
+) -> "tuple[list[str], list[list[str]]]":
     """The header of an ``episodes.csv`` and its rows, those logged at up to ``up_to``
     and after ``after`` steps where given (the first column is the step count)."""
     with path.open(newline="") as f:
         header, *rows = list(csv.reader(f))
-    return header, [r for r in rows if (up_to is None or float(r[0]) <= up_to)
-                    and (after is None or float(r[0]) > after)]  # fmt: skip
+    return header, [
+        r for r in rows if (up_to is None or float(r[0]) <= up_to) and (after is None or float(r[0]) > after)
+    ]
 
 
 def _in_header(header: "list[str]", old_header: "list[str]", rows: "list[list[str]]") -> "list[list[str]]":
@@ -872,8 +935,11 @@ def inherit_history(base_dir: "str | Path", run_dir: "str | Path", start_steps: 
         _write_episode_rows(episodes, header, _in_header(header, base_header, inherited) + own)
     timing, base_timing = run_dir / "timing.json", base_dir / "timing.json"
     if base_timing.exists():
-        sessions = [dict(s, **{"from": str(base_dir)}) for s in json.loads(base_timing.read_text())["sessions"]
-                    if s["end_steps"] <= start_steps]  # fmt: skip
+        sessions = [
+            dict(s, **{"from": str(base_dir)})
+            for s in json.loads(base_timing.read_text())["sessions"]
+            if s["end_steps"] <= start_steps
+        ]
         own = json.loads(timing.read_text())["sessions"] if timing.exists() else []
         _write_timing(timing, sessions + [s for s in own if "from" not in s])
 
@@ -912,8 +978,13 @@ def run_checkpoints(run_dir: "str | Path") -> "tuple[Path, dict[int, Path]]":
     return run_dir, {_checkpoint_steps(p): p for p in (run_dir / "checkpoints").glob("sac_*_steps.zip")}
 
 
-def export_checkpoint(run_dir: "str | Path", out_dir: "str | Path", steps: Optional[int] = None,
-                      name: Optional[str] = None, with_history: bool = False) -> Path:  # fmt: skip
+def export_checkpoint(
+    run_dir: "str | Path",
+    out_dir: "str | Path",
+    steps: Optional[int] = None,
+    name: Optional[str] = None,
+    with_history: bool = False,
+) -> Path:
     """Writes one checkpoint of a run (the newest, or the one at ``steps``) as a policy
     directory: its actor, and its critics in ``training_state.safetensors``; e.g. to
     evaluate a run while it is still training, or to keep a run that cannot be finished

@@ -19,9 +19,17 @@ from drake_tactile.objects import LIBRARY_OBJECTS, load_object_mesh
 from drake_tactile.shapes import load_fitted_mesh, mesh_category, mesh_files
 
 __all__ = [
-    "CloudSampler", "Shape", "contact_like", "make_partial", "mesh_folder_shapes", "pad_clouds", "random_subset",
-    "sample_surface", "station_shapes", "surface_patch",
-]  # fmt: skip
+    "CloudSampler",
+    "Shape",
+    "contact_like",
+    "make_partial",
+    "mesh_folder_shapes",
+    "pad_clouds",
+    "random_subset",
+    "sample_surface",
+    "station_shapes",
+    "surface_patch",
+]
 
 
 @dataclass
@@ -113,8 +121,10 @@ def mesh_folder_shapes(folder: str | Path, target_size: float | None = 0.14, lim
     it), so ShapeNet/ModelNet-style ``category/instance.off`` trees work unchanged."""
     folder = Path(folder)
     files = mesh_files(folder)[:limit]
-    return [Shape(str(p.relative_to(folder).with_suffix("")), mesh_category(p, folder), load_fitted_mesh(p, target_size))
-            for p in files]  # fmt: skip
+    return [
+        Shape(str(p.relative_to(folder).with_suffix("")), mesh_category(p, folder), load_fitted_mesh(p, target_size))
+        for p in files
+    ]
 
 
 # ----------------------------------------------------------------------------------------

@@ -44,8 +44,26 @@ from drake_tactile.shapes.families import (
 )
 
 __all__ = [
-    "ALL_FAMILIES", "CLASSIC_FAMILIES", "DEFAULT_SIZES", "DEFAULT_SIZE_RANGE", "FOLDER_SPLIT", "MAX_FACES",
-    "NEW_FAMILIES", "SPLITS", "CorpusShape", "CorpusSplit", "ShapeCorpus", "check_family", "corpus_shape_mesh",
-    "family_mesh", "is_objects_spec", "load_fitted_mesh", "load_objects_spec", "make_family_shape", "mesh_category",
-    "mesh_files", "procedural_shapes", "solid_problem",
-]  # fmt: skip
+    "ALL_FAMILIES",
+    "CLASSIC_FAMILIES",
+    "DEFAULT_SIZES",
+    "DEFAULT_SIZE_RANGE",
+    "FOLDER_SPLIT",
+    "MAX_FACES",
+    "NEW_FAMILIES",
+    "SPLITS",
+    "CorpusShape",
+    "CorpusSplit",
+    "ShapeCorpus",
+    "check_family",
+    "corpus_shape_mesh",
+    "family_mesh",
+    "is_objects_spec",
+    "load_fitted_mesh",
+    "load_objects_spec",
+    "make_family_shape",
+    "mesh_category",
+    "mesh_files",
+    "procedural_shapes",
+    "solid_problem",
+]

@@ -10,10 +10,14 @@ from pathlib import Path
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Adds the ``corpus`` subcommand to the CLI."""
     p = subparsers.add_parser("corpus", help="list, draw (--gallery) and write (--write) shapes of a shape corpus")
-    p.add_argument("--split", default=None, help="train, val or test (procedural; default test), or a folder "
-                   "corpus's split (default its first)")  # fmt: skip
-    p.add_argument("--n", type=int, default=24, help="number of shapes (default 24; the families cycle, so 19 "
-                   "gives one of each)")  # fmt: skip
+    p.add_argument(
+        "--split",
+        default=None,
+        help="train, val or test (procedural; default test), or a folder corpus's split (default its first)",
+    )
+    p.add_argument(
+        "--n", type=int, default=24, help="number of shapes (default 24; the families cycle, so 19 gives one of each)"
+    )
     p.add_argument("--start", type=int, default=0, help="index of the first shape (default 0)")
     p.add_argument("--seed", type=int, default=0, help="procedural corpus seed (default 0)")
     p.add_argument("--folder", type=Path, default=None, help="a folder of meshes as the corpus instead")
@@ -49,11 +53,21 @@ def cmd_corpus(args: argparse.Namespace) -> int:
         corpus = ShapeCorpus.procedural(seed=args.seed)
     split = corpus.split(args.split or ("test" if "test" in corpus.splits else corpus.splits[0]))
     if args.n < 1 or args.start < 0 or args.start >= len(split):
-        raise ValueError(f"--start {args.start} / --n {args.n}: need n >= 1 and 0 <= start < {len(split)} "
-                         f"(the size of split {split.name!r})")  # fmt: skip
+        raise ValueError(
+            f"--start {args.start} / --n {args.n}: need n >= 1 and 0 <= start < {len(split)} "
+            f"(the size of split {split.name!r})"
+        )
     shapes = split[args.start : args.start + args.n]
-    rows = [{"name": s.name, "family": s.family, "faces": len(s.mesh.faces), "watertight": bool(s.mesh.is_watertight),
-             "extents_cm": [round(100 * float(e), 1) for e in s.mesh.extents]} for s in shapes]  # fmt: skip
+    rows = [
+        {
+            "name": s.name,
+            "family": s.family,
+            "faces": len(s.mesh.faces),
+            "watertight": bool(s.mesh.is_watertight),
+            "extents_cm": [round(100 * float(e), 1) for e in s.mesh.extents],
+        }
+        for s in shapes
+    ]
     out: dict = {"corpus": repr(corpus), "split": split.name, "shapes": rows}
     if args.write is not None:
         out["written"] = [str(s.write(args.write)) for s in shapes]
@@ -67,12 +81,16 @@ def cmd_corpus(args: argparse.Namespace) -> int:
     print(f"{out['corpus']}, split {split.name!r}, shapes {args.start}..{args.start + len(shapes) - 1}")
     for r in rows:
         ext = " x ".join(f"{e:4.1f}" for e in r["extents_cm"])
-        print(f"  {r['name']:32s} {r['family']:15s} {r['faces']:5d} faces  {ext} cm"
-              f"{'' if r['watertight'] else '  (not watertight)'}")  # fmt: skip
+        print(
+            f"  {r['name']:32s} {r['family']:15s} {r['faces']:5d} faces  {ext} cm"
+            f"{'' if r['watertight'] else '  (not watertight)'}"
+        )
     for key in ("written", "gallery"):
         if key in out:
-            print(f"wrote {len(out[key]) if key == 'written' else 1} file(s): "
-                  f"{args.write if key == 'written' else out['gallery']}")  # fmt: skip
+            print(
+                f"wrote {len(out[key]) if key == 'written' else 1} file(s): "
+                f"{args.write if key == 'written' else out['gallery']}"
+            )
     return 0
 
 

@@ -167,8 +167,10 @@ def _procedural_shape(
         if problem is None:
             return CorpusShape(f"{split}_{i:0{width}d}_{family}", family, mesh)
         problems.append(problem)
-    raise RuntimeError(f"{family} shape {split}[{i}] of seed {seed}: no acceptable solid in {MAX_ATTEMPTS} "
-                       f"attempts ({'; '.join(sorted(set(problems)))})")  # fmt: skip
+    raise RuntimeError(
+        f"{family} shape {split}[{i}] of seed {seed}: no acceptable solid in {MAX_ATTEMPTS} "
+        f"attempts ({'; '.join(sorted(set(problems)))})"
+    )
 
 
 def procedural_shapes(n: int, seed: int = 0, families: tuple[str, ...] = CLASSIC_FAMILIES) -> list[CorpusShape]:
@@ -319,8 +321,9 @@ class ShapeCorpus:
         self._splits = {}
         for split, n in sizes.items():
             width = max(4, len(str(max(int(n) - 1, 0))))
-            make = functools.partial(_procedural_shape, self.seed, split, families=self.families,
-                                     size_range=self.size_range, width=width)  # fmt: skip
+            make = functools.partial(
+                _procedural_shape, self.seed, split, families=self.families, size_range=self.size_range, width=width
+            )
             self._splits[split] = CorpusSplit(split, int(n), make)
 
     @classmethod
@@ -356,8 +359,10 @@ class ShapeCorpus:
             make = functools.partial(_folder_shape, tuple(in_split), tuple(_folder_names(in_split, root)), root, size)
             self._splits[split] = CorpusSplit(split, len(in_split), make)
         if all(len(s) == 0 for s in self._splits.values()):
-            raise ValueError(f"mesh folder {str(folder)!r}: its {', '.join(split_dirs)} sub-folders hold no "
-                             f"{', '.join(MESH_SUFFIXES)} files")  # fmt: skip
+            raise ValueError(
+                f"mesh folder {str(folder)!r}: its {', '.join(split_dirs)} sub-folders hold no "
+                f"{', '.join(MESH_SUFFIXES)} files"
+            )
         return self
 
     @property
@@ -397,14 +402,16 @@ def parse_objects_spec(spec: str) -> tuple[str, int | None, int]:
     seed = 0
     if m["seed"] is not None:
         if not m["seed"].isdigit():
-            raise ValueError(f"seed {m['seed']!r} in objects spec {spec!r} must be an integer >= 0; "
-                             f"form: {SPEC_FORMAT}")  # fmt: skip
+            raise ValueError(
+                f"seed {m['seed']!r} in objects spec {spec!r} must be an integer >= 0; form: {SPEC_FORMAT}"
+            )
         seed = int(m["seed"])
     if m["n"] is None:
         return m["split"], None, seed
     if not m["n"].isdigit() or int(m["n"]) < 1:
-        raise ValueError(f"shape count {m['n']!r} in objects spec {spec!r} must be an integer >= 1; "
-                         f"form: {SPEC_FORMAT}")  # fmt: skip
+        raise ValueError(
+            f"shape count {m['n']!r} in objects spec {spec!r} must be an integer >= 1; form: {SPEC_FORMAT}"
+        )
     return m["split"], int(m["n"]), seed
 
 

@@ -24,12 +24,28 @@ import trimesh
 from drake_tactile.objects import fit_user_mesh
 
 CLASSIC_FAMILIES: tuple[str, ...] = (
-    "box", "sphere", "cylinder", "cone", "bell", "screw", "tetrahedron", "diamond", "torus", "capsule",
+    "box",
+    "sphere",
+    "cylinder",
+    "cone",
+    "bell",
+    "screw",
+    "tetrahedron",
+    "diamond",
+    "torus",
+    "capsule",
     "composition",
-)  # fmt: skip
+)
 NEW_FAMILIES: tuple[str, ...] = (
-    "superquadric", "convex_hull", "vase", "bottle", "mug", "extrusion", "csg_union", "csg_difference",
-)  # fmt: skip
+    "superquadric",
+    "convex_hull",
+    "vase",
+    "bottle",
+    "mug",
+    "extrusion",
+    "csg_union",
+    "csg_difference",
+)
 ALL_FAMILIES: tuple[str, ...] = CLASSIC_FAMILIES + NEW_FAMILIES
 
 _BOOLEAN_ENGINE = "manifold"
@@ -192,10 +208,19 @@ def _bottle(rng: np.random.Generator) -> trimesh.Trimesh:
     shoulder = np.column_stack([rn + (rb - rn) * (1 + np.cos(t)) / 2, hb + hs * t / np.pi])
     lip = rn * rng.uniform(1.05, 1.25)
     top = hb + hs + hn
-    prof = np.vstack([
-        [0, 0], [rb - bevel, 0], [rb, bevel], [rb, hb], shoulder[1:],
-        [rn, top - 0.06], [lip, top - 0.06], [lip, top], [0, top],
-    ])  # fmt: skip
+    prof = np.vstack(
+        [
+            [0, 0],
+            [rb - bevel, 0],
+            [rb, bevel],
+            [rb, hb],
+            shoulder[1:],
+            [rn, top - 0.06],
+            [lip, top - 0.06],
+            [lip, top],
+            [0, top],
+        ]
+    )
     return _revolve(prof, sections=36)
 
 
@@ -291,8 +316,9 @@ def _csg_difference(rng: np.random.Generator) -> trimesh.Trimesh:
     elif kind == 1:
         base = trimesh.creation.cylinder(radius=rng.uniform(0.3, 0.5), height=rng.uniform(0.5, 1.0), sections=40)
     else:
-        base = _superquadric_mesh(rng.uniform(0.35, 0.5, size=3), float(rng.uniform(0.3, 1.0)),
-                                  float(rng.uniform(0.3, 1.0)))  # fmt: skip
+        base = _superquadric_mesh(
+            rng.uniform(0.35, 0.5, size=3), float(rng.uniform(0.3, 1.0)), float(rng.uniform(0.3, 1.0))
+        )
     cutters = []
     for _ in range(int(rng.integers(1, 4))):
         c = rng.random()

@@ -54,7 +54,14 @@ def render_gallery(
         ax.set_box_aspect((1, 1, 1), zoom=1.3)
         ax.view_init(elev=22, azim=-55)
         ax.set_axis_off()
-        ax.text2D(0.5, 0.97, f"{s.name}\n{100 * m.extents.max():.1f} cm", transform=ax.transAxes, ha="center",
-                  va="top", fontsize=7)  # fmt: skip
+        ax.text2D(
+            0.5,
+            0.97,
+            f"{s.name}\n{100 * m.extents.max():.1f} cm",
+            transform=ax.transAxes,
+            ha="center",
+            va="top",
+            fontsize=7,
+        )
     fig.subplots_adjust(left=0, right=1, bottom=0.03, top=0.97, wspace=0, hspace=0.1)
     return save_figure(fig, path, dpi=dpi, tight_layout=False)

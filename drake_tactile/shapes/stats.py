@@ -62,10 +62,15 @@ def corpus_stats(seed: int = 0, n: int = 950, draws: int = 100) -> dict:
         v = np.array(per[f])
         if not len(v):  # n too small to reach this family in any split
             continue
-        fam_rows[f] = {"shapes": len(v), "faces_mean": float(v[:, 0].mean()), "faces_max": int(v[:, 0].max()),
-                       "largest_extent_cm": [float(100 * v[:, 1].min()), float(100 * v[:, 1].max())],
-                       "smallest_extent_cm_min": float(100 * v[:, 2].min()),
-                       "rejection_rate": rejected[f]["rate"], "rejection_reasons": rejected[f]["reasons"]}  # fmt: skip
+        fam_rows[f] = {
+            "shapes": len(v),
+            "faces_mean": float(v[:, 0].mean()),
+            "faces_max": int(v[:, 0].max()),
+            "largest_extent_cm": [float(100 * v[:, 1].min()), float(100 * v[:, 1].max())],
+            "smallest_extent_cm_min": float(100 * v[:, 2].min()),
+            "rejection_rate": rejected[f]["rate"],
+            "rejection_reasons": rejected[f]["reasons"],
+        }
     shared = {
         f"{a}&{b}": len(digests[a] & digests[b]) for a, b in (("train", "val"), ("train", "test"), ("val", "test"))
     }
