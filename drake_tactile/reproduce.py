@@ -15,6 +15,8 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   (``drake_tactile.sweep.table3_seeds``, ``docs/sweeps.md``) in ``docs/results/table3-seeds``;
 * ``table3-60k``: the cheaper 60,000-step recipe of SDP and DR beside the committed ones,
   and its adoption rule (``CHEAPER_TABLE3``, ``docs/learner.md``);
+* ``encoder-recognition``: the station encoder's belief over the Hopfield beta and from
+  touches (``drake_tactile.shape.recognition``);
 * ``general-encoder``: the encoder trained on the shape corpus, on unseen corpus shapes,
   against the point-set baselines at equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
@@ -106,6 +108,10 @@ class EncoderBudget:
     general_corpus: dict | None = None
     """None: the general encoder's recipe as it is; else fields that replace its corpus
     (``train_corpus``, ``val_corpus``, ``completion_patterns``) for a small check."""
+    beta_sweep_trials: int = 40
+    """``encoder-recognition``: 1/8 clouds per object and kind at each Hopfield beta."""
+    touch_trials: int = 20
+    """``encoder-recognition``: contact-like clouds per object and touch count."""
 
 
 @dataclass(frozen=True)
@@ -141,12 +147,19 @@ QUICK = Budget(
         general_test="corpus:test:3",
         general_budget_s=2.0,
         general_corpus={"train_corpus": "corpus:train:12", "val_corpus": "corpus:val:2", "completion_patterns": 6},
+        beta_sweep_trials=2,
+        touch_trials=2,
     ),
 )
 """``--quick``: a check of the whole path in minutes; its numbers mean nothing."""
 
 ENCODERS: tuple[str, ...] = ("station", "full_only")
 """The encoders of the Fig. 7 analogue: models/encoder/NAME, recipe configs/encoder/NAME.yaml."""
+
+TOUCH_ENCODERS: dict[str, str] = {"station": "station", "station_contacts": "contacts"}
+"""The encoders of the recognition-from-touches study (name -> recipe in configs/encoder):
+the committed station encoder and the same recipe trained also on contact-like clouds
+(not committed: trained into runs/encoder/station_contacts when missing)."""
 
 
 def quick_recipe(cfg, total_steps: int, episode_steps: int | None = None):
@@ -357,30 +370,38 @@ def fig11(
     return {"png": png, "json": png.with_suffix(".json"), "record": _record(out, "fig11", budget, started, policy=sdp)}
 
 
-def _encoder_dirs(budget: EncoderBudget, runs: Path, retrain: bool, log: Callable[[str], None]) -> list[Path]:
-    """The weights folder of each of ``ENCODERS``: the committed one, or one trained now
-    from its recipe if it is missing or ``retrain`` (kept in ``runs/encoder/NAME``)."""
+def _encoder_dirs(
+    budget: EncoderBudget,
+    runs: Path,
+    retrain: bool,
+    log: Callable[[str], None],
+    names: dict[str, str] | None = None,
+    artefact: str = "encoder-tables",
+) -> list[Path]:
+    """The weights folder of each encoder of ``names`` (NAME -> recipe in configs/encoder;
+    default ``ENCODERS``, each its own recipe): the committed models/encoder/NAME, or one
+    trained now from its recipe if it is missing or ``retrain`` (kept in ``runs/encoder/NAME``)."""
     import torch
 
     from drake_tactile.shape.config import EncoderConfig
     from drake_tactile.shape.train import train_encoder
 
     dirs = []
-    for name in ENCODERS:
+    for name, recipe in (names or {n: n for n in ENCODERS}).items():
         committed = models_dir("encoder", name)
         trained = runs / "encoder" / name
         if not retrain and (committed / "model.safetensors").is_file():
             dirs.append(committed)
             continue
-        cfg = EncoderConfig.load(configs_dir("encoder", f"{name}.yaml"))
+        cfg = EncoderConfig.load(configs_dir("encoder", f"{recipe}.yaml"))
         if budget.encoder_steps is not None:
             cfg = EncoderConfig.from_dict({**cfg.to_dict(), "steps": budget.encoder_steps})
         saved = trained / "config.json"
         if not (saved.is_file() and json.loads(saved.read_text()).get("encoder_config", {}).get("steps") == cfg.steps):
-            log(f"training encoder {name} from configs/encoder/{name}.yaml into {trained}")
+            log(f"training encoder {name} from configs/encoder/{recipe}.yaml into {trained}")
             torch.set_num_threads(1)
             result = train_encoder(cfg, progress=False)
-            result.model.meta["command"] = f"drake-tactile reproduce encoder-tables (configs/encoder/{name}.yaml)"
+            result.model.meta["command"] = f"drake-tactile reproduce {artefact} (configs/encoder/{recipe}.yaml)"
             result.model.save_pretrained(trained)
             (trained / "history.json").write_text(json.dumps(result.history) + "\n")
         dirs.append(trained)
@@ -419,6 +440,33 @@ def encoder_tables(
         "`reproduce.json`).\n\n" + ex.markdown_tables(out)
     )
     return {"md": md, "record": _record(out, "encoder-tables", budget, started, encoders=[str(w) for w in weights])}
+
+
+def encoder_recognition(
+    out: str | Path,
+    budget: EncoderBudget = FULL.encoder,
+    runs: str | Path = "runs",
+    retrain: bool = False,
+    log: Callable[[str], None] = print,
+) -> dict[str, Path]:
+    """How the station encoder's belief recognises the five training objects
+    (``drake_tactile.shape.recognition``): over the Hopfield beta (``beta_sweep.{csv,png}``)
+    and from touches, beside the encoder trained also on contact-like clouds
+    (``contacts.{csv,png}``, ``TOUCH_ENCODERS``)."""
+    import torch
+
+    from drake_tactile.shape.recognition import beta_sweep, touch_recognition
+
+    started = time.monotonic()
+    out = Path(out)
+    torch.set_num_threads(1)
+    station, contacts = _encoder_dirs(budget, Path(runs), retrain, log, TOUCH_ENCODERS, "encoder-recognition")
+    log(f"Hopfield beta sweep of {station}, {budget.beta_sweep_trials} clouds per object and kind")
+    beta_csv = beta_sweep(station, out, budget.beta_sweep_trials)
+    log(f"recognition from touches: {station}, {contacts}; {budget.touch_trials} clouds per object and count")
+    touch_csv = touch_recognition([station, contacts], out, budget.touch_trials)
+    record = _record(out, "encoder-recognition", budget, started, encoders=[str(station), str(contacts)])
+    return {"beta_sweep": beta_csv, "contacts": touch_csv, "record": record}
 
 
 def general_encoder(
@@ -678,6 +726,7 @@ def table3_60k(
 ARTEFACTS: dict[str, tuple[Callable[..., dict], str]] = {
     "encoder-tables": (encoder_tables, "encoder"),
     "general-encoder": (general_encoder, "encoder"),
+    "encoder-recognition": (encoder_recognition, "encoder"),
     "table3": (table3, "policy"),
     "table3-60k": (table3_60k, "policy"),
     "fig11": (fig11, "policy"),

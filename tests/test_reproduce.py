@@ -1,6 +1,7 @@
 """``drake-tactile reproduce``: each artefact end to end, at settings far below ``--quick``."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -25,6 +26,8 @@ TINY = rp.Budget(
         general_test="corpus:test:2",
         general_budget_s=0.5,
         general_corpus={"train_corpus": "corpus:train:3", "val_corpus": "corpus:val:1", "completion_patterns": 4},
+        beta_sweep_trials=1,
+        touch_trials=1,
     ),
 )
 
@@ -46,7 +49,7 @@ def test_quick_recipe_keeps_the_stages():
 def test_unknown_artefact_is_named(capsys):
     assert main(["reproduce", "table4", "--quick"]) == 2
     assert (
-        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, table3, table3-60k, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, corpus-policies-scaled, corpus-policies-long, all"
+        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, encoder-recognition, table3, table3-60k, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, corpus-policies-scaled, corpus-policies-long, all"
         in capsys.readouterr().err
     )
 
@@ -117,6 +120,32 @@ def test_general_encoder_trains_from_its_recipe_and_writes_the_corpus_table(tiny
     assert saved["chamfer_weight"] > 0  # the rest is the committed recipe
     result = json.loads((out / "corpus_table.json").read_text())
     assert result["n_test"] == 2 and result["budget_cpu_seconds"] == 0.5
+
+
+def test_encoder_recognition_uses_the_committed_station_encoder_and_trains_the_contacts_one(tiny_quick, tmp_path):
+    from drake_tactile.resources import models_dir
+    from drake_tactile.shape.experiments import read_csv
+    from drake_tactile.shape.recognition import TOUCHES
+
+    out = tmp_path / "recognition"
+    written = rp.reproduce("encoder-recognition", out, quick=True, log=lambda s: None)["encoder-recognition"]
+    trained = out / "runs" / "encoder" / "station_contacts"
+    encoders = [Path(e).resolve() for e in json.loads(written["record"].read_text())["encoders"]]
+    assert encoders == [models_dir("encoder", "station").resolve(), trained.resolve()]
+    saved = json.loads((trained / "config.json").read_text())["encoder_config"]
+    assert (saved["steps"], saved["contact_probability"]) == (2, 0.25)
+    sweep = read_csv(written["beta_sweep"])
+    # The committed station memory has a cosine automatic beta, and it is in the sweep.
+    assert {r["similarity"] for r in sweep} == {"cosine", "dot"}
+    assert sum(str(r["is_auto"]) == "True" for r in sweep if r["similarity"] == "cosine") == 1
+    touches = read_csv(written["contacts"])
+    assert [(r["weights"], int(r["touches"])) for r in touches] == [
+        (w, n) for w in ("station", "station_contacts") for n in TOUCHES
+    ]
+    # No touch: no points and a uniform belief over the five objects.
+    assert all(float(r["true_belief_z"]) == pytest.approx(0.2) for r in touches if int(r["touches"]) == 0)
+    for name in ("beta_sweep.png", "contacts.png"):
+        assert (out / name).is_file()
 
 
 def test_seeds_compare_the_committed_pairs(monkeypatch, tmp_path):

@@ -18,7 +18,7 @@ iteration fall into a metastable state near the mean of the memory (so a partial
 end at the ball, the most "central" shape); a much larger beta turns the belief of Eq. 9
 into a hard argmax after the first touch. With 'cosine' similarity (the default) the
 scale of beta does not depend on the code norms; the paper's raw dot product ('dot')
-is kept as an option. ``scripts/encoder_beta_sweep.py`` measures recognition over beta.
+is kept as an option. ``drake_tactile.shape.recognition.beta_sweep`` measures recognition over beta.
 """
 
 from __future__ import annotations
