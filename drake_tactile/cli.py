@@ -151,6 +151,8 @@ def cmd_train_policy(args) -> int:
         "n_envs": "n_envs",
         "contact_reward": "contact_reward",
         "init_from": "init_from",
+        "objects": "objects",
+        "size": "mesh_size",
     }
     changes = {field: getattr(args, flag) for flag, field in fields.items() if getattr(args, flag) is not None}
     if args.variant is not None:
@@ -301,6 +303,21 @@ def build_parser() -> argparse.ArgumentParser:
         help="policy variant (default: the config's; without --config sdp)",
     )
     train.add_argument("--object", default=None, help="the object of a single-object policy")
+    train.add_argument(
+        "--objects",
+        default=None,
+        metavar="SPEC_OR_PATH",
+        help="sdp and dr: draw each episode's object from a corpus spec (corpus:train), a folder of mesh "
+        "files (its train/ sub-folder if it has one) or a mesh file (default: the config's, without "
+        "the five training objects)",
+    )
+    train.add_argument(
+        "--size",
+        type=float,
+        default=None,
+        help="largest extent in m that the mesh files of --objects are fitted to (default: the config's, "
+        f"without {DEFAULT_MESH_SIZE})",
+    )
     train.add_argument(
         "--algo",
         default=None,

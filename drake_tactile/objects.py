@@ -45,6 +45,20 @@ DEFAULT_MESH_SIZE = 0.12
 between the fingertips and inside the default voxel grid."""
 
 
+def check_mesh_size(size: float) -> float:
+    """``size`` (m) if it is a valid largest extent for a mesh, else a ValueError naming it."""
+    try:
+        size = float(size)
+    except (TypeError, ValueError):
+        raise ValueError(f"mesh size {size!r} is not a number (m)") from None
+    if not 0 < size <= MAX_OBJECT_SIZE:
+        raise ValueError(
+            f"mesh size {size!r} m is out of range: valid sizes are > 0 and <= {MAX_OBJECT_SIZE} m "
+            "(a larger object does not fit the workspace)"
+        )
+    return size
+
+
 class UnknownObjectError(InputError):
     """An object name that is neither a library object nor a mesh path."""
 

@@ -7,7 +7,7 @@ import csv
 
 import pytest
 
-from drake_tactile.config import ConfigError
+from drake_tactile.config import ConfigError, load_config
 from drake_tactile.rl.train import TrainConfig, train_policy
 
 
@@ -31,14 +31,63 @@ def test_dr_trains_on_corpus_shapes_and_logs_their_names(tmp_path):
     assert drawn <= {"train_0000_box", "train_0001_sphere", "train_0002_cylinder"}, drawn
 
 
+def _write_user_meshes(folder):
+    """Two meshes in the user's own units (about 1 unit across), as a CAD export gives them."""
+    import trimesh
+
+    folder.mkdir(parents=True)
+    trimesh.creation.box(extents=(1.0, 0.6, 0.4)).export(folder / "cube.stl")
+    trimesh.creation.cylinder(radius=0.3, height=1.0).export(folder / "can.obj")
+    return folder
+
+
+def test_dr_trains_on_a_folder_of_the_users_meshes(tmp_path):
+    from drake_tactile.cli import main
+    from drake_tactile.rl.policy_io import load_policy
+
+    meshes = _write_user_meshes(tmp_path / "my_meshes")
+    run = tmp_path / "run"
+    small = tmp_path / "small.yaml"
+    small.write_text(
+        "variant: dr\ntotal_steps: 24\nepisode_steps: 6\nlearning_starts: 8\nbatch_size: 8\n"
+        "net_arch: [16, 16]\ncheckpoint_every: 24\nbuffer_size: 500\n"
+    )
+    args = ["train-policy", "--config", str(small), "--objects", str(meshes), "--size", "0.1"]
+    assert main(args + ["--out", str(run)]) == 0
+    rows = list(csv.DictReader((run / "episodes.csv").open()))
+    assert {r["object"] for r in rows} <= {"cube", "can"} and rows
+    saved = load_config(run / "config.yaml", TrainConfig)
+    assert (saved.objects, saved.mesh_size) == (str(meshes), 0.1)
+    assert load_policy(run / "policy").config["objects"] == str(meshes)
+    # Each mesh is fitted to the size: its largest extent is 0.1 m, whatever its units.
+    shapes = saved.env_kwargs()["objects"]
+    assert len(shapes) == 2
+    assert [max(s.mesh.extents) for s in shapes] == pytest.approx([0.1, 0.1])
+
+
+def test_a_single_mesh_file_is_a_training_set_of_one(tmp_path):
+    meshes = _write_user_meshes(tmp_path / "m")
+    shapes = TrainConfig(variant="sdp", objects=str(meshes / "can.obj")).validate().env_kwargs()["objects"]
+    assert [s.name for s in shapes] == ["can"]
+    assert max(shapes[0].mesh.extents) == pytest.approx(0.12)  # the default size, as evaluate's
+
+
 @pytest.mark.parametrize(
     "changes,match",
     [
         (dict(variant="single", object="box", objects="corpus:train"), "single"),
-        (dict(variant="dr", objects="my_folder"), "corpus spec"),
+        (dict(variant="dr", objects="my_folder"), "'my_folder' is neither a folder nor a mesh file.*does not exist"),
+        (dict(variant="dr", objects="missing.stl"), "mesh file 'missing.stl' does not exist"),
+        (dict(variant="dr", mesh_size=0.5), "mesh_size: mesh size 0.5 m is out of range"),
         (dict(variant="sdp", objects="corpus:train", object_weights=[1, 1, 1, 1, 3]), "object_weights"),
     ],
 )
 def test_bad_corpus_objects_are_named(changes, match):
     with pytest.raises(ConfigError, match=match):
         TrainConfig(**changes).validate()
+
+
+def test_an_empty_mesh_folder_is_named(tmp_path):
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ConfigError, match="holds no"):
+        TrainConfig(variant="dr", objects=str(tmp_path / "empty")).validate()

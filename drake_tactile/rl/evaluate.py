@@ -38,9 +38,9 @@ from drake_tactile.config import EPISODE_STEPS
 from drake_tactile.objects import (
     DEFAULT_MESH_SIZE,
     LIBRARY_OBJECTS,
-    MAX_OBJECT_SIZE,
     MESH_SUFFIXES,
     TRAINING_OBJECTS,
+    check_mesh_size,
 )
 from drake_tactile.resources import models_dir
 
@@ -125,20 +125,6 @@ class EvalObject:
     entry: object
     label: str | None = None
     fingerprint: str = ""
-
-
-def check_mesh_size(size: float) -> float:
-    """``size`` (m) if it is a valid largest extent for a mesh, else a ValueError naming it."""
-    try:
-        size = float(size)
-    except (TypeError, ValueError):
-        raise ValueError(f"mesh size {size!r} is not a number (m)") from None
-    if not 0 < size <= MAX_OBJECT_SIZE:
-        raise ValueError(
-            f"mesh size {size!r} m is out of range: valid sizes are > 0 and <= {MAX_OBJECT_SIZE} m "
-            "(a larger object does not fit the workspace)"
-        )
-    return size
 
 
 def _mesh_fingerprint(mesh) -> str:

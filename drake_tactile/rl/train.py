@@ -37,7 +37,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from drake_tactile.config import EPISODE_STEPS, ConfigError, dump_config
-from drake_tactile.objects import LIBRARY_OBJECTS, TRAINING_OBJECTS
+from drake_tactile.objects import DEFAULT_MESH_SIZE, LIBRARY_OBJECTS, TRAINING_OBJECTS, check_mesh_size
 from drake_tactile.rl.checkpoint_selection import CheckpointSelection
 
 VARIANTS: tuple[str, ...] = ("sdp", "dr", "single")
@@ -91,9 +91,15 @@ class TrainConfig:
     """The object of a "single" policy."""
 
     objects: Optional[str] = None
-    """"sdp" and "dr": a shape-corpus spec to draw each episode's object from, e.g.
-    ``corpus:train`` (``drake_tactile.shapes``; a new shape at every reset, through the
-    station's mesh slot). None: the five training objects, as in the paper."""
+    """"sdp" and "dr": what to draw each episode's object from, a new one at every reset
+    through the station's mesh slot: a shape-corpus spec such as ``corpus:train``
+    (``drake_tactile.shapes``), or your own meshes, a folder of mesh files (its ``train``
+    sub-folder if it has one) or one mesh file, fitted to ``mesh_size``. None: the five
+    training objects, as in the paper."""
+
+    mesh_size: float = DEFAULT_MESH_SIZE
+    """Largest extent (m) that the mesh files of ``objects`` are fitted to, as
+    ``evaluate --size`` (corpus shapes keep their own sizes)."""
 
     total_steps: int = 20000
     """Environment steps to train for (each is one 1 s action step)."""
@@ -204,17 +210,30 @@ class TrainConfig:
                 )
         elif self.object is not None:
             raise ConfigError(f"object {self.object!r} is only for variant 'single' (variant is {self.variant!r})")
+        try:
+            check_mesh_size(self.mesh_size)
+        except ValueError as e:
+            raise ConfigError(f"mesh_size: {e}") from None
         if self.objects is not None:
-            from drake_tactile.shapes import is_objects_spec
+            from drake_tactile.shapes import is_objects_spec, load_mesh_objects
 
             if self.variant == "single":
                 raise ConfigError(
                     f"objects {self.objects!r} is for variants 'sdp' and 'dr'; a 'single' policy has one object"
                 )
-            if not isinstance(self.objects, str) or not is_objects_spec(self.objects):
+            if not isinstance(self.objects, str):
                 raise ConfigError(
-                    f"objects {self.objects!r} must be a corpus spec such as 'corpus:train' or 'corpus:train:1000'"
+                    f"objects {self.objects!r} must be a corpus spec such as 'corpus:train', a folder of mesh "
+                    "files or a mesh file"
                 )
+            if not is_objects_spec(self.objects):
+                try:
+                    load_mesh_objects(self.objects, self.mesh_size)
+                except (ValueError, FileNotFoundError) as e:
+                    raise ConfigError(
+                        f"objects {self.objects!r} must be a corpus spec such as 'corpus:train', a folder of mesh "
+                        f"files or a mesh file: {e}"
+                    ) from None
             if self.object_weights is not None:
                 raise ConfigError(
                     f"object_weights weigh the five training objects; they do not apply to objects {self.objects!r}"
@@ -315,7 +334,11 @@ class TrainConfig:
     def env_kwargs(self) -> dict:
         """Keyword arguments of TactileExploreEnv for this variant."""
         weights = None if self.object_weights is None else list(self.object_weights)
+        from drake_tactile.shapes import is_objects_spec, load_mesh_objects
+
         drawn = self.objects if self.objects is not None else list(TRAINING_OBJECTS)
+        if self.objects is not None and not is_objects_spec(self.objects):
+            drawn = load_mesh_objects(self.objects, self.mesh_size)  # lazy: each mesh loaded when drawn
         if self.variant == "sdp":
             return dict(
                 objects=drawn,
@@ -956,7 +979,7 @@ def _save_actor(model, cfg: TrainConfig, directory: Path, name: str) -> Path:
         algo=cfg.algo,
         variant=cfg.variant,
         observation=kwargs["observation"],
-        objects=kwargs["objects"],
+        objects=cfg.objects if cfg.objects is not None else kwargs["objects"],
         total_steps=int(model.num_timesteps),
         seed=cfg.seed,
         train_config=json.loads(json.dumps(dataclasses.asdict(cfg))),

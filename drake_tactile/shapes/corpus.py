@@ -382,6 +382,31 @@ class ShapeCorpus:
         return f"ShapeCorpus({src}, {sizes})"
 
 
+def load_mesh_objects(path: str | Path, size: float | None) -> CorpusSplit:
+    """The shapes of a mesh file, or of a folder of them, to train on: lazily loaded and
+    fitted to largest extent ``size`` (m; None keeps each mesh's size). A folder with
+    ``train`` / ``val`` / ``test`` sub-folders gives its ``train`` split, any other folder
+    all its meshes (``ShapeCorpus.from_folder``)."""
+    path = Path(path)
+    if path.is_dir():
+        corpus = ShapeCorpus.from_folder(path, size)
+        split = corpus.split("train" if "train" in corpus.splits else FOLDER_SPLIT)
+        if not len(split):
+            raise ValueError(
+                f"mesh folder {str(path)!r}: its train sub-folder holds no {', '.join(MESH_SUFFIXES)} files"
+            )
+        return split
+    if path.suffix.lower() not in MESH_SUFFIXES:
+        raise ValueError(
+            f"objects {str(path)!r} is neither a folder nor a mesh file ({', '.join(MESH_SUFFIXES)})"
+            + ("" if path.exists() else "; it does not exist")
+        )
+    if not path.is_file():
+        raise FileNotFoundError(f"mesh file {str(path)!r} does not exist")
+    make = functools.partial(_folder_shape, (path,), (safe_name(path.stem),), path.parent, size)
+    return CorpusSplit(safe_name(path.stem), 1, make)
+
+
 _SPEC = re.compile(r"^corpus:(?P<split>[^:@]+)(?::(?P<n>[^:@]*))?(?:@seed=(?P<seed>[^:@]*))?$")
 SPEC_FORMAT = "corpus:SPLIT[:N][@seed=S] (SPLIT one of train, val, test; N >= 1 shapes from the first; S >= 0)"
 
