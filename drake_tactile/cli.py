@@ -153,6 +153,7 @@ def cmd_train_policy(args) -> int:
         "init_from": "init_from",
         "objects": "objects",
         "size": "mesh_size",
+        "name": "policy_name",
     }
     changes = {field: getattr(args, flag) for flag, field in fields.items() if getattr(args, flag) is not None}
     if args.variant is not None:
@@ -362,6 +363,11 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="TrainConfig YAML file, e.g. configs/train/sdp.yaml (the committed SDP's recipe); "
         "the flags given override it",
+    )
+    train.add_argument(
+        "--name",
+        default=None,
+        help="the trained policy's name, its column in evaluations (default: the config's, without the variant)",
     )
     train.add_argument("--print-config", action="store_true", help="print the resolved config (YAML) and exit")
     train.add_argument("--out", default=None, help="run directory (default runs/NAME)")

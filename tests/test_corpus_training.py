@@ -52,13 +52,14 @@ def test_dr_trains_on_a_folder_of_the_users_meshes(tmp_path):
         "variant: dr\ntotal_steps: 24\nepisode_steps: 6\nlearning_starts: 8\nbatch_size: 8\n"
         "net_arch: [16, 16]\ncheckpoint_every: 24\nbuffer_size: 500\n"
     )
-    args = ["train-policy", "--config", str(small), "--objects", str(meshes), "--size", "0.1"]
+    args = ["train-policy", "--config", str(small), "--objects", str(meshes), "--size", "0.1", "--name", "my_dr"]
     assert main(args + ["--out", str(run)]) == 0
     rows = list(csv.DictReader((run / "episodes.csv").open()))
     assert {r["object"] for r in rows} <= {"cube", "can"} and rows
     saved = load_config(run / "config.yaml", TrainConfig)
     assert (saved.objects, saved.mesh_size) == (str(meshes), 0.1)
-    assert load_policy(run / "policy").config["objects"] == str(meshes)
+    policy = load_policy(run / "policy").config
+    assert (policy["objects"], policy["name"]) == (str(meshes), "my_dr")
     # Each mesh is fitted to the size: its largest extent is 0.1 m, whatever its units.
     shapes = saved.env_kwargs()["objects"]
     assert len(shapes) == 2
@@ -76,7 +77,10 @@ def test_a_single_mesh_file_is_a_training_set_of_one(tmp_path):
     "changes,match",
     [
         (dict(variant="single", object="box", objects="corpus:train"), "single"),
-        (dict(variant="dr", objects="my_folder"), "'my_folder' is neither a folder nor a mesh file.*does not exist"),
+        (
+            dict(variant="dr", objects="my_folder"),
+            "objects: 'my_folder' is neither a folder nor a mesh file.*and does not exist",
+        ),
         (dict(variant="dr", objects="missing.stl"), "mesh file 'missing.stl' does not exist"),
         (dict(variant="dr", mesh_size=0.5), "mesh_size: mesh size 0.5 m is out of range"),
         (dict(variant="sdp", objects="corpus:train", object_weights=[1, 1, 1, 1, 3]), "object_weights"),

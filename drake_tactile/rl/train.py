@@ -231,8 +231,7 @@ class TrainConfig:
                     load_mesh_objects(self.objects, self.mesh_size)
                 except (ValueError, FileNotFoundError) as e:
                     raise ConfigError(
-                        f"objects {self.objects!r} must be a corpus spec such as 'corpus:train', a folder of mesh "
-                        f"files or a mesh file: {e}"
+                        f"objects: {e} (give a corpus spec such as 'corpus:train', a folder of mesh files or a mesh file)"
                     ) from None
             if self.object_weights is not None:
                 raise ConfigError(

@@ -398,8 +398,8 @@ def load_mesh_objects(path: str | Path, size: float | None) -> CorpusSplit:
         return split
     if path.suffix.lower() not in MESH_SUFFIXES:
         raise ValueError(
-            f"objects {str(path)!r} is neither a folder nor a mesh file ({', '.join(MESH_SUFFIXES)})"
-            + ("" if path.exists() else "; it does not exist")
+            f"{str(path)!r} is neither a folder nor a mesh file ({', '.join(MESH_SUFFIXES)})"
+            + ("" if path.exists() else " and does not exist")
         )
     if not path.is_file():
         raise FileNotFoundError(f"mesh file {str(path)!r} does not exist")
