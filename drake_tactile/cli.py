@@ -139,6 +139,7 @@ def cmd_train_policy(args) -> int:
     import dataclasses
 
     from drake_tactile.rl.train import TrainConfig, TrainingInterrupted, train_policy
+    from drake_tactile.shapes.corpus import is_objects_spec
 
     cfg = load_config(args.config, TrainConfig) if args.config else TrainConfig()
     # A flag overrides the config only when it is given (every default is None).
@@ -156,6 +157,10 @@ def cmd_train_policy(args) -> int:
         "name": "policy_name",
     }
     changes = {field: getattr(args, flag) for flag, field in fields.items() if getattr(args, flag) is not None}
+    if args.objects and not is_objects_spec(args.objects):
+        import os
+
+        changes["objects"] = os.path.normpath(args.objects)  # my_meshes/ and my_meshes are one run
     if args.variant is not None:
         changes["variant"] = args.variant
         if args.variant != "single" and args.object is None:
@@ -195,10 +200,11 @@ def cmd_evaluate(args) -> int:
     import shutil
     from pathlib import Path
 
+    from drake_tactile.objects import check_mesh_size
     from drake_tactile.rl import evaluate as ev
 
     try:
-        ev.check_mesh_size(args.size)
+        check_mesh_size(args.size)
     except ValueError as e:
         raise ValueError(f"--size: {e}") from None
     old = ev.load_results_for_update(args.out, args.objects, args.trials, args.size) if args.update else {}
@@ -309,15 +315,15 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="SPEC_OR_PATH",
         help="sdp and dr: draw each episode's object from a corpus spec (corpus:train), a folder of mesh "
-        "files (its train/ sub-folder if it has one) or a mesh file (default: the config's, without "
-        "the five training objects)",
+        "files (its train/ sub-folder if it has one) or a mesh file (default: the config's; without "
+        "--config the five training objects)",
     )
     train.add_argument(
         "--size",
         type=float,
         default=None,
-        help="largest extent in m that the mesh files of --objects are fitted to (default: the config's, "
-        f"without {DEFAULT_MESH_SIZE})",
+        help="largest extent in m that the mesh files of --objects are fitted to (default: the config's; "
+        f"without --config {DEFAULT_MESH_SIZE})",
     )
     train.add_argument(
         "--algo",

@@ -82,13 +82,37 @@ def test_a_single_mesh_file_is_a_training_set_of_one(tmp_path):
             "objects: 'my_folder' is neither a folder nor a mesh file.*and does not exist",
         ),
         (dict(variant="dr", objects="missing.stl"), "mesh file 'missing.stl' does not exist"),
-        (dict(variant="dr", mesh_size=0.5), "mesh_size: mesh size 0.5 m is out of range"),
+        (dict(variant="dr", objects="my_meshes", mesh_size=0.5), "mesh_size: mesh size 0.5 m is out of range"),
+        (dict(variant="dr", objects="corpus:train", mesh_size=0.1), "mesh_size 0.1 is for mesh files"),
+        (dict(variant="dr", objects="corpus:trian"), "unknown corpus split 'trian'"),
+        (dict(variant="dr", objects=""), "objects path '' is empty"),
         (dict(variant="sdp", objects="corpus:train", object_weights=[1, 1, 1, 1, 3]), "object_weights"),
     ],
 )
 def test_bad_corpus_objects_are_named(changes, match):
     with pytest.raises(ConfigError, match=match):
         TrainConfig(**changes).validate()
+
+
+def test_a_split_mesh_folder_trains_on_its_train_folder_only(tmp_path):
+    _write_user_meshes(tmp_path / "parts" / "train")
+    _write_user_meshes(tmp_path / "parts" / "test")
+    (tmp_path / "parts" / "test" / "can.obj").rename(tmp_path / "parts" / "test" / "held_out.obj")
+    shapes = TrainConfig(variant="dr", objects=str(tmp_path / "parts")).validate().env_kwargs()["objects"]
+    assert sorted(s.name for s in shapes) == ["can", "cube"]
+    (tmp_path / "only_test" / "test").mkdir(parents=True)
+    (tmp_path / "parts" / "test" / "cube.stl").rename(tmp_path / "only_test" / "test" / "cube.stl")
+    with pytest.raises(ConfigError, match="has test sub-folders but no train/"):
+        TrainConfig(variant="dr", objects=str(tmp_path / "only_test")).validate()
+
+
+def test_a_broken_mesh_is_named_before_training(tmp_path):
+    meshes = _write_user_meshes(tmp_path / "m")
+    (meshes / "broken.stl").write_text("solid nothing\nendsolid nothing\n")
+    cfg = TrainConfig(variant="dr", objects=str(meshes), total_steps=24, episode_steps=6).validate()
+    with pytest.raises(ConfigError, match="cannot be used: .*broken.stl"):
+        train_policy(cfg, tmp_path / "run")
+    assert not (tmp_path / "run").exists()  # nothing started
 
 
 def test_an_empty_mesh_folder_is_named(tmp_path):

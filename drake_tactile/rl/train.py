@@ -2,8 +2,9 @@
 
 The paper's policies are variants of one recipe:
 
-* ``sdp``: all five training objects, observation with z and z' (shape-dependent).
-* ``dr``: all five training objects, robot state only (domain randomisation).
+* ``sdp``: the five training objects (or ``objects``: a shape corpus, your meshes),
+  observation with z and z' (shape-dependent).
+* ``dr``: the same objects, robot state only (domain randomisation).
 * ``single``: one object (``--object``), robot state only (shape-independent).
 
 A run directory holds ``config.yaml`` (the TrainConfig), ``checkpoints/`` (SB3 model
@@ -84,7 +85,7 @@ class TrainConfig:
     ``tau``: it has no target networks)."""
 
     variant: str = "sdp"
-    """"sdp" (shape-dependent, all training objects), "dr" (all training objects, no
+    """"sdp" (shape-dependent, the training objects or ``objects``), "dr" (the same, no
     shape input) or "single" (one object, no shape input)."""
 
     object: Optional[str] = None
@@ -214,9 +215,15 @@ class TrainConfig:
             check_mesh_size(self.mesh_size)
         except ValueError as e:
             raise ConfigError(f"mesh_size: {e}") from None
-        if self.objects is not None:
-            from drake_tactile.shapes import is_objects_spec, load_mesh_objects
+        from drake_tactile.shapes.corpus import is_objects_spec, load_mesh_objects, parse_objects_spec
 
+        meshes = isinstance(self.objects, str) and not is_objects_spec(self.objects)
+        if self.mesh_size != DEFAULT_MESH_SIZE and not meshes:
+            raise ConfigError(
+                f"mesh_size {self.mesh_size!r} is for mesh files in objects (objects is {self.objects!r}); "
+                "library objects and corpus shapes keep their sizes"
+            )
+        if self.objects is not None:
             if self.variant == "single":
                 raise ConfigError(
                     f"objects {self.objects!r} is for variants 'sdp' and 'dr'; a 'single' policy has one object"
@@ -226,13 +233,15 @@ class TrainConfig:
                     f"objects {self.objects!r} must be a corpus spec such as 'corpus:train', a folder of mesh "
                     "files or a mesh file"
                 )
-            if not is_objects_spec(self.objects):
-                try:
+            try:
+                if meshes:
                     load_mesh_objects(self.objects, self.mesh_size)
-                except (ValueError, FileNotFoundError) as e:
-                    raise ConfigError(
-                        f"objects: {e} (give a corpus spec such as 'corpus:train', a folder of mesh files or a mesh file)"
-                    ) from None
+                else:
+                    parse_objects_spec(self.objects)
+            except (ValueError, FileNotFoundError) as e:
+                raise ConfigError(
+                    f"objects: {e} (give a corpus spec such as 'corpus:train', a folder of mesh files or a mesh file)"
+                ) from None
             if self.object_weights is not None:
                 raise ConfigError(
                     f"object_weights weigh the five training objects; they do not apply to objects {self.objects!r}"
@@ -738,6 +747,22 @@ def _select(cfg: TrainConfig, run_dir: Path) -> Path:
     return select_checkpoint(run_dir, s.objects, s.every, s.trials, cfg.episode_steps, cfg.n_envs, name=cfg.name)
 
 
+def _check_meshes(cfg: TrainConfig) -> None:
+    """Loads every mesh file of ``cfg.objects`` once, so that a broken one is named before
+    training rather than when an episode first draws it (in a worker, hours in)."""
+    from drake_tactile.errors import MeshError
+    from drake_tactile.shapes.corpus import is_objects_spec, load_mesh_objects
+
+    if cfg.objects is None or is_objects_spec(cfg.objects):
+        return
+    shapes = load_mesh_objects(cfg.objects, cfg.mesh_size)
+    for i in range(len(shapes)):
+        try:
+            shapes[i]
+        except (MeshError, ValueError) as e:
+            raise ConfigError(f"objects {cfg.objects!r}: mesh {i + 1} of {len(shapes)} cannot be used: {e}") from None
+
+
 def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     """Trains (or resumes) a SAC policy; returns the path of the saved ``policy/`` (with
     ``cfg.selection``, of the chosen checkpoint's ``selection/best``).
@@ -749,6 +774,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     import torch
 
     cfg.validate()
+    _check_meshes(cfg)
     if cfg.stages:
         return _train_stages(cfg, Path(run_dir), resume)
     start_policy = None
@@ -767,11 +793,15 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     if resume and config_path.exists():
         from drake_tactile.config import load_config
 
-        previous = load_config(config_path, TrainConfig)
-        if dataclasses.replace(_training_part(previous), total_steps=cfg.total_steps) != _training_part(cfg):
+        previous = dataclasses.replace(
+            _training_part(load_config(config_path, TrainConfig)), total_steps=cfg.total_steps
+        )
+        ours = _training_part(cfg)
+        if previous != ours:
+            differ = [f.name for f in dataclasses.fields(ours) if getattr(previous, f.name) != getattr(ours, f.name)]
             raise ConfigError(
-                f"{run_dir} holds a run with a different config ({config_path}); "
-                "use another --out directory or --no-resume"
+                f"{run_dir} holds a run with a different config ({config_path}; it differs in "
+                f"{', '.join(differ)}); use another --out directory or --no-resume"
             )
     config_path.write_text(dump_config(cfg))
     torch.set_num_threads(1)

@@ -387,9 +387,16 @@ def load_mesh_objects(path: str | Path, size: float | None) -> CorpusSplit:
     fitted to largest extent ``size`` (m; None keeps each mesh's size). A folder with
     ``train`` / ``val`` / ``test`` sub-folders gives its ``train`` split, any other folder
     all its meshes (``ShapeCorpus.from_folder``)."""
+    if not str(path).strip():
+        raise ValueError(f"objects path {str(path)!r} is empty; give a folder of mesh files or a mesh file")
     path = Path(path)
     if path.is_dir():
         corpus = ShapeCorpus.from_folder(path, size)
+        if FOLDER_SPLIT not in corpus.splits and "train" not in corpus.splits:
+            raise ValueError(
+                f"mesh folder {str(path)!r} has {'/'.join(corpus.splits)} sub-folders but no train/ "
+                "(training draws from train/)"
+            )
         split = corpus.split("train" if "train" in corpus.splits else FOLDER_SPLIT)
         if not len(split):
             raise ValueError(
