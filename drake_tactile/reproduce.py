@@ -153,6 +153,13 @@ QUICK = Budget(
 )
 """``--quick``: a check of the whole path in minutes; its numbers mean nothing."""
 
+EVALUATION_CELLS = "evaluation-cells"
+"""The folder of ``runs`` where every artefact keeps its evaluation cells, one per policy,
+object and trial settings (``_PartCache`` keys a cell by the policy's and the object's
+hashes): a cell shared by two artefacts (the committed pair in ``table3`` and ``seeds``,
+the reference DR of each corpus recipe) is run once, and after one policy changes a
+rerun evaluates only its column."""
+
 ENCODERS: tuple[str, ...] = ("station", "full_only")
 """The encoders of the Fig. 7 analogue: models/encoder/NAME, recipe configs/encoder/NAME.yaml."""
 
@@ -334,7 +341,7 @@ def table3(
 ) -> dict[str, Path]:
     """The Table III analogue in ``out`` (``table3.md``, ``table3.csv``, ``results.json``,
     ``table3_heatmap.png``; the mean-action table in ``out/deterministic``). Resumable:
-    finished (policy, object) cells are kept in ``out/parts`` until the table is written."""
+    finished (policy, object) cells are kept in ``runs/evaluation-cells`` (``EVALUATION_CELLS``)."""
 
     started = time.monotonic()
     out = Path(out)
@@ -346,7 +353,8 @@ def table3(
             f"evaluating {', '.join(budget.policies)} on {', '.join(budget.objects)}, {trials} trials "
             f"({'sampled' if stochastic else 'mean'} actions) into {directory}"
         )
-        _, written = _evaluate_table(dirs, budget.objects, trials, budget, directory, stochastic)
+        cells = Path(runs) / EVALUATION_CELLS
+        _, written = _evaluate_table(dirs, budget.objects, trials, budget, directory, stochastic, cells=cells)
         paths.update({f"{key}{'' if stochastic else '_deterministic'}": p for key, p in written.items()})
     paths["record"] = _record(out, "table3", budget, started, policies=dirs)
     return paths
@@ -543,7 +551,9 @@ def seeds(
         dirs = _policy_dirs(pair, train_dir, retrain, log, models_dir(folder), seed)
         directory = out / f"seed{seed}"
         log(f"evaluating seed {seed}'s SDP and DR on {', '.join(budget.objects)}, {budget.trials} trials")
-        results, _ = _evaluate_table(dirs, budget.objects, budget.trials, budget, directory)
+        results, _ = _evaluate_table(
+            dirs, budget.objects, budget.trials, budget, directory, cells=Path(runs) / EVALUATION_CELLS
+        )
         columns = list(next(iter(results["contact_points"].values())))  # their policy.json names, e.g. sdp_seed1
         by_seed[f"seed {seed}"] = rename_columns(results, dict(zip(columns, ("sdp", "dr"))))
         used[f"seed{seed}"] = dirs
@@ -583,12 +593,6 @@ shape codes scaled by 0.1 inside SAC's networks; its DR twin is recipe 3's) and 
 docs/corpus_policies.md."""
 
 
-CORPUS_CELLS = "evaluation-cells"
-"""The folder of ``runs`` where the corpus artefacts keep their evaluation cells: the
-reference DR's and random's cells are the same for every seed and recipe, so each is
-run once (``_PartCache`` keys a cell by the policy's and the object's hashes)."""
-
-
 def corpus_policies(
     out: str | Path,
     budget: PolicyBudget = FULL.policy,
@@ -606,7 +610,7 @@ def corpus_policies(
     seed by seed over every ``out/seedN`` there is. A policy missing from its models
     folder (or all, with ``retrain``) is trained from its recipe with that seed into
     ``runs`` (seed 0) or ``runs/seedN``. Evaluation cells are kept in ``runs/evaluation-cells``
-    (``CORPUS_CELLS``) and reused by every seed and recipe that has them."""
+    (``EVALUATION_CELLS``) and reused by every seed and recipe that has them."""
     from drake_tactile.rl.generalisation import write_seed_summary
 
     started = time.monotonic()
@@ -631,7 +635,7 @@ def corpus_policies(
             retrain,
             log,
             artefact,
-            cells=Path(runs) / CORPUS_CELLS,
+            cells=Path(runs) / EVALUATION_CELLS,
         )
     paths = write_seed_summary(out, *recipe.pair, command=f"drake-tactile reproduce {artefact}")
     return {**paths, "record": _record(out, artefact, budget, started, policies=used)}
@@ -711,7 +715,9 @@ def table3_60k(
     log(
         f"evaluating {', '.join(dirs)} on {', '.join(budget.objects)}, {budget.trials} trials (sampled actions) into {out}"
     )
-    results, written = _evaluate_table(dirs, budget.objects, budget.trials, budget, out)
+    results, written = _evaluate_table(
+        dirs, budget.objects, budget.trials, budget, out, cells=Path(runs) / EVALUATION_CELLS
+    )
     intro = (
         "Written by `drake-tactile reproduce table3-60k`: the 60,000-step recipe "
         f"({', '.join(f'configs/train/{c}.yaml' for c in CHEAPER_TABLE3)}) against the committed one, "

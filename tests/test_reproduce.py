@@ -68,6 +68,11 @@ def test_table3_retrains_from_the_recipes_and_evaluates(tiny_quick, tmp_path, ca
     assert record["budget"] == "quick" and record["settings"]["trials"] == 1
     assert record["policies"]["box"] == str(out / "runs" / "box" / "policy")
     assert record["policies"]["random"] == "random"
+    # The cells stay in OUT/runs/evaluation-cells: run again, nothing is evaluated twice.
+    cells = {p: p.stat().st_mtime_ns for p in (out / "runs" / rp.EVALUATION_CELLS).glob("*.json")}
+    assert len(cells) == 2 * 2  # box and random on the box, sampled and mean actions
+    assert main(["reproduce", "table3", "--quick", "--retrain", "--out", str(out)]) == 0  # the run is finished
+    assert {p: p.stat().st_mtime_ns for p in (out / "runs" / rp.EVALUATION_CELLS).glob("*.json")} == cells
 
 
 def test_table3_60k_trains_the_cheaper_recipe_and_judges_it_against_the_committed_pair(monkeypatch, tmp_path):
@@ -216,10 +221,10 @@ def test_corpus_policies_warm_trains_from_the_committed_dr_and_reports_it(monkey
     summary = (out / "verdict.md").read_text()
     assert "reproduce corpus-policies-warm" in summary and "| dr points |" in summary
     # The cells stay in runs/evaluation-cells: run again, nothing is evaluated twice.
-    cells = {p: p.stat().st_mtime_ns for p in (out / "runs" / rp.CORPUS_CELLS).glob("*.json")}
+    cells = {p: p.stat().st_mtime_ns for p in (out / "runs" / rp.EVALUATION_CELLS).glob("*.json")}
     assert len(cells) == 4 * 2  # four policies, on one corpus shape and the box
     assert main(["reproduce", "corpus-policies-warm", "--quick", "--retrain", "--seed", "0", "--out", str(out)]) == 0
-    assert {p: p.stat().st_mtime_ns for p in (out / "runs" / rp.CORPUS_CELLS).glob("*.json")} == cells
+    assert {p: p.stat().st_mtime_ns for p in (out / "runs" / rp.EVALUATION_CELLS).glob("*.json")} == cells
     assert json.loads((out / "seed0" / "corpus" / "results.json").read_text()) == seed0
 
 
