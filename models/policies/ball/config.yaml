@@ -1,7 +1,20 @@
-# How this policy was trained: its recipe configs/train/ball.yaml (this file is a copy of it;
-# tests/test_configs.py checks that the two agree).
+algo: sac
 variant: single
 object: ball
+total_steps: 100000
 seed: 0
+episode_steps: 120
+n_envs: 1
+learning_rate: 0.0003
+buffer_size: 200000
+batch_size: 256
+learning_starts: 1000
+gamma: 0.98
+tau: 0.005
+gradient_steps: 1
+net_arch: [256, 256]
+shape_input_scale: 1.0
+reward_scale: 0.05
 contact_reward: 10.0
-total_steps: 10000
+checkpoint_every: 2000
+stages: []
