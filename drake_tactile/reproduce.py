@@ -299,18 +299,15 @@ def _evaluate_table(
     trials: int,
     budget: PolicyBudget,
     directory: Path,
+    cells: Path,
     stochastic: bool = True,
     columns: "dict[str, str] | None" = None,
-    cells: Path | None = None,
 ) -> tuple[dict, dict[str, Path]]:
     """Evaluates the policies ``dirs`` (name -> directory) on ``objects`` into a Table III in
-    ``directory`` (cells cached in ``directory/parts`` while it runs, so a stopped
-    evaluation goes on); ``columns`` renames policy columns before the table is written.
-    ``cells``: keep the cells there instead, for other tables that share them (a cell is
-    keyed by the policy's and the object's hashes and the trial settings). Returns the
-    results and the files written."""
-    import shutil
-
+    ``directory``, each finished cell kept in ``cells`` (``EVALUATION_CELLS``: keyed by the
+    policy's and the object's hashes and the trial settings, so a stopped evaluation goes
+    on and tables that share a cell run it once); ``columns`` renames policy columns
+    before the table is written. Returns the results and the files written."""
     from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.seed_stats import rename_columns
 
@@ -322,13 +319,11 @@ def _evaluate_table(
         budget.episode_steps,
         workers=budget.workers,
         stochastic=stochastic,
-        parts_dir=cells or directory / "parts",
+        parts_dir=cells,
     )
     if columns:
         results = rename_columns(results, columns)
     written = ev.write_table3(results, directory)
-    if cells is None:
-        shutil.rmtree(directory / "parts", ignore_errors=True)
     return results, written
 
 
@@ -354,7 +349,7 @@ def table3(
             f"({'sampled' if stochastic else 'mean'} actions) into {directory}"
         )
         cells = Path(runs) / EVALUATION_CELLS
-        _, written = _evaluate_table(dirs, budget.objects, trials, budget, directory, stochastic, cells=cells)
+        _, written = _evaluate_table(dirs, budget.objects, trials, budget, directory, cells, stochastic)
         paths.update({f"{key}{'' if stochastic else '_deterministic'}": p for key, p in written.items()})
     paths["record"] = _record(out, "table3", budget, started, policies=dirs)
     return paths
@@ -650,7 +645,7 @@ def _corpus_policies_of_seed(
     retrain: bool,
     log: Callable[[str], None],
     artefact: str,
-    cells: Path | None = None,
+    cells: Path,
 ) -> dict[str, str]:
     """One seed of ``corpus_policies`` into ``out`` (evaluation cells kept in ``cells``);
     returns the policy directories used."""
@@ -673,7 +668,7 @@ def _corpus_policies_of_seed(
         log(f"seed {seed}: evaluating {', '.join(dirs)} on {', '.join(objects)}, {trials} trials (sampled actions)")
         # A policy's policy.json name may be its variant or carry the seed: name columns by recipe.
         columns = {ev.resolve_policy(d).name: name for name, d in dirs.items()}
-        tables[part], _ = _evaluate_table(dirs, objects, trials, budget, directory, columns=columns, cells=cells)
+        tables[part], _ = _evaluate_table(dirs, objects, trials, budget, directory, cells, columns=columns)
     reference = "" if recipe.reference is None else f"; beside them, not judged, models/policies/{recipe.reference}"
     intro = (
         f"Training seed {seed}, written by `drake-tactile reproduce {artefact} --seed {seed}`; "
