@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from tiny_sac import tiny_config
 
 from drake_tactile.cli import main
 from drake_tactile.config import ConfigError, StationConfig, drake_plant_choices, load_config
@@ -291,15 +292,6 @@ def test_input_errors_are_value_errors_of_one_type():
 
 
 # ---------------------------------------------------------------------------- training logs
-TINY = dict(
-    variant="single",
-    object="box",
-    episode_steps=10,
-    learning_starts=10,
-    batch_size=8,
-    net_arch=[16, 16],
-    buffer_size=1000,
-)
 
 
 def _logged_steps(run: Path) -> list[int]:
@@ -324,7 +316,7 @@ def test_a_run_killed_before_its_first_checkpoint_logs_each_episode_once(tmp_pat
 
     callbacks = train._callbacks
     monkeypatch.setattr(train, "_callbacks", lambda *a: callbacks(*a) + [KillAt15()])
-    cfg = train.TrainConfig(total_steps=20, checkpoint_every=20, **TINY)
+    cfg = tiny_config(variant="single", object="box", total_steps=20, checkpoint_every=20)
     run = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
         train.train_policy(cfg, run)
@@ -351,7 +343,7 @@ def test_a_resumed_run_keeps_its_progress_log_and_cleans_partial_files(tmp_path,
 
     callbacks = train._callbacks
     monkeypatch.setattr(train, "_callbacks", lambda *a: [SigtermAt25()] + callbacks(*a))
-    cfg = train.TrainConfig(total_steps=40, checkpoint_every=10, **TINY)
+    cfg = tiny_config(variant="single", object="box", total_steps=40, checkpoint_every=10)
     run = tmp_path / "run"
     with pytest.raises(train.TrainingInterrupted):
         train.train_policy(cfg, run)
@@ -377,7 +369,7 @@ def test_a_second_ctrl_c_while_saving_leaves_no_partial_file(tmp_path, monkeypat
         raise KeyboardInterrupt
 
     monkeypatch.setattr(SAC, "save_replay_buffer", interrupted)
-    cfg = train.TrainConfig(total_steps=20, checkpoint_every=10, **TINY)
+    cfg = tiny_config(variant="single", object="box", total_steps=20, checkpoint_every=10)
     with pytest.raises(KeyboardInterrupt):
         train.train_policy(cfg, tmp_path / "run")
     assert not list((tmp_path / "run" / "checkpoints").glob("*.partial.*"))

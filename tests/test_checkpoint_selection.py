@@ -4,29 +4,19 @@ import csv
 
 import numpy as np
 import pytest
+from tiny_sac import tiny_config
 
 from drake_tactile.cli import main
 from drake_tactile.rl.checkpoint_selection import select_checkpoint
 from drake_tactile.rl.policy_io import load_policy
 from drake_tactile.rl.train import TrainConfig, train_policy
 
-TINY = dict(
-    variant="dr",
-    episode_steps=10,
-    learning_starts=10,
-    batch_size=8,
-    net_arch=[16, 16],
-    checkpoint_every=10,
-    buffer_size=1000,
-    total_steps=30,
-)
-
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     """A 30-step DR run with checkpoints at 10, 20 and 30 steps."""
     run = tmp_path_factory.mktemp("run")
-    train_policy(TrainConfig(**TINY), run)
+    train_policy(tiny_config(total_steps=30), run)
     return run
 
 
@@ -66,14 +56,14 @@ def test_a_recipe_with_a_selection_trains_then_chooses(tmp_path):
     ``policy_name``; the run resumes (and chooses again) under another selection."""
     from drake_tactile.rl.checkpoint_selection import CheckpointSelection
 
-    cfg = TrainConfig(**TINY, policy_name="dr_sel", selection=CheckpointSelection("corpus:val:1", every=10))
+    cfg = tiny_config(total_steps=30, policy_name="dr_sel", selection=CheckpointSelection("corpus:val:1", every=10))
     best = train_policy(cfg, tmp_path / "run")
     assert best == tmp_path / "run" / "selection" / "best"
     rows = list(csv.DictReader((best.parent / "validation.csv").open()))
     assert [int(r["steps"]) for r in rows] == [10, 20, 30]
     assert load_policy(best).config["name"] == "dr_sel"
     assert load_policy(tmp_path / "run" / "policy").config["name"] == "dr_sel"
-    again = TrainConfig(**TINY, selection=CheckpointSelection("corpus:val:1", every=30))
+    again = tiny_config(total_steps=30, selection=CheckpointSelection("corpus:val:1", every=30))
     assert train_policy(again, tmp_path / "run") == best
     assert [r["steps"] for r in csv.DictReader((best.parent / "validation.csv").open())] == ["30"]
 

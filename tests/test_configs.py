@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
+from tiny_sac import tiny_config
 
 from drake_tactile.cli import main
 from drake_tactile.config import ConfigError, StationConfig, dump_config, load_config
@@ -180,19 +181,8 @@ def test_station_config_is_the_default():
     assert dump_config(load_config(CONFIGS / "station" / "default.yaml")) == dump_config(StationConfig())
 
 
-TINY = dict(
-    variant="dr",
-    episode_steps=10,
-    learning_starts=10,
-    batch_size=8,
-    net_arch=[16, 16],
-    checkpoint_every=10,
-    buffer_size=1000,
-)
-
-
 def test_staged_training_goes_on_from_each_stage_and_resumes(tmp_path):
-    cfg = TrainConfig(total_steps=40, stages=[TrainStage(total_steps=20), TrainStage(40, [1, 1, 1, 1, 3])], **TINY)
+    cfg = tiny_config(total_steps=40, stages=[TrainStage(total_steps=20), TrainStage(40, [1, 1, 1, 1, 3])])
     run = tmp_path / "run"
     policy = train_policy(cfg, run)
     assert policy == run / "stage2" / "policy"

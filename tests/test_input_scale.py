@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 from stable_baselines3 import SAC
+from tiny_sac import tiny_config
 
 from drake_tactile.config import ConfigError
 from drake_tactile.rl.input_scale import ScaledInputs, first_layer_spread, input_scale
@@ -79,17 +80,12 @@ def test_bad_shape_input_scale_names_the_value(changes, message):
         TrainConfig(**changes).validate()
 
 
-TINY = dict(
-    episode_steps=10, learning_starts=10, batch_size=8, net_arch=[16, 16], checkpoint_every=10, buffer_size=1000
-)
-
-
 def test_scaled_sdp_from_dr_exports_what_it_learned(tmp_path):
     """In the real env: a DR policy warm-started into a scaled SDP trains, resumes from its
     checkpoints' policy_kwargs, and its exported policy acts on the unscaled observation
     as the trained model does."""
-    dr_dir = train_policy(TrainConfig(variant="dr", total_steps=20, **TINY), tmp_path / "dr")
-    cfg = TrainConfig(variant="sdp", total_steps=50, init_from=str(dr_dir), shape_input_scale=0.1, **TINY)
+    dr_dir = train_policy(tiny_config(total_steps=20), tmp_path / "dr")
+    cfg = tiny_config(variant="sdp", total_steps=50, init_from=str(dr_dir), shape_input_scale=0.1)
     sdp_dir = train_policy(cfg, tmp_path / "sdp")
     sdp, dr = load_policy(sdp_dir), load_policy(dr_dir)
     assert sdp.config["train_config"]["shape_input_scale"] == 0.1

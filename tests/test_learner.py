@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from tiny_sac import tiny_config
 
 from drake_tactile.config import ConfigError
 from drake_tactile.rl.policy_io import load_policy
@@ -13,19 +14,8 @@ from drake_tactile.rl.train import TrainConfig, algo_class, export_checkpoint, l
 
 
 def _tiny(**changes) -> TrainConfig:
-    base = dict(
-        variant="single",
-        object="ball",
-        total_steps=30,
-        episode_steps=10,
-        learning_starts=10,
-        batch_size=8,
-        net_arch=[16, 16],
-        critic_net_arch=[16, 16],
-        checkpoint_every=20,
-        buffer_size=1000,
-    )
-    return TrainConfig(**{**base, **changes})
+    base = dict(variant="single", object="ball", total_steps=30, critic_net_arch=[16, 16], checkpoint_every=20)
+    return tiny_config(**{**base, **changes})
 
 
 def test_crossq_trains_resumes_exports_and_acts_like_the_model(tmp_path):

@@ -6,27 +6,18 @@ import json
 import numpy as np
 import pytest
 from safetensors.torch import load_file
+from tiny_sac import tiny_config
 
 from drake_tactile.config import ConfigError
 from drake_tactile.rl.policy_io import TRAINING_STATE, load_policy
-from drake_tactile.rl.train import TrainConfig, train_policy
-
-TINY = dict(
-    variant="dr",
-    episode_steps=10,
-    learning_starts=10,
-    batch_size=8,
-    net_arch=[16, 16],
-    checkpoint_every=10,
-    buffer_size=1000,
-)
+from drake_tactile.rl.train import train_policy
 
 
 @pytest.fixture(scope="module")
 def base_policy(tmp_path_factory):
     """A 20-step DR policy directory with its training state."""
     run = tmp_path_factory.mktemp("base")
-    return train_policy(TrainConfig(total_steps=20, **TINY), run)
+    return train_policy(tiny_config(total_steps=20), run)
 
 
 def _tensors(path):
@@ -51,7 +42,7 @@ def test_policy_directory_keeps_its_critics(base_policy):
 def test_warm_start_with_critics_fills_the_buffer_before_updating(base_policy, tmp_path):
     observation = np.linspace(-1, 1, 40)
     # Steps count on from 20; the first 10 (learning_starts) only fill the empty buffer.
-    cfg = TrainConfig(total_steps=29, init_from=str(base_policy), **TINY)
+    cfg = tiny_config(total_steps=29, init_from=str(base_policy))
     tuned = train_policy(cfg, tmp_path / "tuned")
     assert load_policy(tuned).config["total_steps"] == 29
     assert np.array_equal(load_policy(tuned)(observation), load_policy(base_policy)(observation))
@@ -70,15 +61,13 @@ def test_warm_start_without_critics_is_refused(base_policy, tmp_path):
     shutil.copytree(base_policy, old)
     (old / TRAINING_STATE).unlink()
     with pytest.raises(ConfigError, match=r"old_policy' has no training_state.safetensors \(the critics\)"):
-        train_policy(TrainConfig(total_steps=40, init_from=str(old), **TINY), tmp_path / "tuned")
+        train_policy(tiny_config(total_steps=40, init_from=str(old)), tmp_path / "tuned")
     assert not (tmp_path / "tuned").exists()
 
 
 def test_warm_start_with_critics_trains_on(base_policy, tmp_path):
     observation = np.linspace(-1, 1, 40)
-    tuned = load_policy(
-        train_policy(TrainConfig(total_steps=40, init_from=str(base_policy), **TINY), tmp_path / "tuned")
-    )
+    tuned = load_policy(train_policy(tiny_config(total_steps=40, init_from=str(base_policy)), tmp_path / "tuned"))
     assert tuned.config["total_steps"] == 40
     assert not np.allclose(tuned(observation), load_policy(base_policy)(observation), atol=1e-6)
 
@@ -87,7 +76,7 @@ def test_sdp_starts_as_the_dr_policy_it_is_warm_started_from(base_policy, tmp_pa
     """DR -> SDP: the shape inputs after DR's robot state get zero weights in the actor and
     in the critics (between the observation and the action columns), so before its first
     update SDP acts, and values, as the DR policy whatever the shape codes say."""
-    cfg = TrainConfig(**{**TINY, "variant": "sdp", "total_steps": 29, "init_from": str(base_policy)})
+    cfg = tiny_config(variant="sdp", total_steps=29, init_from=str(base_policy))
     sdp, dr = load_policy(train_policy(cfg, tmp_path / "sdp")), load_policy(base_policy)
     n_shape = sdp.config["observation_size"] - 40
     assert n_shape > 0 and sdp.config["variant"] == "sdp"
@@ -104,11 +93,9 @@ def test_sdp_starts_as_the_dr_policy_it_is_warm_started_from(base_policy, tmp_pa
 
 def test_warm_start_from_an_unfit_policy_is_refused(base_policy, tmp_path):
     with pytest.raises(ConfigError, match=r"is a policy with net_arch \[16, 16\]; this run has net_arch \[8, 8\]"):
-        train_policy(TrainConfig(**{**TINY, "net_arch": [8, 8], "init_from": str(base_policy)}), tmp_path / "a")
+        train_policy(tiny_config(net_arch=[8, 8], init_from=str(base_policy)), tmp_path / "a")
     with pytest.raises(ConfigError, match="is a policy with variant 'dr'; this run has variant 'single'"):
-        train_policy(
-            TrainConfig(**{**TINY, "variant": "single", "object": "box", "init_from": str(base_policy)}), tmp_path / "b"
-        )
+        train_policy(tiny_config(variant="single", object="box", init_from=str(base_policy)), tmp_path / "b")
     assert not any((tmp_path / name).exists() for name in "ab")  # refused before anything was written
 
 
