@@ -82,7 +82,6 @@ def cmd_view(args) -> int:
 def cmd_demo(args) -> int:
     """A trained policy (default: the committed SDP) explores an object; writes a
     Meshcat HTML replay. ``--scripted`` runs the scripted poke grid instead."""
-    from pathlib import Path
 
     from drake_tactile.demo import run_policy_demo
 
@@ -93,14 +92,6 @@ def cmd_demo(args) -> int:
         path = record_layered_exploration(config, args.html, n=args.grid)
         print(f"wrote {path} (open it in a browser)")
         return 0
-    from drake_tactile.resources import models_dir
-
-    args.policy = args.policy or str(models_dir("policies", "sdp"))
-    if not (Path(args.policy) / "policy.json").is_file():
-        raise FileNotFoundError(
-            f"no policy at {args.policy!r} (policy.json missing); train one with "
-            "`drake-tactile train-policy` or run `drake-tactile demo --scripted`"
-        )
     summary = run_policy_demo(
         args.html,
         config.object,

@@ -6,7 +6,6 @@ and by the builders, so a bad value is reported by name before Drake sees it.
 
 import dataclasses
 import functools
-import math
 import re
 import typing
 from dataclasses import dataclass, field
@@ -17,6 +16,7 @@ import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_data, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 
+from drake_tactile import checks
 from drake_tactile.errors import InputError
 from drake_tactile.objects import LIBRARY_OBJECTS, MAX_OBJECT_SIZE, MESH_SUFFIXES, check_object_name
 
@@ -253,33 +253,11 @@ class StationConfig:
         )
 
 
-def _finite(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} = {value!r} is not a number") from None
-    if not math.isfinite(v):
-        raise ConfigError(f"{name} = {value!r} must be finite")
-    return v
-
-
-def _positive(name: str, value) -> None:
-    if not _finite(name, value) > 0:
-        raise ConfigError(f"{name} = {value!r} must be > 0")
-
-
-def _nonnegative(name: str, value) -> None:
-    if not _finite(name, value) >= 0:
-        raise ConfigError(f"{name} = {value!r} must be >= 0")
-
-
-def _vector(name: str, value, n: int) -> None:
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
-        raise ConfigError(f"{name} = {value!r} must be a list of {n} numbers")
-    if len(value) != n:
-        raise ConfigError(f"{name} has {len(value)} values; it needs {n}")
-    for i, v in enumerate(value):
-        _finite(f"{name}[{i}]", v)
+# The shared checks, raising ConfigError (also for drake_tactile.perception's configs).
+_finite = functools.partial(checks.finite, error=ConfigError)
+_positive = functools.partial(checks.positive, error=ConfigError)
+_nonnegative = functools.partial(checks.nonnegative, error=ConfigError)
+_vector = functools.partial(checks.vector, error=ConfigError)
 
 
 @functools.lru_cache(maxsize=None)

@@ -7,7 +7,7 @@ import logging
 from pathlib import Path
 
 from drake_tactile.config import EPISODE_STEPS, StationConfig
-from drake_tactile.resources import models_dir
+from drake_tactile.resources import models_dir, station_encoder_dir
 
 DEMO_SPEED = 4.0
 """The replay starts at this multiple of real time (a 120 s episode in 30 s)."""
@@ -82,12 +82,15 @@ def run_policy_demo(
     from drake_tactile.viz import start_meshcat
 
     policy_dir = Path(policy_dir) if policy_dir is not None else models_dir("policies", "sdp")
+    if not (policy_dir / "policy.json").is_file():
+        raise FileNotFoundError(
+            f"no policy at {str(policy_dir)!r} (policy.json missing); train one with "
+            "`drake-tactile train-policy` or run `drake-tactile demo --scripted`"
+        )
     saved = load_policy(policy_dir)
     policy = saved if seed is None else saved.stochastic(int(seed))
     # A robot-only policy still gets the belief and shape layers from the station encoder.
-    encoder = (
-        policy_dir / policy.config["encoder"] if policy.config.get("encoder") else models_dir("encoder", "station")
-    )
+    encoder = policy_dir / policy.config["encoder"] if policy.config.get("encoder") else station_encoder_dir()
     config = base_config or StationConfig()
     if object_name == "user":
         config = dataclasses.replace(config, objects=[], object="user")

@@ -34,7 +34,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_tactile.config import StationConfig
 from drake_tactile.perception import PerceptionConfig, add_perception
-from drake_tactile.resources import models_dir
+from drake_tactile.resources import station_encoder_dir
 from drake_tactile.station import (
     ARM_MODEL,
     GRIPPER_MODEL,
@@ -53,19 +53,11 @@ SHAPE_BELIEF = "shape_belief"
 """Name of the ShapeBelief that ``add_exploration`` adds (with a shape model)."""
 
 
-def __getattr__(name: str):
-    # DEFAULT_ENCODER: the committed Shape-Belief Encoder for the station objects (memory:
-    # the 5 training objects), resolved on use by drake_tactile.resources.
-    if name == "DEFAULT_ENCODER":
-        return models_dir("encoder", "station")
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 def load_shape_model(encoder: str | Path | None = None):
     """The ShapeBeliefModel from ``encoder`` (a directory; default the committed one)."""
     from drake_tactile.shape.model import ShapeBeliefModel
 
-    return ShapeBeliefModel.from_pretrained(encoder or models_dir("encoder", "station"))
+    return ShapeBeliefModel.from_pretrained(encoder or station_encoder_dir())
 
 
 class Exploration:
@@ -213,6 +205,32 @@ def make_exploration(
     Meshcat layers. With an ``action`` input it is the gym env's diagram
     (``rl.env.TactileExploreEnv``).
 
+    .. pydrake_system::
+
+        name: exploration
+        input_ports:
+        - action (without a policy)
+        output_ports:
+        - observation
+        - reward
+        - information_gain
+        - contact_points
+        - cumulative_gain
+        - entropy
+        - explored_cells
+        - num_points
+        - point_cloud
+        - touch
+        - p_WC
+        - voxel_cells
+        - state
+        - body_poses
+        - contact_results
+        - joint_targets
+        - z (with a shape model)
+        - z_completed (with a shape model)
+        - belief (with a shape model)
+
     Input ports:
       action (7; only without ``policy``): six joint increments and the gripper command.
     Output ports:
@@ -257,7 +275,7 @@ def make_exploration(
         if meshcat is None:
             raise ValueError("layers are drawn into a Meshcat: pass meshcat=viz.start_meshcat()")
     if isinstance(shape_model, str) and shape_model == "default":
-        shape_model = load_shape_model() if models_dir("encoder", "station", "model.safetensors").exists() else None
+        shape_model = load_shape_model() if (station_encoder_dir() / "model.safetensors").exists() else None
     elif shape_model is not None and not hasattr(shape_model, "encode"):
         shape_model = load_shape_model(shape_model)
     elif shape_model is None and observation == "shape":

@@ -41,7 +41,7 @@ from pydrake.math import RigidTransform
 from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from drake_tactile.systems import _checks as checks
+from drake_tactile import checks
 
 FINGER_COLOURS: dict[str, tuple[float, float, float]] = {
     "left": (0.05, 0.05, 0.05),
@@ -161,6 +161,14 @@ class ContactPointsLayer(_Layer):
     """The accumulated contact points, coloured by finger (drawn as small blobs of
     ``point_size`` diameter).
 
+    .. pydrake_system::
+
+        name: ContactPointsLayer
+        input_ports:
+        - point_cloud
+        - p_WC
+        - touch
+
     Input ports:
       point_cloud: the ContactPointCloud's cloud (world frame).
       p_WC (3 n): the sensor's contact point of each pad (to tell which finger each new
@@ -240,6 +248,12 @@ class VoxelLayer(_Layer):
     """The voxel map's observed cells (N_o + N_f > 0), as points one cell wide,
     coloured by p_c (``colour_by="p"``) or by the cell entropy (``"entropy"``).
 
+    .. pydrake_system::
+
+        name: VoxelLayer
+        input_ports:
+        - voxel_cells
+
     Input ports:
       voxel_cells: the VoxelEntropyMap's VoxelSnapshot.
     Cells with p_c below ``min_p`` are left out (``min_p=0.5`` shows only the cells that
@@ -306,6 +320,12 @@ class ShapeLayer(_Layer):
     decoded from the input code (z_completed by default), shifted to the world by
     ``p_WO`` (the object frame the encoder works in), ``opacity`` (1 opaque).
 
+    .. pydrake_system::
+
+        name: ShapeLayer
+        input_ports:
+        - z
+
     Input ports:
       z (latent size): a latent code (connect the ShapeBelief's z_completed, or z).
     """
@@ -352,6 +372,12 @@ class BeliefLayer(_Layer):
     """The belief over the reference objects: one bar per object, ``max_height`` m tall
     at belief 1, in a row along world y at ``p_W_base`` (beside the table's object),
     each behind a small copy of its object (for library objects).
+
+    .. pydrake_system::
+
+        name: BeliefLayer
+        input_ports:
+        - belief
 
     Input ports:
       belief (number of references).

@@ -276,6 +276,31 @@ def make_perception_station(
 ) -> Diagram:
     """The station with tactile perception, as one Diagram (defaults where None).
 
+    .. pydrake_system::
+
+        name: perception_station
+        input_ports:
+        - action
+        output_ports:
+        - state
+        - contact_results
+        - body_poses
+        - query_object
+        - joint_targets
+        - touch
+        - p_WC
+        - n_W
+        - contact_force
+        - X_WP
+        - point_cloud
+        - num_points
+        - information_gain
+        - cumulative_gain
+        - entropy
+        - explored_cells
+        - observed_cells
+        - voxel_cells
+
     Input ports:
       action (7): as the station's.
     Output ports:

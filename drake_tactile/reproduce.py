@@ -54,6 +54,8 @@ from drake_tactile.resources import configs_dir, models_dir
 ROOT = Path(__file__).resolve().parent.parent
 """The checkout (the git commit recorded with each artefact, the report's folders)."""
 RESULTS = ROOT / "docs" / "results"
+QUICK_RESULTS = Path("out") / "quick"
+"""Where ``--quick`` writes without ``--out``: never over the report's committed results."""
 """Where the report's artefacts live: ``RESULTS / <artefact>``."""
 
 
@@ -751,7 +753,8 @@ def reproduce(
     training_seeds: "list[int] | None" = None,
 ) -> dict[str, dict[str, Path]]:
     """Makes ``artefact`` (a key of ``ARTEFACTS``, or "all") into ``out`` (default
-    ``docs/results/<artefact>``; for "all", ``out/<artefact>`` each). ``budget``: the
+    ``docs/results/<artefact>``, or ``out/quick/<artefact>`` when quick; for "all",
+    ``out/<artefact>`` each). ``budget``: the
     settings (default ``QUICK`` if ``quick`` else ``FULL``); ``runs``: where training
     goes (default ``runs``, or ``out/runs`` when quick). Returns the files written.
 
@@ -775,7 +778,7 @@ def reproduce(
     written = {}
     for name in names:
         if out is None:
-            target = RESULTS / (name if seeds is None else "table3-seeds")
+            target = (QUICK_RESULTS if quick else RESULTS) / (name if seeds is None else "table3-seeds")
         else:
             target = Path(out) / name if artefact == "all" else Path(out)
         train_dir = Path(runs) if runs is not None else (target / "runs" if quick else Path("runs"))
@@ -810,7 +813,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--quick", action="store_true", help="a small version in minutes (checks the path; numbers mean nothing)"
     )
-    p.add_argument("--out", default=None, help="output folder (default docs/results/ARTEFACT; for all: OUT/ARTEFACT)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default docs/results/ARTEFACT, with --quick out/quick/ARTEFACT; for all: OUT/ARTEFACT)",
+    )
     p.add_argument(
         "--retrain",
         action="store_true",

@@ -55,6 +55,12 @@ def models_dir(*parts: str) -> Path:
     return _resolve("models", MODELS_ENV).joinpath(*parts)
 
 
+def station_encoder_dir() -> Path:
+    """The committed Shape-Belief Encoder of the paper's station (its memory: the five
+    training objects), the encoder every ``sdp`` policy and ``ShapeBelief`` uses by default."""
+    return models_dir("encoder", "station")
+
+
 def configs_dir(*parts: str) -> Path:
     """The ``configs/`` folder (or ``configs/<parts...>``): station scenario and training recipes."""
     return _resolve("configs", CONFIGS_ENV).joinpath(*parts)

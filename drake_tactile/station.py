@@ -152,6 +152,18 @@ def make_station(config: StationConfig | None = None, meshcat: Meshcat | None = 
     """The station Diagram built from ``config`` (defaults if None), drawn into
     ``meshcat`` if given.
 
+    .. pydrake_system::
+
+        name: tactile_station
+        input_ports:
+        - action
+        output_ports:
+        - state
+        - contact_results
+        - body_poses
+        - query_object
+        - joint_targets
+
     Input ports:
       action (7): six arm joint increments and a gripper command, each in [-1, 1].
     Output ports:

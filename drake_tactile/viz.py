@@ -12,8 +12,7 @@ from drake_tactile import scripted
 from drake_tactile.config import StationConfig
 from drake_tactile.objects import DEFAULT_MESH_SIZE, MESH_SUFFIXES, check_object_name, load_object_mesh
 from drake_tactile.replay_page import slim_replay
-from drake_tactile.station import make_station, meshcat_visualizer, object_names, reset_episode, station_of, user_mesh
-from drake_tactile.systems.joint_delta_commander import ACTION_SIZE
+from drake_tactile.station import make_station, meshcat_visualizer, object_names, reset_episode, user_mesh
 
 
 def start_meshcat(port: int | None = None) -> Meshcat:
@@ -141,22 +140,6 @@ def frame_station(meshcat: Meshcat, config: StationConfig | None = None, distanc
 # ---- an exploration with the perception and belief layers ------------------------------
 
 
-def track_waypoints(simulator, diagram, waypoints, dt: float, callback=None) -> None:
-    """``scripted.track`` for a diagram that holds the station as subsystem "station"
-    (``make_exploration``'s, without a policy): holds the diagram's ``action`` input at
-    zero and steps the commander's joint targets through ``waypoints``, ``dt`` s each;
-    ``callback(context)`` after each."""
-    context = simulator.get_mutable_context()
-    diagram.GetInputPort("action").FixValue(context, np.zeros(ACTION_SIZE))
-    commander = station_of(diagram).GetSubsystemByName("commander")
-    commander_context = commander.GetMyMutableContextFromRoot(context)
-    for q in waypoints:
-        commander.set_targets(commander_context, q)
-        simulator.AdvanceTo(context.get_time() + dt)
-        if callback is not None:
-            callback(context)
-
-
 def record_layered_exploration(
     config: StationConfig,
     html_path: str | Path,
@@ -192,7 +175,7 @@ def record_layered_exploration(
     visualizer.StartRecording(False)
     simulator.Initialize()
     bar = tqdm(total=len(waypoints), desc=f"exploring {config.object}", unit="wp", disable=not progress)
-    track_waypoints(simulator, diagram, waypoints, dt, callback=lambda _c: bar.update())
+    scripted.track(simulator, diagram, waypoints, dt, callback=lambda _c: bar.update())
     bar.close()
     visualizer.StopRecording()
     visualizer.PublishRecording()

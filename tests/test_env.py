@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
+from tiny_sac import tiny_config
 
 import drake_tactile.rl  # noqa: F401  (registers the env)
 from drake_tactile.exploration import make_exploration
@@ -31,11 +32,24 @@ def test_gymnasium_and_sb3_env_checkers_pass(shape_env):
     sb3_check_env(shape_env, warn=False)
 
 
-def test_registered_env_has_the_documented_spaces():
+def test_registered_env_has_the_documented_spaces(shape_env):
     env = gym.make(ENV_ID, objects=["cone"], observation="robot", episode_steps=2, with_belief=False)
     assert env.action_space.shape == (7,)
     assert env.observation_space.shape == (40,)
+    sizes = {"q": 8, "v": 8, "p_WL": 18, "p_WPadFace": 6}
+    layout = env.unwrapped.observation_layout
+    assert {k: s.stop - s.start for k, s in layout.items()} == sizes and layout["p_WPadFace"].stop == 40
     env.close()
+    # The shape variant: the same robot parts, then z and z' of the encoder's latent size.
+    layout = shape_env.observation_layout
+    latent = shape_env.exploration.GetSubsystemByName("shape_belief").latent_size
+    assert list(layout) == [*sizes, "z", "z_completed"]
+    assert layout["z"] == slice(40, 40 + latent) and layout["z_completed"].stop == shape_env.observation_space.shape[0]
+    obs, _ = shape_env.reset(seed=0)
+    obs, *_ = shape_env.step(np.array([0, 1, 0, 0, 0, 0, 0]))
+    context = shape_env.simulator.get_context()
+    z = shape_env.exploration.GetOutputPort("z").Eval(context)
+    np.testing.assert_allclose(obs[layout["z"]], z)
 
 
 def test_episode_truncates_at_the_time_limit_and_reports_info(shape_env):
@@ -215,19 +229,9 @@ def test_closed_loop_policy_system_matches_the_gym_env():
 
 def test_train_resume_save_load_and_evaluate(tmp_path):
     from drake_tactile.rl import evaluate as ev
-    from drake_tactile.rl.train import TrainConfig, train_policy
+    from drake_tactile.rl.train import train_policy
 
-    cfg = TrainConfig(
-        variant="single",
-        object="ball",
-        total_steps=30,
-        episode_steps=10,
-        learning_starts=10,
-        batch_size=8,
-        net_arch=[16, 16],
-        checkpoint_every=20,
-        buffer_size=1000,
-    )
+    cfg = tiny_config(variant="single", object="ball", total_steps=30, checkpoint_every=20)
     run = tmp_path / "run"
     policy_dir = train_policy(cfg, run)
     assert (policy_dir / "policy.safetensors").is_file()
@@ -346,17 +350,7 @@ def test_a_killed_session_keeps_its_time_up_to_its_last_checkpoint(tmp_path, mon
 
     callbacks = train._callbacks
     monkeypatch.setattr(train, "_callbacks", lambda *a: callbacks(*a) + [KillAt35()])
-    cfg = train.TrainConfig(
-        variant="single",
-        object="box",
-        total_steps=40,
-        episode_steps=10,
-        learning_starts=10,
-        batch_size=8,
-        net_arch=[16, 16],
-        checkpoint_every=20,
-        buffer_size=1000,
-    )
+    cfg = tiny_config(variant="single", object="box", total_steps=40, checkpoint_every=20)
     run = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
         train.train_policy(cfg, run)
@@ -393,17 +387,7 @@ def test_ctrl_c_or_sigterm_stops_training_with_a_checkpoint_of_that_step(tmp_pat
 
     callbacks = train._callbacks
     monkeypatch.setattr(train, "_callbacks", lambda *a: [SignalAt25()] + callbacks(*a))
-    cfg = train.TrainConfig(
-        variant="single",
-        object="box",
-        total_steps=40,
-        episode_steps=10,
-        learning_starts=10,
-        batch_size=8,
-        net_arch=[16, 16],
-        checkpoint_every=10,
-        buffer_size=1000,
-    )
+    cfg = tiny_config(variant="single", object="box", total_steps=40)
     run = tmp_path / "run"
     handlers = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     with pytest.raises(train.TrainingInterrupted, match=f"{signum}: stopped at step 25") as stopped:
@@ -486,17 +470,7 @@ def test_a_run_killed_while_saving_a_checkpoint_resumes_from_the_one_before(tmp_
         save_buffer(self, path)
 
     monkeypatch.setattr(SAC, "save_replay_buffer", killed_while_saving)
-    cfg = train.TrainConfig(
-        variant="single",
-        object="box",
-        total_steps=40,
-        episode_steps=10,
-        learning_starts=10,
-        batch_size=8,
-        net_arch=[16, 16],
-        checkpoint_every=10,
-        buffer_size=1000,
-    )
+    cfg = tiny_config(variant="single", object="box", total_steps=40)
     run = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
         train.train_policy(cfg, run)
@@ -514,16 +488,7 @@ def test_warm_start_from_another_run(tmp_path):
     from drake_tactile.config import ConfigError
     from drake_tactile.rl.train import TrainConfig, train_policy
 
-    cfg = TrainConfig(
-        variant="dr",
-        total_steps=20,
-        episode_steps=10,
-        learning_starts=10,
-        batch_size=8,
-        net_arch=[16, 16],
-        checkpoint_every=20,
-        buffer_size=1000,
-    )
+    cfg = tiny_config(total_steps=20, checkpoint_every=20)
     train_policy(cfg, tmp_path / "base")
     with pytest.raises(ConfigError, match=r"object_weights has 2 values; give one per object \(box, ball, cyl"):
         TrainConfig(variant="dr", object_weights=[1.0, 2.0]).validate()

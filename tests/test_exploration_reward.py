@@ -43,9 +43,9 @@ def test_zero_contact_reward_is_eq7_and_bad_arguments_are_named():
     system.GetInputPort("point_cloud").FixValue(context, AbstractValue.Make(cloud([[0, 0, -1.0]])))
     assert system.GetOutputPort("reward").Eval(context)[0] == 3.0 - 0.0
     assert system.GetOutputPort("contact_points").Eval(context)[0] == 1  # no table: every point counts
-    with pytest.raises(ValueError, match="contact_reward -1"):
+    with pytest.raises(ValueError, match="contact_reward = -1"):
         ExplorationReward(1.0, contact_reward=-1)
-    with pytest.raises(ValueError, match="action_period 0"):
+    with pytest.raises(ValueError, match="action_period = 0"):
         ExplorationReward(0.0)
 
 
@@ -59,5 +59,5 @@ def test_reward_scale_multiplies_the_whole_reward():
     system.GetInputPort("point_cloud").FixValue(context, AbstractValue.Make(cloud([[0, 0, 0.1], [0, 0.1, 0.1]])))
     assert system.GetOutputPort("reward").Eval(context)[0] == 0.05 * (3.0 + 2.0 * 2)
     for bad in (0.0, -1.0, float("nan")):
-        with pytest.raises(ValueError, match=f"reward_scale {bad!r} must be finite and > 0"):
+        with pytest.raises(ValueError, match=rf"reward_scale = {bad!r} must be (finite|> 0 \(reward per nat\))"):
             ExplorationReward(1.0, reward_scale=bad)

@@ -92,8 +92,12 @@ def test_table3_60k_trains_the_cheaper_recipe_and_judges_it_against_the_committe
     assert record["policies"]["sdp"] == "models/policies/sdp"
 
 
-def test_fig11_uses_the_committed_sdp(tiny_quick, tmp_path):
-    written = rp.reproduce("fig11", tmp_path, quick=True, log=lambda s: None)["fig11"]
+def test_fig11_uses_the_committed_sdp_and_quick_never_writes_over_the_report(tiny_quick, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    committed = {p: p.stat().st_mtime_ns for p in (rp.RESULTS / "fig11").iterdir()}
+    written = rp.reproduce("fig11", quick=True, log=lambda s: None)["fig11"]  # no --out
+    assert written["json"].resolve().parent == (tmp_path / "out" / "quick" / "fig11").resolve()
+    assert {p: p.stat().st_mtime_ns for p in (rp.RESULTS / "fig11").iterdir()} == committed
     belief = json.loads(written["json"].read_text())
     assert belief["policy"] == "sdp" and belief["object"] == "box" and len(belief["belief"]) == 7  # start + 6 steps
     assert json.loads(written["record"].read_text())["policy"].endswith("models/policies/sdp")

@@ -1,8 +1,8 @@
 # The general encoder's recipe (configs/encoder/general.yaml) trained longer on more
-# shapes: all 4,000 shapes of the corpus's training split (was 2,000) and 30,000 steps
-# (was 4,700; its loss was still falling at the end). Everything else is general.yaml's.
-# Adopted only if its mean Chamfer distance on corpus:val:200 (full clouds) is below
-# general's (docs/general_encoder.md, "A longer training").
+# shapes: all 4,000 shapes of the corpus's training split (general.yaml: 2,000) and 30,000
+# steps (general.yaml: 4,700, where its loss was still falling). Everything else is
+# general.yaml's. Adopted by its mean Chamfer distance on corpus:val:200 (full clouds):
+# docs/general_encoder.md, "A longer training".
 #   drake-tactile train-encoder --config configs/encoder/general_long.yaml --out models/encoder/general_long
 seed: 0
 steps: 30000

@@ -1,24 +1,52 @@
-"""The Gymnasium env over ``pydrake.gym.DrakeGymEnv``.
+"""The Gymnasium env over ``pydrake.gym.DrakeGymEnv``: ``TactileExploreEnv``.
 
-``TactileExploreEnv`` steps ``exploration.make_exploration``'s Diagram (its ``action``
-input open; ``env.exploration``) one action period (1 s) per ``step()``; the reward is
-the information gain of that step (Eq. 7), plus
-``contact_reward`` per new contact point if that is set, times ``reward_scale``
-(1 by default: nats; training scales it, ``TrainConfig.reward_scale``). Episodes last
-``episode_steps`` steps (120 by default) and then report ``truncated``. At every reset
-an object is drawn from ``objects`` and placed at the centre, the robot at its start
-pose (the paper re-spawns the object). ``objects`` may hold corpus shapes (a spec such
-as ``"corpus:train"``, a ``CorpusSplit``, or a list of ``CorpusShape``-like objects with
-``name`` and ``mesh``): they go through the station's mesh slot, so an env trains on
-thousands of shapes with one plant (see docs/own_objects.md).
+## Description
+A UR5e arm with a tactile parallel gripper explores one object per episode by touch.
+Each ``step()`` advances ``exploration.make_exploration``'s Diagram (its ``action``
+input open; ``env.exploration``) by one action period (``StationConfig.action_period``,
+1 s), in which the fingertip sensors, the contact point cloud and the voxel entropy map
+sample at 20 Hz.
 
+## Action Space
+``Box(-1, 1, (7,), float32)``: six arm joint increments, each times
+``StationConfig.max_joint_step`` rad, added to the joint targets once per step; the
+seventh opens the gripper when > 0 and closes it otherwise. Values outside [-1, 1] are
+clipped (``systems.joint_delta_commander``).
+
+## Observation Space
+``Box(-inf, inf, (n,), float64)``, the parts named by ``env.observation_layout``
+(``ObservationAssembler.layout``): q (8) and v (8) of the arm and fingers, p_WL of the
+six arm links (18), p_WPadFace of the two pads (6); with ``observation="shape"`` also
+the shape code z and its completion z' (``latent_size`` each, 32 for the committed
+encoders): n = 40 or 40 + 2 latent_size.
+
+## Rewards
+The information gain of the step (Eq. 7, nats), plus ``contact_reward`` per new contact
+point if that is set, times ``reward_scale`` (1 by default; training scales it,
+``TrainConfig.reward_scale``); assembled by one system, ``systems.exploration_reward``.
+
+## Starting State
+At every reset an object is drawn from ``objects`` (uniformly, or by ``object_weights``)
+and placed at the centre, and the robot returns to its start pose
+(``StationConfig.q_start``, gripper closed); the paper re-spawns the object. ``objects``
+may hold corpus shapes (a spec such as ``"corpus:train"``, a ``CorpusSplit``, or a list of
+``CorpusShape``-like objects with ``name`` and ``mesh``): they go through the station's
+mesh slot, so an env trains on thousands of shapes with one plant
+(see docs/own_objects.md).
+
+## Episode End
+Never ``terminated``; ``truncated`` after ``episode_steps`` steps (120 by default), or
+at once after a simulator failure (a RuntimeError inside AdvanceTo, which DrakeGymEnv
+turns into a truncated step with zero reward): it is counted in
+``info["simulator_failures"]`` and never raises into the training loop.
+
+## Info
 Drake 1.51's DrakeGymEnv ignores its ``info_handler`` argument, so this class fills
 ``info`` itself: ``reward``, ``information_gain``, ``cumulative_gain``,
-``explored_cells``, ``num_points``, ``contact_points``, ``object``, ``belief`` (with a shape model) and
-``simulator_failures``. A simulator failure (a RuntimeError inside AdvanceTo, which
-DrakeGymEnv turns into a truncated step with zero reward) ends the episode, is
-counted, and never raises into the training loop.
+``explored_cells``, ``num_points``, ``contact_points``, ``object``, ``belief`` (with a
+shape model) and ``simulator_failures``.
 
+## Registration
 Registered as ``drake_tactile/TactileExplore-v0``::
 
     import gymnasium as gym
@@ -142,8 +170,8 @@ class TactileExploreEnv(DrakeGymEnv):
         # DrakeGymEnv writes into self.metadata: give it an instance copy, not the class's.
         self.metadata = dict(type(self).metadata)
         n_obs = self.exploration.GetOutputPort("observation").size()
-        self.shape_input_size: int = 2 * self.exploration.GetSubsystemByName("observation_assembler").latent_size
-        """How many of the observation's values, its last, are the shape codes z, z' (0: "robot")."""
+        self.observation_layout: dict[str, slice] = self.exploration.GetSubsystemByName("observation_assembler").layout
+        """The observation's parts by name (``ObservationAssembler.layout``)."""
         super().__init__(
             simulator=simulator,
             time_step=station_config.action_period,

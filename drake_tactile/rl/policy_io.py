@@ -33,8 +33,9 @@ POLICY_CONFIG = "policy.json"
 TRAINING_STATE = "training_state.safetensors"
 
 
-ALGOS = ("sac", "crossq")
-"""The learners whose actors a policy directory can hold (``policy.json``'s ``algo``)."""
+ALGOS: tuple[str, ...] = ("sac", "crossq")
+"""The learners of ``TrainConfig.algo``, whose actors a policy directory can hold
+(``policy.json``'s ``algo``)."""
 
 
 def save_policy(model, directory: str | Path, **metadata) -> Path:

@@ -40,11 +40,9 @@ import numpy as np
 from drake_tactile.config import EPISODE_STEPS, ConfigError, dump_config
 from drake_tactile.objects import DEFAULT_MESH_SIZE, LIBRARY_OBJECTS, TRAINING_OBJECTS, check_mesh_size
 from drake_tactile.rl.checkpoint_selection import CheckpointSelection
+from drake_tactile.rl.policy_io import ALGOS
 
 VARIANTS: tuple[str, ...] = ("sdp", "dr", "single")
-
-ALGOS: tuple[str, ...] = ("sac", "crossq")
-"""The learners of ``TrainConfig.algo``."""
 
 EPISODE_COLUMNS: tuple[str, ...] = (
     "timesteps",
@@ -517,18 +515,19 @@ def new_model(cfg: TrainConfig, env):
         kwargs["policy_kwargs"] = dict(net_arch=dict(pi=list(cfg.net_arch), qf=cfg.critic_arch()))
     else:
         kwargs["tau"] = cfg.tau
-        same = cfg.critic_net_arch is None  # one list, as SAC runs have always been built
+        same = cfg.critic_net_arch is None  # a plain list, as the committed SAC checkpoints were saved with
         kwargs["policy_kwargs"] = dict(
             net_arch=list(cfg.net_arch) if same else dict(pi=list(cfg.net_arch), qf=cfg.critic_arch())
         )
         if cfg.shape_input_scale != 1.0:
             from drake_tactile.rl.input_scale import ScaledInputs
 
-            n_obs = env.observation_space.shape[0]
-            n_shape = int(env.get_attr("shape_input_size")[0])  # z and z', the observation's last values
-            scale = [1.0] * (n_obs - n_shape) + [float(cfg.shape_input_scale)] * n_shape
+            layout = env.get_attr("observation_layout")[0]
+            scale = np.ones(env.observation_space.shape[0])
+            for part in ("z", "z_completed"):
+                scale[layout[part]] = float(cfg.shape_input_scale)
             kwargs["policy_kwargs"].update(
-                features_extractor_class=ScaledInputs, features_extractor_kwargs=dict(scale=scale)
+                features_extractor_class=ScaledInputs, features_extractor_kwargs=dict(scale=scale.tolist())
             )
     return algo_class(cfg.algo)("MlpPolicy", env, **kwargs)
 
@@ -808,7 +807,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     if cfg.variant == "sdp":
         import shutil
 
-        from drake_tactile.resources import models_dir
+        from drake_tactile.resources import station_encoder_dir
 
         frozen = run_dir / "policy" / "encoder"
         if not frozen.exists():
@@ -823,7 +822,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
             elif inherited is not None and inherited.exists():
                 source = inherited
             else:
-                source = models_dir("encoder", "station")
+                source = station_encoder_dir()
             shutil.copytree(source, frozen)
         cfg = dataclasses.replace(cfg, encoder=str(frozen))
     finished = _finished_policy(run_dir, cfg.total_steps)

@@ -22,12 +22,15 @@ _LAZY = {
     "BeliefOutput": "drake_tactile.shape.model",
     "WeightsMismatchError": "drake_tactile.shape.model",
     "BadPointCloudError": "drake_tactile.shape.projection",
-    "DEFAULT_WEIGHTS": "drake_tactile.shape.commands",
 }
-__all__ = list(_LAZY)
+__all__ = [*_LAZY, "DEFAULT_WEIGHTS"]
 
 
 def __getattr__(name: str) -> Any:
+    if name == "DEFAULT_WEIGHTS":  # resolved on use, so importing needs no models/ folder
+        from drake_tactile.resources import station_encoder_dir
+
+        return station_encoder_dir()
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'drake_tactile.shape' has no attribute {name!r}")

@@ -10,14 +10,7 @@ import argparse
 import json
 from pathlib import Path
 
-from drake_tactile.resources import models_dir
-
-
-def __getattr__(name: str):
-    # Resolved on use (drake_tactile.resources), so the CLI starts without the models folder.
-    if name == "DEFAULT_WEIGHTS":  # the committed station encoder
-        return models_dir("encoder", "station")
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+from drake_tactile.resources import models_dir, station_encoder_dir
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -111,7 +104,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     from drake_tactile.shape.train import train_encoder
 
     torch.set_num_threads(args.threads)
-    args.out = args.out or models_dir("encoder", "station")
+    args.out = args.out or station_encoder_dir()
     cfg = EncoderConfig.load(args.config) if args.config else EncoderConfig()
     over = {
         k: v
@@ -162,7 +155,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     torch.set_num_threads(args.threads)
     if args.trials < 1 or args.points < 1:
         raise ValueError(f"--trials {args.trials} and --points {args.points} must be >= 1")
-    args.weights = args.weights or models_dir("encoder", "station")
+    args.weights = args.weights or station_encoder_dir()
     model = ShapeBeliefModel.from_pretrained(args.weights)
     if args.mesh_size < 0:
         raise ValueError(f"--mesh-size {args.mesh_size} must be >= 0 (m; 0 keeps the meshes' size)")

@@ -11,9 +11,15 @@ from drake_tactile.shape.data import Shape, make_partial, sample_surface
 from drake_tactile.shape.metrics import chamfer_and_fscore
 from drake_tactile.shape.model import ShapeBeliefModel
 
+# The evaluation protocol of every encoder table.
 FRACTIONS = {"full": 1.0, "half": 0.5, "eighth": 0.125}
-EVAL_POINTS = 2048  # points of every input cloud and of every reconstruction
-GT_POINTS = 16384  # points of the ground truth that reconstructions are compared with
+"""Partial-cloud fractions (the Fig. 7 analogue and ``evaluate_encoder``)."""
+INPUT_POINTS = 2048
+"""Points of a full input cloud (and of the reconstructions ``evaluate_encoder`` scores)."""
+PRED_POINTS = 1024
+"""Points every model outputs in the decoder tables (Table I/II analogue, corpus table)."""
+GT_POINTS = 16384
+"""Points of the ground truth that reconstructions are compared with."""
 
 
 @torch.inference_mode()
@@ -30,7 +36,7 @@ def complete_codes(model: ShapeBeliefModel, z: np.ndarray) -> tuple[np.ndarray, 
 def evaluate_model(
     model: ShapeBeliefModel,
     shapes: list[Shape],
-    n_points: int = EVAL_POINTS,
+    n_points: int = INPUT_POINTS,
     trials: int = 10,
     seed: int = 0,
     kind: str = "subset",

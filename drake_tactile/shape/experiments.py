@@ -33,19 +33,13 @@ from drake_tactile.shape.baselines import (
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.data import CloudSampler, make_partial, random_subset, sample_surface, station_shapes
 from drake_tactile.shape.encoder import ShapeVAE
-from drake_tactile.shape.evaluate import complete_codes
+from drake_tactile.shape.evaluate import FRACTIONS, GT_POINTS, INPUT_POINTS, PRED_POINTS, complete_codes
 from drake_tactile.shape.gmm import GMMDecoder
 from drake_tactile.shape.metrics import chamfer_and_fscore, chamfer_x1000
 from drake_tactile.shape.model import ShapeBeliefModel
 from drake_tactile.shape.projection import denormalize_points, normalize_points
 from drake_tactile.shape.train import fit_vae, shape_pools
 from drake_tactile.shapes import CLASSIC_FAMILIES, procedural_shapes
-
-PRED_POINTS = 1024
-"""Points every model outputs in the decoder table (Table I/II analogue)."""
-
-FRACTIONS: tuple[tuple[str, float], ...] = (("full", 1.0), ("half", 0.5), ("eighth", 0.125))
-"""The partial-cloud fractions of the Fig. 7 analogue."""
 
 
 def write_csv(path: str | Path, rows: list[dict]) -> Path:
@@ -143,8 +137,8 @@ def decoder_table(
     train = procedural_shapes(train_per_family * len(CLASSIC_FAMILIES), seed=1000 + seed)
     test = procedural_shapes(test_per_family * len(CLASSIC_FAMILIES), seed=2000 + seed)
     pools = shape_pools(train, cfg.pool_points, cfg, seed=seed)
-    test_in = [sample_surface(s.mesh, 2048, seed=3000 + i) for i, s in enumerate(test)]
-    test_gt = [sample_surface(s.mesh, 16384, seed=4000 + i) for i, s in enumerate(test)]
+    test_in = [sample_surface(s.mesh, INPUT_POINTS, seed=3000 + i) for i, s in enumerate(test)]
+    test_gt = [sample_surface(s.mesh, GT_POINTS, seed=4000 + i) for i, s in enumerate(test)]
     test_or = [sample_surface(s.mesh, PRED_POINTS, seed=5000 + i) for i, s in enumerate(test)]
     norm_in = [normalize_points(p, cfg).astype(np.float32) for p in test_in]
 
@@ -245,9 +239,9 @@ def recognition_figure(
         raise ValueError(f"trials {trials!r} must be >= 1")
     out = Path(out)
     shapes = station_shapes(TRAINING_OBJECTS)
-    inputs = [sample_surface(s.mesh, 2048, seed=500 + i) for i, s in enumerate(shapes)]
-    gts = [sample_surface(s.mesh, 16384, seed=600 + i) for i, s in enumerate(shapes)]
-    refs = [sample_surface(s.mesh, 2048, seed=700 + i) for i, s in enumerate(shapes)]
+    inputs = [sample_surface(s.mesh, INPUT_POINTS, seed=500 + i) for i, s in enumerate(shapes)]
+    gts = [sample_surface(s.mesh, GT_POINTS, seed=600 + i) for i, s in enumerate(shapes)]
+    refs = [sample_surface(s.mesh, INPUT_POINTS, seed=700 + i) for i, s in enumerate(shapes)]
     rows = []
     for wdir in map(Path, weights):
         model = ShapeBeliefModel.from_pretrained(wdir)
@@ -258,13 +252,13 @@ def recognition_figure(
             grid = []
             for si, s in enumerate(tqdm(shapes, desc=f"{tag}/{kind}", disable=not progress)):
                 grow = []
-                for label, frac in FRACTIONS:
+                for label, frac in FRACTIONS.items():
                     n = 1 if frac == 1.0 else trials
                     clouds = [make_partial(inputs[si], "full" if frac == 1.0 else kind, frac, rng) for _ in range(n)]
                     z = model.encode_codes(clouds)
                     b, zc, bc = complete_codes(model, z)
-                    rec = model.sample_from_codes(z, 1024, seed=1)
-                    rec_c = model.sample_from_codes(zc, 1024, seed=1)
+                    rec = model.sample_from_codes(z, PRED_POINTS, seed=1)
+                    rec_c = model.sample_from_codes(zc, PRED_POINTS, seed=1)
                     nn_hits = [int(np.argmin([chamfer_x1000(r, ref) for ref in refs])) == si for r in rec]
                     rows.append(
                         {
@@ -333,9 +327,9 @@ def encoder_comparison(
     shapes = station_shapes(TRAINING_OBJECTS)
     n = len(shapes)
     pools = shape_pools(shapes, cfg.pool_points, cfg, seed=seed)
-    inputs = [sample_surface(s.mesh, 2048, seed=800 + i) for i, s in enumerate(shapes)]
-    gts = [sample_surface(s.mesh, 16384, seed=900 + i) for i, s in enumerate(shapes)]
-    refs = [sample_surface(s.mesh, 1024, seed=1000 + i) for i, s in enumerate(shapes)]
+    inputs = [sample_surface(s.mesh, INPUT_POINTS, seed=800 + i) for i, s in enumerate(shapes)]
+    gts = [sample_surface(s.mesh, GT_POINTS, seed=900 + i) for i, s in enumerate(shapes)]
+    refs = [sample_surface(s.mesh, PRED_POINTS, seed=1000 + i) for i, s in enumerate(shapes)]
     gt_pair = np.mean([chamfer_x1000(refs[i], refs[j]) for i, j in itertools.permutations(range(n), 2)])
 
     def decoder() -> GMMDecoder:
@@ -354,10 +348,10 @@ def encoder_comparison(
         sampler = CloudSampler(pools, cfg.points_per_cloud, cfg.min_fraction, 0.0, seed=seed)
         hist, secs = fit_vae(vae, cfg, sampler, progress=progress)
         model = ShapeBeliefModel(replace(cfg, memory_objects=()), vae)
-        recs = list(model.sample_from_codes(model.encode_codes(inputs), 1024, seed=1))
+        recs = list(model.sample_from_codes(model.encode_codes(inputs), PRED_POINTS, seed=1))
         recs_all[name] = recs
         z8 = model.encode_codes([random_subset(p, 1 / 8, rng) for p in inputs])
-        recs8 = list(model.sample_from_codes(z8, 1024, seed=2))
+        recs8 = list(model.sample_from_codes(z8, PRED_POINTS, seed=2))
         pair = np.mean([chamfer_x1000(recs[i], recs[j]) for i, j in itertools.permutations(range(n), 2)])
         for i, s in enumerate(shapes):
             cd, f = chamfer_and_fscore(recs[i], gts[i])
@@ -396,7 +390,7 @@ def encoder_comparison(
                 sampler = CloudSampler(pools[i : i + 1], cfg.points_per_cloud, cfg.min_fraction, 0.0, seed=seed)
                 hist, secs = fit_vae(vae, pcfg, sampler, progress=False)
                 model = ShapeBeliefModel(replace(cfg, memory_objects=()), vae)
-                rec = model.sample_from_codes(model.encode_codes([inputs[i]]), 1024, seed=1)[0]
+                rec = model.sample_from_codes(model.encode_codes([inputs[i]]), PRED_POINTS, seed=1)[0]
                 cd, f = chamfer_and_fscore(rec, gts[i])
                 pair_rows.append(
                     {

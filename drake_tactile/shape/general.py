@@ -1,7 +1,7 @@
 """The general encoder on shapes it has never seen: the corpus table against the
 point-set baselines at equal CPU time, and the ablation of the completion memory.
 
-    drake-tactile general-encoder-table --out docs/results/general-encoder
+    drake-tactile encoder-corpus-table --out docs/results/general-encoder
 
 Protocol (as ``drake_tactile.shape.experiments.decoder_table``): inputs of 2,048 surface
 points, 1,024 predicted points, 16,384 ground-truth points, unit-sphere normalisation by
@@ -23,16 +23,14 @@ from typing import Sequence
 import numpy as np
 import torch
 
-from drake_tactile.resources import models_dir
+from drake_tactile.resources import station_encoder_dir
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.data import Shape, contact_like, sample_surface, station_shapes
+from drake_tactile.shape.evaluate import GT_POINTS, INPUT_POINTS, PRED_POINTS
 from drake_tactile.shape.metrics import chamfer_and_fscore
 from drake_tactile.shape.model import ShapeBeliefModel
 from drake_tactile.shape.projection import denormalize_points, normalize_points
 
-PRED_POINTS = 1024
-INPUT_POINTS = 2048
-GT_POINTS = 16384
 TABLE_TOUCHES = 20
 """Touches of the touch-like inputs in the corpus table."""
 ABLATION_TOUCHES: tuple[int, ...] = (5, 20, 60)
@@ -209,7 +207,7 @@ def corpus_table(
     for name, (preds, _) in parts.items():
         cds, _ = score(list(preds["full"]), clouds["truth"])
         per_family[name] = {f: float(np.mean([c for c, s in zip(cds, test) if s.category == f])) for f in families}
-    station = ShapeBeliefModel.from_pretrained(station_dir or models_dir("encoder", "station"))
+    station = ShapeBeliefModel.from_pretrained(station_dir or station_encoder_dir())
     training = station_shapes(cfg.memory_objects)
     tc = evaluation_clouds(training, seed=1)
     library = {

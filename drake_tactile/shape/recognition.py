@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from drake_tactile.shape.data import contact_like, make_partial, sample_surface, station_shapes
+from drake_tactile.shape.evaluate import INPUT_POINTS
 from drake_tactile.shape.experiments import write_csv
 from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
 from drake_tactile.shape.model import ShapeBeliefModel
@@ -41,7 +42,7 @@ def beta_sweep(weights: str | Path, out: str | Path, trials: int = 40) -> Path:
     for kind in ("subset", "patch"):
         clouds, labels = [], []
         for i, s in enumerate(shapes):
-            full = sample_surface(s.mesh, 2048, seed=1100 + i)
+            full = sample_surface(s.mesh, INPUT_POINTS, seed=1100 + i)
             clouds += [make_partial(full, kind, 1 / 8, rng) for _ in range(trials)]
             labels += [i] * trials
         queries[kind] = (torch.as_tensor(model.encode_codes(clouds)), np.array(labels))

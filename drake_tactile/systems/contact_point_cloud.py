@@ -30,7 +30,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_tactile.systems import _checks as checks
+from drake_tactile import checks
 
 _SAMPLES, _POINTS, _MERGED, _DROPPED = range(4)
 
@@ -64,6 +64,16 @@ class CloudState:
 
 class ContactPointCloud(LeafSystem):
     """Accumulates the pads' touch points into a world-frame point cloud.
+
+    .. pydrake_system::
+
+        name: ContactPointCloud
+        input_ports:
+        - touch
+        - p_WC
+        output_ports:
+        - point_cloud
+        - num_points
 
     Input ports:
       touch (n): per pad, 1 for a touch.

@@ -30,11 +30,23 @@ from pydrake.common.value import AbstractValue
 from pydrake.perception import PointCloud
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_tactile.systems import _checks as checks
+from drake_tactile import checks
 
 
 class ExplorationReward(LeafSystem):
-    """Input ports:
+    """Eq. 7's information gain plus a contact-point term: the env's one reward.
+
+    .. pydrake_system::
+
+        name: ExplorationReward
+        input_ports:
+        - information_gain
+        - point_cloud
+        output_ports:
+        - reward
+        - contact_points
+
+    Input ports:
       information_gain (1): Eq. 7 over the action step (from the VoxelEntropyMap).
       point_cloud (abstract PointCloud): the contact cloud.
     Output ports:

@@ -38,7 +38,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from drake_tactile.systems import _checks as checks
+from drake_tactile import checks
 
 CENTROID_WEIGHTINGS = ("area", "pressure")
 NORMAL_FACES = 12
@@ -68,6 +68,19 @@ class FingertipTactileSensor(LeafSystem):
 
     Without contact (or with a contact whose force is below the threshold and no
     touch), p_WC is the centre of the pad's outer face and n_W is zero.
+
+    .. pydrake_system::
+
+        name: FingertipTactileSensor
+        input_ports:
+        - contact_results
+        - query_object
+        output_ports:
+        - touch
+        - p_WC
+        - n_W
+        - contact_force
+        - X_WP
 
     Input ports:
       contact_results (abstract ContactResults): the plant's contact results.
@@ -100,15 +113,15 @@ class FingertipTactileSensor(LeafSystem):
         for name in self.pad_names:
             if name not in pad_geometry_ids:
                 raise ValueError(f"pad {name!r} needs a geometry id; given pads {sorted(pad_geometry_ids)}")
-        _check_nonneg("touch_threshold", touch_threshold)
+        checks.nonnegative("touch_threshold", touch_threshold)
         if centroid_weighting not in CENTROID_WEIGHTINGS:
             raise ValueError(f"centroid_weighting {centroid_weighting!r}; valid are {CENTROID_WEIGHTINGS}")
-        _check_nonneg("position_noise", position_noise)
+        checks.nonnegative("position_noise", position_noise)
         for name, value in (
             ("miss_probability", miss_probability),
             ("false_touch_probability", false_touch_probability),
         ):
-            _check_nonneg(name, value)
+            checks.nonnegative(name, value)
             if value > 1:
                 raise ValueError(f"{name} = {value!r} must be a probability in [0, 1]")
         checks.period("sample_period", sample_period)
@@ -287,12 +300,3 @@ class FingertipTactileSensor(LeafSystem):
 
     def _out_X_WP(self, context, output) -> None:
         output.set_value(list(self._reading.Eval(context).X_WP))
-
-
-def _check_nonneg(name: str, value) -> None:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not a number") from None
-    if not math.isfinite(v) or v < 0:
-        raise ValueError(f"{name} = {value!r} must be finite and >= 0")

@@ -35,6 +35,16 @@ class JointDeltaCommander(LeafSystem):
     two states). The targets live in the Context (discrete state), so a reset to the
     default context restores the start pose.
 
+    .. pydrake_system::
+
+        name: JointDeltaCommander
+        input_ports:
+        - action
+        output_ports:
+        - arm_desired_state
+        - gripper_desired_state
+        - joint_targets
+
     Input ports:
       action (7)
     Output ports:

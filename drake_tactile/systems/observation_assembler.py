@@ -25,6 +25,17 @@ class ObservationAssembler(LeafSystem):
     pads (6), z (n_latent), z_completed (n_latent)]: 40 + 2 n_latent values. The
     shape-independent variant (``latent_size=0``) has no z inputs and 40 values.
 
+    .. pydrake_system::
+
+        name: ObservationAssembler
+        input_ports:
+        - state
+        - body_poses
+        - z (optional)
+        - z_completed (optional)
+        output_ports:
+        - observation
+
     Input ports:
       state: the plant's state [q, v].
       body_poses: the plant's body poses (vector of RigidTransform).
@@ -49,14 +60,20 @@ class ObservationAssembler(LeafSystem):
         self._pad_idx = [int(b.index()) for b in pad_bodies]
         self._p_BPadFace = np.asarray(p_BPadFace, dtype=float)
         self._latent_size = int(latent_size)
-        n_state = len(self._state_idx)
-        self.robot_size = n_state + 3 * (len(self._link_idx) + len(self._pad_idx))
+        sizes = [("q", len(q_idx)), ("v", len(v_idx)), ("p_WL", 3 * len(self._link_idx))]
+        sizes += [("p_WPadFace", 3 * len(self._pad_idx))]
+        sizes += [("z", self._latent_size), ("z_completed", self._latent_size)] if self._latent_size else []
+        ends = np.cumsum([n for _, n in sizes])
+        self.layout: dict[str, slice] = {name: slice(int(e - n), int(e)) for (name, n), e in zip(sizes, ends)}
+        """The observation's parts by name, in order: q, v, p_WL, p_WPadFace and, with shape
+        codes, z and z_completed (the order ``_calc`` concatenates them in)."""
+        self.robot_size = int(ends[3])
         self._state = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         if self._latent_size:
             self._z = self.DeclareVectorInputPort("z", self._latent_size)
             self._z_completed = self.DeclareVectorInputPort("z_completed", self._latent_size)
-        self.DeclareVectorOutputPort("observation", self.robot_size + 2 * self._latent_size, self._calc)
+        self.DeclareVectorOutputPort("observation", int(ends[-1]), self._calc)
 
     @property
     def latent_size(self) -> int:

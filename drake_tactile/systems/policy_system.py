@@ -7,7 +7,7 @@ from typing import Callable
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from drake_tactile.systems import _checks as checks
+from drake_tactile import checks
 
 POLICY_LEAD = 1e-3
 """How long (s) before each action step's start the PolicySystem picks its action. Less
@@ -24,6 +24,14 @@ class PolicySystem(LeafSystem):
     step k (and not the one of step k - 1, as two updates at the same instant would
     give), the policy updates ``lead`` seconds earlier, at t = k * period - lead, and
     once at initialization for step 0.
+
+    .. pydrake_system::
+
+        name: PolicySystem
+        input_ports:
+        - observation
+        output_ports:
+        - action
 
     Input ports:
       observation (observation_size)

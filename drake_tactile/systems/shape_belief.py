@@ -19,6 +19,16 @@ class ShapeBelief(LeafSystem):
     the gym env (one observation per action step) it runs once per action step, not
     once per physics step.
 
+    .. pydrake_system::
+
+        name: ShapeBelief
+        input_ports:
+        - point_cloud
+        output_ports:
+        - z
+        - z_completed
+        - belief
+
     Input ports:
       point_cloud: a pydrake.perception.PointCloud (world frame).
     Output ports:

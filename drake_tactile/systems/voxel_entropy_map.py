@@ -47,7 +47,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_tactile.systems import _checks as checks
+from drake_tactile import checks
 
 LN2 = math.log(2.0)
 
@@ -376,6 +376,21 @@ class VoxelEntropyMap(LeafSystem):
     ``information_gain`` is the gain of the samples at k T - T, ..., k T - dt: the gain
     of the step just simulated (DrakeGymEnv's reward), and the step gains of an episode
     sum to ``cumulative_gain``.
+
+    .. pydrake_system::
+
+        name: VoxelEntropyMap
+        input_ports:
+        - touch
+        - p_WC
+        - X_WP
+        output_ports:
+        - information_gain
+        - cumulative_gain
+        - entropy
+        - explored_cells
+        - observed_cells
+        - voxel_cells
 
     Input ports:
       touch (2): per pad (left, right), 1 for a touch, 0 for none.
