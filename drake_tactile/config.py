@@ -161,6 +161,14 @@ class StationConfig:
     pad: PadConfig = field(default_factory=PadConfig)
     """The fingertip pads' contact properties."""
 
+    # Drake's MultibodyPlantConfig compares by identity and does not pickle: compare and
+    # pickle (for SubprocVecEnv and Ray) through the YAML instead.
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and dump_config(self) == dump_config(other)
+
+    def __reduce__(self):
+        return _station_from_yaml, (dump_config(self),)
+
     def validate(self) -> "StationConfig":
         """Checks every field; raises ConfigError naming the bad value. Returns self."""
         if self.object == MESH_SLOT:
@@ -398,6 +406,10 @@ def load_config(path_or_text: str | Path, schema=StationConfig, *, from_string: 
     except (RuntimeError, TypeError, ValueError, AssertionError, AttributeError) as e:  # what pydrake raises
         raise ConfigError(f"{source}: invalid {schema.__name__}: {e}") from None
     return cfg
+
+
+def _station_from_yaml(text: str) -> StationConfig:
+    return yaml_load_typed(schema=StationConfig, data=text)
 
 
 def dump_config(cfg) -> str:

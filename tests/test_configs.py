@@ -11,7 +11,7 @@ from tiny_sac import tiny_config
 from drake_tactile.cli import main
 from drake_tactile.config import ConfigError, StationConfig, dump_config, load_config
 from drake_tactile.rl.policy_io import load_policy
-from drake_tactile.rl.train import TrainConfig, TrainStage, export_checkpoint, start_steps, train_policy
+from drake_tactile.rl.train import TrainConfig, TrainStage, config_record, export_checkpoint, start_steps, train_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
@@ -113,7 +113,7 @@ def test_committed_policies_were_made_by_their_recipe(folder, name, seed):
         assert start_steps(recipe) < steps <= recipe.total_steps
         assert steps % recipe.selection.every == 0 or steps == recipe.total_steps
     assert policy.config["seed"] == recipe.seed
-    last = dataclasses.asdict(recipe.stage_configs("run")[-1])
+    last = config_record(recipe.stage_configs("run")[-1])
     recorded = policy.config["train_config"]
     # Policies from before a field existed record no value for it; init_from named the run
     # folder the last stage went on from.
@@ -125,7 +125,7 @@ def test_committed_policies_were_made_by_their_recipe(folder, name, seed):
 def test_the_corpus_recipes_differ_only_where_they_say(variant):
     """Recipe 3 is recipe 2 with the reward reweighted (a contact point pays the same in
     SAC's units, Eq. 7 a tenth); each pair differs only in the shape input."""
-    warm, touch = (dataclasses.asdict(_recipe(f"{variant}_gen_{r}")) for r in ("warm", "touch"))
+    warm, touch = (config_record(_recipe(f"{variant}_gen_{r}")) for r in ("warm", "touch"))
     differing = {key for key in warm if warm[key] != touch[key]}
     assert differing == {"policy_name", "reward_scale", "contact_reward"}
     assert touch["reward_scale"] * touch["contact_reward"] == pytest.approx(
@@ -133,14 +133,14 @@ def test_the_corpus_recipes_differ_only_where_they_say(variant):
     )
     assert touch["reward_scale"] == pytest.approx(warm["reward_scale"] / 10)
     for recipe in ("warm", "touch"):
-        sdp, dr = (dataclasses.asdict(_recipe(f"{v}_gen_{recipe}")) for v in ("sdp", "dr"))
+        sdp, dr = (config_record(_recipe(f"{v}_gen_{recipe}")) for v in ("sdp", "dr"))
         assert {key for key in sdp if sdp[key] != dr[key]} == {"policy_name", "variant", "encoder"}
 
 
 def test_recipe_4_is_recipe_3_with_the_shape_codes_scaled():
     """sdp_gen_scaled differs from sdp_gen_touch only in the factor on the shape codes;
     its DR twin is dr_gen_touch, which has no shape codes to scale."""
-    touch, scaled = (dataclasses.asdict(_recipe(name)) for name in ("sdp_gen_touch", "sdp_gen_scaled"))
+    touch, scaled = (config_record(_recipe(name)) for name in ("sdp_gen_touch", "sdp_gen_scaled"))
     assert {key for key in touch if touch[key] != scaled[key]} == {"policy_name", "shape_input_scale"}
     assert scaled["shape_input_scale"] == 0.1
     assert _recipe("dr_gen_touch").shape_input_scale == 1.0
@@ -148,7 +148,7 @@ def test_recipe_4_is_recipe_3_with_the_shape_codes_scaled():
 
 def test_recipe_5_is_recipe_4_with_the_longer_trained_encoder():
     """sdp_gen_long differs from sdp_gen_scaled only in the encoder it reads."""
-    scaled, long = (dataclasses.asdict(_recipe(name)) for name in ("sdp_gen_scaled", "sdp_gen_long"))
+    scaled, long = (config_record(_recipe(name)) for name in ("sdp_gen_scaled", "sdp_gen_long"))
     assert {key for key in scaled if scaled[key] != long[key]} == {"policy_name", "encoder"}
     assert long["encoder"] == "models/encoder/general_long"
 
@@ -181,6 +181,26 @@ def test_station_config_is_the_default():
     assert dump_config(load_config(CONFIGS / "station" / "default.yaml")) == dump_config(StationConfig())
 
 
+def test_a_recipe_holds_its_scenario_and_the_env_simulates_it(tmp_path):
+    """TrainConfig.station and .perception: the world and the sensing are part of the recipe,
+    recorded in the run's config.yaml and passed to the env; a bad value is named."""
+    from drake_tactile.rl.env import TactileExploreEnv
+
+    recipe = "variant: dr\nstation:\n  plant:\n    time_step: 0.02\nperception:\n  sample_rate: 10.0\n"
+    cfg = load_config(recipe, TrainConfig, from_string=True)
+    assert cfg.station.plant.time_step == 0.02 and cfg.perception.sample_rate == 10.0
+    assert cfg.station != StationConfig() and load_config(dump_config(cfg), TrainConfig, from_string=True) == cfg
+    env = TactileExploreEnv(**{**cfg.env_kwargs(), "objects": ["box"]})
+    assert env.station_config.plant.time_step == 0.02 and env.station_config.objects == ["box"]
+    assert env.exploration.GetSubsystemByName("contact_point_cloud").sample_period == pytest.approx(0.1)
+    env.close()
+    assert load_config("variant: dr", TrainConfig, from_string=True).station == StationConfig()
+    with pytest.raises(ConfigError, match=r"station: plant.time_step = -0.01 must be > 0"):
+        load_config("variant: dr\nstation:\n  plant:\n    time_step: -0.01\n", TrainConfig, from_string=True)
+    with pytest.raises(ConfigError, match="perception: action_period 1.0 s holds 0.5 samples"):
+        load_config("variant: dr\nperception:\n  sample_rate: 0.5\n", TrainConfig, from_string=True)
+
+
 def test_staged_training_goes_on_from_each_stage_and_resumes(tmp_path):
     cfg = tiny_config(total_steps=40, stages=[TrainStage(total_steps=20), TrainStage(40, [1, 1, 1, 1, 3])])
     run = tmp_path / "run"
@@ -208,3 +228,19 @@ def test_staged_training_goes_on_from_each_stage_and_resumes(tmp_path):
     other = dataclasses.replace(longer, seed=1)
     with pytest.raises(ConfigError, match="holds a run with a different config"):
         train_policy(other, run)
+
+
+def test_two_envs_in_subprocesses_simulate_the_recipes_scenario():
+    """n_envs > 1: each SubprocVecEnv worker gets the recipe's station and perception
+    (StationConfig pickles through its YAML; Drake's MultibodyPlantConfig does not pickle)."""
+    from drake_tactile.rl.train import make_vec_env
+
+    cfg = tiny_config(n_envs=2, episode_steps=2, station=StationConfig(max_joint_step=0.05)).validate()
+    envs = make_vec_env(cfg)
+    try:
+        assert [s.max_joint_step for s in envs.get_attr("station_config")] == [0.05, 0.05]
+        envs.reset()
+        _, rewards, _, _ = envs.step([[0, 1, 0, 0, 0, 0, 0]] * 2)
+        assert rewards.shape == (2,)
+    finally:
+        envs.close()

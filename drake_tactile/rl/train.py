@@ -37,8 +37,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from drake_tactile.config import EPISODE_STEPS, ConfigError, dump_config
+from drake_tactile.config import EPISODE_STEPS, ConfigError, StationConfig, dump_config
 from drake_tactile.objects import DEFAULT_MESH_SIZE, LIBRARY_OBJECTS, TRAINING_OBJECTS, check_mesh_size
+from drake_tactile.perception import PerceptionConfig
 from drake_tactile.rl.checkpoint_selection import CheckpointSelection
 from drake_tactile.rl.policy_io import ALGOS
 
@@ -108,6 +109,14 @@ class TrainConfig:
 
     episode_steps: int = EPISODE_STEPS
     """Steps per episode (the paper's 120 s episodes of 1 s steps)."""
+
+    station: StationConfig = field(default_factory=StationConfig)
+    """The simulated world the env steps: plant and contact, robot, action period
+    (``configs/station/``). Its object fields are not used: the env loads the objects it
+    draws (``objects`` or ``object``)."""
+
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    """The tactile sensing: the fingertip sensors, the point cloud and the voxel map."""
 
     n_envs: int = 1
     """Parallel envs (SubprocVecEnv when > 1)."""
@@ -258,6 +267,11 @@ class TrainConfig:
                 raise ConfigError(f"{name} = {value!r} must be an integer >= 1")
         if self.learning_starts < 0:
             raise ConfigError(f"learning_starts = {self.learning_starts!r} must be >= 0")
+        for name, part in (("station", self.station), ("perception", self.perception)):
+            try:
+                part.validate(self.station.action_period) if name == "perception" else part.validate()
+            except ConfigError as e:
+                raise ConfigError(f"{name}: {e}") from None
         for name in ("learning_rate", "tau", "reward_scale"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} = {getattr(self, name)!r} must be > 0")
@@ -353,6 +367,8 @@ class TrainConfig:
                 encoder=self.encoder,
                 contact_reward=self.contact_reward,
                 object_weights=weights,
+                station_config=self.station,
+                perception_config=self.perception,
             )
         objects = drawn if self.variant == "dr" else [self.object]
         return dict(
@@ -362,6 +378,8 @@ class TrainConfig:
             with_belief=False,
             contact_reward=self.contact_reward,
             object_weights=weights,
+            station_config=self.station,
+            perception_config=self.perception,
         )
 
 
@@ -995,6 +1013,15 @@ def inherit_history(base_dir: "str | Path", run_dir: "str | Path", start_steps: 
         _write_timing(timing, sessions + [s for s in own if "from" not in s])
 
 
+def config_record(cfg: TrainConfig) -> dict:
+    """``cfg`` as plain JSON values: what a policy's ``policy.json`` records as ``train_config``."""
+    import yaml
+
+    record = json.loads(json.dumps(dataclasses.asdict(dataclasses.replace(cfg, station=None))))
+    record["station"] = yaml.safe_load(dump_config(cfg.station))  # Drake's MultibodyPlantConfig: via its YAML
+    return record
+
+
 def _save_actor(model, cfg: TrainConfig, directory: Path, name: str) -> Path:
     """The actor of ``model`` as a policy directory, with the metadata of run ``cfg``."""
     from drake_tactile.rl.policy_io import save_policy
@@ -1010,7 +1037,7 @@ def _save_actor(model, cfg: TrainConfig, directory: Path, name: str) -> Path:
         objects=cfg.objects if cfg.objects is not None else kwargs["objects"],
         total_steps=int(model.num_timesteps),
         seed=cfg.seed,
-        train_config=json.loads(json.dumps(dataclasses.asdict(cfg))),
+        train_config=config_record(cfg),
         encoder="encoder" if cfg.variant == "sdp" else None,
     )
 
