@@ -6,20 +6,18 @@ from __future__ import annotations
 import csv
 
 import pytest
+from tiny_sac import tiny_config
 
 from drake_tactile.config import ConfigError, load_config
 from drake_tactile.rl.train import TrainConfig, train_policy
 
 
 def test_dr_trains_on_corpus_shapes_and_logs_their_names(tmp_path):
-    cfg = TrainConfig(
-        variant="dr",
+    cfg = tiny_config(
         objects="corpus:train:3",
         total_steps=24,
         episode_steps=6,
         learning_starts=8,
-        batch_size=8,
-        net_arch=[16, 16],
         checkpoint_every=24,
         buffer_size=500,
     )

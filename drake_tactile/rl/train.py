@@ -267,11 +267,14 @@ class TrainConfig:
                 raise ConfigError(f"{name} = {value!r} must be an integer >= 1")
         if self.learning_starts < 0:
             raise ConfigError(f"learning_starts = {self.learning_starts!r} must be >= 0")
-        for name, part in (("station", self.station), ("perception", self.perception)):
-            try:
-                part.validate(self.station.action_period) if name == "perception" else part.validate()
-            except ConfigError as e:
-                raise ConfigError(f"{name}: {e}") from None
+        try:
+            self.station.validate()
+        except ConfigError as e:
+            raise ConfigError(f"station: {e}") from None
+        try:
+            self.perception.validate(self.station.action_period)
+        except ConfigError as e:
+            raise ConfigError(f"perception: {e}") from None
         for name in ("learning_rate", "tau", "reward_scale"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} = {getattr(self, name)!r} must be > 0")
