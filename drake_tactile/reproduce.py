@@ -54,9 +54,9 @@ from drake_tactile.resources import configs_dir, models_dir
 ROOT = Path(__file__).resolve().parent.parent
 """The checkout (the git commit recorded with each artefact, the report's folders)."""
 RESULTS = ROOT / "docs" / "results"
+"""Where the report's artefacts live: ``RESULTS / <artefact>``."""
 QUICK_RESULTS = Path("out") / "quick"
 """Where ``--quick`` writes without ``--out``: never over the report's committed results."""
-"""Where the report's artefacts live: ``RESULTS / <artefact>``."""
 
 
 @dataclass(frozen=True)
@@ -530,12 +530,13 @@ def seeds(
     log: Callable[[str], None] = print,
 ) -> dict[str, Path]:
     """SDP − DR per training seed in ``out``: each seed's pair evaluated as Table III
-    (sampled actions) into ``out/seedN``, and ``seeds.md`` and ``sdp_minus_dr.png``
-    (``drake_tactile.rl.seed_stats``). A pair missing from ``SEED_REPLICATES`` (or with
+    (sampled actions) into ``out/seedN``, ``seeds.md`` and ``sdp_minus_dr.png`` (per seed),
+    and ``seed_stats.{md,json}`` and ``per_seed.png`` (over seeds: mean, interval, paired
+    test; ``drake_tactile.rl.seed_stats``). A pair missing from ``SEED_REPLICATES`` (or with
     ``retrain``) is trained from its recipe with that seed into ``runs`` (seed 0) or
     ``runs/seedN``."""
 
-    from drake_tactile.rl.seed_stats import plot_seed_differences, rename_columns, seed_table
+    from drake_tactile.rl.seed_stats import plot_seed_differences, rename_columns, seed_table, write_seed_stats
 
     if budget.trials < 2:
         raise ValueError(f"seeds needs at least 2 trials per cell for Welch's test; the budget has {budget.trials}")
@@ -561,7 +562,18 @@ def seeds(
         + seed_table(by_seed)
     )
     png = plot_seed_differences(by_seed, out / "sdp_minus_dr.png")
-    return {"md": md, "png": png, "record": _record(out, "seeds", budget, started, policies=used)}
+    over_seeds = write_seed_stats(
+        by_seed,
+        out,
+        title="Table III over training seeds",
+        intro="Written by `drake-tactile reproduce seeds`: the seed-level view of `seeds.md`.",
+    )
+    return {
+        "md": md,
+        "png": png,
+        "seed_stats": over_seeds["md"],
+        "record": _record(out, "seeds", budget, started, policies=used),
+    }
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,8 @@ rule holds for editable and non-editable installs. Each folder is looked for in 
    ships both folders inside the wheel, see ``setup.py``).
 
 A folder found nowhere raises ``ResourceNotFoundError`` naming every place looked at.
+Recipes name committed files as ``models/...`` paths; ``committed_path`` finds them the
+same way when the working directory is not a checkout.
 """
 
 from __future__ import annotations
@@ -64,3 +66,21 @@ def station_encoder_dir() -> Path:
 def configs_dir(*parts: str) -> Path:
     """The ``configs/`` folder (or ``configs/<parts...>``): station scenario and training recipes."""
     return _resolve("configs", CONFIGS_ENV).joinpath(*parts)
+
+
+def committed_path(path: str | Path) -> Path:
+    """A path as a recipe writes it (``models/encoder/general``): as given when it exists
+    (relative to the working directory), else the same path inside the committed
+    ``models/`` or ``configs/`` folder when it is there, so that a recipe runs from any
+    directory and from a non-editable install. Other paths are returned unchanged."""
+    given = Path(path).expanduser()
+    if given.exists() or given.is_absolute() or len(given.parts) < 2:
+        return given
+    folder = {"models": models_dir, "configs": configs_dir}.get(given.parts[0])
+    if folder is None:
+        return given
+    try:
+        found = folder(*given.parts[1:])
+    except ResourceNotFoundError:
+        return given
+    return found if found.exists() else given

@@ -201,6 +201,32 @@ def test_a_recipe_holds_its_scenario_and_the_env_simulates_it(tmp_path):
         load_config("variant: dr\nperception:\n  sample_rate: 0.5\n", TrainConfig, from_string=True)
 
 
+def test_a_policy_is_evaluated_in_the_scenario_its_recipe_recorded(tmp_path):
+    """policy.json records the recipe's station and perception; evaluate builds that world
+    for the policy, and the defaults for a policy without them (and for random)."""
+    from drake_tactile.perception import PerceptionConfig
+    from drake_tactile.rl import evaluate as ev
+
+    cfg = dataclasses.replace(
+        tiny_config(total_steps=10),
+        station=load_config("plant:\n  time_step: 0.02\n", StationConfig, from_string=True),
+        perception=PerceptionConfig(sample_rate=10.0),
+    )
+    policy = train_policy(cfg, tmp_path / "run")
+    spec = ev.resolve_policy(str(policy))
+    assert spec.station == cfg.station and spec.perception == cfg.perception
+    env = spec.make_env(["box"], 3)
+    assert env.station_config.plant.time_step == 0.02
+    assert env.exploration.GetSubsystemByName("contact_point_cloud").sample_period == pytest.approx(0.1)
+    env.close()
+    results = ev.evaluate([str(policy), "random"], ["box"], trials=1, episode_steps=3, progress=False)
+    assert set(results["contact_points"]["box"]) == {spec.name, "random"}
+    assert ev.resolve_policy("random").station == StationConfig()
+    # Committed policies exported before recipes held a scenario were trained in the defaults.
+    assert "station" not in load_policy(ROOT / "models" / "policies" / "dr").config["train_config"]
+    assert ev.resolve_policy("dr").station == StationConfig()
+
+
 def test_staged_training_goes_on_from_each_stage_and_resumes(tmp_path):
     cfg = tiny_config(total_steps=40, stages=[TrainStage(total_steps=20), TrainStage(40, [1, 1, 1, 1, 3])])
     run = tmp_path / "run"

@@ -165,6 +165,8 @@ def test_seeds_compare_the_committed_pairs(monkeypatch, tmp_path):
     table = written["md"].read_text()
     assert "| object | seed 0: SDP − DR (p) | seed 1: SDP − DR (p) |" in table and "\n| box | " in table
     assert written["png"].is_file()
+    over_seeds = written["seed_stats"].read_text()
+    assert "mean over 2 seeds [95% interval over seeds]" in over_seeds and (tmp_path / "per_seed.png").is_file()
     # Each seed's own Table III, under the committed policies' names.
     assert "| object | sdp | dr |" in (tmp_path / "seed0" / "table3.md").read_text()
     assert "| object | sdp_seed1 | dr_seed1 |" in (tmp_path / "seed1" / "table3.md").read_text()

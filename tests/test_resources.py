@@ -91,3 +91,23 @@ def test_a_wheel_carries_models_and_configs_and_finds_them(tmp_path):
         env={k: v for k, v in os.environ.items() if k not in (MODELS_ENV, CONFIGS_ENV)},
     ).stdout.split()
     assert out == [str(site / "drake_tactile" / "_data" / "models"), str(site / "drake_tactile" / "_data" / "configs")]
+
+
+def test_a_recipes_models_path_is_found_outside_the_checkout(monkeypatch, tmp_path):
+    """``models/...`` in a recipe (encoder, init_from) names the committed folder from any
+    working directory; a path that exists where it is given is taken as given."""
+    from drake_tactile.config import load_config
+    from drake_tactile.resources import committed_path
+    from drake_tactile.rl.policy_io import load_policy
+    from drake_tactile.rl.train import TrainConfig, start_steps
+
+    monkeypatch.delenv(MODELS_ENV, raising=False)
+    monkeypatch.chdir(tmp_path)
+    assert committed_path("models/encoder/general") == ROOT / "models" / "encoder" / "general"
+    assert committed_path("models/policies/nowhere") == Path("models/policies/nowhere")
+    assert committed_path("runs/dr") == Path("runs/dr")
+    (tmp_path / "models" / "encoder" / "general").mkdir(parents=True)
+    assert committed_path("models/encoder/general") == Path("models/encoder/general")
+    recipe = load_config(configs_dir("train", "sdp_gen_warm.yaml"), TrainConfig)
+    assert recipe.init_from == "models/policies/dr"
+    assert start_steps(recipe) == load_policy(ROOT / "models" / "policies" / "dr").config["total_steps"]

@@ -19,7 +19,8 @@ For policies with a shape belief (SDP), ``final_belief`` holds each trial's fina
 over the reference objects (every row, meshes included) and ``belief_top1`` the fraction of
 trials whose final belief puts strictly the most mass on the true object (rows that are a
 training object only). Trial i of every policy uses the same seed, so the policies see the
-same sensor noise draws.
+same sensor noise draws. Each trained policy runs in the scenario its recipe recorded
+(policy.json's ``train_config``: ``station`` and ``perception``), ``random`` in the defaults.
 """
 
 from __future__ import annotations
@@ -28,13 +29,13 @@ import csv
 import hashlib
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
 
-from drake_tactile.config import EPISODE_STEPS
+from drake_tactile.config import EPISODE_STEPS, StationConfig, load_config
 from drake_tactile.objects import (
     DEFAULT_MESH_SIZE,
     LIBRARY_OBJECTS,
@@ -42,6 +43,7 @@ from drake_tactile.objects import (
     TRAINING_OBJECTS,
     check_mesh_size,
 )
+from drake_tactile.perception import PerceptionConfig
 from drake_tactile.resources import models_dir
 
 
@@ -68,6 +70,39 @@ class PolicySpec:
     encoder: Path | None = None
     fingerprint: str = ""
     """sha256 of the files that fix its actions (weights, config, encoder); "" for random."""
+    station: StationConfig = field(default_factory=StationConfig)
+    """The station it was trained in (its object fields are set by the env)."""
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    """The perception it was trained with."""
+
+    def make_env(self, objects, episode_steps: int, with_belief: bool = False):
+        """A TactileExploreEnv over ``objects`` in this policy's scenario, with its observation."""
+        from drake_tactile.rl.env import TactileExploreEnv
+
+        return TactileExploreEnv(
+            objects,
+            self.observation,
+            episode_steps,
+            station_config=self.station,
+            perception_config=self.perception,
+            encoder=self.encoder,
+            with_belief=with_belief,
+        )
+
+
+def recorded_scenario(policy_config: dict) -> tuple[StationConfig, PerceptionConfig]:
+    """The station and perception a policy was trained in, from its policy.json
+    (``train_config``'s ``station`` and ``perception``); the defaults where they are not
+    recorded (policies exported before recipes held their scenario were trained in them)."""
+    import yaml
+
+    record = policy_config.get("train_config") or {}
+    station, perception = StationConfig(), PerceptionConfig()
+    if record.get("station") is not None:
+        station = load_config(yaml.safe_dump(record["station"]), StationConfig, from_string=True)
+    if record.get("perception") is not None:
+        perception = load_config(yaml.safe_dump(record["perception"]), PerceptionConfig, from_string=True)
+    return station, perception
 
 
 def resolve_policy(name: str, policies_dir: str | Path | None = None, stochastic: bool = False) -> PolicySpec:
@@ -93,8 +128,15 @@ def resolve_policy(name: str, policies_dir: str | Path | None = None, stochastic
     encoder = directory / policy.config["encoder"] if policy.config.get("encoder") else None
     make_act = (lambda seed: policy.stochastic(seed)) if stochastic else (lambda seed: policy)
     files = [directory / "policy.json", directory / "policy.safetensors"] + ([encoder] if encoder else [])
+    station, perception = recorded_scenario(policy.config)
     return PolicySpec(
-        policy.config.get("name", directory.name), make_act, policy.config["observation"], encoder, _sha256(*files)
+        policy.config.get("name", directory.name),
+        make_act,
+        policy.config["observation"],
+        encoder,
+        _sha256(*files),
+        station,
+        perception,
     )
 
 
@@ -352,7 +394,6 @@ def evaluate(
         return merge_results(*cells.values())
 
     from drake_tactile.exploration import reference_names
-    from drake_tactile.rl.env import TactileExploreEnv
 
     cache = _PartCache(parts_dir, trials, seed, episode_steps, stochastic)
     results = {k: {o.row: {} for o in objects} for k in METRICS + ("belief_top1", "final_belief")}
@@ -375,14 +416,7 @@ def evaluate(
         for group in (library, meshes):
             if group:
                 entries = list({_entry_name(o.entry): o.entry for o in group}.values())
-                envs.append(
-                    (
-                        TactileExploreEnv(
-                            entries, spec.observation, episode_steps, encoder=spec.encoder, with_belief=False
-                        ),
-                        group,
-                    )
-                )
+                envs.append((spec.make_env(entries, episode_steps), group))
         for env, objs in envs:
             for obj in objs:
                 for trial in range(trials):
@@ -662,10 +696,9 @@ def belief_plot(
     ``stochastic``: sampled actions seeded with ``seed`` (see ``resolve_policy``)."""
     from drake_tactile.exploration import reference_names
     from drake_tactile.figures import save_figure, subplots
-    from drake_tactile.rl.env import TactileExploreEnv
 
     spec = resolve_policy(policy, policies_dir, stochastic)
-    env = TactileExploreEnv([object_name], spec.observation, episode_steps, encoder=spec.encoder, with_belief=True)
+    env = spec.make_env([object_name], episode_steps, with_belief=True)
     ep = run_episode(env, spec.make_act(seed), object_name, seed, record_belief=True)
     names = reference_names(env.exploration)
     env.close()

@@ -438,9 +438,22 @@ def _is_policy_dir(path: "str | Path") -> bool:
     return (Path(path) / POLICY_CONFIG).is_file()
 
 
+def _with_committed_paths(cfg: TrainConfig) -> TrainConfig:
+    """``cfg`` with its ``init_from`` and ``encoder`` found by ``resources.committed_path``
+    (a ``models/...`` path works outside the checkout)."""
+    from drake_tactile.resources import committed_path
+
+    return dataclasses.replace(
+        cfg,
+        init_from=str(committed_path(cfg.init_from)) if cfg.init_from else cfg.init_from,
+        encoder=str(committed_path(cfg.encoder)) if cfg.encoder else cfg.encoder,
+    )
+
+
 def start_steps(cfg: TrainConfig) -> int:
     """The step count a run of ``cfg`` starts from: a warm start's (``init_from``, whose
     steps the run counts on from), else 0."""
+    cfg = _with_committed_paths(cfg)
     if cfg.init_from is None:
         return 0
     if _is_policy_dir(cfg.init_from):
@@ -793,7 +806,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     checkpoint of that step and raises TrainingInterrupted; calling it again resumes."""
     import torch
 
-    cfg.validate()
+    cfg = _with_committed_paths(cfg.validate())
     _check_meshes(cfg)
     if cfg.stages:
         return _train_stages(cfg, Path(run_dir), resume)
