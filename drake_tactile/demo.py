@@ -69,7 +69,9 @@ def run_policy_demo(
     series beside it (same name, ``.csv``). Returns a summary dict.
 
     ``seed``: the policy samples its actions from SAC's distribution with this seed, as
-    ``evaluate --stochastic`` (Table III) does; None takes the mean action instead."""
+    ``evaluate --stochastic`` (Table III) does; None takes the mean action instead.
+    ``base_config``: the station (default: the one the policy was trained in, as
+    ``evaluate`` uses; the perception is always the policy's)."""
     import numpy as np
     from pydrake.systems.analysis import Simulator
     from tqdm import tqdm
@@ -78,6 +80,7 @@ def run_policy_demo(
     from drake_tactile.exploration import make_exploration
     from drake_tactile.objects import load_object_mesh
     from drake_tactile.replay_page import EpisodeLog, episode_page, slim_replay
+    from drake_tactile.rl.evaluate import recorded_scenario
     from drake_tactile.rl.policy_io import load_policy
     from drake_tactile.viz import start_meshcat
 
@@ -91,7 +94,8 @@ def run_policy_demo(
     policy = saved if seed is None else saved.stochastic(int(seed))
     # A robot-only policy still gets the belief and shape layers from the station encoder.
     encoder = policy_dir / policy.config["encoder"] if policy.config.get("encoder") else station_encoder_dir()
-    config = base_config or StationConfig()
+    trained_station, perception = recorded_scenario(saved.config)
+    config = base_config or trained_station
     if object_name == "user":
         config = dataclasses.replace(config, objects=[], object="user")
     else:
@@ -109,6 +113,7 @@ def run_policy_demo(
     loop = make_exploration(
         policy.config["observation"],
         config,
+        perception,
         shape_model=encoder,
         policy=policy,
         meshcat=meshcat,
