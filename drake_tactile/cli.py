@@ -12,13 +12,14 @@ from drake_tactile.errors import InputError
 from drake_tactile.objects import DEFAULT_MESH_SIZE
 
 
-def _station_config(args) -> StationConfig:
+def _station_config(args, default: StationConfig | None = None) -> StationConfig:
+    """The station of ``--config`` (else ``default``, else the defaults) with ``--object``."""
     from pathlib import Path
 
     from drake_tactile.objects import MESH_SUFFIXES, check_object_name
     from drake_tactile.viz import station_config_for
 
-    base = load_config(args.config) if args.config else None
+    base = load_config(args.config) if args.config else default
     if Path(args.object).suffix.lower() not in MESH_SUFFIXES:
         check_object_name(args.object)
         for flag, value in (("--size", args.size), ("--scale", args.scale)):
@@ -83,9 +84,10 @@ def cmd_demo(args) -> int:
     """A trained policy (default: the committed SDP) explores an object; writes a
     Meshcat HTML replay. ``--scripted`` runs the scripted poke grid instead."""
 
-    from drake_tactile.demo import run_policy_demo
+    from drake_tactile.demo import run_policy_demo, trained_station
 
-    config = _station_config(args)
+    # A policy runs in the station it was trained in unless --config gives another.
+    config = _station_config(args, None if args.scripted else trained_station(args.policy))
     if args.scripted:
         from drake_tactile.viz import record_layered_exploration
 

@@ -52,6 +52,19 @@ def demo_legend(object_name: str) -> list[tuple[str, str]]:
     ]
 
 
+def trained_station(policy_dir: str | Path | None = None) -> StationConfig:
+    """The station the policy in ``policy_dir`` (default the committed SDP) was trained in
+    (``rl.evaluate.recorded_scenario``); the defaults when it has no policy.json (the demo
+    then says what is missing)."""
+    from drake_tactile.rl.evaluate import recorded_scenario
+    from drake_tactile.rl.policy_io import load_policy
+
+    policy_dir = Path(policy_dir) if policy_dir is not None else models_dir("policies", "sdp")
+    if not (policy_dir / "policy.json").is_file():
+        return StationConfig()
+    return recorded_scenario(load_policy(policy_dir).config)[0]
+
+
 def run_policy_demo(
     html_path: str | Path,
     object_name: str = "box",

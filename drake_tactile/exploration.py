@@ -56,6 +56,9 @@ SHAPE_OBSERVATIONS: tuple[str, ...] = ("shape", "frontier")
 
 SHAPE_BELIEF = "shape_belief"
 """Name of the ShapeBelief that ``add_exploration`` adds (with a shape model)."""
+TABLE_BAND = 0.005
+"""The table top is the plane z = 0; contact points below this height (m) are table
+contacts: not counted as explored area, and not a frontier target."""
 SHAPE_FRONTIER = "shape_frontier"
 """Name of the ShapeFrontier that ``add_exploration`` adds (``observation="frontier"``)."""
 
@@ -115,10 +118,11 @@ def add_exploration(
     contact_reward: float = 0.0,
     reward_scale: float = 1.0,
 ) -> Exploration:
-    """Adds the station, perception, ShapeBelief (for "shape", or with a ``shape_model``),
-    ObservationAssembler and ExplorationReward to ``builder``, connected, named as
+    """Adds the station, perception, ShapeBelief (for "shape" and "frontier", or with a
+    ``shape_model``), ShapeFrontier (for "frontier"), ObservationAssembler and
+    ExplorationReward to ``builder``, connected, named as
     ``make_exploration`` lists; exports nothing. The arguments are ``make_exploration``'s,
-    except that ``shape_model=None`` means the default encoder for "shape"."""
+    except that ``shape_model=None`` means the default encoder for "shape" and "frontier"."""
     if observation not in OBSERVATIONS:
         raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
     config = (station_config or StationConfig()).validate()
@@ -137,13 +141,20 @@ def add_exploration(
     fingers = finger_bodies(station)
     pads = [fingers[s] for s in PAD_NAMES]
     p_FFace = np.array(pad_geometry().p_FFace)
+    table_band = TABLE_BAND if config.table else -math.inf
     frontier = None
     if observation == "frontier":
         from drake_tactile.systems.shape_frontier import FRONTIER_SIZE, ShapeFrontier
 
         frontier = builder.AddNamedSystem(
             SHAPE_FRONTIER,
-            ShapeFrontier(shape_belief.model, config.object_position, [int(b.index()) for b in pads], p_FFace),
+            ShapeFrontier(
+                shape_belief.model,
+                config.object_position,
+                [int(b.index()) for b in pads],
+                p_FFace,
+                min_height=table_band,
+            ),
         )
         builder.Connect(shape_belief.GetOutputPort("z_completed"), frontier.GetInputPort("z_completed"))
         builder.Connect(perception.cloud.GetOutputPort("point_cloud"), frontier.GetInputPort("point_cloud"))
@@ -168,10 +179,8 @@ def add_exploration(
         builder.Connect(frontier.GetOutputPort("frontier"), assembler.GetInputPort("frontier"))
 
     voxels, cloud, sensor = perception.voxel_map, perception.cloud, perception.sensor
-    # The table top is the plane z = 0; points within 5 mm of it are table contacts.
     reward = builder.AddNamedSystem(
-        "reward",
-        ExplorationReward(config.action_period, contact_reward, 0.005 if config.table else -math.inf, reward_scale),
+        "reward", ExplorationReward(config.action_period, contact_reward, table_band, reward_scale)
     )
     builder.Connect(voxels.GetOutputPort("information_gain"), reward.GetInputPort("information_gain"))
     builder.Connect(cloud.GetOutputPort("point_cloud"), reward.GetInputPort("point_cloud"))

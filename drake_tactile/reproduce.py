@@ -586,6 +586,9 @@ class CorpusRecipe:
     pair: tuple[str, str]
     reference: str | None = None
     """A policy of ``models/policies`` evaluated beside the pair for every seed (not judged)."""
+    seeds: tuple[int, ...] | None = None
+    """The training seeds judged when none is asked for (None: every ``SEED_REPLICATES``
+    seed); a recipe whose rule asks for seed 1 only after seed 0 passes has (0,)."""
 
 
 CORPUS_RECIPES: dict[str, CorpusRecipe] = {
@@ -594,7 +597,7 @@ CORPUS_RECIPES: dict[str, CorpusRecipe] = {
     "corpus-policies-touch": CorpusRecipe(("sdp_gen_touch", "dr_gen_touch"), reference="dr"),
     "corpus-policies-scaled": CorpusRecipe(("sdp_gen_scaled", "dr_gen_touch"), reference="dr"),
     "corpus-policies-long": CorpusRecipe(("sdp_gen_long", "dr_gen_touch"), reference="dr"),
-    "corpus-policies-frontier": CorpusRecipe(("sdp_gen_frontier", "dr_gen_touch"), reference="dr"),
+    "corpus-policies-frontier": CorpusRecipe(("sdp_gen_frontier", "dr_gen_touch"), reference="dr", seeds=(0,)),
 }
 """Recipe 1 (trained on the corpus from scratch), recipe 2 (from the committed DR, the
 checkpoint chosen on validation shapes, reported against that DR), recipe 3 (recipe 2
@@ -614,7 +617,8 @@ def corpus_policies(
     artefact: str = "corpus-policies",
 ) -> dict[str, Path]:
     """The pair of ``CORPUS_RECIPES[artefact]`` (and its reference, and random) of each
-    training seed of ``SEED_REPLICATES`` (or only ``training_seeds``), on unseen corpus
+    training seed of ``SEED_REPLICATES`` (or the recipe's ``seeds``, or only
+    ``training_seeds``), on unseen corpus
     shapes and on the library objects with sampled actions, judged by the generalisation
     rule (``drake_tactile.rl.generalisation``): per seed ``out/seedN/{corpus,library}/``
     and ``out/seedN/verdict.{md,json,png}``; then ``out/verdict.{md,json,png}``, the rule
@@ -627,7 +631,10 @@ def corpus_policies(
     started = time.monotonic()
     out = Path(out)
     recipe = CORPUS_RECIPES[artefact]
-    chosen = list(SEED_REPLICATES) if training_seeds is None else list(training_seeds)
+    if training_seeds is not None:
+        chosen = list(training_seeds)
+    else:
+        chosen = list(SEED_REPLICATES if recipe.seeds is None else recipe.seeds)
     unknown = [s for s in chosen if s not in SEED_REPLICATES]
     if unknown or not chosen:
         raise ValueError(

@@ -111,3 +111,28 @@ def test_a_recipes_models_path_is_found_outside_the_checkout(monkeypatch, tmp_pa
     recipe = load_config(configs_dir("train", "sdp_gen_warm.yaml"), TrainConfig)
     assert recipe.init_from == "models/policies/dr"
     assert start_steps(recipe) == load_policy(ROOT / "models" / "policies" / "dr").config["total_steps"]
+
+
+def test_a_warm_start_from_a_models_path_trains_outside_the_checkout_and_records_the_recipe(monkeypatch, tmp_path):
+    """From another working directory a recipe's ``init_from: models/policies/dr`` is found,
+    and the run records the path as the recipe wrote it, so it resumes from anywhere."""
+    from drake_tactile.config import load_config
+    from drake_tactile.rl.policy_io import load_policy
+    from drake_tactile.rl.train import TrainConfig, train_policy
+
+    monkeypatch.delenv(MODELS_ENV, raising=False)
+    monkeypatch.chdir(tmp_path)
+    start = load_policy(ROOT / "models" / "policies" / "dr").config["total_steps"]
+    cfg = TrainConfig(
+        variant="dr",
+        init_from="models/policies/dr",
+        episode_steps=5,
+        learning_starts=5,
+        batch_size=8,
+        buffer_size=100,
+        checkpoint_every=5,
+        total_steps=start + 5,
+    )
+    policy = train_policy(cfg, tmp_path / "run")
+    assert load_policy(policy).config["total_steps"] == start + 5
+    assert load_config(tmp_path / "run" / "config.yaml", TrainConfig).init_from == "models/policies/dr"

@@ -59,12 +59,29 @@ def test_the_frontier_points_from_the_hand_to_the_nearest_unexplored_predicted_p
     np.testing.assert_array_equal(out, np.zeros(FRONTIER_SIZE))
 
 
+def test_the_frontier_leaves_out_what_no_touch_can_reach():
+    """Predicted points below the table's contact band or outside the encoder's workspace
+    cube are not part of the predicted surface."""
+    model = load_shape_model(models_dir("encoder", "general"))
+    above = ShapeFrontier(model, P_WO, [1, 2], P_BFACE, min_height=0.005, n_samples=2048)
+    z = np.random.default_rng(1).normal(size=32) * 3  # far from the training codes: a loose GMM
+    all_points = model.sample_from_codes(z[None], 2048, seed=0)[0] + P_WO
+    kept = above.predicted_surface(z)
+    assert 0 < len(kept) < len(all_points) and kept[:, 2].min() >= 0.005
+    inside = np.abs(kept - P_WO - np.asarray(model.cfg.workspace_center)) <= model.cfg.workspace_half_extent
+    assert inside.all()
+    out = _evaluate(above, z, [], [0.44, 0.0, 0.3], [0.46, 0.0, 0.3])
+    assert out[3] == 1.0  # the fraction is of the reachable points
+
+
 def test_bad_frontier_arguments_are_named():
     model = load_shape_model(models_dir("encoder", "general"))
     with pytest.raises(ValueError, match="explored_radius = 0 must be > 0"):
         ShapeFrontier(model, P_WO, [1, 2], P_BFACE, explored_radius=0)
     with pytest.raises(ValueError, match="n_samples = 0 must be an integer >= 1"):
         ShapeFrontier(model, P_WO, [1, 2], P_BFACE, n_samples=0)
+    with pytest.raises(ValueError, match="min_height = nan must be a number or -inf"):
+        ShapeFrontier(model, P_WO, [1, 2], P_BFACE, min_height=float("nan"))
 
 
 def test_the_frontier_variant_trains_exports_and_evaluates(tmp_path):

@@ -367,6 +367,13 @@ class TrainConfig:
             return self.policy_name
         return self.object if self.variant == "single" else self.variant
 
+    def init_from_path(self) -> Optional[Path]:
+        """``init_from`` as a path: a recipe's ``models/...`` path is found by
+        ``resources.committed_path`` outside the checkout too (the recipe keeps the string)."""
+        from drake_tactile.resources import committed_path
+
+        return committed_path(self.init_from) if self.init_from else None
+
     def env_kwargs(self) -> dict:
         """Keyword arguments of TactileExploreEnv for this variant."""
         weights = None if self.object_weights is None else list(self.object_weights)
@@ -451,29 +458,16 @@ def _is_policy_dir(path: "str | Path") -> bool:
     return (Path(path) / POLICY_CONFIG).is_file()
 
 
-def _with_committed_paths(cfg: TrainConfig) -> TrainConfig:
-    """``cfg`` with its ``init_from`` and ``encoder`` found by ``resources.committed_path``
-    (a ``models/...`` path works outside the checkout)."""
-    from drake_tactile.resources import committed_path
-
-    return dataclasses.replace(
-        cfg,
-        init_from=str(committed_path(cfg.init_from)) if cfg.init_from else cfg.init_from,
-        encoder=str(committed_path(cfg.encoder)) if cfg.encoder else cfg.encoder,
-    )
-
-
 def start_steps(cfg: TrainConfig) -> int:
     """The step count a run of ``cfg`` starts from: a warm start's (``init_from``, whose
     steps the run counts on from), else 0."""
-    cfg = _with_committed_paths(cfg)
     if cfg.init_from is None:
         return 0
-    if _is_policy_dir(cfg.init_from):
+    if _is_policy_dir(cfg.init_from_path()):
         from drake_tactile.rl.policy_io import POLICY_CONFIG
 
-        return int(json.loads((Path(cfg.init_from) / POLICY_CONFIG).read_text())["total_steps"])
-    checkpoint = latest_checkpoint(Path(cfg.init_from))
+        return int(json.loads((cfg.init_from_path() / POLICY_CONFIG).read_text())["total_steps"])
+    checkpoint = latest_checkpoint(cfg.init_from_path())
     return 0 if checkpoint is None else _checkpoint_steps(checkpoint[0])
 
 
@@ -483,7 +477,7 @@ def _warm_start_policy(cfg: TrainConfig) -> dict:
     from drake_tactile.checksums import read_json
     from drake_tactile.rl.policy_io import POLICY_CONFIG, POLICY_WEIGHTS, TRAINING_STATE
 
-    directory = Path(cfg.init_from)
+    directory = cfg.init_from_path()
     if not (directory / POLICY_WEIGHTS).is_file():
         raise ConfigError(f"init_from = {cfg.init_from!r} has {POLICY_CONFIG} but no {POLICY_WEIGHTS}")
     if not (directory / TRAINING_STATE).is_file():
@@ -820,15 +814,15 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     checkpoint of that step and raises TrainingInterrupted; calling it again resumes."""
     import torch
 
-    cfg = _with_committed_paths(cfg.validate())
+    cfg.validate()
     _check_meshes(cfg)
     if cfg.stages:
         return _train_stages(cfg, Path(run_dir), resume)
     start_policy = None
     if cfg.init_from is not None:
-        if _is_policy_dir(cfg.init_from):
+        if _is_policy_dir(cfg.init_from_path()):
             start_policy = _warm_start_policy(cfg)
-        elif latest_checkpoint(Path(cfg.init_from)) is None:
+        elif latest_checkpoint(cfg.init_from_path()) is None:
             raise ConfigError(
                 f"init_from = {cfg.init_from!r} is neither a run directory with "
                 "checkpoints/sac_*_steps.zip nor a policy directory with policy.json"
@@ -855,18 +849,18 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
     if cfg.variant == "sdp":
         import shutil
 
-        from drake_tactile.resources import station_encoder_dir
+        from drake_tactile.resources import committed_path, station_encoder_dir
 
         frozen = run_dir / "policy" / "encoder"
         if not frozen.exists():
             # A warm start keeps the encoder its start checkpoint was trained on.
             inherited = None
             if start_policy is not None and start_policy.get("encoder"):
-                inherited = Path(cfg.init_from) / start_policy["encoder"]
+                inherited = cfg.init_from_path() / start_policy["encoder"]
             elif cfg.init_from:
-                inherited = Path(cfg.init_from) / "policy" / "encoder"
+                inherited = cfg.init_from_path() / "policy" / "encoder"
             if cfg.encoder:
-                source = Path(cfg.encoder)
+                source = committed_path(cfg.encoder)
             elif inherited is not None and inherited.exists():
                 source = inherited
             else:
@@ -878,8 +872,8 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
         return _select(cfg, run_dir) if cfg.selection is not None else finished
     checkpoint = latest_checkpoint(run_dir) if resume else None
     if checkpoint is None and cfg.init_from is not None and start_policy is None:
-        checkpoint = latest_checkpoint(Path(cfg.init_from))
-        inherit_history(cfg.init_from, run_dir, _checkpoint_steps(checkpoint[0]))
+        checkpoint = latest_checkpoint(cfg.init_from_path())
+        inherit_history(cfg.init_from_path(), run_dir, _checkpoint_steps(checkpoint[0]))
     env = make_vec_env(cfg)
     if checkpoint is not None:
         model = algo_class(cfg.algo).load(checkpoint[0], env=env)
@@ -892,7 +886,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
         if start_policy is not None:
             start = _load_start_policy(model, cfg, start_policy)
             # A committed policy has its history beside it; a run's policy/ has it in the run.
-            history = Path(cfg.init_from)
+            history = cfg.init_from_path()
             if not (history / "episodes.csv").exists() and (history.parent / "config.yaml").exists():
                 history = history.parent
             inherit_history(history, run_dir, start)
@@ -964,7 +958,7 @@ def _load_start_policy(model, cfg: TrainConfig, start_policy: dict) -> int:
 
     extra = model.observation_space.shape[0] - int(start_policy["observation_size"])  # > 0: DR into SDP
     try:
-        load_training_state(model, cfg.init_from, extra_inputs=extra)
+        load_training_state(model, cfg.init_from_path(), extra_inputs=extra)
     except ValueError as e:
         raise ConfigError(f"init_from = {cfg.init_from!r}: {e}") from None
     start = int(start_policy["total_steps"])

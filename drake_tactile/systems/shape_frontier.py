@@ -13,7 +13,10 @@ on any object and any encoder:
 
 The predicted surface is ``n_samples`` points of the GMM decoded from z' (a fixed seed,
 so the same z' gives the same points), in the object frame O shifted into the world by
-p_WO, as ShapeBelief's cloud is.
+p_WO, as ShapeBelief's cloud is, less the samples no touch can reach: those below
+``min_height`` (the table and its contact band) and those outside the encoder's workspace
+cube. The decoded surface lies some millimetres from the true one, so a predicted point
+counts as explored within ``explored_radius`` (1.5 cm) of a contact point.
 
 .. pydrake_system::
 
@@ -53,6 +56,8 @@ class ShapeFrontier(LeafSystem):
         explored_radius: a predicted point within this distance (m) of a contact point
             counts as explored.
         n_samples: predicted surface points decoded from z'.
+        min_height: predicted points below this world height (m) are left out (the
+            table's contact band; -inf without a table).
 
     Input ports:
       z_completed: z' (the model's latent size).
@@ -62,9 +67,20 @@ class ShapeFrontier(LeafSystem):
       frontier: [p_MT_W (3), unexplored fraction (1)].
     """
 
-    def __init__(self, model, p_WO, pad_bodies, p_BPadFace, explored_radius: float = 0.01, n_samples: int = 256):
+    def __init__(
+        self,
+        model,
+        p_WO,
+        pad_bodies,
+        p_BPadFace,
+        explored_radius: float = 0.015,
+        n_samples: int = 256,
+        min_height: float = -np.inf,
+    ):
         super().__init__()
         checks.positive("explored_radius", explored_radius, "m")
+        if np.isnan(min_height) or min_height == np.inf:
+            raise ValueError(f"min_height = {min_height!r} must be a number or -inf (m)")
         if int(n_samples) != n_samples or n_samples < 1:
             raise ValueError(f"n_samples = {n_samples!r} must be an integer >= 1")
         self._model = model
@@ -73,15 +89,22 @@ class ShapeFrontier(LeafSystem):
         self._p_BPadFace = np.array(checks.vector("p_BPadFace", p_BPadFace, 3))
         self.explored_radius = float(explored_radius)
         self.n_samples = int(n_samples)
+        self.min_height = float(min_height)
+        self._workspace_center = np.asarray(model.cfg.workspace_center, dtype=float)
+        self._workspace_half_extent = float(model.cfg.workspace_half_extent)
         self._z = self.DeclareVectorInputPort("z_completed", model.latent_dim)
         self._cloud = self.DeclareAbstractInputPort("point_cloud", AbstractValue.Make(PointCloud(0)))
         self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         self.DeclareVectorOutputPort("frontier", FRONTIER_SIZE, self._calc)
 
     def predicted_surface(self, z_completed: np.ndarray) -> np.ndarray:
-        """(n_samples, 3) points of the surface decoded from ``z_completed``, world frame (m)."""
+        """(N, 3) points of the surface decoded from ``z_completed`` that a touch can reach,
+        world frame (m): of ``n_samples``, those inside the workspace cube and above
+        ``min_height``."""
         p_OS = self._model.sample_from_codes(np.asarray(z_completed)[None], self.n_samples, seed=0)[0]
-        return p_OS + self._p_WO
+        inside = (np.abs(p_OS - self._workspace_center) <= self._workspace_half_extent).all(axis=1)
+        p_WS = p_OS[inside] + self._p_WO
+        return p_WS[p_WS[:, 2] >= self.min_height]
 
     def _calc(self, context, output: BasicVector) -> None:
         p_WS = self.predicted_surface(self._z.Eval(context))
@@ -96,4 +119,5 @@ class ShapeFrontier(LeafSystem):
         p_MT_W = np.zeros(3)
         if len(unexplored):
             p_MT_W = unexplored[np.argmin(((unexplored - p_WM) ** 2).sum(axis=1))] - p_WM
-        output.SetFromVector(np.concatenate([p_MT_W, [len(unexplored) / self.n_samples]]))
+        fraction = len(unexplored) / len(p_WS) if len(p_WS) else 0.0
+        output.SetFromVector(np.concatenate([p_MT_W, [fraction]]))
