@@ -8,6 +8,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from tiny_sac import tiny_config
 
 from drake_tactile import resources
 from drake_tactile.resources import CONFIGS_ENV, MODELS_ENV, ResourceNotFoundError, configs_dir, models_dir
@@ -123,16 +124,7 @@ def test_a_warm_start_from_a_models_path_trains_outside_the_checkout_and_records
     monkeypatch.delenv(MODELS_ENV, raising=False)
     monkeypatch.chdir(tmp_path)
     start = load_policy(ROOT / "models" / "policies" / "dr").config["total_steps"]
-    cfg = TrainConfig(
-        variant="dr",
-        init_from="models/policies/dr",
-        episode_steps=5,
-        learning_starts=5,
-        batch_size=8,
-        buffer_size=100,
-        checkpoint_every=5,
-        total_steps=start + 5,
-    )
+    cfg = tiny_config(init_from="models/policies/dr", net_arch=[256, 256], total_steps=start + 5)
     policy = train_policy(cfg, tmp_path / "run")
     assert load_policy(policy).config["total_steps"] == start + 5
     assert load_config(tmp_path / "run" / "config.yaml", TrainConfig).init_from == "models/policies/dr"
