@@ -260,8 +260,10 @@ def _record(out: Path, artefact: str, settings, started: float, **extra) -> Path
         commit = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, timeout=10
         ).stdout.strip()
+        # The artefact's own files have just been rewritten; only changes elsewhere make it "uncommitted".
+        own = [f":(exclude){out.resolve().relative_to(ROOT)}"] if out.resolve().is_relative_to(ROOT) else []
         changed = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", *own],
             cwd=ROOT,
             capture_output=True,
             text=True,
