@@ -539,7 +539,8 @@ def seeds(
     ``retrain``) is trained from its recipe with that seed into ``runs`` (seed 0) or
     ``runs/seedN``."""
 
-    from drake_tactile.rl.seed_stats import plot_seed_differences, rename_columns, seed_table, write_seed_stats
+    from drake_tactile.rl import evaluate as ev
+    from drake_tactile.rl.seed_stats import plot_seed_differences, seed_table, write_seed_stats
 
     if budget.trials < 2:
         raise ValueError(f"seeds needs at least 2 trials per cell for Welch's test; the budget has {budget.trials}")
@@ -552,11 +553,11 @@ def seeds(
         dirs = _policy_dirs(pair, train_dir, retrain, log, models_dir(folder), seed)
         directory = out / f"seed{seed}"
         log(f"evaluating seed {seed}'s SDP and DR on {', '.join(budget.objects)}, {budget.trials} trials")
-        results, _ = _evaluate_table(
-            dirs, budget.objects, budget.trials, budget, directory, cells=Path(runs) / EVALUATION_CELLS
+        # Columns named sdp and dr in every seed (their policy.json names carry the seed, e.g. sdp_seed1).
+        columns = {ev.resolve_policy(d).name: name for name, d in dirs.items()}
+        by_seed[f"seed {seed}"], _ = _evaluate_table(
+            dirs, budget.objects, budget.trials, budget, directory, cells=Path(runs) / EVALUATION_CELLS, columns=columns
         )
-        columns = list(next(iter(results["contact_points"].values())))  # their policy.json names, e.g. sdp_seed1
-        by_seed[f"seed {seed}"] = rename_columns(results, dict(zip(columns, ("sdp", "dr"))))
         used[f"seed{seed}"] = dirs
     md = out / "seeds.md"
     md.write_text(

@@ -167,9 +167,9 @@ def test_seeds_compare_the_committed_pairs(monkeypatch, tmp_path):
     assert written["png"].is_file()
     over_seeds = written["seed_stats"].read_text()
     assert "mean over 2 seeds [95% interval over seeds]" in over_seeds and (tmp_path / "per_seed.png").is_file()
-    # Each seed's own Table III, under the committed policies' names.
+    # Each seed's own Table III, its columns named sdp and dr whatever its policy.json names say.
     assert "| object | sdp | dr |" in (tmp_path / "seed0" / "table3.md").read_text()
-    assert "| object | sdp_seed1 | dr_seed1 |" in (tmp_path / "seed1" / "table3.md").read_text()
+    assert "| object | sdp | dr |" in (tmp_path / "seed1" / "table3.md").read_text()
 
 
 def test_corpus_policies_trains_a_seed_and_summarises_every_seed_folder(monkeypatch, tmp_path):

@@ -209,10 +209,16 @@ def test_seed_stats_on_the_committed_seeds(tmp_path, capsys):
     assert main(["seed-stats", f"seed 0={seed0}", f"seed 1={seed1}", "--out", str(tmp_path)]) == 0
     saved = json.loads((tmp_path / "seed_stats.json").read_text())
     box = saved["difference"]["box"]
-    assert box["welch"][0]["difference"] == pytest.approx(224, abs=1)  # results/seeds/README.md's table
-    assert box["welch"][1]["difference"] == pytest.approx(117, abs=1)
+    assert box["welch"][0]["difference"] == pytest.approx(174, abs=1)  # results/seeds/seeds.md's table
+    assert box["welch"][1]["difference"] == pytest.approx(100, abs=1)
     assert box["mean"] == pytest.approx((box["per_seed"][0] + box["per_seed"][1]) / 2)
     assert 0 < box["p_paired"] < 1
+    # The tetrahedron is the one object where DR is above SDP beyond seed noise (paired p 0.034).
+    md = (tmp_path / "seed_stats.md").read_text()
+    assert (
+        "on 5 of 8 objects on the mean over 2 seeds; beyond seed noise (paired p < 0.05) above on 0 and below on 1"
+        in md
+    )
     with pytest.raises(ValueError, match="policy 'xdp'"):
         seed_statistics(load_seed_results([f"s={seed0}"]), a="xdp")
 
@@ -229,7 +235,7 @@ def test_per_seed_table_of_the_committed_seeds(tmp_path):
     assert renamed["contact_points"]["box"]["sdp"] == seed1["contact_points"]["box"]["sdp_seed1"]
     table = seed_table({"seed 0": seed0, "seed 1": renamed})
     (box,) = [line for line in table.splitlines() if line.startswith("| box |")]
-    assert box.split(" | ")[1].startswith("+224 (") and box.split(" | ")[2].startswith("+117 (")
+    assert box.split(" | ")[1].startswith("+174 (") and box.split(" | ")[2].startswith("+100 (")
     assert plot_seed_differences({"seed 0": seed0, "seed 1": renamed}, tmp_path / "d.png").stat().st_size > 0
     with pytest.raises(ValueError, match="no column dr, sdp; the results hold dr_seed1, sdp_seed1"):
         seed_table({"seed 1": seed1})

@@ -175,7 +175,7 @@ def seed_stats_markdown(stats: dict) -> str:
         f"(Welch p < {alpha}) |",
         "|---" * (n + 5) + "|",
     ]
-    above_mean = paired = 0
+    above_mean = above_paired = below_paired = 0
     for obj in stats["objects"]:
         d = stats["difference"][obj]
         cells = [(_num(w["difference"], digits, True) + f" ({w['p_value']:.3f})") if w else "–" for w in d["welch"]]
@@ -185,11 +185,13 @@ def seed_stats_markdown(stats: dict) -> str:
             f"{_num(d['p_paired'], 3)} | {d['seeds_above']} / {d['seeds_below']} |"
         )
         above_mean += d["mean"] > 0
-        paired += d["mean"] > 0 and math.isfinite(d["p_paired"]) and d["p_paired"] < alpha
+        beyond = math.isfinite(d["p_paired"]) and d["p_paired"] < alpha
+        above_paired += beyond and d["mean"] > 0
+        below_paired += beyond and d["mean"] < 0
     lines += [
         "",
-        f"{A} is above {B} on {above_mean} of {len(stats['objects'])} objects on the mean over {n} seeds, "
-        f"and beyond seed noise (paired p < {alpha}) on {paired}.",
+        f"{A} is above {B} on {above_mean} of {len(stats['objects'])} objects on the mean over {n} seeds; "
+        f"beyond seed noise (paired p < {alpha}) above on {above_paired} and below on {below_paired}.",
         "",
     ]
     return "\n".join(lines)
