@@ -254,16 +254,26 @@ def _policy_dirs(
     return dirs
 
 
-def _record(out: Path, artefact: str, settings, started: float, **extra) -> Path:
-    """``reproduce.json``: what made the artefact (settings, commit, machine, wall time)."""
+def _record(out: Path, artefact: str, settings, started: float, own: Path | None = None, **extra) -> Path:
+    """``reproduce.json``: what made the artefact (settings, commit, machine, wall time).
+    Changes under ``own`` (default ``out``: the files the artefact has just written) do not
+    make the commit "uncommitted"."""
+    own_dir = Path(own or out).resolve()
+    skip = [] if own_dir == ROOT or not own_dir.is_relative_to(ROOT) else [own_dir.relative_to(ROOT)]
     try:
         commit = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, timeout=10
         ).stdout.strip()
-        # The artefact's own files have just been rewritten; only changes elsewhere make it "uncommitted".
-        own = [f":(exclude){out.resolve().relative_to(ROOT)}"] if out.resolve().is_relative_to(ROOT) else []
         changed = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", *own],
+            [
+                "git",
+                "status",
+                "--porcelain",
+                "--untracked-files=no",
+                "--",
+                ".",
+                *(f":(exclude,literal){d}" for d in skip),
+            ],
             cwd=ROOT,
             capture_output=True,
             text=True,
@@ -555,6 +565,8 @@ def seeds(
         log(f"evaluating seed {seed}'s SDP and DR on {', '.join(budget.objects)}, {budget.trials} trials")
         # Columns named sdp and dr in every seed (their policy.json names carry the seed, e.g. sdp_seed1).
         columns = {ev.resolve_policy(d).name: name for name, d in dirs.items()}
+        if len(columns) != len(dirs):
+            raise ValueError(f"seed {seed}'s policies {dirs} share a policy.json name; each needs its own")
         by_seed[f"seed {seed}"], _ = _evaluate_table(
             dirs, budget.objects, budget.trials, budget, directory, cells=Path(runs) / EVALUATION_CELLS, columns=columns
         )
@@ -702,7 +714,7 @@ def _corpus_policies_of_seed(
         f"{budget.library_trials} per library object{reference}; the rule is in docs/corpus_policies.md."
     )
     write_verdict(tables["corpus"], tables["library"], out, intro, *recipe.pair)
-    _record(out, artefact, budget, started, policies=dirs, seed=seed)
+    _record(out, artefact, budget, started, own=out.parent, policies=dirs, seed=seed)
     return dirs
 
 

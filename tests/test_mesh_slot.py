@@ -284,11 +284,13 @@ def test_results_from_before_coverage_still_load_and_tabulate(tmp_path):
     from drake_tactile.rl import evaluate as ev
 
     committed = Path(ev.__file__).resolve().parents[2] / "docs" / "results" / "table3" / "results.json"
-    old = json.loads(committed.read_text())
-    assert "coverage" not in old
-    md = ev.write_table3(old, tmp_path).get("md").read_text()
+    # The committed Table III as results written before coverage and final beliefs were measured.
+    old = {k: v for k, v in json.loads(committed.read_text()).items() if k not in ("coverage", "final_belief")}
+    (tmp_path / "before").mkdir()
+    (tmp_path / "before" / "results.json").write_text(json.dumps(old))
+    md = ev.write_table3(old, tmp_path / "table").get("md").read_text()
     assert "Explored area" in md and "Surface coverage" not in md
-    assert ev.load_results_for_update(committed.parent, list(old["contact_points"]), 10)["contact_points"]
+    assert ev.load_results_for_update(tmp_path / "before", list(old["contact_points"]), 10)["contact_points"]
 
 
 @pytest.mark.parametrize("size", ["0", "-0.1", "0.5"])
