@@ -24,8 +24,7 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
 * ``corpus-policies`` (recipe 1), ``corpus-policies-warm`` (recipe 2, from the committed DR),
   ``corpus-policies-touch`` (recipe 3, recipe 2 with a reward weighted towards touching) and
   ``corpus-policies-scaled`` (recipe 4, recipe 3 with the shape codes scaled) and
-  ``corpus-policies-long`` (recipe 5, recipe 4 with the longer-trained encoder) and
-  ``corpus-policies-frontier`` (recipe 6, recipe 5 reading the shape frontier;
+  ``corpus-policies-long`` (recipe 5, recipe 4 with the longer-trained encoder;
   ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
   shapes and the library objects, and the generalisation rule's verdict per training seed
   (``models/policies`` and ``models/seed1``; ``--seed N`` for one).
@@ -601,9 +600,6 @@ class CorpusRecipe:
     pair: tuple[str, str]
     reference: str | None = None
     """A policy of ``models/policies`` evaluated beside the pair for every seed (not judged)."""
-    seeds: tuple[int, ...] | None = None
-    """The training seeds judged when none is asked for (None: every ``SEED_REPLICATES``
-    seed); a recipe whose rule asks for seed 1 only after seed 0 passes has (0,)."""
 
 
 CORPUS_RECIPES: dict[str, CorpusRecipe] = {
@@ -612,14 +608,13 @@ CORPUS_RECIPES: dict[str, CorpusRecipe] = {
     "corpus-policies-touch": CorpusRecipe(("sdp_gen_touch", "dr_gen_touch"), reference="dr"),
     "corpus-policies-scaled": CorpusRecipe(("sdp_gen_scaled", "dr_gen_touch"), reference="dr"),
     "corpus-policies-long": CorpusRecipe(("sdp_gen_long", "dr_gen_touch"), reference="dr"),
-    "corpus-policies-frontier": CorpusRecipe(("sdp_gen_frontier", "dr_gen_touch"), reference="dr", seeds=(0,)),
 }
 """Recipe 1 (trained on the corpus from scratch), recipe 2 (from the committed DR, the
 checkpoint chosen on validation shapes, reported against that DR), recipe 3 (recipe 2
 with Eq. 7 weighted a tenth against the contact points), recipe 4 (recipe 3 with the
-shape codes scaled by 0.1 inside SAC's networks; its DR twin is recipe 3's), recipe 5
-(recipe 4 with the longer-trained general encoder, the same DR twin) and recipe 6 (recipe 5
-reading the shape frontier instead of the codes, the same DR twin): docs/corpus_policies.md."""
+shape codes scaled by 0.1 inside SAC's networks; its DR twin is recipe 3's) and recipe 5
+(recipe 4 with the longer-trained general encoder, the same DR twin):
+docs/corpus_policies.md."""
 
 
 def corpus_policies(
@@ -632,8 +627,7 @@ def corpus_policies(
     artefact: str = "corpus-policies",
 ) -> dict[str, Path]:
     """The pair of ``CORPUS_RECIPES[artefact]`` (and its reference, and random) of each
-    training seed of ``SEED_REPLICATES`` (or the recipe's ``seeds``, or only
-    ``training_seeds``), on unseen corpus
+    training seed of ``SEED_REPLICATES`` (or only ``training_seeds``), on unseen corpus
     shapes and on the library objects with sampled actions, judged by the generalisation
     rule (``drake_tactile.rl.generalisation``): per seed ``out/seedN/{corpus,library}/``
     and ``out/seedN/verdict.{md,json,png}``; then ``out/verdict.{md,json,png}``, the rule
@@ -646,10 +640,7 @@ def corpus_policies(
     started = time.monotonic()
     out = Path(out)
     recipe = CORPUS_RECIPES[artefact]
-    if training_seeds is not None:
-        chosen = list(training_seeds)
-    else:
-        chosen = list(SEED_REPLICATES if recipe.seeds is None else recipe.seeds)
+    chosen = list(SEED_REPLICATES) if training_seeds is None else list(training_seeds)
     unknown = [s for s in chosen if s not in SEED_REPLICATES]
     if unknown or not chosen:
         raise ValueError(

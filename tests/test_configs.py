@@ -153,14 +153,6 @@ def test_recipe_5_is_recipe_4_with_the_longer_trained_encoder():
     assert long["encoder"] == "models/encoder/general_long"
 
 
-def test_recipe_6_is_recipe_5_with_the_frontier_instead_of_the_codes():
-    """sdp_gen_frontier differs from sdp_gen_long only in its shape input (and the factor
-    that was for the codes)."""
-    long, frontier = (config_record(_recipe(name)) for name in ("sdp_gen_long", "sdp_gen_frontier"))
-    assert {key for key in long if long[key] != frontier[key]} == {"policy_name", "shape_input", "shape_input_scale"}
-    assert (frontier["shape_input"], frontier["shape_input_scale"]) == ("frontier", 1.0)
-
-
 @pytest.mark.parametrize("variant", ("sdp", "dr"))
 def test_the_60k_recipe_is_the_committed_one_stopped_at_60000_steps(variant):
     """docs/learner.md's cheaper Table III recipe: only the budget (and so the cone stage,
