@@ -315,16 +315,19 @@ def _evaluate_table(
     directory: Path,
     cells: Path,
     stochastic: bool = True,
-    columns: "dict[str, str] | None" = None,
 ) -> tuple[dict, dict[str, Path]]:
     """Evaluates the policies ``dirs`` (name -> directory) on ``objects`` into a Table III in
     ``directory``, each finished cell kept in ``cells`` (``EVALUATION_CELLS``: keyed by the
     policy's and the object's hashes and the trial settings, so a stopped evaluation goes
-    on and tables that share a cell run it once); ``columns`` renames policy columns
-    before the table is written. Returns the results and the files written."""
+    on and tables that share a cell run it once). Its columns are the names of ``dirs``
+    (a policy.json name may carry the seed, e.g. sdp_seed1). Returns the results and the
+    files written."""
     from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.seed_stats import rename_columns
 
+    columns = {ev.resolve_policy(d).name: name for name, d in dirs.items()}
+    if len(columns) != len(dirs):
+        raise ValueError(f"the policies {dirs} share a policy.json name; each needs its own")
     results = ev.evaluate(
         list(dirs.values()),
         list(objects),
@@ -335,8 +338,7 @@ def _evaluate_table(
         stochastic=stochastic,
         parts_dir=cells,
     )
-    if columns:
-        results = rename_columns(results, columns)
+    results = rename_columns(results, columns)
     written = ev.write_table3(results, directory)
     return results, written
 
@@ -548,7 +550,6 @@ def seeds(
     ``retrain``) is trained from its recipe with that seed into ``runs`` (seed 0) or
     ``runs/seedN``."""
 
-    from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.seed_stats import plot_seed_differences, seed_table, write_seed_stats
 
     if budget.trials < 2:
@@ -562,12 +563,8 @@ def seeds(
         dirs = _policy_dirs(pair, train_dir, retrain, log, models_dir(folder), seed)
         directory = out / f"seed{seed}"
         log(f"evaluating seed {seed}'s SDP and DR on {', '.join(budget.objects)}, {budget.trials} trials")
-        # Columns named sdp and dr in every seed (their policy.json names carry the seed, e.g. sdp_seed1).
-        columns = {ev.resolve_policy(d).name: name for name, d in dirs.items()}
-        if len(columns) != len(dirs):
-            raise ValueError(f"seed {seed}'s policies {dirs} share a policy.json name; each needs its own")
         by_seed[f"seed {seed}"], _ = _evaluate_table(
-            dirs, budget.objects, budget.trials, budget, directory, cells=Path(runs) / EVALUATION_CELLS, columns=columns
+            dirs, budget.objects, budget.trials, budget, directory, cells=Path(runs) / EVALUATION_CELLS
         )
         used[f"seed{seed}"] = dirs
     md = out / "seeds.md"
@@ -679,7 +676,6 @@ def _corpus_policies_of_seed(
     """One seed of ``corpus_policies`` into ``out`` (evaluation cells kept in ``cells``);
     returns the policy directories used."""
 
-    from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.generalisation import write_verdict
 
     started = time.monotonic()
@@ -695,9 +691,7 @@ def _corpus_policies_of_seed(
     ):
         directory = out / part
         log(f"seed {seed}: evaluating {', '.join(dirs)} on {', '.join(objects)}, {trials} trials (sampled actions)")
-        # A policy's policy.json name may be its variant or carry the seed: name columns by recipe.
-        columns = {ev.resolve_policy(d).name: name for name, d in dirs.items()}
-        tables[part], _ = _evaluate_table(dirs, objects, trials, budget, directory, cells, columns=columns)
+        tables[part], _ = _evaluate_table(dirs, objects, trials, budget, directory, cells)
     reference = "" if recipe.reference is None else f"; beside them, not judged, models/policies/{recipe.reference}"
     intro = (
         f"Training seed {seed}, written by `drake-tactile reproduce {artefact} --seed {seed}`; "
