@@ -488,17 +488,25 @@ def encoder_recognition(
     return {"beta_sweep": beta_csv, "contacts": touch_csv, "record": record}
 
 
+GENERAL_ENCODERS: dict[str, str] = {"general-encoder": "general", "general-encoder-long": "general_long"}
+"""Each general-encoder artefact and its encoder: ``models/encoder/NAME``, recipe
+``configs/encoder/NAME.yaml`` (docs/general_encoder.md)."""
+
+
 def general_encoder(
     out: str | Path,
     budget: EncoderBudget = FULL.encoder,
     runs: str | Path = "runs",
     retrain: bool = False,
     log: Callable[[str], None] = print,
+    artefact: str = "general-encoder",
 ) -> dict[str, Path]:
-    """The general encoder (``models/encoder/general``, recipe
-    ``configs/encoder/general.yaml``) on unseen corpus shapes against TopNet, PCN and
+    """The general encoder of ``GENERAL_ENCODERS[artefact]`` (``models/encoder/NAME``,
+    recipe ``configs/encoder/NAME.yaml``) on unseen corpus shapes against TopNet, PCN and
     FoldingNet at equal CPU time, with the completion-memory ablation
-    (``drake_tactile.shape.general.corpus_table``): ``corpus_table.{md,json}``."""
+    (``drake_tactile.shape.general.corpus_table``): ``corpus_table.{md,json}``. Each
+    model's predictions are kept in ``out/parts`` and reused, so the baselines can be
+    trained apart (``drake-tactile encoder-corpus-table --models NAME --out OUT``)."""
     import torch
 
     from drake_tactile.shape.config import EncoderConfig
@@ -507,27 +515,28 @@ def general_encoder(
 
     started = time.monotonic()
     out = Path(out)
+    name = GENERAL_ENCODERS[artefact]
     torch.set_num_threads(1)
-    weights = models_dir("encoder", "general")
+    weights = models_dir("encoder", name)
     small = budget.encoder_steps is not None or budget.general_corpus is not None
     if retrain or small or not (weights / "model.safetensors").is_file():
-        weights = Path(runs) / "encoder" / "general"
-        cfg = EncoderConfig.load(configs_dir("encoder", "general.yaml"))
+        weights = Path(runs) / "encoder" / name
+        cfg = EncoderConfig.load(configs_dir("encoder", f"{name}.yaml"))
         changes = dict(budget.general_corpus or {})
         if budget.encoder_steps is not None:
             changes["steps"] = budget.encoder_steps
         cfg = EncoderConfig.from_dict({**cfg.to_dict(), **changes})
         if not (weights / "model.safetensors").is_file() or retrain:
-            log(f"training the general encoder from configs/encoder/general.yaml into {weights}")
+            log(f"training the general encoder from configs/encoder/{name}.yaml into {weights}")
             result = train_encoder(cfg, progress=False)
-            result.model.meta["command"] = "drake-tactile reproduce general-encoder (configs/encoder/general.yaml)"
+            result.model.meta["command"] = f"drake-tactile reproduce {artefact} (configs/encoder/{name}.yaml)"
             result.model.save_pretrained(weights)
             (weights / "history.json").write_text(json.dumps(result.history) + "\n")
-    log(f"general encoder table on {budget.general_test}")
+    log(f"{name} encoder table on {budget.general_test}")
     corpus_table(weights, out, test_spec=budget.general_test, budget_s=budget.general_budget_s, progress=False)
     return {
         "md": out / "corpus_table.md",
-        "record": _record(out, "general-encoder", budget, started, encoder=str(weights)),
+        "record": _record(out, artefact, budget, started, encoder=str(weights)),
     }
 
 
@@ -546,18 +555,20 @@ def seeds(
     """SDP − DR per training seed in ``out``: each seed's pair evaluated as Table III
     (sampled actions) into ``out/seedN``, ``seeds.md`` and ``sdp_minus_dr.png`` (per seed),
     and ``seed_stats.{md,json}`` and ``per_seed.png`` (over seeds: mean, interval, paired
-    test; ``drake_tactile.rl.seed_stats``). A pair missing from ``SEED_REPLICATES`` (or with
-    ``retrain``) is trained from its recipe with that seed into ``runs`` (seed 0) or
-    ``runs/seedN``."""
+    test; ``drake_tactile.rl.seed_stats``), and the policies' training curves,
+    ``learning_curves.png`` and per object ``learning_curves_by_object.png``. A pair missing
+    from ``SEED_REPLICATES`` (or with ``retrain``) is trained from its recipe with that seed
+    into ``runs`` (seed 0) or ``runs/seedN``."""
 
     from drake_tactile.rl.seed_stats import plot_seed_differences, seed_table, write_seed_stats
+    from drake_tactile.rl.train import plot_learning_curves
 
     if budget.trials < 2:
         raise ValueError(f"seeds needs at least 2 trials per cell for Welch's test; the budget has {budget.trials}")
     started = time.monotonic()
     out = Path(out)
     pair = dataclasses.replace(budget, policies=("sdp", "dr"))
-    by_seed, used = {}, {}
+    by_seed, used, curves_of = {}, {}, {}
     for seed, folder in SEED_REPLICATES.items():
         train_dir = Path(runs) / f"seed{seed}" if seed else Path(runs)
         dirs = _policy_dirs(pair, train_dir, retrain, log, models_dir(folder), seed)
@@ -567,6 +578,7 @@ def seeds(
             dirs, budget.objects, budget.trials, budget, directory, cells=Path(runs) / EVALUATION_CELLS
         )
         used[f"seed{seed}"] = dirs
+        curves_of.update({f"{name.upper()} seed {seed}": d for name, d in dirs.items()})
     md = out / "seeds.md"
     md.write_text(
         "# SDP − DR per training seed\n\nWritten by `drake-tactile reproduce seeds`; contact points, "
@@ -580,10 +592,17 @@ def seeds(
         title="Table III over training seeds",
         intro="Written by `drake-tactile reproduce seeds`: the seed-level view of `seeds.md`.",
     )
+    curves = {
+        f"learning_curves{suffix}": plot_learning_curves(
+            list(curves_of.values()), out / f"learning_curves{suffix}.png", labels=list(curves_of), by_object=by_object
+        )
+        for suffix, by_object in (("", False), ("_by_object", True))
+    }
     return {
         "md": md,
         "png": png,
         "seed_stats": over_seeds["md"],
+        **curves,
         "record": _record(out, "seeds", budget, started, policies=used),
     }
 
@@ -658,7 +677,9 @@ def corpus_policies(
             artefact,
             cells=Path(runs) / EVALUATION_CELLS,
         )
-    paths = write_seed_summary(out, *recipe.pair, command=f"drake-tactile reproduce {artefact}")
+    paths = write_seed_summary(
+        out, *recipe.pair, command=f"drake-tactile reproduce {artefact}", reference=recipe.reference
+    )
     return {**paths, "record": _record(out, artefact, budget, started, policies=used)}
 
 
@@ -749,7 +770,7 @@ def table3_60k(
 
 ARTEFACTS: dict[str, tuple[Callable[..., dict], str]] = {
     "encoder-tables": (encoder_tables, "encoder"),
-    "general-encoder": (general_encoder, "encoder"),
+    **{name: (functools.partial(general_encoder, artefact=name), "encoder") for name in GENERAL_ENCODERS},
     "encoder-recognition": (encoder_recognition, "encoder"),
     "table3": (table3, "policy"),
     "table3-60k": (table3_60k, "policy"),

@@ -40,6 +40,23 @@ def test_the_checkpoint_with_most_contact_points_is_chosen(run, tmp_path, capsys
     assert "chose " in capsys.readouterr().out
 
 
+def test_a_multiple_without_its_checkpoint_takes_the_first_after_it(run, tmp_path):
+    """A run resumed from a stop between checkpoints saved off the multiples: for 20 steps,
+    its checkpoint at 23 stands in (here a copy of the run with 20 renamed)."""
+    import shutil
+
+    offset = tmp_path / "run"
+    shutil.copytree(run, offset)
+    (offset / "checkpoints" / "sac_20_steps.zip").rename(offset / "checkpoints" / "sac_23_steps.zip")
+    out = tmp_path / "sel"
+    select_checkpoint(offset, "corpus:val:1", every=20, episode_steps=5, out=out, progress=False)
+    assert [int(r["steps"]) for r in csv.DictReader((out / "validation.csv").open())] == [23, 30]
+    # The first checkpoint may itself stand in for a multiple (here 20, with 10 gone too).
+    (offset / "checkpoints" / "sac_10_steps.zip").unlink()
+    select_checkpoint(offset, "corpus:val:1", every=20, episode_steps=5, out=tmp_path / "sel2", progress=False)
+    assert [int(r["steps"]) for r in csv.DictReader((tmp_path / "sel2" / "validation.csv").open())] == [23, 30]
+
+
 def test_bad_selection_arguments_are_named(run, tmp_path, capsys):
     with pytest.raises(ValueError, match="every = 0 must be an integer >= 1"):
         select_checkpoint(run, every=0)

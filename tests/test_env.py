@@ -255,6 +255,8 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     # Two panels (gain, points); by object, one per object the runs saw: the ball here.
     assert Image.open(tmp_path / "curves.png").size == (1200, 400)
     assert Image.open(plot_learning_curves([run], tmp_path / "ball.png", by_object=True)).size == (400, 400)
+    # A run's policy/ has no episodes.csv of its own: its curves are the run's.
+    assert Image.open(plot_learning_curves([policy_dir], tmp_path / "p.png", by_object=True)).size == (400, 400)
     with pytest.raises(ValueError, match="2 labels for 1 runs"):
         plot_learning_curves([run], tmp_path / "curves.png", labels=["seed 0", "seed 1"])
     # A run whose file has a column that EPISODE_COLUMNS lacks (e.g. one written before a
@@ -407,6 +409,8 @@ def test_ctrl_c_or_sigterm_stops_training_with_a_checkpoint_of_that_step(tmp_pat
     train.train_policy(cfg, run)  # resumes at step 25 with its 25 transitions
     sessions = json.loads((run / "timing.json").read_text())["sessions"]
     assert [(s["start_steps"], s["end_steps"]) for s in sessions] == [(0, 25), (25, 40)]
+    # The periodic checkpoints stay on multiples of checkpoint_every after the resume.
+    assert sorted(train._checkpoint_steps(m) for m in ckpt.glob("sac_*_steps.zip")) == [10, 20, 25, 30, 40]
 
 
 def test_ctrl_c_on_train_policy_with_two_workers_stops_with_a_checkpoint_and_says_how_to_resume(tmp_path):

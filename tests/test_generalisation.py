@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from drake_tactile.rl.generalisation import judge, plot_verdict, verdict_markdown
+from drake_tactile.rl.generalisation import judge, plot_verdict, verdict_markdown, write_seed_summary
 
 
 def _results(points: dict, coverage: dict) -> dict:
@@ -74,3 +74,29 @@ def test_markdown_and_plot(tmp_path):
     assert "1 of 2 (needed 2)" in md and "s1 | 10.0 | 100.0" in md and "(collapse)" in md
     assert plot_verdict(v, tmp_path / "v.png").stat().st_size > 1000
     json.dumps(v.passed)
+
+
+def test_seed_summary_counts_seeds_and_shapes_above_the_reference(tmp_path):
+    """Per seed: a's mean points less b's over the corpus shapes, and the shapes on which b
+    has more mean points than the reference column; over seeds, how many have a below b."""
+    for seed, (a_points, ref_points) in enumerate([((50, 250), (90, 90)), ((50, 50), (150, 50))]):
+        corpus = _corpus({f"s{i}": (a_points[i], 100, 0.3, 0.2) for i in range(2)})
+        for i, shape in enumerate(corpus["contact_points"]):
+            corpus["contact_points"][shape]["dr"] = [ref_points[i]]
+            corpus["coverage"][shape]["dr"] = [0.1]
+        library = _library({"box": ([1, 2], [1, 2])})
+        library["contact_points"]["box"]["dr"] = library["coverage"]["box"]["dr"] = [1, 2]
+        for part, results in (("corpus", corpus), ("library", library)):
+            (tmp_path / f"seed{seed}" / part).mkdir(parents=True)
+            (tmp_path / f"seed{seed}" / part / "results.json").write_text(json.dumps(results))
+    paths = write_seed_summary(tmp_path, reference="dr")
+    summary = json.loads(paths["json"].read_text())
+    seeds = summary["seeds"]
+    assert (seeds["seed 0"]["points_difference"], seeds["seed 1"]["points_difference"]) == (50.0, -50.0)
+    assert (seeds["seed 0"]["above_reference"], seeds["seed 1"]["above_reference"]) == (2, 1)
+    assert summary["fewer_points_in"] == 1
+    md = paths["md"].read_text()
+    assert "| sdp_gen − dr_gen points | shapes dr_gen > dr in points |" in md
+    assert "| +50.0 | 2 of 2 |" in md and "| -50.0 | 1 of 2 |" in md and "in 1 of 2 seeds" in md
+    with pytest.raises(ValueError, match="no column 'ppo'"):
+        write_seed_summary(tmp_path, reference="ppo")

@@ -49,7 +49,7 @@ def test_quick_recipe_keeps_the_stages():
 def test_unknown_artefact_is_named(capsys):
     assert main(["reproduce", "table4", "--quick"]) == 2
     assert (
-        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, encoder-recognition, table3, table3-60k, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, corpus-policies-scaled, corpus-policies-long, all"
+        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, general-encoder-long, encoder-recognition, table3, table3-60k, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, corpus-policies-scaled, corpus-policies-long, all"
         in capsys.readouterr().err
     )
 
@@ -118,13 +118,18 @@ def test_encoder_tables_write_every_table(tiny_quick, tmp_path):
     assert (saved["steps"], saved["min_fraction"], saved["patch_probability"]) == (2, 1.0, 0.0)
 
 
-def test_general_encoder_trains_from_its_recipe_and_writes_the_corpus_table(tiny_quick, tmp_path):
+@pytest.mark.parametrize("artefact", list(rp.GENERAL_ENCODERS))
+def test_general_encoder_trains_from_its_recipe_and_writes_the_corpus_table(tiny_quick, tmp_path, artefact):
     out = tmp_path / "general"
-    written = rp.reproduce("general-encoder", out, quick=True, log=lambda s: None)["general-encoder"]
+    written = rp.reproduce(artefact, out, quick=True, log=lambda s: None)[artefact]
     md = written["md"].read_text()
     for model in ("Ours", "TopNet", "PCN", "FoldingNet", "Memory ablation"):
         assert model in md
-    saved = json.loads((out / "runs" / "encoder" / "general" / "config.json").read_text())["encoder_config"]
+    name = rp.GENERAL_ENCODERS[artefact]
+    trained = json.loads((out / "runs" / "encoder" / name / "config.json").read_text())
+    assert trained["meta"]["command"] == f"drake-tactile reproduce {artefact} (configs/encoder/{name}.yaml)"
+    assert json.loads((out / "reproduce.json").read_text())["encoder"] == str(out / "runs" / "encoder" / name)
+    saved = trained["encoder_config"]
     assert (saved["steps"], saved["train_corpus"], saved["completion_patterns"]) == (2, "corpus:train:3", 4)
     assert saved["chamfer_weight"] > 0  # the rest is the committed recipe
     result = json.loads((out / "corpus_table.json").read_text())
@@ -167,6 +172,8 @@ def test_seeds_compare_the_committed_pairs(monkeypatch, tmp_path):
     assert written["png"].is_file()
     over_seeds = written["seed_stats"].read_text()
     assert "mean over 2 seeds [95% interval over seeds]" in over_seeds and (tmp_path / "per_seed.png").is_file()
+    for name in ("learning_curves", "learning_curves_by_object"):
+        assert written[name].stat().st_size > 1000  # the four committed runs' episodes.csv
     # Each seed's own Table III, its columns named sdp and dr whatever its policy.json names say.
     assert "| object | sdp | dr |" in (tmp_path / "seed0" / "table3.md").read_text()
     assert "| object | sdp | dr |" in (tmp_path / "seed1" / "table3.md").read_text()

@@ -70,7 +70,8 @@ def select_checkpoint(
     name: str | None = None,
     progress: bool = True,
 ) -> Path:
-    """Evaluates the checkpoints of ``run_dir`` at multiples of ``every`` steps and its last
+    """Evaluates the checkpoints of ``run_dir`` at multiples of ``every`` steps (or, where
+    a multiple has none, the first checkpoint after it and before the next) and its last
     on ``objects`` (``trials`` sampled-action episodes each) and copies the one with the
     highest mean contact points to ``out/best``; returns that policy directory.
 
@@ -86,9 +87,13 @@ def select_checkpoint(
     CheckpointSelection(objects, every, trials).validate()
     run_dir = Path(run_dir)
     steps = sorted(run_checkpoints(run_dir)[1])
-    chosen = sorted({s for s in steps if s % every == 0} | set(steps[-1:]))
-    if not chosen:
+    if not steps:
         raise ValueError(f"{run_dir} has no checkpoint (checkpoints/sac_*_steps.zip)")
+    # Each multiple's own checkpoint, or the first after it where a run resumed from a stop
+    # between checkpoints saved off the multiples (as runs before the aligned saves did).
+    multiples = range(max(every, steps[0] // every * every), steps[-1] + 1, every)
+    firsts = (next((s for s in steps if m <= s < m + every), None) for m in multiples)
+    chosen = sorted({s for s in firsts if s is not None} | {steps[-1]})
     out = Path(out) if out is not None else run_dir / "selection"
     final = ev.resolve_policy(str(run_dir / "policy")).name if (run_dir / "policy").is_dir() else run_dir.name
     name = name or final

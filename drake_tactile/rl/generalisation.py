@@ -194,10 +194,15 @@ def _policy_means(results: dict, metric: str) -> dict[str, float]:
     return {p: float(np.mean([np.mean(cells[p]) for cells in table.values()])) for p in policies}
 
 
-def seed_summary(out: str | Path, a: str = "sdp_gen", b: str = "dr_gen") -> dict[str, dict]:
+def seed_summary(
+    out: str | Path, a: str = "sdp_gen", b: str = "dr_gen", reference: str | None = None
+) -> dict[str, dict]:
     """The rule over training seeds: for every ``out/seedN`` holding ``corpus/results.json``
     and ``library/results.json`` (as ``reproduce corpus-policies`` writes them), the
-    verdict's parts and each policy's mean contact points and coverage on both sets.
+    verdict's parts, each policy's mean contact points and coverage on both sets, ``a``'s
+    mean contact points on the corpus shapes less ``b``'s, and with ``reference`` (a column
+    of the corpus results) the number of corpus shapes on which ``b`` has more mean contact
+    points than ``reference``.
 
     Raises:
         FileNotFoundError: ``out`` holds no such seed folder.
@@ -220,6 +225,7 @@ def seed_summary(out: str | Path, a: str = "sdp_gen", b: str = "dr_gen") -> dict
         corpus = json.loads((directory / "corpus" / "results.json").read_text())
         library = json.loads((directory / "library" / "results.json").read_text())
         v = judge(corpus, library, a, b)
+        points = _policy_means(corpus, "contact_points")
         summary[f"seed {seed}"] = {
             "passed": v.passed,
             "holds": all(v.passed.values()),
@@ -228,15 +234,26 @@ def seed_summary(out: str | Path, a: str = "sdp_gen", b: str = "dr_gen") -> dict
             "wins_needed": v.wins_needed,
             "collapses": len(v.collapses),
             "below": v.below,
-            "corpus_points": _policy_means(corpus, "contact_points"),
+            "corpus_points": points,
             "corpus_coverage": _policy_means(corpus, "coverage"),
             "library_points": _policy_means(library, "contact_points"),
+            "points_difference": points[a] - points[b],
         }
+        if reference is not None:
+            _columns(corpus, b, reference)
+            summary[f"seed {seed}"]["above_reference"] = sum(
+                float(np.mean(cells[b])) > float(np.mean(cells[reference]))
+                for cells in corpus["contact_points"].values()
+            )
     return summary
 
 
 def write_seed_summary(
-    out: str | Path, a: str = "sdp_gen", b: str = "dr_gen", command: str = "drake-tactile reproduce corpus-policies"
+    out: str | Path,
+    a: str = "sdp_gen",
+    b: str = "dr_gen",
+    command: str = "drake-tactile reproduce corpus-policies",
+    reference: str | None = None,
 ) -> dict[str, Path]:
     """``seed_summary`` of ``out`` as ``verdict.md`` (a row per training seed, linking each
     seed's own verdict; written by ``command``), ``verdict.json`` and ``verdict.png``
@@ -246,10 +263,12 @@ def write_seed_summary(
 
     from drake_tactile.figures import save_figure, subplots
 
-    summary = seed_summary(out, a, b)
+    summary = seed_summary(out, a, b, reference)
     out = Path(out)
     policies = list(next(iter(summary.values()))["corpus_points"])
     holds = sum(s["holds"] for s in summary.values())
+    fewer = sum(s["points_difference"] < 0 for s in summary.values())
+    extra = [f"{a} − {b} points"] + ([f"shapes {b} > {reference} in points"] if reference is not None else [])
     lines = [
         f"# Generalisation over training seeds: {a} against {b}",
         "",
@@ -263,8 +282,10 @@ def write_seed_summary(
         + " | ".join(f"{p} coverage" for p in policies)
         + " | "
         + " | ".join(f"{p} library points" for p in policies)
+        + " | "
+        + " | ".join(extra)
         + " |",
-        "|---" * (5 + 3 * len(policies)) + "|",
+        "|---" * (5 + 3 * len(policies) + len(extra)) + "|",
     ]
     for label, s in summary.items():
         seed_dir = label.replace(" ", "")
@@ -276,13 +297,19 @@ def write_seed_summary(
             + " | ".join(f"{s['corpus_coverage'][p]:.1%}" for p in policies)
             + " | "
             + " | ".join(f"{s['library_points'][p]:.1f}" for p in policies)
+            + f" | {s['points_difference']:+.1f}"
+            + (f" | {s['above_reference']} of {s['shapes']}" if reference is not None else "")
             + " |"
         )
     lines.append("")
     lines.append("Points and coverage: mean per episode over the corpus test shapes (library: over the objects).")
+    lines.append("")
+    lines.append(f"{a} has fewer mean contact points than {b} on the corpus shapes in {fewer} of {len(summary)} seeds.")
     paths = {"md": out / "verdict.md", "json": out / "verdict.json", "png": out / "verdict.png"}
     paths["md"].write_text("\n".join(lines) + "\n")
-    paths["json"].write_text(json.dumps({"holds_in": holds, "seeds": summary}, indent=1) + "\n")
+    paths["json"].write_text(
+        json.dumps({"holds_in": holds, "fewer_points_in": fewer, "seeds": summary}, indent=1) + "\n"
+    )
     fig, axes = subplots(1, 2, figsize=(9, 3.8))
     width = 0.8 / len(policies)
     for ax, key, label in zip(axes, ("corpus_points", "corpus_coverage"), ("contact points", "coverage")):

@@ -666,11 +666,16 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
         transitions, is 340 MB). Each file is written under a ``.partial`` name and
         renamed when whole, the buffer before the model, so a run killed while saving
         leaves its previous checkpoint intact and the newest ``sac_N_steps.zip`` always
-        has its buffer. A run that reaches its total steps also checkpoints its last step."""
+        has its buffer. A run that reaches its total steps also checkpoints its last step.
+        Periodic checkpoints fall at the first step at or after each multiple of
+        ``checkpoint_every`` env steps of the whole run (the multiple itself where
+        ``n_envs`` divides the steps), also after a resume from a stop between them, so that
+        a checkpoint selection finds the steps its recipe names."""
 
         def _on_step(self) -> bool:
-            if self.n_calls % self.save_freq == 0:
+            if self.num_timesteps >= self.next_save:
                 self.save()
+                self.next_save = self._next_multiple()
             if stop.received is not None:  # asked to stop: save where we are and end learn()
                 if self.last_saved != self.num_timesteps:
                     self.save()
@@ -700,6 +705,10 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
             super()._on_training_start()
             self.t0 = time.monotonic()
             self.last_saved = None
+            self.next_save = self._next_multiple()
+
+        def _next_multiple(self) -> int:
+            return (self.num_timesteps // cfg.checkpoint_every + 1) * cfg.checkpoint_every
 
         def _on_training_end(self) -> None:
             # The run's final state, after its last gradient step, so that resuming with
@@ -709,7 +718,7 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
                 self.save()
 
     checkpoints = LatestBufferCheckpoint(
-        save_freq=max(1, cfg.checkpoint_every // cfg.n_envs),
+        save_freq=max(1, cfg.checkpoint_every // cfg.n_envs),  # SB3 needs it; _on_step uses next_save
         save_path=str(run_dir / "checkpoints"),
         name_prefix="sac",
         save_replay_buffer=True,
@@ -871,11 +880,7 @@ def train_policy(cfg: TrainConfig, run_dir: "str | Path", resume: bool = True):
         start = 0
         if start_policy is not None:
             start = _load_start_policy(model, cfg, start_policy)
-            # A committed policy has its history beside it; a run's policy/ has it in the run.
-            history = cfg.init_from_path()
-            if not (history / "episodes.csv").exists() and (history.parent / "config.yaml").exists():
-                history = history.parent
-            inherit_history(history, run_dir, start)
+            inherit_history(history_dir(cfg.init_from_path()), run_dir, start)
     model.set_logger(_logger(run_dir / "logs", start))
     t0 = time.monotonic()
     stop = StopRequest()
@@ -1149,6 +1154,15 @@ def plot_learning_curve(run_dir: "str | Path") -> "Path | None":
     return save_figure(fig, run_dir / "learning_curve.png", dpi=100)
 
 
+def history_dir(policy_dir: "str | Path") -> Path:
+    """The folder holding a policy's training history (``episodes.csv``): a committed
+    policy directory has it beside the weights, a run's ``policy/`` has it in the run."""
+    policy_dir = Path(policy_dir)
+    if not (policy_dir / "episodes.csv").exists() and (policy_dir.parent / "config.yaml").exists():
+        return policy_dir.parent
+    return policy_dir
+
+
 def plot_learning_curves(
     run_dirs: "Sequence[str | Path]",
     out: "str | Path",
@@ -1157,7 +1171,8 @@ def plot_learning_curves(
     by_object: bool = False,
 ) -> Path:
     """One figure of several runs' learning curves (running means over ``window``
-    episodes of the information gain and of the contact points), named by ``labels``
+    episodes of the information gain and of the contact points; a run or policy directory
+    each, ``history_dir``), named by ``labels``
     (default: each run's folder name). ``by_object``: one panel per object instead, of
     the contact points of that object's episodes (running mean over ``window`` of them),
     which shows where runs that look alike on the mean differ."""
@@ -1169,7 +1184,7 @@ def plot_learning_curves(
         raise ValueError(f"{len(labels)} labels for {len(run_dirs)} runs; give one label per run")
     runs = []
     for run_dir, label in zip(run_dirs, labels):
-        path = run_dir / "episodes.csv"
+        path = history_dir(run_dir) / "episodes.csv"
         rows = list(csv.DictReader(path.open())) if path.exists() else []
         if rows:
             runs.append((label, rows))
