@@ -17,8 +17,9 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   and its adoption rule (``CHEAPER_TABLE3``, ``docs/learner.md``);
 * ``encoder-recognition``: the station encoder's belief over the Hopfield beta and from
   touches (``drake_tactile.shape.recognition``);
-* ``general-encoder``: the encoder trained on the shape corpus, on unseen corpus shapes,
-  against the point-set baselines at equal CPU time, and its completion memory's ablation;
+* ``general-encoder`` and ``general-encoder-long`` (``GENERAL_ENCODERS``): an encoder
+  trained on the shape corpus, on unseen corpus shapes, against the point-set baselines at
+  equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
 * ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``);
 * ``corpus-policies`` (recipe 1), ``corpus-policies-warm`` (recipe 2, from the committed DR),
@@ -506,7 +507,8 @@ def general_encoder(
     FoldingNet at equal CPU time, with the completion-memory ablation
     (``drake_tactile.shape.general.corpus_table``): ``corpus_table.{md,json}``. Each
     model's predictions are kept in ``out/parts`` and reused, so the baselines can be
-    trained apart (``drake-tactile encoder-corpus-table --models NAME --out OUT``)."""
+    trained apart (``drake-tactile encoder-corpus-table --weights models/encoder/NAME
+    --models MODEL --out OUT``: the weights set the baselines' CPU seconds)."""
     import torch
 
     from drake_tactile.shape.config import EncoderConfig
@@ -541,8 +543,8 @@ def general_encoder(
 
 
 SEED_REPLICATES: dict[int, str] = {0: "policies", 1: "seed1"}
-"""The committed policies of each training seed (folders of ``models/``: SDP and DR, sdp_gen
-and dr_gen; the same recipes, ``seed`` changed)."""
+"""The committed policies of each training seed (folders of ``models/``: SDP and DR and the
+corpus policies of ``CORPUS_RECIPES`` that have the seed; the same recipes, ``seed`` changed)."""
 
 
 def seeds(

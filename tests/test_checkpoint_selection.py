@@ -57,6 +57,23 @@ def test_a_multiple_without_its_checkpoint_takes_the_first_after_it(run, tmp_pat
     assert [int(r["steps"]) for r in csv.DictReader((tmp_path / "sel2" / "validation.csv").open())] == [23, 30]
 
 
+def test_a_warm_start_on_a_multiple_is_not_a_candidate(run, tmp_path):
+    """A run warm-started at 20 steps (checkpoints every 10) has its first checkpoint at 30:
+    that is 30's own, not a stand-in for 20 (here a copy with 10 gone, 20 and 30 renamed
+    30 and 40)."""
+    import shutil
+
+    warm = tmp_path / "run"
+    shutil.copytree(run, warm)
+    checkpoints = warm / "checkpoints"
+    (checkpoints / "sac_10_steps.zip").unlink()
+    (checkpoints / "sac_30_steps.zip").rename(checkpoints / "sac_40_steps.zip")
+    (checkpoints / "sac_20_steps.zip").rename(checkpoints / "sac_30_steps.zip")
+    out = tmp_path / "sel"
+    select_checkpoint(warm, "corpus:val:1", every=20, episode_steps=5, out=out, progress=False)
+    assert [int(r["steps"]) for r in csv.DictReader((out / "validation.csv").open())] == [40]
+
+
 def test_bad_selection_arguments_are_named(run, tmp_path, capsys):
     with pytest.raises(ValueError, match="every = 0 must be an integer >= 1"):
         select_checkpoint(run, every=0)

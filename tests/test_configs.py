@@ -87,7 +87,7 @@ def _recipe(name: str) -> TrainConfig:
 
 
 COMMITTED = [("policies", name, None) for name in POLICIES] + [
-    ("seed1", name, 1) for name in ("sdp", "dr", "sdp_gen", "dr_gen")
+    ("seed1", name, 1) for name in ("sdp", "dr", "sdp_gen", "dr_gen", "sdp_gen_long", "dr_gen_touch")
 ]
 """(models/ folder, recipe, the seed it was trained with instead of the recipe's)."""
 
@@ -97,21 +97,22 @@ def test_committed_policies_were_made_by_their_recipe(folder, name, seed):
     """models/FOLDER/NAME/config.yaml is the recipe (all but run-specific paths), and the
     settings recorded in its policy.json are those of the recipe's last stage."""
     recipe = _recipe(name)
-    if seed is not None:  # a seed replicate: the recipe with --seed
-        recipe = dataclasses.replace(recipe, seed=seed)
+    if seed is not None:  # a seed replicate: the recipe with its seed, named as reproduce names it
+        recipe = dataclasses.replace(recipe, seed=seed, policy_name=f"{recipe.name}_seed{seed}")
     directory = ROOT / "models" / folder / name
     committed = load_config(directory / "config.yaml", TrainConfig)
     # A policy committed before policy_name existed was named at export (--name).
     blank = dict.fromkeys(RUN_SPECIFIC + ("policy_name",) * (committed.policy_name is None))
     assert dataclasses.replace(committed, **blank) == dataclasses.replace(recipe, **blank)
     policy = load_policy(directory)
-    assert policy.config["name"] == recipe.name + (f"_seed{seed}" if seed is not None else "")
+    assert policy.config["name"] == recipe.name
     if recipe.selection is None:
         assert policy.config["total_steps"] == recipe.total_steps
     else:  # the chosen checkpoint: one of those compared, after the start
         steps = policy.config["total_steps"]
         assert start_steps(recipe) < steps <= recipe.total_steps
-        assert steps % recipe.selection.every == 0 or steps == recipe.total_steps
+        # a multiple's own checkpoint or its stand-in (select_checkpoint), or the last
+        assert steps % recipe.selection.every < recipe.checkpoint_every or steps == recipe.total_steps
     assert policy.config["seed"] == recipe.seed
     last = config_record(recipe.stage_configs("run")[-1])
     recorded = policy.config["train_config"]

@@ -259,6 +259,8 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     assert Image.open(plot_learning_curves([policy_dir], tmp_path / "p.png", by_object=True)).size == (400, 400)
     with pytest.raises(ValueError, match="2 labels for 1 runs"):
         plot_learning_curves([run], tmp_path / "curves.png", labels=["seed 0", "seed 1"])
+    with pytest.raises(FileNotFoundError, match=r"\(seed 1\) has no training history"):
+        plot_learning_curves([run, tmp_path / "at30"], tmp_path / "curves.png", labels=["seed 0", "seed 1"])
     # A run whose file has a column that EPISODE_COLUMNS lacks (e.g. one written before a
     # column was removed) goes on in its own header, the column left empty.
     episodes = run / "episodes.csv"

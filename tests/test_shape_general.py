@@ -147,6 +147,10 @@ def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, 
     assert {r["touches"] for r in res["memory_ablation"]} == {5, 20, 60}
     md = (out / "corpus_table.md").read_text()
     assert "TopNet" in md and "Memory ablation" in md and "z' completion memory" in md
+    # A part made at another budget is named, not reused or overwritten.
+    with pytest.raises(ValueError, match=r"Ours.npz was made with other budget_cpu_seconds .*move it away"):
+        corpus_table(weights, out, test_spec="corpus:test:2", models=["Ours"], budget_s=2.0, station_dir=weights)
+    assert (out / "parts" / "Ours.npz").stat().st_mtime_ns == stamp
 
 
 def test_corpus_table_names_a_missing_budget(general_tiny, tmp_path):

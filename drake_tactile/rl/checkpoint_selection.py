@@ -71,7 +71,8 @@ def select_checkpoint(
     progress: bool = True,
 ) -> Path:
     """Evaluates the checkpoints of ``run_dir`` at multiples of ``every`` steps (or, where
-    a multiple has none, the first checkpoint after it and before the next) and its last
+    a multiple has none, the first checkpoint after it, less than the run's
+    ``checkpoint_every`` later) and its last
     on ``objects`` (``trials`` sampled-action episodes each) and copies the one with the
     highest mean contact points to ``out/best``; returns that policy directory.
 
@@ -81,18 +82,23 @@ def select_checkpoint(
         ValueError: a run without checkpoints.
         FileNotFoundError: ``run_dir`` is not a run directory.
     """
+    from drake_tactile.config import load_config
     from drake_tactile.rl import evaluate as ev
-    from drake_tactile.rl.train import export_checkpoint, run_checkpoints
+    from drake_tactile.rl.train import TrainConfig, export_checkpoint, run_checkpoints
 
     CheckpointSelection(objects, every, trials).validate()
     run_dir = Path(run_dir)
-    steps = sorted(run_checkpoints(run_dir)[1])
+    folder, checkpoints = run_checkpoints(run_dir)
+    steps = sorted(checkpoints)
     if not steps:
         raise ValueError(f"{run_dir} has no checkpoint (checkpoints/sac_*_steps.zip)")
-    # Each multiple's own checkpoint, or the first after it where a run resumed from a stop
-    # between checkpoints saved off the multiples (as runs before the aligned saves did).
+    # Each multiple's own checkpoint, or the first less than one checkpoint interval after
+    # it where a run resumed from a stop between checkpoints saved off the multiples (as
+    # runs before the aligned saves did). A checkpoint a whole interval after a multiple is
+    # the next one's: the multiple was the run's start (a warm start), not a candidate.
+    window = min(every, load_config(folder / "config.yaml", TrainConfig).checkpoint_every)
     multiples = range(max(every, steps[0] // every * every), steps[-1] + 1, every)
-    firsts = (next((s for s in steps if m <= s < m + every), None) for m in multiples)
+    firsts = (next((s for s in steps if m <= s < m + window), None) for m in multiples)
     chosen = sorted({s for s in firsts if s is not None} | {steps[-1]})
     out = Path(out) if out is not None else run_dir / "selection"
     final = ev.resolve_policy(str(run_dir / "policy")).name if (run_dir / "policy").is_dir() else run_dir.name

@@ -256,9 +256,12 @@ def write_seed_summary(
     reference: str | None = None,
 ) -> dict[str, Path]:
     """``seed_summary`` of ``out`` as ``verdict.md`` (a row per training seed, linking each
-    seed's own verdict; written by ``command``), ``verdict.json`` and ``verdict.png``
-    (each policy's mean contact points and coverage on the corpus shapes, per seed) in
-    ``out``; returns their paths."""
+    seed's own verdict, ``a`` − ``b`` mean points and, with ``reference``, the shapes where
+    ``b`` has more points than it; written by ``command``) with a sentence on the seeds
+    where the rule holds and those where ``a`` has fewer points, ``verdict.json``
+    (``holds_in``, ``fewer_points_in``, ``seeds``) and ``verdict.png`` (each policy's mean
+    contact points and coverage on the corpus shapes, per seed) in ``out``; returns their
+    paths."""
     import json
 
     from drake_tactile.figures import save_figure, subplots

@@ -668,8 +668,8 @@ def _callbacks(cfg: TrainConfig, run_dir: Path, start_steps: int, stop: "StopReq
         leaves its previous checkpoint intact and the newest ``sac_N_steps.zip`` always
         has its buffer. A run that reaches its total steps also checkpoints its last step.
         Periodic checkpoints fall at the first step at or after each multiple of
-        ``checkpoint_every`` env steps of the whole run (the multiple itself where
-        ``n_envs`` divides the steps), also after a resume from a stop between them, so that
+        ``checkpoint_every`` env steps of the whole run (the multiple itself where the
+        step count reaches it exactly), also after a resume from a stop between them, so that
         a checkpoint selection finds the steps its recipe names."""
 
         def _on_step(self) -> bool:
@@ -1175,7 +1175,8 @@ def plot_learning_curves(
     each, ``history_dir``), named by ``labels``
     (default: each run's folder name). ``by_object``: one panel per object instead, of
     the contact points of that object's episodes (running mean over ``window`` of them),
-    which shows where runs that look alike on the mean differ."""
+    which shows where runs that look alike on the mean differ. Raises FileNotFoundError
+    for a directory without a history."""
     from drake_tactile.figures import save_figure, subplots
 
     run_dirs = [Path(d) for d in run_dirs]
@@ -1185,7 +1186,9 @@ def plot_learning_curves(
     runs = []
     for run_dir, label in zip(run_dirs, labels):
         path = history_dir(run_dir) / "episodes.csv"
-        rows = list(csv.DictReader(path.open())) if path.exists() else []
+        if not path.is_file():  # a figure that leaves a run out would be read as complete
+            raise FileNotFoundError(f"{run_dir} ({label}) has no training history: {path} does not exist")
+        rows = list(csv.DictReader(path.open()))
         if rows:
             runs.append((label, rows))
     if by_object:

@@ -126,18 +126,37 @@ def memory_ablation(model: ShapeBeliefModel, shapes: Sequence[Shape], seed: int 
     return rows
 
 
-def _save_part(path: Path, preds: dict[str, list[np.ndarray]], info: dict) -> None:
+def _part_key(encoder_dir: Path, test_spec: str, budget_s: float) -> dict:
+    """What a part's predictions depend on: the encoder's weights (ours; the baselines'
+    training shapes come from its config), the test shapes and the baselines' CPU seconds."""
+    import hashlib
+
+    digest = hashlib.sha256((encoder_dir / "model.safetensors").read_bytes()).hexdigest()
+    return {"encoder_sha256": digest, "test_spec": test_spec, "budget_cpu_seconds": budget_s}
+
+
+def _save_part(path: Path, preds: dict[str, list[np.ndarray]], info: dict, key: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, **{k: np.stack(v) for k, v in preds.items()}, info=json.dumps(info))
+    arrays = {k: np.stack(v) for k, v in preds.items()}
+    np.savez_compressed(tmp, **arrays, info=json.dumps(info), key=json.dumps(key))
     tmp.replace(path)
 
 
-def _load_part(path: Path) -> tuple[dict[str, np.ndarray], dict] | None:
+def _load_part(path: Path, key: dict) -> tuple[dict[str, np.ndarray], dict] | None:
+    """A saved part, or None if there is none; raises ValueError for a part made with
+    another encoder, test split or budget (kept, so that nothing computed is lost)."""
     if not path.is_file():
         return None
     with np.load(path) as f:
-        return {k: f[k] for k in f.files if k != "info"}, json.loads(str(f["info"]))
+        saved = json.loads(str(f["key"])) if "key" in f.files else {}
+        if saved != key:
+            differ = sorted(k for k in key if saved.get(k) != key[k])
+            raise ValueError(
+                f"{path} was made with other {', '.join(differ)} ({ {k: saved.get(k) for k in differ} } "
+                f"against { {k: key[k] for k in differ} }); move it away or give another --out"
+            )
+        return {k: f[k] for k in f.files if k not in ("info", "key")}, json.loads(str(f["info"]))
 
 
 def corpus_table(
@@ -151,7 +170,8 @@ def corpus_table(
 ) -> dict:
     """The general encoder (``encoder_dir``) against the baselines on ``test_spec``.
 
-    Writes ``OUT/parts/<model>.npz`` per model (reused when present) and, once every
+    Writes ``OUT/parts/<model>.npz`` per model (reused when present; a ValueError for one
+    made with another encoder, test split or budget) and, once every
     model of ``models`` has its part, ``OUT/corpus_table.{json,md}`` with the memory
     ablation and the five training objects (ours against the station encoder).
     ``budget_s``: the baselines' CPU seconds (default: the encoder's own).
@@ -167,12 +187,13 @@ def corpus_table(
         budget_s = model.meta.get("loop_cpu_seconds")
         if budget_s is None:
             raise ValueError(f"{str(encoder_dir)!r} records no loop_cpu_seconds; give budget_s")
+    key = _part_key(Path(encoder_dir), test_spec, budget_s)
     test = corpus_shapes(test_spec)
     clouds = evaluation_clouds(test)
     pools = None
     for name in models:
         path = out / "parts" / f"{name}.npz"
-        if path.is_file():
+        if _load_part(path, key) is not None:
             continue
         if name == "Ours":
             preds = {
@@ -193,8 +214,8 @@ def corpus_table(
                 "full": baseline_predictions(net, cfg, clouds["full"]),
                 "touches": baseline_predictions(net, cfg, clouds["touches"]),
             }
-        _save_part(path, preds, info)
-    parts = {name: _load_part(out / "parts" / f"{name}.npz") for name in models}
+        _save_part(path, preds, info, key)
+    parts = {name: _load_part(out / "parts" / f"{name}.npz", key) for name in models}
     missing = [n for n, p in parts.items() if p is None]
     if missing:
         return {"missing": missing}
