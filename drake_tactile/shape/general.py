@@ -129,9 +129,9 @@ def memory_ablation(model: ShapeBeliefModel, shapes: Sequence[Shape], seed: int 
 def _part_key(encoder_dir: Path, test_spec: str, budget_s: float) -> dict:
     """What a part's predictions depend on: the encoder's weights (ours; the baselines'
     training shapes come from its config), the test shapes and the baselines' CPU seconds."""
-    import hashlib
+    from drake_tactile.checksums import sha256_file
 
-    digest = hashlib.sha256((encoder_dir / "model.safetensors").read_bytes()).hexdigest()
+    digest = sha256_file(encoder_dir / "model.safetensors")
     return {"encoder_sha256": digest, "test_spec": test_spec, "budget_cpu_seconds": budget_s}
 
 
@@ -191,9 +191,11 @@ def corpus_table(
     test = corpus_shapes(test_spec)
     clouds = evaluation_clouds(test)
     pools = None
+    parts = {}
     for name in models:
         path = out / "parts" / f"{name}.npz"
-        if _load_part(path, key) is not None:
+        parts[name] = _load_part(path, key)
+        if parts[name] is not None:
             continue
         if name == "Ours":
             preds = {
@@ -215,7 +217,7 @@ def corpus_table(
                 "touches": baseline_predictions(net, cfg, clouds["touches"]),
             }
         _save_part(path, preds, info, key)
-    parts = {name: _load_part(out / "parts" / f"{name}.npz", key) for name in models}
+        parts[name] = _load_part(path, key)
     missing = [n for n, p in parts.items() if p is None]
     if missing:
         return {"missing": missing}
