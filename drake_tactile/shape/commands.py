@@ -185,7 +185,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 
 def cmd_corpus_table(args: argparse.Namespace) -> int:
-    """``encoder-corpus-table``: trains the baselines that are missing, writes the table."""
+    """``encoder-corpus-table``: trains the baselines whose parts are missing, writes the table."""
     import torch
 
     from drake_tactile.shape.general import BASELINES, corpus_table
@@ -197,9 +197,5 @@ def cmd_corpus_table(args: argparse.Namespace) -> int:
     if bad:
         raise ValueError(f"--models {bad} must be among Ours, {', '.join(BASELINES)}")
     res = corpus_table(args.weights, args.out, test_spec=args.test, models=models, budget_s=args.budget)
-    print(
-        json.dumps(
-            {"out": str(args.out), **({"missing": res["missing"]} if "missing" in res else {"table": res["table"]})}
-        )
-    )
+    print(json.dumps({"out": str(args.out), "table": res["table"]}))
     return 0

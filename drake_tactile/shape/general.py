@@ -126,13 +126,37 @@ def memory_ablation(model: ShapeBeliefModel, shapes: Sequence[Shape], seed: int 
     return rows
 
 
-def _part_key(encoder_dir: Path, test_spec: str, budget_s: float) -> dict:
-    """What a part's predictions depend on: the encoder's weights (ours; the baselines'
-    training shapes come from its config), the test shapes and the baselines' CPU seconds."""
+TRAINING_DATA_FIELDS = (
+    "train_objects",
+    "procedural_shapes",
+    "train_corpus",
+    "pool_points",
+    "points_per_cloud",
+    "min_fraction",
+    "patch_probability",
+    "contact_probability",
+    "max_contacts",
+    "contact_radius",
+    "batch_size",
+    "seed",
+    "workspace_center",
+    "workspace_half_extent",
+)
+"""The ``EncoderConfig`` fields that a baseline's training reads (its shapes, input
+distribution, batch and seed): encoders that agree on them share their baselines."""
+
+
+def _part_key(name: str, encoder_dir: Path, cfg: EncoderConfig, test_spec: str, budget_s: float) -> dict:
+    """What model ``name``'s predictions depend on: ours on the encoder's weights, a
+    baseline on the training data of the encoder's config (``TRAINING_DATA_FIELDS``) and its
+    CPU seconds; both on the test shapes. As JSON gives it back."""
     from drake_tactile.checksums import sha256_file
 
-    digest = sha256_file(encoder_dir / "model.safetensors")
-    return {"encoder_sha256": digest, "test_spec": test_spec, "budget_cpu_seconds": budget_s}
+    if name == "Ours":
+        source = {"encoder_sha256": sha256_file(encoder_dir / "model.safetensors")}
+    else:
+        source = {"training_data": {f: getattr(cfg, f) for f in TRAINING_DATA_FIELDS}}
+    return json.loads(json.dumps({**source, "test_spec": test_spec, "budget_cpu_seconds": budget_s}))
 
 
 def _save_part(path: Path, preds: dict[str, list[np.ndarray]], info: dict, key: dict) -> None:
@@ -145,7 +169,8 @@ def _save_part(path: Path, preds: dict[str, list[np.ndarray]], info: dict, key: 
 
 def _load_part(path: Path, key: dict) -> tuple[dict[str, np.ndarray], dict] | None:
     """A saved part, or None if there is none; raises ValueError for a part made with
-    another encoder, test split or budget (kept, so that nothing computed is lost)."""
+    another encoder or training data, test split or budget (kept, so that nothing computed
+    is lost)."""
     if not path.is_file():
         return None
     with np.load(path) as f:
@@ -170,11 +195,12 @@ def corpus_table(
 ) -> dict:
     """The general encoder (``encoder_dir``) against the baselines on ``test_spec``.
 
-    Writes ``OUT/parts/<model>.npz`` per model (reused when present; a ValueError for one
-    made with another encoder, test split or budget) and, once every
-    model of ``models`` has its part, ``OUT/corpus_table.{json,md}`` with the memory
-    ablation and the five training objects (ours against the station encoder).
-    ``budget_s``: the baselines' CPU seconds (default: the encoder's own).
+    Writes ``OUT/parts/<model>.npz`` per model (reused when present, also by another
+    encoder trained on the same data; a ValueError for one made with another encoder or
+    training data, test split or budget) and ``OUT/corpus_table.{json,md}`` of the models
+    in ``models`` with the memory ablation and the five training objects (ours against
+    the station encoder). ``budget_s``: the baselines' CPU seconds (default: the
+    encoder's ``cpu_seconds``, else the CPU seconds its training loop took).
     ``station_dir``: the station encoder that the five training objects compare with
     (default the committed one, ``models/encoder/station``).
     """
@@ -184,16 +210,16 @@ def corpus_table(
     model = ShapeBeliefModel.from_pretrained(encoder_dir)
     cfg = model.cfg
     if budget_s is None:
-        budget_s = model.meta.get("loop_cpu_seconds")
+        budget_s = cfg.cpu_seconds or model.meta.get("loop_cpu_seconds")
         if budget_s is None:
             raise ValueError(f"{str(encoder_dir)!r} records no loop_cpu_seconds; give budget_s")
-    key = _part_key(Path(encoder_dir), test_spec, budget_s)
     test = corpus_shapes(test_spec)
     clouds = evaluation_clouds(test)
     pools = None
     parts = {}
     for name in models:
         path = out / "parts" / f"{name}.npz"
+        key = _part_key(name, Path(encoder_dir), cfg, test_spec, budget_s)
         parts[name] = _load_part(path, key)
         if parts[name] is not None:
             continue
@@ -218,9 +244,6 @@ def corpus_table(
             }
         _save_part(path, preds, info, key)
         parts[name] = _load_part(path, key)
-    missing = [n for n, p in parts.items() if p is None]
-    if missing:
-        return {"missing": missing}
     oracle = [sample_surface(s.mesh, PRED_POINTS, seed=5000 + i) for i, s in enumerate(test)]
     table = [{"model": "oracle (true 1,024-point sample)", **_scores({"full": oracle}, clouds["truth"])}]
     for name, (preds, info) in parts.items():
