@@ -37,6 +37,8 @@ def test_the_checkpoint_with_most_contact_points_is_chosen(run, tmp_path, capsys
     observation = np.linspace(-1, 1, 40)
     assert np.array_equal(best(observation), candidate(observation))
     assert (out / "best" / "episodes.csv").is_file() and (out / "validation.png").stat().st_size > 0
+    assert (out / "best" / "checkpoint_validation.csv").read_text() == (out / "validation.csv").read_text()
+    assert (out / "best" / "checkpoint_validation.png").stat().st_size > 0
     assert "chose " in capsys.readouterr().out
 
 

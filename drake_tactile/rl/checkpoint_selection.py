@@ -9,7 +9,9 @@ a tie goes to the later checkpoint. It writes, in ``out`` (default ``RUN/selecti
 
 * ``candidates/N/``: each checkpoint as a policy directory (``export_checkpoint``);
 * ``validation.csv`` and ``validation.png``: mean contact points and coverage per checkpoint;
-* ``best/``: the chosen policy directory, named ``name`` (default the run's policy name).
+* ``best/``: the chosen policy directory, named ``name`` (default the run's policy name),
+  with the two files above as ``checkpoint_validation.{csv,png}``, so that a committed
+  policy keeps the evidence of its choice.
 
 Evaluation cells are cached in ``out/parts``, so a stopped selection, run again, goes on.
 
@@ -137,6 +139,8 @@ def select_checkpoint(
     target = out / "best"
     shutil.rmtree(target, ignore_errors=True)
     export_checkpoint(run_dir, target, steps=best["steps"], name=name, with_history=True)
+    for evidence in ("validation.csv", "validation.png"):  # the choice travels with the policy
+        shutil.copyfile(out / evidence, target / f"checkpoint_{evidence}")
     return target
 
 
