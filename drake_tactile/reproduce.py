@@ -17,9 +17,9 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   and its adoption rule (``CHEAPER_TABLE3``, ``docs/learner.md``);
 * ``encoder-recognition``: the station encoder's belief over the Hopfield beta and from
   touches (``drake_tactile.shape.recognition``);
-* ``general-encoder``, ``general-encoder-long`` and ``general-encoder-tree``
-  (``GENERAL_ENCODERS``): an encoder trained on the shape corpus, on unseen corpus shapes,
-  against the point-set baselines at equal CPU time, and its completion memory's ablation;
+* ``general-encoder`` and ``general-encoder-long`` (``GENERAL_ENCODERS``): an encoder
+  trained on the shape corpus, on unseen corpus shapes, against the point-set baselines at
+  equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
 * ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``);
 * ``corpus-policies`` (recipe 1), ``corpus-policies-warm`` (recipe 2, from the committed DR),
@@ -489,11 +489,7 @@ def encoder_recognition(
     return {"beta_sweep": beta_csv, "contacts": touch_csv, "record": record}
 
 
-GENERAL_ENCODERS: dict[str, str] = {
-    "general-encoder": "general",
-    "general-encoder-long": "general_long",
-    "general-encoder-tree": "general_tree",
-}
+GENERAL_ENCODERS: dict[str, str] = {"general-encoder": "general", "general-encoder-long": "general_long"}
 """Each general-encoder artefact and its encoder: ``models/encoder/NAME``, recipe
 ``configs/encoder/NAME.yaml`` (docs/general_encoder.md)."""
 
@@ -530,7 +526,7 @@ def general_encoder(
         cfg = EncoderConfig.load(configs_dir("encoder", f"{name}.yaml"))
         changes = dict(budget.general_corpus or {})
         if budget.encoder_steps is not None:
-            changes.update(steps=budget.encoder_steps, cpu_seconds=0.0)  # a step count, not a CPU budget
+            changes["steps"] = budget.encoder_steps
         cfg = EncoderConfig.from_dict({**cfg.to_dict(), **changes})
         if not (weights / "model.safetensors").is_file() or retrain:
             log(f"training the general encoder from configs/encoder/{name}.yaml into {weights}")

@@ -160,3 +160,29 @@ def test_corpus_table_names_a_missing_budget(general_tiny, tmp_path):
     weights = general_tiny.save_pretrained(tmp_path / "general")
     with pytest.raises(ValueError, match="loop_cpu_seconds"):
         corpus_table(weights, tmp_path / "t", test_spec="corpus:test:2", station_dir=weights, progress=False)
+
+
+def test_baseline_parts_are_shared_by_encoders_trained_on_the_same_data(general_tiny, tmp_path):
+    from drake_tactile.shape.general import corpus_table
+
+    first = general_tiny.save_pretrained(tmp_path / "first")
+    out = tmp_path / "table"
+    corpus_table(first, out, "corpus:test:2", models=["TopNet"], budget_s=1.0, station_dir=first, progress=False)
+    topnet = out / "parts" / "TopNet.npz"
+    stamp = topnet.stat().st_mtime_ns
+    # Another encoder on the same data and input distribution reuses TopNet's part.
+    same_data = EncoderConfig.from_dict({**general_tiny.cfg.to_dict(), "n_components": 4, "steps": 4})
+    second = train_encoder(same_data, progress=False).model.save_pretrained(tmp_path / "second")
+    res = corpus_table(
+        second, out, "corpus:test:2", models=["Ours", "TopNet"], budget_s=1.0, station_dir=first, progress=False
+    )
+    assert [r["model"] for r in res["table"]][1:] == ["Ours", "TopNet"]
+    assert topnet.stat().st_mtime_ns == stamp
+    # Other training data: the part is named, not reused or overwritten.
+    moved = EncoderConfig.from_dict({**general_tiny.cfg.to_dict(), "train_objects": ["box", "ball"]})
+    moved_dir = ShapeBeliefModel(moved, general_tiny.vae, general_tiny.memory, general_tiny.meta).save_pretrained(
+        tmp_path / "moved"
+    )
+    with pytest.raises(ValueError, match="TopNet.npz was made with other training_data"):
+        corpus_table(moved_dir, out, "corpus:test:2", models=["TopNet"], budget_s=1.0, station_dir=first)
+    assert topnet.stat().st_mtime_ns == stamp
