@@ -159,12 +159,16 @@ def _part_key(name: str, encoder_dir: Path, cfg: EncoderConfig, test_spec: str, 
     return json.loads(json.dumps({**source, "test_spec": test_spec, "budget_cpu_seconds": budget_s}))
 
 
-def _save_part(path: Path, preds: dict[str, list[np.ndarray]], info: dict, key: dict) -> None:
+def _save_part(
+    path: Path, preds: dict[str, list[np.ndarray]], info: dict, key: dict
+) -> tuple[dict[str, np.ndarray], dict]:
+    """Writes a part and returns it as ``_load_part`` would read it back."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp.npz")
     arrays = {k: np.stack(v) for k, v in preds.items()}
     np.savez_compressed(tmp, **arrays, info=json.dumps(info), key=json.dumps(key))
     tmp.replace(path)
+    return arrays, info
 
 
 def _load_part(path: Path, key: dict) -> tuple[dict[str, np.ndarray], dict] | None:
@@ -242,8 +246,7 @@ def corpus_table(
                 "full": baseline_predictions(net, cfg, clouds["full"]),
                 "touches": baseline_predictions(net, cfg, clouds["touches"]),
             }
-        _save_part(path, preds, info, key)
-        parts[name] = _load_part(path, key)
+        parts[name] = _save_part(path, preds, info, key)
     oracle = [sample_surface(s.mesh, PRED_POINTS, seed=5000 + i) for i, s in enumerate(test)]
     table = [{"model": "oracle (true 1,024-point sample)", **_scores({"full": oracle}, clouds["truth"])}]
     for name, (preds, info) in parts.items():
