@@ -246,3 +246,23 @@ def test_corpus_policies_names_an_unknown_seed(capsys):
     assert "training seed(s) [7] have no models folder; the seeds are 0, 1" in capsys.readouterr().err
     assert main(["reproduce", "table3", "--quick", "--seed", "1"]) == 2
     assert "--seed is for corpus-policies" in capsys.readouterr().err
+
+
+def test_committed_records_name_a_commit_of_the_history():
+    """Every committed ``reproduce.json`` names the commit it was made from, or, where that
+    commit never reached main, the one that brought the record in (``landed_in``)."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+
+    def git(*args):
+        return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True)
+
+    if git("rev-parse", "--is-shallow-repository").stdout.strip() != "false":
+        pytest.skip("needs a git checkout with its full history")
+    records = sorted((root / "docs" / "results").rglob("reproduce.json"))
+    assert records
+    for path in records:
+        record = json.loads(path.read_text())
+        commit = (record.get("landed_in") or record["commit"]).split()[0]
+        assert git("merge-base", "--is-ancestor", commit, "HEAD").returncode == 0, (path, commit)
