@@ -84,6 +84,23 @@ class PCNEncoder(nn.Module):
         return masked_max(f2, mask)
 
 
+class PointNetVAEEncoder(nn.Module):
+    """TopNet's ``PointNetEncoder`` and an MLP -> (mu_z, log sigma_z^2): the encoder of
+    ``EncoderConfig.encoder = "pointnet"``, the point-set baselines' encoder in place of the
+    local projections."""
+
+    def __init__(self, latent_dim: int, hidden: int = 256, code: int = 256):
+        super().__init__()
+        self.pointnet = PointNetEncoder(code)
+        self.head = mlp([code, hidden, 2 * latent_dim])
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(mu, logvar) of q(z|X), each (B, latent_dim), of ``x`` (B, N, 3) under ``mask`` (B, N)."""
+        # A ReLU between the PointNet's last linear layer and the MLP's first.
+        mu, logvar = self.head(torch.relu(self.pointnet(x, mask))).chunk(2, dim=-1)
+        return mu, logvar.clamp(-12.0, 6.0)
+
+
 class DeepSetsEncoder(nn.Module):
     """rho(mean_i phi(x_i)) -> (mu_z, log sigma_z^2)."""
 
@@ -335,6 +352,7 @@ __all__ = [
     "PCN",
     "TopNet",
     "DeepSetsEncoder",
+    "PointNetVAEEncoder",
     "PointNet2Encoder",
     "PointNetEncoder",
     "chamfer_loss",

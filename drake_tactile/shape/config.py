@@ -10,6 +10,9 @@ from typing import Any
 
 from drake_tactile.objects import TRAINING_OBJECTS
 
+ENCODERS = ("projection", "pointnet")
+"""Valid values of ``EncoderConfig.encoder``."""
+
 
 @dataclass
 class EncoderConfig:
@@ -35,6 +38,10 @@ class EncoderConfig:
     """Each cell gives 3 orthogonal binary projections (xy, yz, xz) of resolution^2 pixels."""
 
     # --- encoder (Fig. 4 left) ---
+    encoder: str = "projection"
+    """The encoder of q(z|X): "projection", the paper's local projections and receptors
+    (Fig. 4), or "pointnet", TopNet's PointNet on the coordinates (a shared per-point MLP
+    64-128-256, a max-pool, a 256-number layer) and an MLP of encoder_hidden in its place."""
     receptor_channels: tuple[int, ...] = (8, 16, 16)
     """Channels of each independent receptor's stride-2 3x3 convolutions."""
     encoder_hidden: int = 256
@@ -146,6 +153,8 @@ class EncoderConfig:
             raise ValueError(f"workspace_center {self.workspace_center!r} must be 3 finite numbers (m)")
         if not (self.workspace_half_extent > 0 and math.isfinite(self.workspace_half_extent)):
             raise ValueError(f"workspace_half_extent {self.workspace_half_extent!r} must be > 0 (m)")
+        if self.encoder not in ENCODERS:
+            raise ValueError(f"encoder {self.encoder!r} must be one of {', '.join(map(repr, ENCODERS))}")
         for name in (
             "cells_per_axis",
             "resolution",

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
+from drake_tactile.shape.baselines import PointNetVAEEncoder
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.gmm import GMM, GMMDecoder
 from drake_tactile.shape.projection import local_projection
@@ -89,10 +90,14 @@ class ShapeVAE(nn.Module):
 
     @classmethod
     def from_config(cls, cfg: EncoderConfig) -> "ShapeVAE":
-        """The local-projection encoder and GMM decoder sized by ``cfg``, freshly initialised."""
-        enc = ProjectionEncoder(
-            cfg.n_maps, cfg.resolution, cfg.receptor_channels, cfg.encoder_hidden, cfg.latent_dim, cfg.cells_per_axis
-        )
+        """The encoder ``cfg.encoder`` (the local projections by default) and the GMM decoder
+        sized by ``cfg``, freshly initialised."""
+        if cfg.encoder == "pointnet":
+            enc: nn.Module = PointNetVAEEncoder(cfg.latent_dim, cfg.encoder_hidden)
+        else:
+            enc = ProjectionEncoder(
+                cfg.n_maps, cfg.resolution, cfg.receptor_channels, cfg.encoder_hidden, cfg.latent_dim, cfg.cells_per_axis
+            )
         dec = GMMDecoder(cfg.latent_dim, cfg.n_components, cfg.decoder_hidden, cfg.eig_floor, cfg.eig_init)
         return cls(enc, dec)
 

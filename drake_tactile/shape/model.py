@@ -51,13 +51,13 @@ def _vae_for(cfg: EncoderConfig, file_shapes: dict) -> ShapeVAE:
     r = cfg.resolution
     for _ in cfg.receptor_channels:
         r = (r + 1) // 2  # each stride-2 3x3 convolution, padding 1
+    projection = (cfg.n_maps * max(cfg.receptor_channels), cfg.n_maps * cfg.receptor_channels[-1] * r * r)
     widths = (
         cfg.encoder_hidden,
         cfg.decoder_hidden,
         2 * cfg.latent_dim,
         10 * cfg.n_components,
-        cfg.n_maps * max(cfg.receptor_channels),
-        cfg.n_maps * cfg.receptor_channels[-1] * r * r,
+        *(projection if cfg.encoder == "projection" else (256,)),
     )
     if max(widths) <= widest:
         return ShapeVAE.from_config(cfg)
