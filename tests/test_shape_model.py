@@ -233,3 +233,18 @@ def test_shape_belief_system_completes_with_its_models_memory():
     one_step = m.memory.step(torch.as_tensor(z, dtype=torch.float32)[None])[0].numpy()
     np.testing.assert_allclose(z_one_step, one_step, rtol=1e-5, atol=1e-6)
     assert not np.allclose(z_one_step, z_converged, atol=1e-4)
+
+
+def test_a_pointnet_encoder_trains_saves_and_loads(tmp_path):
+    """``encoder: pointnet`` puts the PointNet on the coordinates in place of the local
+    projections; its weights load back into the same encoder, and a bad name is named."""
+    cfg = EncoderConfig(**{**TINY, "encoder": "pointnet", "steps": 4})
+    model = train_encoder(cfg, progress=False).model
+    assert type(model.vae.encoder).__name__ == "PointNetVAEEncoder"
+    loaded = ShapeBeliefModel.from_pretrained(model.save_pretrained(tmp_path / "w"))
+    assert loaded.cfg.encoder == "pointnet"
+    pts = np.random.default_rng(0).uniform(-0.05, 0.05, size=(64, 3)) + [0, 0, 0.06]
+    np.testing.assert_allclose(model.encode(pts).z, loaded.encode(pts).z, rtol=1e-6)
+    assert loaded.encode(np.zeros((0, 3))).z.shape == (TINY["latent_dim"],)
+    with pytest.raises(ValueError, match=r"encoder 'voxel' must be one of 'projection', 'pointnet'"):
+        EncoderConfig(encoder="voxel")

@@ -96,7 +96,12 @@ class ShapeVAE(nn.Module):
             enc: nn.Module = PointNetVAEEncoder(cfg.latent_dim, cfg.encoder_hidden)
         else:
             enc = ProjectionEncoder(
-                cfg.n_maps, cfg.resolution, cfg.receptor_channels, cfg.encoder_hidden, cfg.latent_dim, cfg.cells_per_axis
+                cfg.n_maps,
+                cfg.resolution,
+                cfg.receptor_channels,
+                cfg.encoder_hidden,
+                cfg.latent_dim,
+                cfg.cells_per_axis,
             )
         dec = GMMDecoder(cfg.latent_dim, cfg.n_components, cfg.decoder_hidden, cfg.eig_floor, cfg.eig_init)
         return cls(enc, dec)
