@@ -17,9 +17,9 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   and its adoption rule (``CHEAPER_TABLE3``, ``docs/learner.md``);
 * ``encoder-recognition``: the station encoder's belief over the Hopfield beta and from
   touches (``drake_tactile.shape.recognition``);
-* ``general-encoder`` and ``general-encoder-long`` (``GENERAL_ENCODERS``): an encoder
-  trained on the shape corpus, on unseen corpus shapes, against the point-set baselines at
-  equal CPU time, and its completion memory's ablation;
+* ``general-encoder``, ``general-encoder-long`` and ``general-encoder-pointnet``
+  (``GENERAL_ENCODERS``): an encoder trained on the shape corpus, on unseen corpus shapes,
+  against the point-set baselines at equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
 * ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``);
 * ``corpus-policies`` (recipe 1), ``corpus-policies-warm`` (recipe 2, from the committed DR),
@@ -489,9 +489,17 @@ def encoder_recognition(
     return {"beta_sweep": beta_csv, "contacts": touch_csv, "record": record}
 
 
-GENERAL_ENCODERS: dict[str, str] = {"general-encoder": "general", "general-encoder-long": "general_long"}
+GENERAL_ENCODERS: dict[str, str] = {
+    "general-encoder": "general",
+    "general-encoder-long": "general_long",
+    "general-encoder-pointnet": "general_pointnet",
+}
 """Each general-encoder artefact and its encoder: ``models/encoder/NAME``, recipe
 ``configs/encoder/NAME.yaml`` (docs/general_encoder.md)."""
+
+BASELINES_OF: dict[str, str] = {"general_pointnet": "general_long"}
+"""Encoders whose table reuses another encoder's baselines: trained on the same data for that
+encoder's CPU seconds (at least the encoder's own), so the two tables share their parts."""
 
 
 def general_encoder(
@@ -534,8 +542,12 @@ def general_encoder(
             result.model.meta["command"] = f"drake-tactile reproduce {artefact} (configs/encoder/{name}.yaml)"
             result.model.save_pretrained(weights)
             (weights / "history.json").write_text(json.dumps(result.history) + "\n")
+    budget_s = budget.general_budget_s
+    if budget_s is None and name in BASELINES_OF:
+        shared = json.loads((models_dir("encoder", BASELINES_OF[name]) / "config.json").read_text())
+        budget_s = shared["meta"]["loop_cpu_seconds"]
     log(f"{name} encoder table on {budget.general_test}")
-    corpus_table(weights, out, test_spec=budget.general_test, budget_s=budget.general_budget_s, progress=False)
+    corpus_table(weights, out, test_spec=budget.general_test, budget_s=budget_s, progress=False)
     return {
         "md": out / "corpus_table.md",
         "record": _record(out, artefact, budget, started, encoder=str(weights)),
