@@ -154,6 +154,13 @@ def test_recipe_5_is_recipe_4_with_the_longer_trained_encoder():
     assert long["encoder"] == "models/encoder/general_long"
 
 
+def test_recipe_7_is_recipe_5_with_the_pointnet_encoder():
+    """sdp_gen_pointnet differs from sdp_gen_long only in the encoder it reads."""
+    long, pointnet = (config_record(_recipe(name)) for name in ("sdp_gen_long", "sdp_gen_pointnet"))
+    assert {key for key in long if long[key] != pointnet[key]} == {"policy_name", "encoder"}
+    assert pointnet["encoder"] == "models/encoder/general_pointnet"
+
+
 @pytest.mark.parametrize("variant", ("sdp", "dr"))
 def test_the_60k_recipe_is_the_committed_one_stopped_at_60000_steps(variant):
     """docs/learner.md's cheaper Table III recipe: only the budget (and so the cone stage,
