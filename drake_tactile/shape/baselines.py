@@ -27,6 +27,9 @@ from drake_tactile.shape.tree import TreeDecoder, mlp
 
 NEG = -1e4  # value that masked points take before a max-pool
 
+POINTNET_CODE = 256
+"""Width of the PointNet's global code (TopNet's), also inside ``PointNetVAEEncoder``."""
+
 
 def masked_max(f: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
     """Max over dim 1 of (B, N, F) ignoring masked points (zeros for empty clouds)."""
@@ -80,7 +83,7 @@ class PointNetVAEEncoder(nn.Module):
     ``EncoderConfig.encoder = "pointnet"``, the point-set baselines' encoder in place of the
     local projections."""
 
-    def __init__(self, latent_dim: int, hidden: int = 256, code: int = 256):
+    def __init__(self, latent_dim: int, hidden: int = 256, code: int = POINTNET_CODE):
         super().__init__()
         self.pointnet = PointNetEncoder(code)
         self.head = mlp([code, hidden, 2 * latent_dim])

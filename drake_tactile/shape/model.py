@@ -27,6 +27,7 @@ from safetensors.torch import save_file
 
 from drake_tactile.checksums import CHECKSUM_KEY, checksums, load_safetensors, read_json, safetensors_shapes, verify
 from drake_tactile.errors import InputError, WeightsFileError
+from drake_tactile.shape.baselines import POINTNET_CODE
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.data import pad_clouds
 from drake_tactile.shape.encoder import ShapeVAE
@@ -57,7 +58,7 @@ def _vae_for(cfg: EncoderConfig, file_shapes: dict) -> ShapeVAE:
         cfg.decoder_hidden,
         2 * cfg.latent_dim,
         10 * cfg.n_components,
-        *(projection if cfg.encoder == "projection" else (256,)),
+        *(projection if cfg.encoder == "projection" else (POINTNET_CODE,)),
     )
     if max(widths) <= widest:
         return ShapeVAE.from_config(cfg)
