@@ -535,7 +535,7 @@ def general_encoder(
         cfg = EncoderConfig.load(configs_dir("encoder", f"{name}.yaml"))
         changes = dict(budget.general_corpus or {})
         if budget.encoder_steps is not None:
-            changes.update(steps=budget.encoder_steps, cpu_seconds=0.0)  # a step count, not a CPU budget
+            changes["steps"] = budget.encoder_steps
         cfg = EncoderConfig.from_dict({**cfg.to_dict(), **changes})
         if not (weights / "model.safetensors").is_file() or retrain:
             log(f"training the general encoder from configs/encoder/{name}.yaml into {weights}")

@@ -161,24 +161,6 @@ def test_recipe_7_is_recipe_5_with_the_pointnet_encoder():
     assert pointnet["encoder"] == "models/encoder/general_pointnet"
 
 
-def test_the_tree_decoder_recipe_is_the_pointnet_one_with_the_tree_decoder():
-    """general_pointnet_tree differs from general_pointnet only in the decoder and what it
-    implies: the Chamfer objective (no Chamfer term on GMM samples) and a CPU-second budget."""
-    from drake_tactile.shape.config import EncoderConfig
-
-    pointnet, tree = (
-        EncoderConfig.load(CONFIGS / "encoder" / f"{name}.yaml").to_dict()
-        for name in ("general_pointnet", "general_pointnet_tree")
-    )
-    assert {key for key in pointnet if pointnet[key] != tree[key]} == {
-        "decoder",
-        "chamfer_weight",
-        "steps",
-        "cpu_seconds",
-    }
-    assert (tree["decoder"], tree["chamfer_weight"], tree["cpu_seconds"]) == ("tree", 0.0, 2410.87)
-
-
 @pytest.mark.parametrize("variant", ("sdp", "dr"))
 def test_the_60k_recipe_is_the_committed_one_stopped_at_60000_steps(variant):
     """docs/learner.md's cheaper Table III recipe: only the budget (and so the cone stage,

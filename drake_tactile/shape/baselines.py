@@ -23,12 +23,21 @@ from torch import nn
 from tqdm.auto import tqdm
 
 from drake_tactile.shape.data import CloudSampler
-from drake_tactile.shape.tree import TreeDecoder, mlp
 
 NEG = -1e4  # value that masked points take before a max-pool
 
 POINTNET_CODE = 256
 """Width of the PointNet's global code (TopNet's), also inside ``PointNetVAEEncoder``."""
+
+
+def mlp(sizes: list[int], last_act: bool = False) -> nn.Sequential:
+    """Linear layers of ``sizes`` with ReLUs between them (and after the last with ``last_act``)."""
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        if i < len(sizes) - 2 or last_act:
+            layers.append(nn.ReLU())
+    return nn.Sequential(*layers)
 
 
 def masked_max(f: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
@@ -239,18 +248,34 @@ class PCN(nn.Module):
 
 
 class TopNet(nn.Module):
-    """TopNet: a PointNet encoder and a rooted tree decoder (``TreeDecoder``)."""
+    """TopNet: a rooted tree decoder; each level's MLP maps (code, node feature) to
+    ``degree`` child features, the last level to 3-D points."""
 
     name = "TopNet"
 
     def __init__(self, code: int = 256, degrees: tuple[int, ...] = (4, 4, 8, 8), feat: int = 8, hidden: int = 128):
         super().__init__()
         self.encoder = PointNetEncoder(code)
-        self.decoder = TreeDecoder(code, degrees, feat, hidden)
+        self.degrees, self.feat = degrees, feat
+        self.root = mlp([code, hidden, degrees[0] * feat])
+        self.levels = nn.ModuleList(
+            mlp([code + feat, hidden, hidden // 2, d * (3 if i == len(degrees) - 2 else feat)])
+            for i, d in enumerate(degrees[1:])
+        )
 
     def forward(self, x, mask=None) -> list[torch.Tensor]:
         """The predicted cloud, [(B, prod(degrees), 3)], of input ``x`` (B, N, 3)."""
-        return [self.decoder(self.encoder(x, mask))]
+        c = self.encoder(x, mask)
+        B = c.shape[0]
+        nodes = torch.tanh(self.root(c).view(B, self.degrees[0], self.feat))
+        for i, (lvl, d) in enumerate(zip(self.levels, self.degrees[1:])):
+            n = nodes.shape[1]
+            out = lvl(torch.cat([c[:, None].expand(-1, n, -1), nodes], -1))
+            last = i == len(self.levels) - 1
+            nodes = out.view(B, n * d, 3 if last else self.feat)
+            if not last:
+                nodes = torch.tanh(nodes)
+        return [nodes]
 
 
 DECODER_BASELINES = {"FoldingNet": FoldingNet, "PCN": PCN, "TopNet": TopNet}

@@ -13,9 +13,6 @@ from drake_tactile.objects import TRAINING_OBJECTS
 ENCODERS = ("projection", "pointnet")
 """Valid values of ``EncoderConfig.encoder``."""
 
-DECODERS = ("gmm", "tree")
-"""Valid values of ``EncoderConfig.decoder``."""
-
 
 @dataclass
 class EncoderConfig:
@@ -62,13 +59,6 @@ class EncoderConfig:
     for the default 0.1 m half-extent)."""
     eig_init: float = 0.01
     """Eigenvalue (normalised units^2) that the decoder starts near."""
-
-    decoder: str = "gmm"
-    """'gmm': the paper's mixture density network, trained by the GMM likelihood of the
-    input (the ELBO of Eq. 4). 'tree': TopNet's rooted tree decoder (1,024 points from z),
-    trained like the point-set baselines by the Chamfer distance x1000 to 512 samples of
-    the whole shape (a completion objective), plus the same KL term. The encoder, z and
-    the memories are the same; only the decoder and its reconstruction term differ."""
 
     sample_truncation: float = 0.0
     """Reconstructions draw each component's Gaussian truncated at this many standard
@@ -142,11 +132,7 @@ class EncoderConfig:
     """GMM samples per cloud in the Chamfer term."""
     batch_size: int = 16
     steps: int = 1800
-    """Optimiser steps (not used when ``cpu_seconds`` is set)."""
-    cpu_seconds: float = 0.0
-    """> 0: the optimisation stops after this many CPU seconds and its learning-rate decay
-    follows their elapsed fraction, so that a model can be trained for exactly another's
-    budget (0: ``steps`` decides)."""
+    """Optimiser steps."""
     lr: float = 3e-3
     lr_final_factor: float = 0.1
     """Cosine decay of the learning rate to lr * lr_final_factor."""
@@ -192,13 +178,6 @@ class EncoderConfig:
             raise ValueError(f"receptor_channels {self.receptor_channels!r} must be positive integers")
         if not self.eig_floor > 0 or not self.eig_init > self.eig_floor:
             raise ValueError(f"need 0 < eig_floor ({self.eig_floor!r}) < eig_init ({self.eig_init!r})")
-        if self.decoder not in DECODERS:
-            raise ValueError(f"decoder {self.decoder!r} must be one of {DECODERS}")
-        if self.decoder == "tree" and self.chamfer_weight:
-            raise ValueError(
-                f"chamfer_weight {self.chamfer_weight!r} applies to the 'gmm' decoder only: the 'tree' decoder "
-                "is trained by the Chamfer distance itself (give chamfer_weight: 0)"
-            )
         if not self.sample_truncation >= 0:
             raise ValueError(f"sample_truncation {self.sample_truncation!r} must be >= 0 (0: none)")
         if self.kl_weight < 0 or self.kl_warmup_steps < 0:
@@ -221,8 +200,6 @@ class EncoderConfig:
             raise ValueError(
                 f"max_contacts {self.max_contacts!r} must be >= 1 and contact_radius {self.contact_radius!r} > 0 (m)"
             )
-        if not (self.cpu_seconds >= 0 and math.isfinite(self.cpu_seconds)):
-            raise ValueError(f"cpu_seconds {self.cpu_seconds!r} must be a finite number >= 0 (0: steps decide)")
         if self.steps < 0 or self.procedural_shapes < 0:
             raise ValueError(f"steps {self.steps!r} and procedural_shapes {self.procedural_shapes!r} must be >= 0")
         if self.completion_patterns > 0 and not self.val_corpus and self.completion_beta == 0:

@@ -15,11 +15,6 @@ from drake_tactile.shape.baselines import PointNetVAEEncoder
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.gmm import GMM, GMMDecoder
 from drake_tactile.shape.projection import local_projection
-from drake_tactile.shape.tree import TreeDecoder, mlp
-
-TREE_TARGET_POINTS = 512
-"""Samples of the whole shape that a 'tree' decoder's Chamfer term compares with (as the
-point-set baselines' ``fit_pointset``)."""
 
 
 class ProjectionEncoder(nn.Module):
@@ -71,52 +66,32 @@ class ProjectionEncoder(nn.Module):
         return self.forward_maps(self.features(points, mask))
 
 
-class PointSetDecoder(nn.Module):
-    """z -> a point set: an MLP lifts z to a code of width ``code``, which TopNet's tree
-    decoder unfolds into 1,024 points (normalised workspace)."""
-
-    def __init__(self, latent_dim: int, code: int = 256):
-        super().__init__()
-        self.lift = mlp([latent_dim, code, code], last_act=True)
-        self.tree = TreeDecoder(code)
-
-    @property
-    def n_points(self) -> int:
-        """Points per decoded code."""
-        return self.tree.n_points
-
-    def forward(self, z: torch.Tensor) -> torch.Tensor:
-        """(B, n_points, 3) of codes ``z`` (B, latent_dim)."""
-        return self.tree(self.lift(z))
-
-
 @dataclass
 class ELBOTerms:
     """Scalar training terms of one batch."""
 
-    loss: torch.Tensor  # reconstruction term + w * KL (+ w_cd * Chamfer)
-    nll: torch.Tensor  # reconstruction term: mean per-point negative GMM log-likelihood, or Chamfer x1000 (tree)
+    loss: torch.Tensor  # -(mean per-point log-likelihood) + w * KL (+ w_cd * Chamfer)
+    nll: torch.Tensor  # mean per-point negative log-likelihood (normalised units)
     kl: torch.Tensor  # mean per-cloud KL(q(z|X) || N(0, I))
     chamfer: torch.Tensor | None = None  # Chamfer x1000 of GMM samples vs the target (when weighted)
 
 
 class ShapeVAE(nn.Module):
-    """Encoder + reparameterisation + decoder, trained by the ELBO (Eq. 4).
+    """Encoder + reparameterisation + GMM decoder, trained by the ELBO (Eq. 4).
 
     ``encoder`` is any module mapping (points (B, N, 3), mask (B, N)) -> (mu, logvar);
     the local-projection encoder by default, DeepSets / PointNet++ for the baselines.
-    ``decoder`` is the GMM decoder (the paper's) or a ``PointSetDecoder``.
     """
 
-    def __init__(self, encoder: nn.Module, decoder: GMMDecoder | PointSetDecoder):
+    def __init__(self, encoder: nn.Module, decoder: GMMDecoder):
         super().__init__()
         self.encoder = encoder
         self.decoder = decoder
 
     @classmethod
     def from_config(cls, cfg: EncoderConfig) -> "ShapeVAE":
-        """The encoder ``cfg.encoder`` (the local projections by default) and the decoder
-        ``cfg.decoder`` sized by ``cfg``, freshly initialised."""
+        """The encoder ``cfg.encoder`` (the local projections by default) and the GMM decoder
+        sized by ``cfg``, freshly initialised."""
         if cfg.encoder == "pointnet":
             enc: nn.Module = PointNetVAEEncoder(cfg.latent_dim, cfg.encoder_hidden)
         else:
@@ -128,41 +103,16 @@ class ShapeVAE(nn.Module):
                 cfg.latent_dim,
                 cfg.cells_per_axis,
             )
-        if cfg.decoder == "tree":
-            return cls(enc, PointSetDecoder(cfg.latent_dim, cfg.decoder_hidden))
         dec = GMMDecoder(cfg.latent_dim, cfg.n_components, cfg.decoder_hidden, cfg.eig_floor, cfg.eig_init)
         return cls(enc, dec)
-
-    @property
-    def is_gmm(self) -> bool:
-        """Whether the decoder is the paper's GMM decoder."""
-        return isinstance(self.decoder, GMMDecoder)
 
     def encode(self, points: torch.Tensor, mask: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """(mu, logvar) of q(z|X) from the encoder."""
         return self.encoder(points, mask)
 
-    def decode(self, z: torch.Tensor) -> GMM | torch.Tensor:
-        """The GMM p(x|z) of codes ``z`` (B, latent_dim), or their point sets (B, M, 3)."""
+    def decode(self, z: torch.Tensor) -> GMM:
+        """The GMM p(x|z) of codes ``z`` (B, latent_dim)."""
         return self.decoder(z)
-
-    def sample(
-        self, z: torch.Tensor, n: int, generator: torch.Generator | None = None, truncate: float | None = None
-    ) -> torch.Tensor:
-        """``n`` points (B, n, 3) per code: GMM samples (``truncate``: see ``GMM.sample``),
-        or a point-set decoder's points (a random subset for n below its 1,024, repeats
-        drawn at random above)."""
-        if self.is_gmm:
-            return self.decode(z).sample(n, generator=generator, truncate=truncate)
-        pts = self.decode(z)
-        M = pts.shape[1]
-        if n == M:
-            return pts
-        if n < M:
-            idx = torch.randperm(M, generator=generator)[:n]
-        else:
-            idx = torch.cat([torch.arange(M), torch.randint(M, (n - M,), generator=generator)])
-        return pts[:, idx]
 
     def elbo(
         self,
@@ -177,8 +127,7 @@ class ShapeVAE(nn.Module):
         """Negative ELBO of a batch (one reparameterised sample of z per cloud).
 
         The reconstruction term is the GMM log-likelihood of ``target`` (default: the
-        input points themselves), averaged over each cloud's valid points, or for a
-        point-set decoder the Chamfer distance x1000 to ``target``. With
+        input points themselves), averaged over each cloud's valid points. With
         ``chamfer_weight`` > 0 the loss adds that times the Chamfer distance (x1000,
         normalised units) between ``chamfer_points`` reparameterised GMM samples and the
         target: the likelihood alone tolerates components whose tails leave the surface,
@@ -186,20 +135,18 @@ class ShapeVAE(nn.Module):
         """
         mu, logvar = self.encode(points, mask)
         z = mu + torch.randn_like(mu) * (0.5 * logvar).exp()
+        gmm = self.decode(z)
         if target is None:
             target, target_mask = points, mask
-        kl_mean = 0.5 * (mu.pow(2) + logvar.exp() - 1.0 - logvar).sum(-1).mean()
-        if not self.is_gmm:
-            rec = masked_chamfer_x1000(self.decode(z), target, target_mask)
-            return ELBOTerms(loss=rec + kl_weight * kl_mean, nll=rec, kl=kl_mean)
-        gmm = self.decode(z)
         lp = gmm.log_prob(target)
         if target_mask is None:
             ll = lp.mean(-1)
         else:
             m = target_mask.to(lp.dtype)
             ll = (lp * m).sum(-1) / m.sum(-1).clamp_min(1.0)
+        kl = 0.5 * (mu.pow(2) + logvar.exp() - 1.0 - logvar).sum(-1)
         nll = -ll.mean()
+        kl_mean = kl.mean()
         loss = nll + kl_weight * kl_mean
         chamfer = None
         if chamfer_weight > 0:

@@ -203,8 +203,8 @@ def corpus_table(
     encoder trained on the same data; a ValueError for one made with another encoder or
     training data, test split or budget) and ``OUT/corpus_table.{json,md}`` of the models
     in ``models`` with the memory ablation and the five training objects (ours against
-    the station encoder). ``budget_s``: the baselines' CPU seconds (default: the
-    encoder's ``cpu_seconds``, else the CPU seconds its training loop took).
+    the station encoder). ``budget_s``: the baselines' CPU seconds (default: the CPU
+    seconds of the encoder's training loop).
     ``station_dir``: the station encoder that the five training objects compare with
     (default the committed one, ``models/encoder/station``).
     """
@@ -214,7 +214,7 @@ def corpus_table(
     model = ShapeBeliefModel.from_pretrained(encoder_dir)
     cfg = model.cfg
     if budget_s is None:
-        budget_s = cfg.cpu_seconds or model.meta.get("loop_cpu_seconds")
+        budget_s = model.meta.get("loop_cpu_seconds")
         if budget_s is None:
             raise ValueError(f"{str(encoder_dir)!r} records no loop_cpu_seconds; give budget_s")
     test = corpus_shapes(test_spec)

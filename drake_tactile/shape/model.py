@@ -267,7 +267,7 @@ class ShapeBeliefModel:
     def reconstruct(
         self, points: np.ndarray, n: int = 2048, complete: bool = False, seed: int = 0, truncate: float | None = None
     ) -> np.ndarray:
-        """Samples ``n`` points (workspace frame, m) from the decoder's output for the cloud's
+        """Samples ``n`` points (workspace frame, m) from the GMM decoded from the cloud's
         code (``complete=False``) or from its Hopfield-completed code (``truncate``: see
         ``sample_from_codes``)."""
         if complete:
@@ -280,15 +280,15 @@ class ShapeBeliefModel:
     def sample_from_codes(
         self, z: np.ndarray, n: int = 2048, seed: int = 0, truncate: float | None = None
     ) -> np.ndarray:
-        """Samples n points per code (B, D) -> (B, n, 3) in the workspace frame (m)
-        (``ShapeVAE.sample``).
+        """Samples n points per code (B, D) -> (B, n, 3) in the workspace frame (m).
 
         ``truncate``: standard deviations at which each component's Gaussian is truncated
         (None: the config's ``sample_truncation``; 0: the plain GMM)."""
         if truncate is None:
             truncate = self.cfg.sample_truncation
         g = torch.Generator().manual_seed(seed)
-        x = self.vae.sample(torch.as_tensor(np.asarray(z, dtype=np.float32)), n, g, truncate or None).numpy()
+        gmm = self.vae.decode(torch.as_tensor(np.asarray(z, dtype=np.float32)))
+        x = gmm.sample(n, generator=g, truncate=truncate or None).numpy()
         return denormalize_points(x, self.cfg)
 
     # ------------------------------------------------------------------ files

@@ -14,7 +14,7 @@ from tqdm.auto import tqdm
 
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.data import CloudSampler, Shape, contact_like, sample_surface, station_shapes
-from drake_tactile.shape.encoder import TREE_TARGET_POINTS, ShapeVAE
+from drake_tactile.shape.encoder import ShapeVAE
 from drake_tactile.shape.model import ShapeBeliefModel
 from drake_tactile.shape.projection import normalize_points
 from drake_tactile.shapes import procedural_shapes
@@ -135,7 +135,6 @@ def fit_vae(
         return cfg.lr * f
 
     history: list[dict] = []
-    target_rng = np.random.default_rng(cfg.seed + 1)
     vae.train()
     t0 = clock()
     steps_iter = itertools.count() if schedule_by_time else range(steps)
@@ -143,19 +142,9 @@ def fit_vae(
     for step in bar:
         for g in opt.param_groups:
             g["lr"] = lr_at(step)
-        pts, mask, ids = sampler.batch(cfg.batch_size)
-        target = None
-        if cfg.decoder == "tree":  # the whole shape, as the point-set baselines
-            pools = sampler.pools
-            idx = [target_rng.choice(pools.shape[1], TREE_TARGET_POINTS, replace=False) for _ in ids]
-            target = torch.from_numpy(np.stack([pools[i, j] for i, j in zip(ids, idx)]))
+        pts, mask, _ = sampler.batch(cfg.batch_size)
         terms = vae.elbo(
-            pts,
-            mask,
-            kl_weight_at(cfg, step),
-            target=target,
-            chamfer_weight=cfg.chamfer_weight,
-            chamfer_points=cfg.chamfer_points,
+            pts, mask, kl_weight_at(cfg, step), chamfer_weight=cfg.chamfer_weight, chamfer_points=cfg.chamfer_points
         )
         opt.zero_grad(set_to_none=True)
         terms.loss.backward()
@@ -194,8 +183,7 @@ def train_encoder(
         shapes: training shapes (default: ``training_shapes(cfg)``).
         progress: show a tqdm bar.
         memory_shapes: reference objects (default: the library objects ``cfg.memory_objects``).
-        time_budget_s: stop the optimisation early after this many seconds (wall time;
-            ``cfg.cpu_seconds``, when set, replaces it).
+        time_budget_s: stop the optimisation early after this many seconds.
     """
     t0 = time.perf_counter()
     torch.manual_seed(cfg.seed)
@@ -206,18 +194,7 @@ def train_encoder(
     sampler = training_sampler(pools, cfg)
     model = ShapeBeliefModel.from_config(cfg)
     cpu0 = time.process_time()
-    if cfg.cpu_seconds:
-        history, loop_s = fit_vae(
-            model.vae,
-            cfg,
-            sampler,
-            progress=progress,
-            time_budget_s=cfg.cpu_seconds,
-            schedule_by_time=True,
-            clock=time.process_time,
-        )
-    else:
-        history, loop_s = fit_vae(model.vae, cfg, sampler, progress=progress, time_budget_s=time_budget_s)
+    history, loop_s = fit_vae(model.vae, cfg, sampler, progress=progress, time_budget_s=time_budget_s)
     loop_cpu_s = time.process_time() - cpu0
     if memory_shapes is None:
         memory_shapes = station_shapes(cfg.memory_objects) if cfg.memory_objects else []
