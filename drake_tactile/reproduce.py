@@ -631,6 +631,24 @@ class CorpusRecipe:
     pair: tuple[str, str]
     reference: str | None = None
     """A policy of ``models/policies`` evaluated beside the pair for every seed (not judged)."""
+    seeds: tuple[int, ...] | None = None
+    """The training seeds judged when none is asked for (None: every ``SEED_REPLICATES``
+    seed); a recipe whose rule trains seed 1 only after seed 0 passes has (0,)."""
+
+    def judged_seeds(self, asked: "list[int] | None" = None) -> list[int]:
+        """The training seeds to judge: ``asked`` (``--seed``), else the recipe's ``seeds``,
+        else every seed of ``SEED_REPLICATES``; a ValueError names a seed with no models folder."""
+        if asked is not None:
+            chosen = list(asked)
+        else:
+            chosen = list(SEED_REPLICATES if self.seeds is None else self.seeds)
+        unknown = [s for s in chosen if s not in SEED_REPLICATES]
+        if unknown or not chosen:
+            raise ValueError(
+                f"training seed(s) {unknown or chosen} have no models folder; the seeds are "
+                f"{', '.join(map(str, SEED_REPLICATES))} (SEED_REPLICATES)"
+            )
+        return chosen
 
 
 CORPUS_RECIPES: dict[str, CorpusRecipe] = {
@@ -639,7 +657,7 @@ CORPUS_RECIPES: dict[str, CorpusRecipe] = {
     "corpus-policies-touch": CorpusRecipe(("sdp_gen_touch", "dr_gen_touch"), reference="dr"),
     "corpus-policies-scaled": CorpusRecipe(("sdp_gen_scaled", "dr_gen_touch"), reference="dr"),
     "corpus-policies-long": CorpusRecipe(("sdp_gen_long", "dr_gen_touch"), reference="dr"),
-    "corpus-policies-pointnet": CorpusRecipe(("sdp_gen_pointnet", "dr_gen_touch"), reference="dr"),
+    "corpus-policies-pointnet": CorpusRecipe(("sdp_gen_pointnet", "dr_gen_touch"), reference="dr", seeds=(0,)),
 }
 """Recipe 1 (trained on the corpus from scratch), recipe 2 (from the committed DR, the
 checkpoint chosen on validation shapes, reported against that DR), recipe 3 (recipe 2
@@ -659,7 +677,7 @@ def corpus_policies(
     artefact: str = "corpus-policies",
 ) -> dict[str, Path]:
     """The pair of ``CORPUS_RECIPES[artefact]`` (and its reference, and random) of each
-    training seed of ``SEED_REPLICATES`` (or only ``training_seeds``), on unseen corpus
+    training seed of ``CorpusRecipe.judged_seeds(training_seeds)``, on unseen corpus
     shapes and on the library objects with sampled actions, judged by the generalisation
     rule (``drake_tactile.rl.generalisation``): per seed ``out/seedN/{corpus,library}/``
     and ``out/seedN/verdict.{md,json,png}``; then ``out/verdict.{md,json,png}``, the rule
@@ -672,15 +690,8 @@ def corpus_policies(
     started = time.monotonic()
     out = Path(out)
     recipe = CORPUS_RECIPES[artefact]
-    chosen = list(SEED_REPLICATES) if training_seeds is None else list(training_seeds)
-    unknown = [s for s in chosen if s not in SEED_REPLICATES]
-    if unknown or not chosen:
-        raise ValueError(
-            f"training seed(s) {unknown or chosen} have no models folder; the seeds are "
-            f"{', '.join(map(str, SEED_REPLICATES))} (SEED_REPLICATES)"
-        )
     used = {}
-    for seed in chosen:
+    for seed in recipe.judged_seeds(training_seeds):
         train_dir = Path(runs) / f"seed{seed}" if seed else Path(runs)
         used[f"seed{seed}"] = _corpus_policies_of_seed(
             out / f"seed{seed}",

@@ -248,6 +248,17 @@ def test_corpus_policies_names_an_unknown_seed(capsys):
     assert "--seed is for corpus-policies" in capsys.readouterr().err
 
 
+def test_a_recipe_judged_on_seed_0_first_judges_seed_1_only_when_asked():
+    """A recipe whose rule trains seed 1 only after seed 0 passes (``seeds=(0,)``) judges
+    seed 0 by default, so ``reproduce`` does not train seed 1 unasked."""
+    first = rp.CorpusRecipe(("sdp_gen_pointnet", "dr_gen_touch"), seeds=(0,))
+    assert first.judged_seeds() == [0] and first.judged_seeds([1]) == [1]
+    assert rp.CorpusRecipe(("sdp_gen", "dr_gen")).judged_seeds() == list(rp.SEED_REPLICATES)
+    assert rp.CORPUS_RECIPES["corpus-policies-pointnet"].judged_seeds() == [0]
+    with pytest.raises(ValueError, match=r"training seed\(s\) \[2\] have no models folder"):
+        rp.CorpusRecipe(("a", "b"), seeds=(2,)).judged_seeds()
+
+
 def test_committed_records_name_a_commit_of_the_history():
     """Every committed ``reproduce.json`` names the commit it was made from, or, where that
     commit never reached main, the one that brought the record in (``landed_in``)."""
