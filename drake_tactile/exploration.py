@@ -10,7 +10,9 @@
               ObservationAssembler ◄────────────┘ ─► observation
 
 ``observation="shape"`` is the paper's shape-dependent state (robot configuration, z,
-z'); ``observation="robot"`` leaves the codes out (the DR, single-object and random
+z'); ``observation="frontier"`` gives the policy ShapeFrontier's four numbers (where the
+surface predicted from z' is still unexplored, seen from the hand) instead of the codes;
+``observation="robot"`` leaves the shape out (the DR, single-object and random
 policies). ``add_exploration`` adds these systems to a builder; ``make_exploration``
 is the one builder of an exploration Diagram (in the manner of
 ``manipulation.station.MakeHardwareStation``). Without a policy it exports the
@@ -47,13 +49,18 @@ from drake_tactile.systems.exploration_reward import ExplorationReward
 from drake_tactile.systems.joint_delta_commander import ACTION_SIZE
 from drake_tactile.systems.observation_assembler import ObservationAssembler
 
-OBSERVATIONS: tuple[str, ...] = ("shape", "robot")
+OBSERVATIONS: tuple[str, ...] = ("shape", "robot", "frontier")
+"""The observation variants: shape codes, robot state only, or the shape frontier."""
+SHAPE_OBSERVATIONS: tuple[str, ...] = ("shape", "frontier")
+"""The observation variants that need a shape model."""
 
 SHAPE_BELIEF = "shape_belief"
 """Name of the ShapeBelief that ``add_exploration`` adds (with a shape model)."""
 TABLE_BAND = 0.005
 """The table top is the plane z = 0; contact points below this height (m) are table
-contacts: not counted as explored area."""
+contacts: not counted as explored area, and not a frontier target."""
+SHAPE_FRONTIER = "shape_frontier"
+"""Name of the ShapeFrontier that ``add_exploration`` adds (``observation="frontier"``)."""
 
 
 def load_shape_model(encoder: str | Path | None = None):
@@ -111,10 +118,11 @@ def add_exploration(
     contact_reward: float = 0.0,
     reward_scale: float = 1.0,
 ) -> Exploration:
-    """Adds the station, perception, ShapeBelief (for "shape", or with a ``shape_model``),
-    ObservationAssembler and ExplorationReward to ``builder``, connected, named as
+    """Adds the station, perception, ShapeBelief (for "shape" and "frontier", or with a
+    ``shape_model``), ShapeFrontier (for "frontier"), ObservationAssembler and
+    ExplorationReward to ``builder``, connected, named as
     ``make_exploration`` lists; exports nothing. The arguments are ``make_exploration``'s,
-    except that ``shape_model=None`` means the default encoder for "shape"."""
+    except that ``shape_model=None`` means the default encoder for "shape" and "frontier"."""
     if observation not in OBSERVATIONS:
         raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
     config = (station_config or StationConfig()).validate()
@@ -122,7 +130,7 @@ def add_exploration(
     perception = add_perception(builder, station, perception_config)
 
     shape_belief = None
-    if observation == "shape" or shape_model is not None:
+    if observation in SHAPE_OBSERVATIONS or shape_model is not None:
         from drake_tactile.systems.shape_belief import ShapeBelief
 
         model = shape_model if hasattr(shape_model, "encode") else load_shape_model(shape_model)
@@ -131,15 +139,35 @@ def add_exploration(
     latent = shape_belief.latent_size if observation == "shape" else 0
     plant = station.GetSubsystemByName("plant")
     fingers = finger_bodies(station)
+    pads = [fingers[s] for s in PAD_NAMES]
+    p_FFace = np.array(pad_geometry().p_FFace)
     table_band = TABLE_BAND if config.table else -math.inf
+    frontier = None
+    if observation == "frontier":
+        from drake_tactile.systems.shape_frontier import FRONTIER_SIZE, ShapeFrontier
+
+        frontier = builder.AddNamedSystem(
+            SHAPE_FRONTIER,
+            ShapeFrontier(
+                shape_belief.model,
+                config.object_position,
+                [int(b.index()) for b in pads],
+                p_FFace,
+                min_height=table_band,
+            ),
+        )
+        builder.Connect(shape_belief.GetOutputPort("z_completed"), frontier.GetInputPort("z_completed"))
+        builder.Connect(perception.cloud.GetOutputPort("point_cloud"), frontier.GetInputPort("point_cloud"))
+        builder.Connect(station.GetOutputPort("body_poses"), frontier.GetInputPort("body_poses"))
     assembler = builder.AddNamedSystem(
         "observation_assembler",
         ObservationAssembler(
             plant,
             [plant.GetModelInstanceByName(ARM_MODEL), plant.GetModelInstanceByName(GRIPPER_MODEL)],
-            [fingers[s] for s in PAD_NAMES],
-            np.array(pad_geometry().p_FFace),
+            pads,
+            p_FFace,
             latent,
+            FRONTIER_SIZE if frontier is not None else 0,
         ),
     )
     builder.Connect(station.GetOutputPort("state"), assembler.GetInputPort("state"))
@@ -147,6 +175,8 @@ def add_exploration(
     if latent:
         for name in ("z", "z_completed"):
             builder.Connect(shape_belief.GetOutputPort(name), assembler.GetInputPort(name))
+    if frontier is not None:
+        builder.Connect(frontier.GetOutputPort("frontier"), assembler.GetInputPort("frontier"))
 
     voxels, cloud, sensor = perception.voxel_map, perception.cloud, perception.sensor
     reward = builder.AddNamedSystem(
@@ -236,7 +266,8 @@ def make_exploration(
     Input ports:
       action (7; only without ``policy``): six joint increments and the gripper command.
     Output ports:
-      observation: 40 values (robot) + 2 x latent size ("shape" variant).
+      observation: 40 values (robot) + 2 x latent size ("shape" variant) or + 4
+        ("frontier" variant).
       reward (1): ``reward_scale`` x (the information gain of the last action step
         (Eq. 7) + ``contact_reward`` x the step's new contact points); ExplorationReward.
       information_gain (1): Eq. 7 alone; contact_points (1): the explored area (cloud
@@ -249,12 +280,13 @@ def make_exploration(
     Subsystems (by name): "station" (``station.station_of``), "fingertip_tactile_sensor",
     "contact_point_cloud", "voxel_entropy_map" (``perception.SENSOR``, ``CLOUD``,
     ``VOXEL_MAP``), "shape_belief" (with a shape model; ``shape_belief``),
-    "observation_assembler", "reward", "policy" (with ``policy``) and the layers'.
+    "shape_frontier" (``observation="frontier"``), "observation_assembler", "reward", "policy" (with ``policy``) and the layers'.
 
     Args:
-      observation: "shape" (robot configuration, z, z') or "robot" (robot state only).
+      observation: "shape" (robot configuration, z, z'), "frontier" (robot
+        configuration and ShapeFrontier's four numbers) or "robot" (robot state only).
       shape_model: a ShapeBeliefModel, a weights directory, "default" (the committed
-        station encoder) or None (the default for "shape"; no belief for "robot"). For
+        station encoder) or None (the default for "shape" and "frontier"; no belief for "robot"). For
         "robot" a model gives the belief output, reported to callbacks and evaluation.
       reward_scale: the factor on the whole reward (1: nats).
       contact_reward: nats of reward per new contact point (0: the reward is Eq. 7).
@@ -280,7 +312,7 @@ def make_exploration(
         shape_model = load_shape_model() if (station_encoder_dir() / "model.safetensors").exists() else None
     elif shape_model is not None and not hasattr(shape_model, "encode"):
         shape_model = load_shape_model(shape_model)
-    elif shape_model is None and observation == "shape":
+    elif shape_model is None and observation in SHAPE_OBSERVATIONS:
         shape_model = load_shape_model()
     builder = DiagramBuilder()
     exploration = add_exploration(
@@ -335,5 +367,9 @@ def reference_names(diagram: Diagram) -> list[str]:
 
 def observation_variant(diagram: Diagram) -> str:
     """The observation of a ``make_exploration`` ``diagram``: "shape" if it holds the
-    codes z, z' (its ObservationAssembler has a latent size), else "robot"."""
-    return "shape" if diagram.GetSubsystemByName("observation_assembler").latent_size else "robot"
+    codes z, z' (its ObservationAssembler has a latent size), "frontier" if it holds the
+    frontier, else "robot"."""
+    assembler = diagram.GetSubsystemByName("observation_assembler")
+    if assembler.latent_size:
+        return "shape"
+    return "frontier" if assembler.frontier_size else "robot"

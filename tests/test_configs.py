@@ -161,6 +161,14 @@ def test_recipe_7_is_recipe_5_with_the_pointnet_encoder():
     assert pointnet["encoder"] == "models/encoder/general_pointnet"
 
 
+def test_recipe_8_is_recipe_7_with_the_frontier_instead_of_the_codes():
+    """sdp_gen_frontier_pointnet differs from sdp_gen_pointnet only in its shape input (and
+    the factor that was for the codes), as recipe 6 differed from recipe 5."""
+    codes, frontier = (config_record(_recipe(name)) for name in ("sdp_gen_pointnet", "sdp_gen_frontier_pointnet"))
+    assert {key for key in codes if codes[key] != frontier[key]} == {"policy_name", "shape_input", "shape_input_scale"}
+    assert (frontier["shape_input"], frontier["shape_input_scale"]) == ("frontier", 1.0)
+
+
 @pytest.mark.parametrize("variant", ("sdp", "dr"))
 def test_the_60k_recipe_is_the_committed_one_stopped_at_60000_steps(variant):
     """docs/learner.md's cheaper Table III recipe: only the budget (and so the cone stage,
