@@ -25,8 +25,7 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
 * ``corpus-policies`` (recipe 1), ``corpus-policies-warm`` (recipe 2, from the committed DR),
   ``corpus-policies-touch`` (recipe 3, recipe 2 with a reward weighted towards touching) and
   ``corpus-policies-scaled`` (recipe 4, recipe 3 with the shape codes scaled),
-  ``corpus-policies-long`` (recipe 5, recipe 4 with the longer-trained encoder),
-  ``corpus-policies-pointnet`` (recipe 7, recipe 5 with the PointNet-encoder encoder) and
+  ``corpus-policies-long`` (recipe 5, recipe 4 with the longer-trained encoder) and
   ``corpus-policies-frontier-pointnet`` (recipe 8, the shape frontier from the
   PointNet-encoder encoder; ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
   shapes and the library objects, and the generalisation rule's verdict per training seed
@@ -658,7 +657,6 @@ CORPUS_RECIPES: dict[str, CorpusRecipe] = {
     "corpus-policies-touch": CorpusRecipe(("sdp_gen_touch", "dr_gen_touch"), reference="dr"),
     "corpus-policies-scaled": CorpusRecipe(("sdp_gen_scaled", "dr_gen_touch"), reference="dr"),
     "corpus-policies-long": CorpusRecipe(("sdp_gen_long", "dr_gen_touch"), reference="dr"),
-    "corpus-policies-pointnet": CorpusRecipe(("sdp_gen_pointnet", "dr_gen_touch"), reference="dr", seeds=(0,)),
     "corpus-policies-frontier-pointnet": CorpusRecipe(
         ("sdp_gen_frontier_pointnet", "dr_gen_touch"), reference="dr", seeds=(0,)
     ),
@@ -667,10 +665,9 @@ CORPUS_RECIPES: dict[str, CorpusRecipe] = {
 checkpoint chosen on validation shapes, reported against that DR), recipe 3 (recipe 2
 with Eq. 7 weighted a tenth against the contact points), recipe 4 (recipe 3 with the
 shape codes scaled by 0.1 inside SAC's networks; its DR twin is recipe 3's), recipe 5
-(recipe 4 with the longer-trained general encoder, the same DR twin), recipe 7 (recipe 5
-with the PointNet-encoder general encoder, the same DR twin) and recipe 8 (recipe 6, the
-shape frontier in place of the codes, with the PointNet-encoder general encoder, the same
-DR twin): docs/corpus_policies.md."""
+(recipe 4 with the longer-trained general encoder, the same DR twin) and recipe 8 (recipe
+6, the shape frontier in place of the codes, with the PointNet-encoder general encoder, the
+same DR twin; recipes 6 and 7 are in git history): docs/corpus_policies.md."""
 
 
 def corpus_policies(

@@ -154,19 +154,14 @@ def test_recipe_5_is_recipe_4_with_the_longer_trained_encoder():
     assert long["encoder"] == "models/encoder/general_long"
 
 
-def test_recipe_7_is_recipe_5_with_the_pointnet_encoder():
-    """sdp_gen_pointnet differs from sdp_gen_long only in the encoder it reads."""
-    long, pointnet = (config_record(_recipe(name)) for name in ("sdp_gen_long", "sdp_gen_pointnet"))
-    assert {key for key in long if long[key] != pointnet[key]} == {"policy_name", "encoder"}
-    assert pointnet["encoder"] == "models/encoder/general_pointnet"
-
-
-def test_recipe_8_is_recipe_7_with_the_frontier_instead_of_the_codes():
-    """sdp_gen_frontier_pointnet differs from sdp_gen_pointnet only in its shape input (and
-    the factor that was for the codes), as recipe 6 differed from recipe 5."""
-    codes, frontier = (config_record(_recipe(name)) for name in ("sdp_gen_pointnet", "sdp_gen_frontier_pointnet"))
-    assert {key for key in codes if codes[key] != frontier[key]} == {"policy_name", "shape_input", "shape_input_scale"}
+def test_recipe_8_is_recipe_5_with_the_frontier_and_the_pointnet_encoder():
+    """sdp_gen_frontier_pointnet differs from sdp_gen_long in its shape input (and the factor
+    that was for the codes), as recipe 6 did, and in the encoder, as recipe 7 did."""
+    long, frontier = (config_record(_recipe(name)) for name in ("sdp_gen_long", "sdp_gen_frontier_pointnet"))
+    changed = {key for key in long if long[key] != frontier[key]}
+    assert changed == {"policy_name", "shape_input", "shape_input_scale", "encoder"}
     assert (frontier["shape_input"], frontier["shape_input_scale"]) == ("frontier", 1.0)
+    assert frontier["encoder"] == "models/encoder/general_pointnet"
 
 
 @pytest.mark.parametrize("variant", ("sdp", "dr"))
