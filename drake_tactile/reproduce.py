@@ -490,17 +490,32 @@ def encoder_recognition(
     return {"beta_sweep": beta_csv, "contacts": touch_csv, "record": record}
 
 
-GENERAL_ENCODERS: dict[str, str] = {
-    "general-encoder": "general",
-    "general-encoder-long": "general_long",
-    "general-encoder-pointnet": "general_pointnet",
-}
-"""Each general-encoder artefact and its encoder: ``models/encoder/NAME``, recipe
-``configs/encoder/NAME.yaml`` (docs/general_encoder.md)."""
+@dataclass(frozen=True)
+class GeneralEncoderRecipe:
+    """The encoder of one general-encoder artefact: ``models/encoder/NAME``, recipe
+    ``configs/encoder/NAME.yaml`` (docs/general_encoder.md)."""
 
-BASELINES_OF: dict[str, str] = {"general_pointnet": "general_long"}
-"""Encoders whose table reuses another encoder's baselines: trained on the same data for that
-encoder's CPU seconds (at least the encoder's own), so the two tables share their parts."""
+    encoder: str
+    baselines_of: str | None = None
+    """An encoder whose table's baselines this one reuses: trained on the same data for that
+    encoder's CPU seconds, so the two tables share their parts. None: the baselines get this
+    encoder's own CPU seconds."""
+
+    def baselines_budget_s(self) -> float | None:
+        """The baselines' CPU seconds that ``baselines_of`` fixes (its committed
+        ``loop_cpu_seconds``), or None when the baselines take this encoder's own."""
+        if self.baselines_of is None:
+            return None
+        shared = json.loads((models_dir("encoder", self.baselines_of) / "config.json").read_text())
+        return float(shared["meta"]["loop_cpu_seconds"])
+
+
+GENERAL_ENCODERS: dict[str, GeneralEncoderRecipe] = {
+    "general-encoder": GeneralEncoderRecipe("general"),
+    "general-encoder-long": GeneralEncoderRecipe("general_long"),
+    "general-encoder-pointnet": GeneralEncoderRecipe("general_pointnet", baselines_of="general_long"),
+}
+"""Each general-encoder artefact and its encoder's recipe."""
 
 
 def general_encoder(
@@ -526,7 +541,8 @@ def general_encoder(
 
     started = time.monotonic()
     out = Path(out)
-    name = GENERAL_ENCODERS[artefact]
+    recipe = GENERAL_ENCODERS[artefact]
+    name = recipe.encoder
     torch.set_num_threads(1)
     weights = models_dir("encoder", name)
     small = budget.encoder_steps is not None or budget.general_corpus is not None
@@ -544,9 +560,8 @@ def general_encoder(
             result.model.save_pretrained(weights)
             (weights / "history.json").write_text(json.dumps(result.history) + "\n")
     budget_s = budget.general_budget_s
-    if budget_s is None and name in BASELINES_OF:
-        shared = json.loads((models_dir("encoder", BASELINES_OF[name]) / "config.json").read_text())
-        budget_s = shared["meta"]["loop_cpu_seconds"]
+    if budget_s is None:
+        budget_s = recipe.baselines_budget_s()
     log(f"{name} encoder table on {budget.general_test}")
     corpus_table(weights, out, test_spec=budget.general_test, budget_s=budget_s, progress=False)
     return {

@@ -125,7 +125,7 @@ def test_general_encoder_trains_from_its_recipe_and_writes_the_corpus_table(tiny
     md = written["md"].read_text()
     for model in ("Ours", "TopNet", "PCN", "FoldingNet", "Memory ablation"):
         assert model in md
-    name = rp.GENERAL_ENCODERS[artefact]
+    name = rp.GENERAL_ENCODERS[artefact].encoder
     trained = json.loads((out / "runs" / "encoder" / name / "config.json").read_text())
     assert trained["meta"]["command"] == f"drake-tactile reproduce {artefact} (configs/encoder/{name}.yaml)"
     assert json.loads((out / "reproduce.json").read_text())["encoder"] == str(out / "runs" / "encoder" / name)
@@ -134,6 +134,20 @@ def test_general_encoder_trains_from_its_recipe_and_writes_the_corpus_table(tiny
     assert saved["chamfer_weight"] > 0  # the rest is the committed recipe
     result = json.loads((out / "corpus_table.json").read_text())
     assert result["n_test"] == 2 and result["budget_cpu_seconds"] == 0.5
+
+
+def test_a_general_encoder_that_shares_baselines_gives_them_the_other_encoders_cpu_seconds():
+    from drake_tactile.resources import models_dir
+
+    encoders = {recipe.encoder for recipe in rp.GENERAL_ENCODERS.values()}
+    for recipe in rp.GENERAL_ENCODERS.values():
+        if recipe.baselines_of is None:
+            assert recipe.baselines_budget_s() is None
+            continue
+        assert recipe.baselines_of in encoders and recipe.baselines_of != recipe.encoder
+        shared = json.loads((models_dir("encoder", recipe.baselines_of) / "config.json").read_text())
+        assert recipe.baselines_budget_s() == shared["meta"]["loop_cpu_seconds"] > 0
+    assert rp.GENERAL_ENCODERS["general-encoder-pointnet"].baselines_of == "general_long"
 
 
 def test_encoder_recognition_uses_the_committed_station_encoder_and_trains_the_contacts_one(tiny_quick, tmp_path):
