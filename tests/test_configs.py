@@ -164,6 +164,14 @@ def test_recipe_8_is_recipe_5_with_the_frontier_and_the_pointnet_encoder():
     assert frontier["encoder"] == "models/encoder/general_pointnet"
 
 
+def test_recipe_9s_dr_twin_is_dr_gen_touch_fine_tuned_twice_as_long():
+    """dr_gen_touch_120k trains the committed DR on for 120,000 corpus steps instead of
+    60,000; nothing else differs from recipe 3's twin."""
+    short, long = (config_record(_recipe(name)) for name in ("dr_gen_touch", "dr_gen_touch_120k"))
+    assert {key for key in short if short[key] != long[key]} == {"policy_name", "total_steps"}
+    assert (short["total_steps"], long["total_steps"]) == (290000, 350000)
+
+
 @pytest.mark.parametrize("variant", ("sdp", "dr"))
 def test_the_60k_recipe_is_the_committed_one_stopped_at_60000_steps(variant):
     """docs/learner.md's cheaper Table III recipe: only the budget (and so the cone stage,
