@@ -26,10 +26,10 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   ``corpus-policies-touch`` (recipe 3, recipe 2 with a reward weighted towards touching) and
   ``corpus-policies-scaled`` (recipe 4, recipe 3 with the shape codes scaled),
   ``corpus-policies-long`` (recipe 5, recipe 4 with the longer-trained encoder) and
-  ``corpus-policies-frontier-pointnet`` (recipe 8, the shape frontier from the
-  PointNet-encoder encoder; ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on unseen corpus
-  shapes and the library objects, and the generalisation rule's verdict per training seed
-  (``models/policies`` and ``models/seed1``; ``--seed N`` for one).
+  ``corpus-policies-120k`` (recipe 9, the shape frontier and a new DR twin, each fine-tuned
+  120,000 steps; ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on
+  unseen corpus shapes and the library objects, and the generalisation rule's verdict per
+  training seed (``models/policies`` and ``models/seed1``; ``--seed N`` for one).
 
 ``quick`` runs a small version of each (``QUICK``: few objects, trials and steps; any
 training a few hundred steps, into ``out/runs``) that checks the whole path in minutes;
@@ -672,17 +672,15 @@ CORPUS_RECIPES: dict[str, CorpusRecipe] = {
     "corpus-policies-touch": CorpusRecipe(("sdp_gen_touch", "dr_gen_touch"), reference="dr"),
     "corpus-policies-scaled": CorpusRecipe(("sdp_gen_scaled", "dr_gen_touch"), reference="dr"),
     "corpus-policies-long": CorpusRecipe(("sdp_gen_long", "dr_gen_touch"), reference="dr"),
-    "corpus-policies-frontier-pointnet": CorpusRecipe(
-        ("sdp_gen_frontier_pointnet", "dr_gen_touch"), reference="dr", seeds=(0,)
-    ),
+    "corpus-policies-120k": CorpusRecipe(("sdp_gen_frontier_120k", "dr_gen_touch_120k"), reference="dr", seeds=(0,)),
 }
 """Recipe 1 (trained on the corpus from scratch), recipe 2 (from the committed DR, the
 checkpoint chosen on validation shapes, reported against that DR), recipe 3 (recipe 2
 with Eq. 7 weighted a tenth against the contact points), recipe 4 (recipe 3 with the
 shape codes scaled by 0.1 inside SAC's networks; its DR twin is recipe 3's), recipe 5
-(recipe 4 with the longer-trained general encoder, the same DR twin) and recipe 8 (recipe
-6, the shape frontier in place of the codes, with the PointNet-encoder general encoder, the
-same DR twin; recipes 6 and 7 are in git history): docs/corpus_policies.md."""
+(recipe 4 with the longer-trained general encoder, the same DR twin) and recipe 9 (recipe
+6, the shape frontier in place of the codes, and a new DR twin, each fine-tuned 120,000
+steps instead of 60,000; recipes 6-8 are in git history): docs/corpus_policies.md."""
 
 
 def corpus_policies(

@@ -154,14 +154,26 @@ def test_recipe_5_is_recipe_4_with_the_longer_trained_encoder():
     assert long["encoder"] == "models/encoder/general_long"
 
 
-def test_recipe_8_is_recipe_5_with_the_frontier_and_the_pointnet_encoder():
-    """sdp_gen_frontier_pointnet differs from sdp_gen_long in its shape input (and the factor
-    that was for the codes), as recipe 6 did, and in the encoder, as recipe 7 did."""
-    long, frontier = (config_record(_recipe(name)) for name in ("sdp_gen_long", "sdp_gen_frontier_pointnet"))
+def test_recipe_9s_sdp_is_recipe_5_with_the_frontier_fine_tuned_twice_as_long():
+    """sdp_gen_frontier_120k differs from sdp_gen_long in its shape input (and the factor
+    that was for the codes), as recipe 6 did, and in the length of the fine-tune, as its
+    twin dr_gen_touch_120k does; from its twin it differs only in the shape input."""
+    long, frontier, twin = (
+        config_record(_recipe(name)) for name in ("sdp_gen_long", "sdp_gen_frontier_120k", "dr_gen_touch_120k")
+    )
     changed = {key for key in long if long[key] != frontier[key]}
-    assert changed == {"policy_name", "shape_input", "shape_input_scale", "encoder"}
-    assert (frontier["shape_input"], frontier["shape_input_scale"]) == ("frontier", 1.0)
-    assert frontier["encoder"] == "models/encoder/general_pointnet"
+    assert changed == {"policy_name", "shape_input", "shape_input_scale", "total_steps"}
+    assert (frontier["shape_input"], frontier["shape_input_scale"], frontier["total_steps"]) == (
+        "frontier",
+        1.0,
+        350000,
+    )
+    assert {key for key in twin if twin[key] != frontier[key]} == {
+        "policy_name",
+        "variant",
+        "shape_input",
+        "encoder",
+    }
 
 
 def test_recipe_9s_dr_twin_is_dr_gen_touch_fine_tuned_twice_as_long():
