@@ -280,14 +280,16 @@ def make_exploration(
     Subsystems (by name): "station" (``station.station_of``), "fingertip_tactile_sensor",
     "contact_point_cloud", "voxel_entropy_map" (``perception.SENSOR``, ``CLOUD``,
     ``VOXEL_MAP``), "shape_belief" (with a shape model; ``shape_belief``),
-    "shape_frontier" (``observation="frontier"``), "observation_assembler", "reward", "policy" (with ``policy``) and the layers'.
+    "shape_frontier" (``observation="frontier"``), "observation_assembler", "reward",
+    "policy" (with ``policy``) and the layers'.
 
     Args:
       observation: "shape" (robot configuration, z, z'), "frontier" (robot
         configuration and ShapeFrontier's four numbers) or "robot" (robot state only).
       shape_model: a ShapeBeliefModel, a weights directory, "default" (the committed
-        station encoder) or None (the default for "shape" and "frontier"; no belief for "robot"). For
-        "robot" a model gives the belief output, reported to callbacks and evaluation.
+        station encoder) or None (the default for "shape" and "frontier"; no belief for
+        "robot"). For "robot" a model gives the belief output, reported to callbacks and
+        evaluation.
       reward_scale: the factor on the whole reward (1: nats).
       contact_reward: nats of reward per new contact point (0: the reward is Eq. 7).
       policy: a callable from the observation to 7 actions in [-1, 1], e.g. ``load_policy(dir)``.

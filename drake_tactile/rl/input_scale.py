@@ -79,10 +79,11 @@ def _columns_times(state: dict, factors: torch.Tensor | None) -> dict:
 
 def first_layer_spread(run_dir, steps=None) -> dict[int, dict[str, float]]:
     """How much the robot state and the shape input (codes or frontier) each move an SDP
-    run's actor features: for each checkpoint of ``run_dir`` (or those at ``steps``), the standard deviation over
-    the observations of the run's newest replay buffer of the robot-state part and of the
-    shape part of the first layer's pre-activations (ScaledInputs' factor included), mean
-    over the layer's units. ``python -m drake_tactile.rl.input_scale RUN_DIR`` prints it."""
+    run's actor features: for each checkpoint of ``run_dir`` (or those at ``steps``), the
+    standard deviation over the observations of the run's newest replay buffer of the
+    robot-state part and of the shape part of the first layer's pre-activations
+    (ScaledInputs' factor included), mean over the layer's units.
+    ``python -m drake_tactile.rl.input_scale RUN_DIR`` prints it."""
     from pathlib import Path
 
     from stable_baselines3.common.save_util import load_from_pkl

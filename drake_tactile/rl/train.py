@@ -160,10 +160,10 @@ class TrainConfig:
 
     shape_input_scale: float = 1.0
     """"sdp" with SAC: a factor on the shape input (z and z', or the frontier) inside the
-    actor and critics (1: as observed). Below 1 their first-layer weights change the networks' features more
-    slowly against the robot state's, as if trained at that fraction of the learning
-    rate (``drake_tactile.rl.input_scale``). Exported policies hold it folded into their
-    weights and take the observation as it is."""
+    actor and critics (1: as observed). Below 1 their first-layer weights change the
+    networks' features more slowly against the robot state's, as if trained at that
+    fraction of the learning rate (``drake_tactile.rl.input_scale``). Exported policies
+    hold it folded into their weights and take the observation as it is."""
 
     reward_scale: float = 0.05
     """The reward (nats per step, up to ~100) is multiplied by this for SAC (the env's
