@@ -11,8 +11,9 @@
 
 ``observation="shape"`` is the paper's shape-dependent state (robot configuration, z,
 z'); ``observation="frontier"`` gives the policy ShapeFrontier's four numbers (where the
-surface predicted from z' is still unexplored, seen from the hand) instead of the codes;
-``observation="robot"`` leaves the shape out (the DR, single-object and random
+surface predicted from z' is still unexplored, seen from the hand) instead of the codes,
+``observation="true_frontier"`` the same numbers on the object's true surface (a
+diagnostic: a perfect encoder's frontier); ``observation="robot"`` leaves the shape out (the DR, single-object and random
 policies). ``add_exploration`` adds these systems to a builder; ``make_exploration``
 is the one builder of an exploration Diagram (in the manner of
 ``manipulation.station.MakeHardwareStation``). Without a policy it exports the
@@ -49,8 +50,11 @@ from drake_tactile.systems.exploration_reward import ExplorationReward
 from drake_tactile.systems.joint_delta_commander import ACTION_SIZE
 from drake_tactile.systems.observation_assembler import ObservationAssembler
 
-OBSERVATIONS: tuple[str, ...] = ("shape", "robot", "frontier")
-"""The observation variants: shape codes, robot state only, or the shape frontier."""
+OBSERVATIONS: tuple[str, ...] = ("shape", "robot", "frontier", "true_frontier")
+"""The observation variants: shape codes, robot state only, the shape frontier, or the
+frontier on the true surface."""
+FRONTIER_OBSERVATIONS: tuple[str, ...] = ("frontier", "true_frontier")
+"""The observation variants with a ShapeFrontier."""
 SHAPE_OBSERVATIONS: tuple[str, ...] = ("shape", "frontier")
 """The observation variants that need a shape model."""
 
@@ -60,7 +64,7 @@ TABLE_BAND = 0.005
 """The table top is the plane z = 0; contact points below this height (m) are table
 contacts: not counted as explored area, and not a frontier target."""
 SHAPE_FRONTIER = "shape_frontier"
-"""Name of the ShapeFrontier that ``add_exploration`` adds (``observation="frontier"``)."""
+"""Name of the ShapeFrontier that ``add_exploration`` adds (``FRONTIER_OBSERVATIONS``)."""
 
 
 def load_shape_model(encoder: str | Path | None = None):
@@ -119,7 +123,7 @@ def add_exploration(
     reward_scale: float = 1.0,
 ) -> Exploration:
     """Adds the station, perception, ShapeBelief (for "shape" and "frontier", or with a
-    ``shape_model``), ShapeFrontier (for "frontier"), ObservationAssembler and
+    ``shape_model``), ShapeFrontier (for "frontier" and "true_frontier"), ObservationAssembler and
     ExplorationReward to ``builder``, connected, named as
     ``make_exploration`` lists; exports nothing. The arguments are ``make_exploration``'s,
     except that ``shape_model=None`` means the default encoder for "shape" and "frontier"."""
@@ -143,20 +147,21 @@ def add_exploration(
     p_FFace = np.array(pad_geometry().p_FFace)
     table_band = TABLE_BAND if config.table else -math.inf
     frontier = None
-    if observation == "frontier":
+    if observation in FRONTIER_OBSERVATIONS:
         from drake_tactile.systems.shape_frontier import FRONTIER_SIZE, ShapeFrontier
 
         frontier = builder.AddNamedSystem(
             SHAPE_FRONTIER,
             ShapeFrontier(
-                shape_belief.model,
+                shape_belief.model if observation == "frontier" else None,
                 config.object_position,
                 [int(b.index()) for b in pads],
                 p_FFace,
                 min_height=table_band,
             ),
         )
-        builder.Connect(shape_belief.GetOutputPort("z_completed"), frontier.GetInputPort("z_completed"))
+        if observation == "frontier":
+            builder.Connect(shape_belief.GetOutputPort("z_completed"), frontier.GetInputPort("z_completed"))
         builder.Connect(perception.cloud.GetOutputPort("point_cloud"), frontier.GetInputPort("point_cloud"))
         builder.Connect(station.GetOutputPort("body_poses"), frontier.GetInputPort("body_poses"))
     assembler = builder.AddNamedSystem(
@@ -267,7 +272,7 @@ def make_exploration(
       action (7; only without ``policy``): six joint increments and the gripper command.
     Output ports:
       observation: 40 values (robot) + 2 x latent size ("shape" variant) or + 4
-        ("frontier" variant).
+        ("frontier" and "true_frontier" variants).
       reward (1): ``reward_scale`` x (the information gain of the last action step
         (Eq. 7) + ``contact_reward`` x the step's new contact points); ExplorationReward.
       information_gain (1): Eq. 7 alone; contact_points (1): the explored area (cloud
@@ -280,12 +285,14 @@ def make_exploration(
     Subsystems (by name): "station" (``station.station_of``), "fingertip_tactile_sensor",
     "contact_point_cloud", "voxel_entropy_map" (``perception.SENSOR``, ``CLOUD``,
     ``VOXEL_MAP``), "shape_belief" (with a shape model; ``shape_belief``),
-    "shape_frontier" (``observation="frontier"``), "observation_assembler", "reward",
+    "shape_frontier" (the frontier variants), "observation_assembler", "reward",
     "policy" (with ``policy``) and the layers'.
 
     Args:
       observation: "shape" (robot configuration, z, z'), "frontier" (robot
-        configuration and ShapeFrontier's four numbers) or "robot" (robot state only).
+        configuration and ShapeFrontier's four numbers), "true_frontier" (the same on the
+        object's true surface, which ``station.reset_episode`` does not set: call
+        ``true_frontier_reset``) or "robot" (robot state only).
       shape_model: a ShapeBeliefModel, a weights directory, "default" (the committed
         station encoder) or None (the default for "shape" and "frontier"; no belief for
         "robot"). For "robot" a model gives the belief output, reported to callbacks and
@@ -369,9 +376,20 @@ def reference_names(diagram: Diagram) -> list[str]:
 
 def observation_variant(diagram: Diagram) -> str:
     """The observation of a ``make_exploration`` ``diagram``: "shape" if it holds the
-    codes z, z' (its ObservationAssembler has a latent size), "frontier" if it holds the
-    frontier, else "robot"."""
+    codes z, z' (its ObservationAssembler has a latent size), "frontier" or
+    "true_frontier" if it holds a frontier, else "robot"."""
     assembler = diagram.GetSubsystemByName("observation_assembler")
     if assembler.latent_size:
         return "shape"
-    return "frontier" if assembler.frontier_size else "robot"
+    if not assembler.frontier_size:
+        return "robot"
+    return "true_frontier" if diagram.GetSubsystemByName(SHAPE_FRONTIER).is_true else "frontier"
+
+
+def true_frontier_reset(diagram: Diagram, context, mesh_O) -> None:
+    """After ``station.reset_episode``: gives the true ShapeFrontier of a ``make_exploration``
+    ``diagram`` the object's surface ``mesh_O`` (trimesh, frame O); nothing for the other
+    observations."""
+    if observation_variant(diagram) == "true_frontier":
+        frontier = diagram.GetSubsystemByName(SHAPE_FRONTIER)
+        frontier.set_true_surface(frontier.GetMyMutableContextFromRoot(context), mesh_O)

@@ -301,3 +301,15 @@ def test_two_envs_in_subprocesses_simulate_the_recipes_scenario():
         assert rewards.shape == (2,)
     finally:
         envs.close()
+
+
+def test_recipe_10_is_recipe_6_with_the_frontier_on_the_true_surface():
+    """sdp_gen_true_frontier differs from sdp_gen_long only in its shape input (and the
+    factor that was for the codes), as recipe 6's frontier did, with the true surface in
+    place of the decoded one; from its twin dr_gen_touch only in the shape input."""
+    long, true, twin = (
+        config_record(_recipe(name)) for name in ("sdp_gen_long", "sdp_gen_true_frontier", "dr_gen_touch")
+    )
+    assert {key for key in long if long[key] != true[key]} == {"policy_name", "shape_input", "shape_input_scale"}
+    assert (true["shape_input"], true["shape_input_scale"]) == ("true_frontier", 1.0)
+    assert {key for key in twin if twin[key] != true[key]} == {"policy_name", "variant", "shape_input", "encoder"}

@@ -49,7 +49,7 @@ def test_quick_recipe_keeps_the_stages():
 def test_unknown_artefact_is_named(capsys):
     assert main(["reproduce", "table4", "--quick"]) == 2
     assert (
-        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, general-encoder-long, general-encoder-pointnet, encoder-recognition, table3, table3-60k, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, corpus-policies-scaled, corpus-policies-long, corpus-policies-120k, all"
+        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, general-encoder-long, general-encoder-pointnet, encoder-recognition, table3, table3-60k, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, corpus-policies-scaled, corpus-policies-long, corpus-policies-120k, corpus-policies-true-frontier, all"
         in capsys.readouterr().err
     )
 
@@ -269,6 +269,7 @@ def test_a_recipe_judged_on_seed_0_first_judges_seed_1_only_when_asked():
     assert first.judged_seeds() == [0] and first.judged_seeds([1]) == [1]
     assert rp.CorpusRecipe(("sdp_gen", "dr_gen")).judged_seeds() == list(rp.SEED_REPLICATES)
     assert rp.CORPUS_RECIPES["corpus-policies-120k"].judged_seeds() == [0]
+    assert rp.CORPUS_RECIPES["corpus-policies-true-frontier"].judged_seeds() == [0]
     with pytest.raises(ValueError, match=r"training seed\(s\) \[2\] have no models folder"):
         rp.CorpusRecipe(("a", "b"), seeds=(2,)).judged_seeds()
 

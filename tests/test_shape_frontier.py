@@ -84,24 +84,76 @@ def test_bad_frontier_arguments_are_named():
         ShapeFrontier(model, P_WO, [1, 2], P_BFACE, min_height=float("nan"))
 
 
-def test_the_frontier_variant_trains_exports_and_evaluates(tmp_path):
-    """``shape_input: frontier``: the env observes 40 + 4 values, the policy records the
-    "frontier" observation, and evaluate builds that env for it."""
+def test_the_true_frontier_reads_the_objects_own_surface():
+    """Without a model the frontier is on the surface that ``set_true_surface`` gives (a
+    fixed-seed sample of the mesh), has no z' input, and says what is missing before it."""
+    import trimesh
+
+    true = ShapeFrontier(None, P_WO, [1, 2], P_BFACE, min_height=0.005)
+    assert true.is_true and not true.HasInputPort("z_completed")
+    context = true.CreateDefaultContext()
+    true.GetInputPort("point_cloud").FixValue(context, PointCloud(0))
+    hand = [RigidTransform(), RigidTransform([0.44, 0.0, 0.3]), RigidTransform([0.46, 0.0, 0.3])]
+    true.GetInputPort("body_poses").FixValue(context, hand)
+    with pytest.raises(RuntimeError, match="has no surface: call set_true_surface"):
+        true.GetOutputPort("frontier").Eval(context)
+
+    box = trimesh.creation.box([0.1, 0.1, 0.1]).apply_translation([0, 0, 0.05])  # on the table
+    true.set_true_surface(context, box)
+    out = true.GetOutputPort("frontier").Eval(context)
+    p_WM = np.array([0.45, 0.0, 0.3]) + P_BFACE
+    p_WT = out[:3] + p_WM
+    assert out[3] == 1.0 and abs(p_WT[2] - 0.1) < 1e-9  # the nearest point is on the top face
+    assert np.all(np.abs(p_WT[:2] - P_WO[:2]) <= 0.05 + 1e-9)
+    samples, _ = trimesh.sample.sample_surface(box, 256, seed=0)
+    reachable = samples[samples[:, 2] + P_WO[2] >= 0.005] + P_WO
+    cloud = PointCloud(len(reachable))
+    cloud.mutable_xyzs()[:] = reachable.T.astype(np.float32)
+    true.GetInputPort("point_cloud").FixValue(context, cloud)
+    np.testing.assert_array_equal(true.GetOutputPort("frontier").Eval(context), np.zeros(FRONTIER_SIZE))
+
+    decoded = ShapeFrontier(load_shape_model(models_dir("encoder", "general")), P_WO, [1, 2], P_BFACE)
+    with pytest.raises(ValueError, match="set_true_surface is for the true frontier"):
+        decoded.set_true_surface(decoded.CreateDefaultContext(), box)
+
+
+def test_the_true_frontier_env_gives_each_episode_its_objects_surface():
+    from drake_tactile.objects import load_object_mesh
+    from drake_tactile.rl.env import TactileExploreEnv
+
+    env = TactileExploreEnv(["box", "ball"], "true_frontier", 1)
+    assert env.observation_space.shape == (44,) and observation_variant(env.exploration) == "true_frontier"
+    for name in ("box", "ball"):
+        observation, _ = env.reset(seed=0, options={"object": name})
+        layout = env.observation_layout
+        frontier = observation[layout["frontier"]]
+        p_WT = frontier[:3] + observation[layout["p_WPadFace"]].reshape(2, 3).mean(axis=0)
+        p_OT = p_WT - np.asarray(env.station_config.object_position)
+        distance = abs(load_object_mesh(name).nearest.signed_distance(p_OT[None])[0])
+        assert frontier[3] == 1.0 and distance < 1e-6, (name, distance)
+    env.close()
+
+
+@pytest.mark.parametrize("shape_input", ["frontier", "true_frontier"])
+def test_the_frontier_variant_trains_exports_and_evaluates(tmp_path, shape_input):
+    """``shape_input: frontier`` (or ``true_frontier``): the env observes 40 + 4 values, the
+    policy records that observation, and evaluate builds that env for it."""
     from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.env import TactileExploreEnv
-    from drake_tactile.rl.train import train_policy
+    from drake_tactile.rl.train import SHAPE_INPUTS, train_policy
 
-    env = TactileExploreEnv(["box"], "frontier", 2)
+    observation_name = SHAPE_INPUTS[shape_input]
+    env = TactileExploreEnv(["box"], observation_name, 2)
     assert env.observation_space.shape == (44,) and env.observation_layout["frontier"] == slice(40, 44)
-    assert observation_variant(env.exploration) == "frontier"
+    assert observation_variant(env.exploration) == observation_name
     observation, _ = env.reset(seed=0)
     assert observation[43] == 1.0  # nothing explored yet
     env.close()
 
-    cfg = tiny_config(variant="sdp", shape_input="frontier", total_steps=10, objects="corpus:train:2")
+    cfg = tiny_config(variant="sdp", shape_input=shape_input, total_steps=10, objects="corpus:train:2")
     policy = train_policy(cfg, tmp_path / "run")
     spec = ev.resolve_policy(str(policy))
-    assert spec.observation == "frontier"
+    assert spec.observation == observation_name
     results = ev.evaluate([str(policy)], ["box"], trials=1, episode_steps=2, progress=False)
     assert len(results["contact_points"]["box"][spec.name]) == 1
 
@@ -109,7 +161,7 @@ def test_the_frontier_variant_trains_exports_and_evaluates(tmp_path):
 @pytest.mark.parametrize(
     "changes, message",
     [
-        (dict(shape_input="voxels"), "shape_input 'voxels'; valid are codes, frontier"),
+        (dict(shape_input="voxels"), "shape_input 'voxels'; valid are codes, frontier, true_frontier"),
         (dict(variant="dr", shape_input="frontier"), "shape_input 'frontier' is for variant 'sdp'"),
     ],
 )

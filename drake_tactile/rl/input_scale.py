@@ -120,7 +120,7 @@ def _shape_size(folder) -> int:
     from drake_tactile.rl.train import TrainConfig
 
     recipe = Path(folder, "config.yaml")
-    if recipe.is_file() and load_config(recipe, TrainConfig).shape_input == "frontier":
+    if recipe.is_file() and load_config(recipe, TrainConfig).shape_input in ("frontier", "true_frontier"):
         from drake_tactile.systems.shape_frontier import FRONTIER_SIZE
 
         return FRONTIER_SIZE

@@ -44,7 +44,7 @@ from drake_tactile.rl.checkpoint_selection import CheckpointSelection
 from drake_tactile.rl.policy_io import ALGOS
 
 VARIANTS: tuple[str, ...] = ("sdp", "dr", "single")
-SHAPE_INPUTS: dict[str, str] = {"codes": "shape", "frontier": "frontier"}
+SHAPE_INPUTS: dict[str, str] = {"codes": "shape", "frontier": "frontier", "true_frontier": "true_frontier"}
 """SDP's ``shape_input`` choices and the env observation each gives."""
 
 EPISODE_COLUMNS: tuple[str, ...] = (
@@ -92,7 +92,9 @@ class TrainConfig:
     shape_input: str = "codes"
     """"sdp": what of the shape it observes, "codes" (the paper's z and z') or
     "frontier" (``systems.shape_frontier``: where the surface predicted from z' is still
-    unexplored, seen from the hand; four numbers that mean the same for any encoder)."""
+    unexplored, seen from the hand; four numbers that mean the same for any encoder) or
+    "true_frontier" (the same on the object's true surface: a diagnostic, the frontier
+    of a perfect encoder)."""
 
     object: Optional[str] = None
     """The object of a "single" policy."""

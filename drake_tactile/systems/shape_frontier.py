@@ -18,11 +18,17 @@ p_WO, as ShapeBelief's cloud is, less the samples no touch can reach: those belo
 cube. The decoded surface lies some millimetres from the true one, so a predicted point
 counts as explored within ``explored_radius`` (1.5 cm) of a contact point.
 
+Built without a model, it is the *true* frontier: the same four numbers on the object's
+own surface (``n_samples`` points sampled by area, set at each reset by
+``set_true_surface``) instead of the decoded one. It knows what no robot knows, the shape
+itself, so it is a diagnostic: the most a policy can gain from the frontier with a
+perfect encoder (``observation="true_frontier"``).
+
 .. pydrake_system::
 
     name: ShapeFrontier
     input_ports:
-    - z_completed
+    - z_completed (with a model)
     - point_cloud
     - body_poses
     output_ports:
@@ -32,6 +38,7 @@ counts as explored within ``explored_radius`` (1.5 cm) of a contact point.
 from __future__ import annotations
 
 import numpy as np
+import trimesh
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.perception import PointCloud
@@ -48,7 +55,8 @@ class ShapeFrontier(LeafSystem):
     """The unexplored part of the surface that z' predicts, relative to the hand.
 
     Args:
-        model: the ShapeBeliefModel whose decoder turns z' into a surface.
+        model: the ShapeBeliefModel whose decoder turns z' into a surface; None: the
+            object's true surface, given by ``set_true_surface`` after each reset.
         p_WO: the object frame's origin in the world (m), as ShapeBelief's.
         pad_bodies: the two pad bodies' indices in ``body_poses``.
         p_BPadFace: (3,) the pad face's centre in its pad body's frame (m), as the
@@ -60,7 +68,7 @@ class ShapeFrontier(LeafSystem):
             table's contact band; -inf without a table).
 
     Input ports:
-      z_completed: z' (the model's latent size).
+      z_completed: z' (the model's latent size; only with a model).
       point_cloud: the contact points (world frame).
       body_poses: the plant's body poses (vector of RigidTransform).
     Output ports:
@@ -90,12 +98,21 @@ class ShapeFrontier(LeafSystem):
         self.explored_radius = float(explored_radius)
         self.n_samples = int(n_samples)
         self.min_height = float(min_height)
-        self._workspace_center = np.asarray(model.cfg.workspace_center, dtype=float)
-        self._workspace_half_extent = float(model.cfg.workspace_half_extent)
-        self._z = self.DeclareVectorInputPort("z_completed", model.latent_dim)
+        if model is None:
+            # The true surface p_OS, (N, 3); a parameter, so each context has its own object.
+            self._true_surface = self.DeclareAbstractParameter(AbstractValue.Make(np.zeros((0, 3))))
+        else:
+            self._workspace_center = np.asarray(model.cfg.workspace_center, dtype=float)
+            self._workspace_half_extent = float(model.cfg.workspace_half_extent)
+            self._z = self.DeclareVectorInputPort("z_completed", model.latent_dim)
         self._cloud = self.DeclareAbstractInputPort("point_cloud", AbstractValue.Make(PointCloud(0)))
         self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         self.DeclareVectorOutputPort("frontier", FRONTIER_SIZE, self._calc)
+
+    @property
+    def is_true(self) -> bool:
+        """Whether this is the true frontier (built without a model)."""
+        return self._model is None
 
     def predicted_surface(self, z_completed: np.ndarray) -> np.ndarray:
         """(N, 3) points of the surface decoded from ``z_completed`` that a touch can reach,
@@ -106,8 +123,29 @@ class ShapeFrontier(LeafSystem):
         p_WS = p_OS[inside] + self._p_WO
         return p_WS[p_WS[:, 2] >= self.min_height]
 
+    def set_true_surface(self, context, mesh_O: trimesh.Trimesh) -> None:
+        """The true frontier's object: ``n_samples`` points of ``mesh_O`` (frame O, as the
+        station places it) sampled by area with a fixed seed, in this system's
+        ``context``. Call it after each reset (a reset restores the default, no surface)."""
+        if not self.is_true:
+            raise ValueError("set_true_surface is for the true frontier; this ShapeFrontier decodes z'")
+        p_OS, _ = trimesh.sample.sample_surface(mesh_O, self.n_samples, seed=0)
+        context.get_mutable_abstract_parameter(self._true_surface).set_value(np.asarray(p_OS))
+
+    def _surface(self, context) -> np.ndarray:
+        if not self.is_true:
+            return self.predicted_surface(self._z.Eval(context))
+        p_OS = context.get_abstract_parameter(self._true_surface).get_value()
+        if not len(p_OS):
+            raise RuntimeError(
+                "the true ShapeFrontier has no surface: call set_true_surface(context, mesh_O) after each "
+                "reset (TactileExploreEnv does)"
+            )
+        p_WS = p_OS + self._p_WO
+        return p_WS[p_WS[:, 2] >= self.min_height]
+
     def _calc(self, context, output: BasicVector) -> None:
-        p_WS = self.predicted_surface(self._z.Eval(context))
+        p_WS = self._surface(context)
         cloud: PointCloud = self._cloud.Eval(context)
         if cloud.size():
             distance, _ = cKDTree(cloud.xyzs().T).query(p_WS, distance_upper_bound=self.explored_radius)
