@@ -747,6 +747,7 @@ def _corpus_policies_of_seed(
     returns the policy directories used."""
 
     from drake_tactile.rl.generalisation import write_verdict
+    from drake_tactile.shapes import load_objects_spec
 
     started = time.monotonic()
     recipe = CORPUS_RECIPES[artefact]
@@ -768,7 +769,8 @@ def _corpus_policies_of_seed(
         f"{budget.corpus_trials} sampled trials per corpus shape ({budget.corpus_objects}), "
         f"{budget.library_trials} per library object{reference}; the rule is in docs/corpus_policies.md."
     )
-    write_verdict(tables["corpus"], tables["library"], out, intro, *recipe.pair)
+    shapes = load_objects_spec(budget.corpus_objects)
+    write_verdict(tables["corpus"], tables["library"], out, intro, *recipe.pair, shapes=shapes)
     _record(out, artefact, budget, started, own=out.parent, policies=dirs, seed=seed)
     return dirs
 

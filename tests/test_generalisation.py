@@ -4,7 +4,14 @@ import json
 
 import pytest
 
-from drake_tactile.rl.generalisation import judge, plot_verdict, verdict_markdown, write_seed_summary
+from drake_tactile.rl.generalisation import (
+    extremes,
+    judge,
+    plot_shapes,
+    plot_verdict,
+    verdict_markdown,
+    write_seed_summary,
+)
 
 
 def _results(points: dict, coverage: dict) -> dict:
@@ -74,6 +81,25 @@ def test_markdown_and_plot(tmp_path):
     assert "1 of 2 (needed 2)" in md and "s1 | 10.0 | 100.0" in md and "(collapse)" in md
     assert plot_verdict(v, tmp_path / "v.png").stat().st_size > 1000
     json.dumps(v.passed)
+
+
+def test_the_shape_figure_draws_the_worst_and_best_shapes(tmp_path):
+    """Sorted by a's points relative to b's: the worst and the best n, none twice; every
+    row needs its mesh."""
+    from drake_tactile.shapes import load_objects_spec
+
+    shapes = load_objects_spec("corpus:test:5")
+    ratios = [0.5, 2.0, 1.0, 0.9, 1.5]  # a's points over b's, per shape
+    corpus = _corpus({s.name: (100 * r, 100, 0.2, 0.2) for s, r in zip(shapes, ratios)})
+    v = judge(corpus, _library({"box": ([1, 2], [1, 2])}))
+    assert extremes(v, 2) == ([0, 3], [4, 1])
+    assert extremes(v, 4) == ([0, 3], [4, 1])  # at most half of the shapes at each end
+    assert extremes(v, 1) == ([0], [1])
+    with pytest.raises(ValueError, match="n = 0 shapes at each end must be an integer >= 1"):
+        extremes(v, 0)
+    assert plot_shapes(v, shapes, tmp_path / "shapes.png", n=2).stat().st_size > 10_000
+    with pytest.raises(ValueError, match=f"no mesh for the verdict's shape\\(s\\) {shapes[4].name}"):
+        plot_shapes(v, shapes[:4], tmp_path / "missing.png")
 
 
 def test_seed_summary_counts_seeds_and_shapes_above_the_reference(tmp_path):

@@ -214,6 +214,7 @@ def test_corpus_policies_trains_a_seed_and_summarises_every_seed_folder(monkeypa
     ((shape, cells),) = seed1["coverage"].items()
     assert shape.startswith("test_0000_") and set(cells) == {"sdp_gen", "dr_gen", "random"}
     assert (out / "seed1" / "verdict.md").is_file() and (out / "seed1" / "library" / "table3.md").is_file()
+    assert (out / "seed1" / "shapes.png").is_file()  # the per-shape bars and the gallery of the extremes
     summary = json.loads((out / "verdict.json").read_text())
     assert list(summary["seeds"]) == ["seed 0", "seed 1"]
     seed0 = summary["seeds"]["seed 0"]

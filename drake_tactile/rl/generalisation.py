@@ -165,9 +165,77 @@ def plot_verdict(v: Verdict, path: str | Path) -> Path:
     return save_figure(fig, path, dpi=110)
 
 
-def write_verdict(corpus: dict, library: dict, out: str | Path, intro: str, a: str = "sdp_gen", b: str = "dr_gen"):
+def relative_gaps(v: Verdict) -> np.ndarray:
+    """Per corpus shape (``v.shapes``' order): ``a``'s mean contact points over ``b``'s, less 1."""
+    return np.array([e[f"{v.a}_points"] / max(e[f"{v.b}_points"], 1e-9) - 1 for e in v.shapes])
+
+
+def extremes(v: Verdict, n: int = 4) -> tuple[list[int], list[int]]:
+    """The rows of ``v.shapes`` where ``a`` does worst against ``b`` (``relative_gaps``,
+    lowest first) and best (highest last): ``n`` each, fewer when there are under 2n
+    shapes, and no row twice."""
+    if int(n) != n or n < 1:
+        raise ValueError(f"n = {n!r} shapes at each end must be an integer >= 1")
+    order = [int(i) for i in np.argsort(relative_gaps(v), kind="stable")]
+    k = min(int(n), max(1, len(order) // 2))
+    worst = order[:k]
+    return worst, [i for i in order[-k:] if i not in worst]
+
+
+def plot_shapes(v: Verdict, shapes, path: str | Path, n: int = 4) -> Path:
+    """Per corpus shape, ``a``'s contact points relative to ``b``'s as sorted bars (green
+    where ``a`` wins), and below them a gallery of the ``n`` shapes where ``a`` does worst
+    against ``b`` and the ``n`` where it does best. ``shapes``: the corpus shapes (``name``
+    and ``mesh``), at least those of the verdict's rows."""
+    from matplotlib.figure import Figure
+
+    from drake_tactile.figures import save_figure
+    from drake_tactile.shapes.gallery import draw_shape
+
+    by_name = {s.name: s for s in shapes}
+    missing = [e["shape"] for e in v.shapes if e["shape"] not in by_name]
+    if missing:
+        raise ValueError(f"no mesh for the verdict's shape(s) {', '.join(missing[:5])}; give the corpus shapes judged")
+    gap = relative_gaps(v)
+    order = np.argsort(gap, kind="stable")
+    worst, best = extremes(v, n)
+    ends = worst + best
+    k = len(worst)
+    fig = Figure(figsize=(max(10, 1.6 * len(ends)), 7.5))
+    grid = fig.add_gridspec(2, len(ends), height_ratios=[1.2, 1])
+    bars = fig.add_subplot(grid[0, :])
+    colours = ["tab:green" if v.shapes[i]["win"] else "tab:red" for i in order]
+    bars.bar(np.arange(len(order)), 100 * gap[order], color=colours)
+    bars.axhline(0, color="k", lw=0.8)
+    bars.axhline(-50, color="k", ls=":", lw=0.8, label="half (collapse below)")
+    bars.set_xticks(np.arange(len(order)), [v.shapes[i]["shape"] for i in order], rotation=90, fontsize=6)
+    bars.set_xlim(-0.6, len(order) - 0.4)
+    bars.set_ylabel(f"{v.a} against {v.b},\ncontact points (%)")
+    bars.set_title(f"{v.wins} of {len(v.shapes)} corpus test shapes won (green: above in points and coverage)")
+    bars.grid(axis="y", alpha=0.3)
+    bars.legend(fontsize=8, loc="upper left")
+    for column, i in enumerate(ends):
+        e = v.shapes[i]
+        ax = fig.add_subplot(grid[1, column], projection="3d")
+        side = "worst" if column < k else "best"
+        title = f"{side}\n{e['shape']}\n{e[f'{v.a}_points']:.0f} against {e[f'{v.b}_points']:.0f} points"
+        draw_shape(ax, by_name[e["shape"]].mesh, title, extent=0.19)
+    fig.subplots_adjust(left=0.07, right=0.99, top=0.95, bottom=0.0, hspace=0.45, wspace=0)
+    return save_figure(fig, path, dpi=100, tight_layout=False)
+
+
+def write_verdict(
+    corpus: dict,
+    library: dict,
+    out: str | Path,
+    intro: str,
+    a: str = "sdp_gen",
+    b: str = "dr_gen",
+    shapes=None,
+):
     """Judges one training seed's pair (``judge``) and writes ``verdict.md`` (under
-    ``intro``), ``verdict.json`` and ``verdict.png`` in ``out``; returns their paths."""
+    ``intro``), ``verdict.json`` and ``verdict.png`` in ``out``, and with ``shapes`` (the
+    corpus shapes judged) ``shapes.png`` (``plot_shapes``); returns their paths."""
     import json
 
     verdict = judge(corpus, library, a, b)
@@ -184,6 +252,8 @@ def write_verdict(corpus: dict, library: dict, out: str | Path, intro: str, a: s
     }
     paths["json"].write_text(json.dumps(summary, indent=1) + "\n")
     plot_verdict(verdict, paths["png"])
+    if shapes is not None:
+        paths["shapes"] = plot_shapes(verdict, shapes, out / "shapes.png")
     return paths
 
 

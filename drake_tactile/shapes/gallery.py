@@ -24,9 +24,7 @@ def render_gallery(
     Every panel spans the same ``extent`` (m) in x, y and z (None: each panel fits its
     shape), so the panels compare sizes; the title gives the name and largest extent.
     """
-    import matplotlib.colors
     from matplotlib.figure import Figure
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     from drake_tactile.figures import save_figure
 
@@ -37,31 +35,31 @@ def render_gallery(
     cols = min(cols, len(shapes))
     rows = math.ceil(len(shapes) / cols)
     fig = Figure(figsize=(cols * panel_size, rows * panel_size * 1.05))
+    for k, s in enumerate(shapes):
+        ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
+        draw_shape(ax, s.mesh, f"{s.name}\n{100 * s.mesh.extents.max():.1f} cm", extent)
+    fig.subplots_adjust(left=0, right=1, bottom=0.03, top=0.97, wspace=0, hspace=0.1)
+    return save_figure(fig, path, dpi=dpi, tight_layout=False)
+
+
+def draw_shape(ax, mesh, title: str, extent: float | None = 0.16, fontsize: float = 7) -> None:
+    """Draws ``mesh`` shaded into the 3-D axes ``ax``, spanning ``extent`` (m) in x, y and z
+    (None: fitted to the mesh), seen from the upper left, with ``title`` at the top."""
+    import matplotlib.colors
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
     light = np.array([-0.3, -0.6, 0.75])  # from the viewer's upper left
     light /= np.linalg.norm(light)
     base = np.array(matplotlib.colors.to_rgb("tab:blue"))
-    for k, s in enumerate(shapes):
-        ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
-        m = s.mesh
-        shade = 0.25 + 0.75 * np.clip(m.face_normals @ light, 0, 1)
-        rgb = shade[:, None] * base + (1 - shade[:, None]) * 0.08
-        # Edges drawn in the face colour hide the seams that antialiasing leaves between triangles.
-        ax.add_collection3d(Poly3DCollection(m.triangles, facecolors=rgb, edgecolors=rgb, linewidths=0.2))
-        half = extent / 2 if extent is not None else m.extents.max() / 2
-        ax.set_xlim(-half, half)
-        ax.set_ylim(-half, half)
-        ax.set_zlim(0, 2 * half)
-        ax.set_box_aspect((1, 1, 1), zoom=1.3)
-        ax.view_init(elev=22, azim=-55)
-        ax.set_axis_off()
-        ax.text2D(
-            0.5,
-            0.97,
-            f"{s.name}\n{100 * m.extents.max():.1f} cm",
-            transform=ax.transAxes,
-            ha="center",
-            va="top",
-            fontsize=7,
-        )
-    fig.subplots_adjust(left=0, right=1, bottom=0.03, top=0.97, wspace=0, hspace=0.1)
-    return save_figure(fig, path, dpi=dpi, tight_layout=False)
+    shade = 0.25 + 0.75 * np.clip(mesh.face_normals @ light, 0, 1)
+    rgb = shade[:, None] * base + (1 - shade[:, None]) * 0.08
+    # Edges drawn in the face colour hide the seams that antialiasing leaves between triangles.
+    ax.add_collection3d(Poly3DCollection(mesh.triangles, facecolors=rgb, edgecolors=rgb, linewidths=0.2))
+    half = extent / 2 if extent is not None else mesh.extents.max() / 2
+    ax.set_xlim(-half, half)
+    ax.set_ylim(-half, half)
+    ax.set_zlim(0, 2 * half)
+    ax.set_box_aspect((1, 1, 1), zoom=1.3)
+    ax.view_init(elev=22, azim=-55)
+    ax.set_axis_off()
+    ax.text2D(0.5, 0.97, title, transform=ax.transAxes, ha="center", va="top", fontsize=fontsize)
