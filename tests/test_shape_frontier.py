@@ -118,18 +118,22 @@ def test_the_true_frontier_reads_the_objects_own_surface():
 
 
 def test_the_true_frontier_env_gives_each_episode_its_objects_surface():
+    """A library object and a corpus shape in the mesh slot: the frontier's target lies on
+    the surface of the object of the episode, where the station placed it."""
     from drake_tactile.objects import load_object_mesh
     from drake_tactile.rl.env import TactileExploreEnv
+    from drake_tactile.shapes import load_objects_spec
 
-    env = TactileExploreEnv(["box", "ball"], "true_frontier", 1)
+    (shape,) = load_objects_spec("corpus:test:1")
+    env = TactileExploreEnv(["box", shape], "true_frontier", 1)
     assert env.observation_space.shape == (44,) and observation_variant(env.exploration) == "true_frontier"
-    for name in ("box", "ball"):
+    for name, mesh in (("box", load_object_mesh("box")), (shape.name, shape.mesh)):
         observation, _ = env.reset(seed=0, options={"object": name})
         layout = env.observation_layout
         frontier = observation[layout["frontier"]]
         p_WT = frontier[:3] + observation[layout["p_WPadFace"]].reshape(2, 3).mean(axis=0)
         p_OT = p_WT - np.asarray(env.station_config.object_position)
-        distance = abs(load_object_mesh(name).nearest.signed_distance(p_OT[None])[0])
+        distance = abs(mesh.nearest.signed_distance(p_OT[None])[0])
         assert frontier[3] == 1.0 and distance < 1e-6, (name, distance)
     env.close()
 
