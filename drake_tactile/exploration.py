@@ -13,8 +13,8 @@
 z'); ``observation="frontier"`` gives the policy ShapeFrontier's four numbers (where the
 surface predicted from z' is still unexplored, seen from the hand) instead of the codes,
 ``observation="true_frontier"`` the same numbers on the object's true surface (a
-diagnostic: a perfect encoder's frontier); ``observation="robot"`` leaves the shape out (the DR, single-object and random
-policies). ``add_exploration`` adds these systems to a builder; ``make_exploration``
+diagnostic: a perfect encoder's frontier); ``observation="robot"`` leaves the shape out
+(the DR, single-object and random policies). ``add_exploration`` adds these systems to a builder; ``make_exploration``
 is the one builder of an exploration Diagram (in the manner of
 ``manipulation.station.MakeHardwareStation``). Without a policy it exports the
 ``action`` input (the gym env steps it so); with one, a PolicySystem closes the loop
@@ -295,8 +295,8 @@ def make_exploration(
         ``true_frontier_reset``) or "robot" (robot state only).
       shape_model: a ShapeBeliefModel, a weights directory, "default" (the committed
         station encoder) or None (the default for "shape" and "frontier"; no belief for
-        "robot"). For "robot" a model gives the belief output, reported to callbacks and
-        evaluation.
+        "robot" and "true_frontier"). For those a model gives the belief output, reported
+        to callbacks and evaluation.
       reward_scale: the factor on the whole reward (1: nats).
       contact_reward: nats of reward per new contact point (0: the reward is Eq. 7).
       policy: a callable from the observation to 7 actions in [-1, 1], e.g. ``load_policy(dir)``.

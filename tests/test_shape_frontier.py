@@ -119,7 +119,7 @@ def test_the_true_frontier_reads_the_objects_own_surface():
 
 def test_the_true_frontier_env_gives_each_episode_its_objects_surface():
     """A library object and a corpus shape in the mesh slot: the frontier's target lies on
-    the surface of the object of the episode, where the station placed it."""
+    the surface of the episode's object, placed at the station's object position."""
     from drake_tactile.objects import load_object_mesh
     from drake_tactile.rl.env import TactileExploreEnv
     from drake_tactile.shapes import load_objects_spec

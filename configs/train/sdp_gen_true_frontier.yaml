@@ -3,7 +3,8 @@
 # systems/shape_frontier.py): what the frontier gives a policy when the encoder is perfect.
 # A diagnostic, not a candidate sdp_gen: it reads the true shape, which a robot does not
 # have. Fine-tuned 60,000 steps from the committed DR on the shape corpus; its DR twin is
-# recipe 3's dr_gen_touch (docs/corpus_policies.md, "Recipe 10").
+# recipe 3's dr_gen_touch (docs/corpus_policies.md, "Recipe 10"). The encoder is kept for
+# the belief that training and evaluation report, as every SDP's.
 #   drake-tactile train-policy --config configs/train/sdp_gen_true_frontier.yaml --out runs/sdp_gen_true_frontier
 policy_name: sdp_gen_true_frontier
 variant: sdp

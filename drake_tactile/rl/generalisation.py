@@ -166,16 +166,20 @@ def plot_verdict(v: Verdict, path: str | Path) -> Path:
 
 
 def relative_gaps(v: Verdict) -> np.ndarray:
-    """Per corpus shape (``v.shapes``' order): ``a``'s mean contact points over ``b``'s, less 1."""
-    return np.array([e[f"{v.a}_points"] / max(e[f"{v.b}_points"], 1e-9) - 1 for e in v.shapes])
+    """Per corpus shape (``v.shapes``' order): ``a``'s mean contact points over ``b``'s, less
+    1, with one point added to each, so that a shape neither touches is a tie, not a loss."""
+    a, b = (np.array([e[f"{p}_points"] for e in v.shapes], float) for p in (v.a, v.b))
+    return (a + 1) / (b + 1) - 1
 
 
 def extremes(v: Verdict, n: int = 4) -> tuple[list[int], list[int]]:
     """The rows of ``v.shapes`` where ``a`` does worst against ``b`` (``relative_gaps``,
     lowest first) and best (highest last): ``n`` each, fewer when there are under 2n
-    shapes, and no row twice."""
+    shapes, and no row twice (one shape: it is the worst, and there is no best)."""
     if int(n) != n or n < 1:
         raise ValueError(f"n = {n!r} shapes at each end must be an integer >= 1")
+    if not v.shapes:
+        raise ValueError("the verdict has no corpus shapes to rank")
     order = [int(i) for i in np.argsort(relative_gaps(v), kind="stable")]
     k = min(int(n), max(1, len(order) // 2))
     worst = order[:k]

@@ -117,10 +117,11 @@ def _shape_size(folder) -> int:
     from pathlib import Path
 
     from drake_tactile.config import load_config
-    from drake_tactile.rl.train import TrainConfig
+    from drake_tactile.exploration import FRONTIER_OBSERVATIONS
+    from drake_tactile.rl.train import SHAPE_INPUTS, TrainConfig
 
     recipe = Path(folder, "config.yaml")
-    if recipe.is_file() and load_config(recipe, TrainConfig).shape_input in ("frontier", "true_frontier"):
+    if recipe.is_file() and SHAPE_INPUTS[load_config(recipe, TrainConfig).shape_input] in FRONTIER_OBSERVATIONS:
         from drake_tactile.systems.shape_frontier import FRONTIER_SIZE
 
         return FRONTIER_SIZE

@@ -52,7 +52,8 @@ FRONTIER_SIZE = 4
 
 
 class ShapeFrontier(LeafSystem):
-    """The unexplored part of the surface that z' predicts, relative to the hand.
+    """The unexplored part of the surface that z' predicts (or of the true surface, without
+    a model), relative to the hand.
 
     Args:
         model: the ShapeBeliefModel whose decoder turns z' into a surface; None: the
@@ -63,7 +64,7 @@ class ShapeFrontier(LeafSystem):
             ObservationAssembler's.
         explored_radius: a predicted point within this distance (m) of a contact point
             counts as explored.
-        n_samples: predicted surface points decoded from z'.
+        n_samples: surface points decoded from z' (or sampled from the true surface).
         min_height: predicted points below this world height (m) are left out (the
             table's contact band; -inf without a table).
 
