@@ -5,6 +5,7 @@ import json
 import pytest
 
 from drake_tactile.rl.generalisation import (
+    between_seeds,
     extremes,
     judge,
     plot_shapes,
@@ -126,3 +127,41 @@ def test_seed_summary_counts_seeds_and_shapes_above_the_reference(tmp_path):
     assert "| +50.0 | 2 of 2 |" in md and "| -50.0 | 1 of 2 |" in md and "in 1 of 2 seeds" in md
     with pytest.raises(ValueError, match="no column 'ppo'"):
         write_seed_summary(tmp_path, reference="ppo")
+
+
+def _write_seed(out, seed, points, coverage):
+    """A seed folder whose two columns hold the same per-shape means (one trial each)."""
+    both = lambda v: {"sdp_gen": [v], "dr_gen": [v]}  # noqa: E731
+    corpus = _results(
+        {f"s{i}": both(p) for i, p in enumerate(points)}, {f"s{i}": both(c) for i, c in enumerate(coverage)}
+    )
+    library = _library({"box": ([1, 2], [1, 2])})
+    for part, results in (("corpus", corpus), ("library", library)):
+        (out / f"seed{seed}" / part).mkdir(parents=True, exist_ok=True)
+        (out / f"seed{seed}" / part / "results.json").write_text(json.dumps(results))
+
+
+def test_two_seeds_of_one_recipe_are_judged_against_each_other(tmp_path):
+    """Seed 1 wins where it is above seed 0 in both measures; the advantage it needed is
+    the factor that would have made the 4th of 5 shapes (80%) a win."""
+    _write_seed(tmp_path, 0, [100] * 5, [0.2] * 5)
+    _write_seed(tmp_path, 1, [110, 90, 120, 100, 50], [0.3, 0.3, 0.1, 0.3, 0.3])
+    one_over_zero, zero_over_one = between_seeds(tmp_path, "dr_gen")
+    assert one_over_zero["seeds"] == [0, 1] and zero_over_one["seeds"] == [1, 0]
+    assert (one_over_zero["wins"], one_over_zero["wins_needed"], zero_over_one["wins"]) == (1, 4, 0)
+    # per shape seed 1 needs x 0.91, 1.11, 1.99 (coverage), 1.0, 1.98: the 4th smallest is 101/51
+    assert one_over_zero["advantage_needed"] == pytest.approx(101 / 51 - 1)
+    with pytest.raises(ValueError, match="no column 'ppo'"):
+        between_seeds(tmp_path, "ppo")
+    md = write_seed_summary(tmp_path)["md"].read_text()
+    assert "| dr_gen | 1 over 0 | 1 of 5 (4) | +98.0% |" in md and "| sdp_gen | 0 over 1 |" in md
+    _write_seed(tmp_path, 2, [100] * 4, [0.2] * 4)
+    with pytest.raises(ValueError, match="seed 2's corpus shapes differ from seed 0's"):
+        between_seeds(tmp_path, "dr_gen")
+
+
+def test_one_seed_has_no_seeds_to_compare(tmp_path):
+    _write_seed(tmp_path, 0, [100] * 5, [0.2] * 5)
+    paths = write_seed_summary(tmp_path)
+    assert "Two trainings of one recipe" not in paths["md"].read_text()
+    assert json.loads(paths["json"].read_text())["between_seeds"] == []

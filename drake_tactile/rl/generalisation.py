@@ -268,15 +268,9 @@ def _policy_means(results: dict, metric: str) -> dict[str, float]:
     return {p: float(np.mean([np.mean(cells[p]) for cells in table.values()])) for p in policies}
 
 
-def seed_summary(
-    out: str | Path, a: str = "sdp_gen", b: str = "dr_gen", reference: str | None = None
-) -> dict[str, dict]:
-    """The rule over training seeds: for every ``out/seedN`` holding ``corpus/results.json``
-    and ``library/results.json`` (as ``reproduce corpus-policies`` writes them), the
-    verdict's parts, each policy's mean contact points and coverage on both sets, ``a``'s
-    mean contact points on the corpus shapes less ``b``'s, and with ``reference`` (a column
-    of the corpus results) the number of corpus shapes on which ``b`` has more mean contact
-    points than ``reference``.
+def _seed_results(out: str | Path) -> dict[int, tuple[dict, dict]]:
+    """Training seed -> (corpus results, library results) of every ``out/seedN`` holding
+    ``corpus/results.json`` and ``library/results.json``, by seed.
 
     Raises:
         FileNotFoundError: ``out`` holds no such seed folder.
@@ -294,10 +288,78 @@ def seed_summary(
     )
     if not found:
         raise FileNotFoundError(f"{out} holds no seedN/corpus/results.json and seedN/library/results.json")
+    return {
+        seed: tuple(json.loads((d / part / "results.json").read_text()) for part in ("corpus", "library"))
+        for seed, d in found
+    }
+
+
+def between_seeds(out: str | Path, policy: str, share: float = 0.8) -> list[dict]:
+    """Two trainings of one recipe judged against each other as the rule judges a pair:
+    for every ordered pair of training seeds (i, j) of ``out`` (``seed_summary``'s
+    folders), on how many corpus shapes seed j's ``policy`` is above seed i's in mean
+    contact points and in mean coverage (``wins``), and ``advantage_needed``: the smallest
+    uniform factor, less 1, by which seed j's points and coverage would have to be
+    multiplied on every shape for ``share`` of the shapes to be wins. It is the rule's
+    count with no shape input in play: how far apart one recipe's seeds fall shape by
+    shape (one point and 0.1% of coverage are added to both sides, so that a shape neither
+    touches is a tie, as in ``relative_gaps``).
+
+    Raises:
+        FileNotFoundError: ``out`` holds no seed folder.
+        ValueError: a seed's corpus results have no ``policy`` column, or the seeds'
+            corpus shapes differ.
+    """
+    corpora = {seed: corpus for seed, (corpus, _) in _seed_results(out).items()}
+    shapes = None
+    means = {}
+    for seed, corpus in corpora.items():
+        _columns(corpus, policy, policy)
+        rows = list(corpus["contact_points"])
+        if shapes is None:
+            shapes = rows
+        elif sorted(rows) != sorted(shapes):
+            raise ValueError(f"seed {seed}'s corpus shapes differ from seed {min(corpora)}'s")
+        means[seed] = [
+            np.array([np.mean(corpus[m][s][policy]) for s in shapes]) + pad
+            for m, pad in (("contact_points", 1.0), ("coverage", 1e-3))
+        ]
+    needed = int(np.ceil(share * len(shapes)))
+    rows = []
+    for i in corpora:
+        for j in corpora:
+            if i == j:
+                continue
+            (pi, ci), (pj, cj) = means[i], means[j]
+            factor = np.sort(np.maximum(pi / pj, ci / cj))  # per shape, what j needs to win
+            rows.append(
+                {
+                    "policy": policy,
+                    "seeds": [i, j],
+                    "wins": int(np.sum((pj > pi) & (cj > ci))),
+                    "shapes": len(shapes),
+                    "wins_needed": needed,
+                    "advantage_needed": float(factor[needed - 1] - 1),
+                }
+            )
+    return rows
+
+
+def seed_summary(
+    out: str | Path, a: str = "sdp_gen", b: str = "dr_gen", reference: str | None = None
+) -> dict[str, dict]:
+    """The rule over training seeds: for every ``out/seedN`` holding ``corpus/results.json``
+    and ``library/results.json`` (as ``reproduce corpus-policies`` writes them), the
+    verdict's parts, each policy's mean contact points and coverage on both sets, ``a``'s
+    mean contact points on the corpus shapes less ``b``'s, and with ``reference`` (a column
+    of the corpus results) the number of corpus shapes on which ``b`` has more mean contact
+    points than ``reference``.
+
+    Raises:
+        FileNotFoundError: ``out`` holds no such seed folder.
+    """
     summary = {}
-    for seed, directory in found:
-        corpus = json.loads((directory / "corpus" / "results.json").read_text())
-        library = json.loads((directory / "library" / "results.json").read_text())
+    for seed, (corpus, library) in _seed_results(out).items():
         v = judge(corpus, library, a, b)
         points = _policy_means(corpus, "contact_points")
         summary[f"seed {seed}"] = {
@@ -335,7 +397,7 @@ def write_seed_summary(
     where the rule holds and those where ``a`` has fewer points, ``verdict.json``
     (``holds_in``, ``fewer_points_in``, ``seeds``) and ``verdict.png`` (each policy's mean
     contact points and coverage on the corpus shapes, per seed) in ``out``; returns their
-    paths."""
+    paths. With two seeds or more it adds ``between_seeds`` of ``a`` and of ``b``."""
     import json
 
     from drake_tactile.figures import save_figure, subplots
@@ -382,10 +444,30 @@ def write_seed_summary(
     lines.append("Points and coverage: mean per episode over the corpus test shapes (library: over the objects).")
     lines.append("")
     lines.append(f"{a} has fewer mean contact points than {b} on the corpus shapes in {fewer} of {len(summary)} seeds.")
+    spread = [row for p in (a, b) for row in between_seeds(out, p)] if len(summary) > 1 else []
+    if spread:
+        lines += [
+            "",
+            "## Two trainings of one recipe, judged as the rule judges a pair",
+            "",
+            "Seed j's policy against seed i's of the same recipe: the shapes where it is above in "
+            "both measures, and the uniform advantage in both that it would have needed on every "
+            "shape to reach the rule's count. No shape input differs between them, so this is "
+            "how far apart one recipe's trainings fall, shape by shape.",
+            "",
+            "| policy | seed j over seed i | wins (needed) | uniform advantage needed |",
+            "|---|---|---|---|",
+        ]
+        lines += [
+            f"| {r['policy']} | {r['seeds'][1]} over {r['seeds'][0]} | {r['wins']} of {r['shapes']} "
+            f"({r['wins_needed']}) | {r['advantage_needed']:+.1%} |"
+            for r in spread
+        ]
     paths = {"md": out / "verdict.md", "json": out / "verdict.json", "png": out / "verdict.png"}
     paths["md"].write_text("\n".join(lines) + "\n")
     paths["json"].write_text(
-        json.dumps({"holds_in": holds, "fewer_points_in": fewer, "seeds": summary}, indent=1) + "\n"
+        json.dumps({"holds_in": holds, "fewer_points_in": fewer, "seeds": summary, "between_seeds": spread}, indent=1)
+        + "\n"
     )
     fig, axes = subplots(1, 2, figsize=(9, 3.8))
     width = 0.8 / len(policies)
