@@ -153,6 +153,8 @@ def test_two_seeds_of_one_recipe_are_judged_against_each_other(tmp_path):
     assert one_over_zero["advantage_needed"] == pytest.approx(101 / 51 - 1)
     with pytest.raises(ValueError, match="no column 'ppo'"):
         between_seeds(tmp_path, "ppo")
+    with pytest.raises(ValueError, match=r"share = 0 must be in \(0, 1\]"):
+        between_seeds(tmp_path, "dr_gen", share=0)
     md = write_seed_summary(tmp_path)["md"].read_text()
     assert "| dr_gen | 1 over 0 | 1 of 5 (4) | +98.0% |" in md and "| sdp_gen | 0 over 1 |" in md
     _write_seed(tmp_path, 2, [100] * 4, [0.2] * 4)

@@ -298,24 +298,31 @@ def between_seeds(out: str | Path, policy: str, share: float = 0.8) -> list[dict
     """Two trainings of one recipe judged against each other as the rule judges a pair:
     for every ordered pair of training seeds (i, j) of ``out`` (``seed_summary``'s
     folders), on how many corpus shapes seed j's ``policy`` is above seed i's in mean
-    contact points and in mean coverage (``wins``), and ``advantage_needed``: the smallest
-    uniform factor, less 1, by which seed j's points and coverage would have to be
-    multiplied on every shape for ``share`` of the shapes to be wins. It is the rule's
-    count with no shape input in play: how far apart one recipe's seeds fall shape by
-    shape (one point and 0.1% of coverage are added to both sides, so that a shape neither
-    touches is a tie, as in ``relative_gaps``).
+    contact points and in mean coverage (``wins``), and ``advantage_needed``: seed j's
+    points and coverage multiplied by any factor above 1 + ``advantage_needed`` on every
+    shape would make ``share`` of the shapes wins (negative where seed j has that many
+    already). It is the rule's count with no shape input in play: how far apart one
+    recipe's seeds fall shape by shape. One point and 0.001 of coverage (0.1 percentage
+    point) are added to both sides before the factor is taken, so that a shape neither
+    touches is a tie, as in ``relative_gaps``.
 
     Raises:
         FileNotFoundError: ``out`` holds no seed folder.
-        ValueError: a seed's corpus results have no ``policy`` column, or the seeds'
-            corpus shapes differ.
+        ValueError: ``share`` outside (0, 1]; a seed's corpus results have no ``policy``
+            column or no shapes; the seeds' corpus shapes differ.
     """
+    if not 0 < share <= 1:
+        raise ValueError(f"share = {share!r} must be in (0, 1]")
     corpora = {seed: corpus for seed, (corpus, _) in _seed_results(out).items()}
     shapes = None
     means = {}
     for seed, corpus in corpora.items():
         _columns(corpus, policy, policy)
         rows = list(corpus["contact_points"])
+        if not rows:
+            raise ValueError(f"seed {seed}'s corpus results have no shapes")
+        if sorted(corpus["coverage"]) != sorted(rows):
+            raise ValueError(f"seed {seed}'s corpus results have other shapes in coverage than in contact points")
         if shapes is None:
             shapes = rows
         elif sorted(rows) != sorted(shapes):
@@ -395,9 +402,15 @@ def write_seed_summary(
     seed's own verdict, ``a`` − ``b`` mean points and, with ``reference``, the shapes where
     ``b`` has more points than it; written by ``command``) with a sentence on the seeds
     where the rule holds and those where ``a`` has fewer points, ``verdict.json``
-    (``holds_in``, ``fewer_points_in``, ``seeds``) and ``verdict.png`` (each policy's mean
+    (``holds_in``, ``fewer_points_in``, ``seeds``, ``between_seeds``) and ``verdict.png`` (each policy's mean
     contact points and coverage on the corpus shapes, per seed) in ``out``; returns their
-    paths. With two seeds or more it adds ``between_seeds`` of ``a`` and of ``b``."""
+    paths. With two seeds or more it adds ``between_seeds`` of ``a`` and of ``b`` (a
+    section of ``verdict.md``; ``between_seeds`` in ``verdict.json``, empty with one seed).
+
+    Raises:
+        FileNotFoundError: ``out`` holds no seed folder.
+        ValueError: a seed's results lack a column; with two seeds or more, their corpus
+            shapes differ (``between_seeds``)."""
     import json
 
     from drake_tactile.figures import save_figure, subplots
