@@ -1,6 +1,7 @@
 """The generalisation rule of docs/corpus_policies.md (drake_tactile.rl.generalisation)."""
 
 import json
+import shutil
 
 import pytest
 
@@ -129,11 +130,13 @@ def test_seed_summary_counts_seeds_and_shapes_above_the_reference(tmp_path):
         write_seed_summary(tmp_path, reference="ppo")
 
 
-def _write_seed(out, seed, points, coverage):
-    """A seed folder whose two columns hold the same per-shape means (one trial each)."""
+def _write_seed(out, seed, points, coverage, prefix="s"):
+    """A seed folder whose two columns hold the same per-shape means (one trial each), on
+    shapes PREFIX0, PREFIX1, ..."""
     both = lambda v: {"sdp_gen": [v], "dr_gen": [v]}  # noqa: E731
     corpus = _results(
-        {f"s{i}": both(p) for i, p in enumerate(points)}, {f"s{i}": both(c) for i, c in enumerate(coverage)}
+        {f"{prefix}{i}": both(p) for i, p in enumerate(points)},
+        {f"{prefix}{i}": both(c) for i, c in enumerate(coverage)},
     )
     library = _library({"box": ([1, 2], [1, 2])})
     for part, results in (("corpus", corpus), ("library", library)):
@@ -157,9 +160,16 @@ def test_two_seeds_of_one_recipe_are_judged_against_each_other(tmp_path):
         between_seeds(tmp_path, "dr_gen", share=0)
     md = write_seed_summary(tmp_path)["md"].read_text()
     assert "| dr_gen | 1 over 0 | 1 of 5 (4) | +98.0% |" in md and "| sdp_gen | 0 over 1 |" in md
+    # a seed evaluated on other shapes is compared on those both have, or not at all
     _write_seed(tmp_path, 2, [100] * 4, [0.2] * 4)
-    with pytest.raises(ValueError, match="seed 2's corpus shapes differ from seed 0's"):
+    _write_seed(tmp_path, 3, [1], [0.1], prefix="t")  # no shape in common with the others
+    _write_seed(tmp_path, 4, [], [])
+    with pytest.raises(ValueError, match="seed 4's corpus results have no shapes"):
         between_seeds(tmp_path, "dr_gen")
+    shutil.rmtree(tmp_path / "seed4")
+    rows = {tuple(r["seeds"]): r for r in between_seeds(tmp_path, "dr_gen")}
+    assert set(rows) == {(0, 1), (1, 0), (0, 2), (2, 0), (1, 2), (2, 1)}
+    assert (rows[(1, 2)]["shapes"], rows[(1, 2)]["wins_needed"], rows[(2, 1)]["wins"]) == (4, 4, 1)
 
 
 def test_one_seed_has_no_seeds_to_compare(tmp_path):

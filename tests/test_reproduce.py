@@ -217,6 +217,10 @@ def test_corpus_policies_trains_a_seed_and_summarises_every_seed_folder(monkeypa
     assert (out / "seed1" / "shapes.png").is_file()  # the per-shape bars and the gallery of the extremes
     summary = json.loads((out / "verdict.json").read_text())
     assert list(summary["seeds"]) == ["seed 0", "seed 1"]
+    # the two trainings of each recipe compared on the one shape both seeds were evaluated on
+    assert [(r["policy"], r["seeds"], r["shapes"]) for r in summary["between_seeds"]] == [
+        (p, s, 1) for p in ("sdp_gen", "dr_gen") for s in ([0, 1], [1, 0])
+    ]
     seed0 = summary["seeds"]["seed 0"]
     committed = json.loads((rp.RESULTS / "corpus-policies" / "seed0" / "verdict.json").read_text())
     assert (seed0["wins"], seed0["passed"]) == (committed["wins"], committed["passed"])

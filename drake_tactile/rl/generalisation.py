@@ -297,7 +297,8 @@ def _seed_results(out: str | Path) -> dict[int, tuple[dict, dict]]:
 def between_seeds(out: str | Path, policy: str, share: float = 0.8) -> list[dict]:
     """Two trainings of one recipe judged against each other as the rule judges a pair:
     for every ordered pair of training seeds (i, j) of ``out`` (``seed_summary``'s
-    folders), on how many corpus shapes seed j's ``policy`` is above seed i's in mean
+    folders), over the corpus shapes both were evaluated on (a pair with none is left
+    out), on how many of them seed j's ``policy`` is above seed i's in mean
     contact points and in mean coverage (``wins``), and ``advantage_needed``: seed j's
     points and coverage multiplied by any factor above 1 + ``advantage_needed`` on every
     shape would make ``share`` of the shapes wins (negative where seed j has that many
@@ -309,13 +310,12 @@ def between_seeds(out: str | Path, policy: str, share: float = 0.8) -> list[dict
     Raises:
         FileNotFoundError: ``out`` holds no seed folder.
         ValueError: ``share`` outside (0, 1]; a seed's corpus results have no ``policy``
-            column or no shapes; the seeds' corpus shapes differ.
+            column or no shapes.
     """
     if not 0 < share <= 1:
         raise ValueError(f"share = {share!r} must be in (0, 1]")
     corpora = {seed: corpus for seed, (corpus, _) in _seed_results(out).items()}
-    shapes = None
-    means = {}
+    means = {}  # seed -> shape -> (points, coverage), padded
     for seed, corpus in corpora.items():
         _columns(corpus, policy, policy)
         rows = list(corpus["contact_points"])
@@ -323,23 +323,20 @@ def between_seeds(out: str | Path, policy: str, share: float = 0.8) -> list[dict
             raise ValueError(f"seed {seed}'s corpus results have no shapes")
         if sorted(corpus["coverage"]) != sorted(rows):
             raise ValueError(f"seed {seed}'s corpus results have other shapes in coverage than in contact points")
-        if shapes is None:
-            shapes = rows
-        elif sorted(rows) != sorted(shapes):
-            raise ValueError(f"seed {seed}'s corpus shapes differ from seed {min(corpora)}'s")
-        means[seed] = [
-            np.array([np.mean(corpus[m][s][policy]) for s in shapes]) + pad
-            for m, pad in (("contact_points", 1.0), ("coverage", 1e-3))
-        ]
-    needed = int(np.ceil(share * len(shapes)))
-    rows = []
+        means[seed] = {
+            s: (np.mean(corpus["contact_points"][s][policy]) + 1.0, np.mean(corpus["coverage"][s][policy]) + 1e-3)
+            for s in rows
+        }
+    pairs = []
     for i in corpora:
         for j in corpora:
-            if i == j:
+            shapes = [s for s in means[i] if s in means[j]]
+            if i == j or not shapes:
                 continue
-            (pi, ci), (pj, cj) = means[i], means[j]
+            (pi, ci), (pj, cj) = (np.array([means[k][s] for s in shapes]).T for k in (i, j))
+            needed = int(np.ceil(share * len(shapes)))
             factor = np.sort(np.maximum(pi / pj, ci / cj))  # per shape, what j needs to win
-            rows.append(
+            pairs.append(
                 {
                     "policy": policy,
                     "seeds": [i, j],
@@ -349,7 +346,7 @@ def between_seeds(out: str | Path, policy: str, share: float = 0.8) -> list[dict
                     "advantage_needed": float(factor[needed - 1] - 1),
                 }
             )
-    return rows
+    return pairs
 
 
 def seed_summary(
@@ -409,8 +406,7 @@ def write_seed_summary(
 
     Raises:
         FileNotFoundError: ``out`` holds no seed folder.
-        ValueError: a seed's results lack a column; with two seeds or more, their corpus
-            shapes differ (``between_seeds``)."""
+        ValueError: a seed's results lack a column."""
     import json
 
     from drake_tactile.figures import save_figure, subplots
