@@ -33,6 +33,8 @@ POLICIES = (
     "dr_gen_touch",
     "sdp_gen_scaled",
     "sdp_gen_long",
+    "sdp_gen_frontier_120k",
+    "dr_gen_touch_120k",
 )
 RUN_SPECIFIC = ("encoder",)
 """TrainConfig fields that name a run's own files, not part of a recipe."""
