@@ -90,7 +90,7 @@ def run_policy_demo(
     from tqdm import tqdm
 
     from drake_tactile.coverage import SurfaceCoverage
-    from drake_tactile.exploration import make_exploration, true_frontier_reset
+    from drake_tactile.exploration import make_exploration
     from drake_tactile.objects import load_object_mesh
     from drake_tactile.replay_page import EpisodeLog, episode_page, slim_replay
     from drake_tactile.rl.evaluate import recorded_scenario
@@ -142,9 +142,7 @@ def run_policy_demo(
     context = diagram.CreateDefaultContext()
     from drake_tactile.station import meshcat_visualizer, reset_episode, user_mesh
 
-    mesh = user_mesh(config) if object_name == "user" else load_object_mesh(object_name)
     reset_episode(diagram, context, object_name)
-    true_frontier_reset(diagram, context, mesh)
     simulator = Simulator(diagram, context)
 
     station = exploration.station()
@@ -152,6 +150,7 @@ def run_policy_demo(
     _demo_camera(meshcat, config)
     visualizer.StartRecording(False)
     simulator.Initialize()
+    mesh = user_mesh(config) if object_name == "user" else load_object_mesh(object_name)
     coverage = SurfaceCoverage(mesh, config.object_position)
     reward_context = exploration.reward.GetMyContextFromRoot(context)
     log = EpisodeLog(belief_names=list(exploration.reference_names) if exploration.shape_belief is not None else [])

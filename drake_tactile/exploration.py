@@ -10,11 +10,8 @@
               ObservationAssembler ◄────────────┘ ─► observation
 
 ``observation="shape"`` is the paper's shape-dependent state (robot configuration, z,
-z'); ``observation="frontier"`` gives the policy ShapeFrontier's four numbers (where the
-surface predicted from z' is still unexplored, seen from the hand) instead of the codes,
-``observation="true_frontier"`` the same numbers on the object's true surface (a
-diagnostic: a perfect encoder's frontier); ``observation="robot"`` leaves the shape out
-(the DR, single-object and random policies). ``add_exploration`` adds these systems to a builder; ``make_exploration``
+z'); ``observation="robot"`` leaves the codes out (the DR, single-object and random
+policies). ``add_exploration`` adds these systems to a builder; ``make_exploration``
 is the one builder of an exploration Diagram (in the manner of
 ``manipulation.station.MakeHardwareStation``). Without a policy it exports the
 ``action`` input (the gym env steps it so); with one, a PolicySystem closes the loop
@@ -50,21 +47,14 @@ from drake_tactile.systems.exploration_reward import ExplorationReward
 from drake_tactile.systems.joint_delta_commander import ACTION_SIZE
 from drake_tactile.systems.observation_assembler import ObservationAssembler
 
-OBSERVATIONS: tuple[str, ...] = ("shape", "robot", "frontier", "true_frontier")
-"""The observation variants: shape codes, robot state only, the shape frontier, or the
-frontier on the true surface."""
-FRONTIER_OBSERVATIONS: tuple[str, ...] = ("frontier", "true_frontier")
-"""The observation variants with a ShapeFrontier."""
-SHAPE_OBSERVATIONS: tuple[str, ...] = ("shape", "frontier")
-"""The observation variants that need a shape model."""
+OBSERVATIONS: tuple[str, ...] = ("shape", "robot")
+"""The observation variants: the shape codes with the robot state, or the robot state only."""
 
 SHAPE_BELIEF = "shape_belief"
 """Name of the ShapeBelief that ``add_exploration`` adds (with a shape model)."""
 TABLE_BAND = 0.005
 """The table top is the plane z = 0; contact points below this height (m) are table
-contacts: not counted as explored area, and not a frontier target."""
-SHAPE_FRONTIER = "shape_frontier"
-"""Name of the ShapeFrontier that ``add_exploration`` adds (``FRONTIER_OBSERVATIONS``)."""
+contacts: not counted as explored area."""
 
 
 def load_shape_model(encoder: str | Path | None = None):
@@ -122,11 +112,10 @@ def add_exploration(
     contact_reward: float = 0.0,
     reward_scale: float = 1.0,
 ) -> Exploration:
-    """Adds the station, perception, ShapeBelief (for "shape" and "frontier", or with a
-    ``shape_model``), ShapeFrontier (for "frontier" and "true_frontier"), ObservationAssembler and
-    ExplorationReward to ``builder``, connected, named as
+    """Adds the station, perception, ShapeBelief (for "shape", or with a ``shape_model``),
+    ObservationAssembler and ExplorationReward to ``builder``, connected, named as
     ``make_exploration`` lists; exports nothing. The arguments are ``make_exploration``'s,
-    except that ``shape_model=None`` means the default encoder for "shape" and "frontier"."""
+    except that ``shape_model=None`` means the default encoder for "shape"."""
     if observation not in OBSERVATIONS:
         raise ValueError(f"observation {observation!r}; valid are {', '.join(OBSERVATIONS)}")
     config = (station_config or StationConfig()).validate()
@@ -134,7 +123,7 @@ def add_exploration(
     perception = add_perception(builder, station, perception_config)
 
     shape_belief = None
-    if observation in SHAPE_OBSERVATIONS or shape_model is not None:
+    if observation == "shape" or shape_model is not None:
         from drake_tactile.systems.shape_belief import ShapeBelief
 
         model = shape_model if hasattr(shape_model, "encode") else load_shape_model(shape_model)
@@ -143,36 +132,15 @@ def add_exploration(
     latent = shape_belief.latent_size if observation == "shape" else 0
     plant = station.GetSubsystemByName("plant")
     fingers = finger_bodies(station)
-    pads = [fingers[s] for s in PAD_NAMES]
-    p_FFace = np.array(pad_geometry().p_FFace)
     table_band = TABLE_BAND if config.table else -math.inf
-    frontier = None
-    if observation in FRONTIER_OBSERVATIONS:
-        from drake_tactile.systems.shape_frontier import FRONTIER_SIZE, ShapeFrontier
-
-        frontier = builder.AddNamedSystem(
-            SHAPE_FRONTIER,
-            ShapeFrontier(
-                shape_belief.model if observation == "frontier" else None,
-                config.object_position,
-                [int(b.index()) for b in pads],
-                p_FFace,
-                min_height=table_band,
-            ),
-        )
-        if observation == "frontier":
-            builder.Connect(shape_belief.GetOutputPort("z_completed"), frontier.GetInputPort("z_completed"))
-        builder.Connect(perception.cloud.GetOutputPort("point_cloud"), frontier.GetInputPort("point_cloud"))
-        builder.Connect(station.GetOutputPort("body_poses"), frontier.GetInputPort("body_poses"))
     assembler = builder.AddNamedSystem(
         "observation_assembler",
         ObservationAssembler(
             plant,
             [plant.GetModelInstanceByName(ARM_MODEL), plant.GetModelInstanceByName(GRIPPER_MODEL)],
-            pads,
-            p_FFace,
+            [fingers[s] for s in PAD_NAMES],
+            np.array(pad_geometry().p_FFace),
             latent,
-            FRONTIER_SIZE if frontier is not None else 0,
         ),
     )
     builder.Connect(station.GetOutputPort("state"), assembler.GetInputPort("state"))
@@ -180,8 +148,6 @@ def add_exploration(
     if latent:
         for name in ("z", "z_completed"):
             builder.Connect(shape_belief.GetOutputPort(name), assembler.GetInputPort(name))
-    if frontier is not None:
-        builder.Connect(frontier.GetOutputPort("frontier"), assembler.GetInputPort("frontier"))
 
     voxels, cloud, sensor = perception.voxel_map, perception.cloud, perception.sensor
     reward = builder.AddNamedSystem(
@@ -271,8 +237,7 @@ def make_exploration(
     Input ports:
       action (7; only without ``policy``): six joint increments and the gripper command.
     Output ports:
-      observation: 40 values (robot) + 2 x latent size ("shape" variant) or + 4
-        ("frontier" and "true_frontier" variants).
+      observation: 40 values (robot) + 2 x latent size ("shape" variant).
       reward (1): ``reward_scale`` x (the information gain of the last action step
         (Eq. 7) + ``contact_reward`` x the step's new contact points); ExplorationReward.
       information_gain (1): Eq. 7 alone; contact_points (1): the explored area (cloud
@@ -285,18 +250,13 @@ def make_exploration(
     Subsystems (by name): "station" (``station.station_of``), "fingertip_tactile_sensor",
     "contact_point_cloud", "voxel_entropy_map" (``perception.SENSOR``, ``CLOUD``,
     ``VOXEL_MAP``), "shape_belief" (with a shape model; ``shape_belief``),
-    "shape_frontier" (the frontier variants), "observation_assembler", "reward",
-    "policy" (with ``policy``) and the layers'.
+    "observation_assembler", "reward", "policy" (with ``policy``) and the layers'.
 
     Args:
-      observation: "shape" (robot configuration, z, z'), "frontier" (robot
-        configuration and ShapeFrontier's four numbers), "true_frontier" (the same on the
-        object's true surface, which ``station.reset_episode`` does not set: call
-        ``true_frontier_reset``) or "robot" (robot state only).
+      observation: "shape" (robot configuration, z, z') or "robot" (robot state only).
       shape_model: a ShapeBeliefModel, a weights directory, "default" (the committed
-        station encoder) or None (the default for "shape" and "frontier"; no belief for
-        "robot" and "true_frontier"). For those a model gives the belief output, reported
-        to callbacks and evaluation.
+        station encoder) or None (the default for "shape"; no belief for "robot"). For
+        "robot" a model gives the belief output, reported to callbacks and evaluation.
       reward_scale: the factor on the whole reward (1: nats).
       contact_reward: nats of reward per new contact point (0: the reward is Eq. 7).
       policy: a callable from the observation to 7 actions in [-1, 1], e.g. ``load_policy(dir)``.
@@ -321,7 +281,7 @@ def make_exploration(
         shape_model = load_shape_model() if (station_encoder_dir() / "model.safetensors").exists() else None
     elif shape_model is not None and not hasattr(shape_model, "encode"):
         shape_model = load_shape_model(shape_model)
-    elif shape_model is None and observation in SHAPE_OBSERVATIONS:
+    elif shape_model is None and observation == "shape":
         shape_model = load_shape_model()
     builder = DiagramBuilder()
     exploration = add_exploration(
@@ -376,20 +336,5 @@ def reference_names(diagram: Diagram) -> list[str]:
 
 def observation_variant(diagram: Diagram) -> str:
     """The observation of a ``make_exploration`` ``diagram``: "shape" if it holds the
-    codes z, z' (its ObservationAssembler has a latent size), "frontier" or
-    "true_frontier" if it holds a frontier, else "robot"."""
-    assembler = diagram.GetSubsystemByName("observation_assembler")
-    if assembler.latent_size:
-        return "shape"
-    if not assembler.frontier_size:
-        return "robot"
-    return "true_frontier" if diagram.GetSubsystemByName(SHAPE_FRONTIER).is_true else "frontier"
-
-
-def true_frontier_reset(diagram: Diagram, context, mesh_O) -> None:
-    """After ``station.reset_episode``: gives the true ShapeFrontier of a ``make_exploration``
-    ``diagram`` the object's surface ``mesh_O`` (trimesh, frame O); nothing for the other
-    observations."""
-    if observation_variant(diagram) == "true_frontier":
-        frontier = diagram.GetSubsystemByName(SHAPE_FRONTIER)
-        frontier.set_true_surface(frontier.GetMyMutableContextFromRoot(context), mesh_O)
+    codes z, z' (its ObservationAssembler has a latent size), else "robot"."""
+    return "shape" if diagram.GetSubsystemByName("observation_assembler").latent_size else "robot"

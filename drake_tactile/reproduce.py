@@ -23,12 +23,10 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
 * ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``);
 * ``corpus-policies`` (recipe 1), ``corpus-policies-warm`` (recipe 2, from the committed DR),
-  ``corpus-policies-touch`` (recipe 3, recipe 2 with a reward weighted towards touching) and
-  ``corpus-policies-scaled`` (recipe 4, recipe 3 with the shape codes scaled),
-  ``corpus-policies-long`` (recipe 5, recipe 4 with the longer-trained encoder),
-  ``corpus-policies-120k`` (recipe 9, the shape frontier and a new DR twin, each fine-tuned
-  120,000 steps) and ``corpus-policies-true-frontier`` (recipe 10, the frontier on the
-  true surface; ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on
+  ``corpus-policies-touch`` (recipe 3, recipe 2 with a reward weighted towards touching),
+  ``corpus-policies-scaled`` (recipe 4, recipe 3 with the shape codes scaled) and
+  ``corpus-policies-long`` (recipe 5, recipe 4 with the longer-trained encoder;
+  ``CORPUS_RECIPES``): sdp_gen and dr_gen, trained on the shape corpus, on
   unseen corpus shapes and the library objects, and the generalisation rule's verdict per
   training seed (``models/policies`` and ``models/seed1``; ``--seed N`` for one).
 
@@ -673,20 +671,13 @@ CORPUS_RECIPES: dict[str, CorpusRecipe] = {
     "corpus-policies-touch": CorpusRecipe(("sdp_gen_touch", "dr_gen_touch"), reference="dr"),
     "corpus-policies-scaled": CorpusRecipe(("sdp_gen_scaled", "dr_gen_touch"), reference="dr"),
     "corpus-policies-long": CorpusRecipe(("sdp_gen_long", "dr_gen_touch"), reference="dr"),
-    "corpus-policies-120k": CorpusRecipe(("sdp_gen_frontier_120k", "dr_gen_touch_120k"), reference="dr", seeds=(0,)),
-    "corpus-policies-true-frontier": CorpusRecipe(
-        ("sdp_gen_true_frontier", "dr_gen_touch"), reference="dr", seeds=(0,)
-    ),
 }
 """Recipe 1 (trained on the corpus from scratch), recipe 2 (from the committed DR, the
 checkpoint chosen on validation shapes, reported against that DR), recipe 3 (recipe 2
 with Eq. 7 weighted a tenth against the contact points), recipe 4 (recipe 3 with the
-shape codes scaled by 0.1 inside SAC's networks; its DR twin is recipe 3's), recipe 5
-(recipe 4 with the longer-trained general encoder, the same DR twin) and recipe 9 (recipe
-6, the shape frontier in place of the codes, and a new DR twin, each fine-tuned 120,000
-steps instead of 60,000; recipes 6-8 are in git history) and recipe 10 (recipe 6's
-frontier on the object's true surface, a diagnostic; the DR twin is recipe 3's):
-docs/corpus_policies.md."""
+shape codes scaled by 0.1 inside SAC's networks; its DR twin is recipe 3's) and recipe 5
+(recipe 4 with the longer-trained general encoder, the same DR twin); recipes 6-10 are in
+git history: docs/corpus_policies.md."""
 
 
 def corpus_policies(

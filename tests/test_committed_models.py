@@ -32,8 +32,6 @@ GENERAL_LONG_TRAINED_ON = "87d79d2a89f1722c0772d5ad222c1f90eb01193696e250c81fded
         ("policies/sdp_gen_scaled", "general", GENERAL_TRAINED_ON),
         ("policies/sdp_gen_long", "general_long", GENERAL_LONG_TRAINED_ON),
         ("seed1/sdp_gen_long", "general_long", GENERAL_LONG_TRAINED_ON),
-        ("policies/sdp_gen_true_frontier", "general_long", GENERAL_LONG_TRAINED_ON),
-        ("policies/sdp_gen_frontier_120k", "general_long", GENERAL_LONG_TRAINED_ON),
     ],
 )
 def test_committed_sdp_reads_the_encoder_it_was_trained_on(policy, encoder_name, trained_on):

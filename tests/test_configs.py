@@ -33,8 +33,6 @@ POLICIES = (
     "dr_gen_touch",
     "sdp_gen_scaled",
     "sdp_gen_long",
-    "sdp_gen_frontier_120k",
-    "dr_gen_touch_120k",
 )
 RUN_SPECIFIC = ("encoder",)
 """TrainConfig fields that name a run's own files, not part of a recipe."""
@@ -156,36 +154,6 @@ def test_recipe_5_is_recipe_4_with_the_longer_trained_encoder():
     assert long["encoder"] == "models/encoder/general_long"
 
 
-def test_recipe_9s_sdp_is_recipe_5_with_the_frontier_fine_tuned_twice_as_long():
-    """sdp_gen_frontier_120k differs from sdp_gen_long in its shape input (and the factor
-    that was for the codes), as recipe 6 did, and in the length of the fine-tune, as its
-    twin dr_gen_touch_120k does; from its twin it differs only in the shape input."""
-    long, frontier, twin = (
-        config_record(_recipe(name)) for name in ("sdp_gen_long", "sdp_gen_frontier_120k", "dr_gen_touch_120k")
-    )
-    changed = {key for key in long if long[key] != frontier[key]}
-    assert changed == {"policy_name", "shape_input", "shape_input_scale", "total_steps"}
-    assert (frontier["shape_input"], frontier["shape_input_scale"], frontier["total_steps"]) == (
-        "frontier",
-        1.0,
-        350000,
-    )
-    assert {key for key in twin if twin[key] != frontier[key]} == {
-        "policy_name",
-        "variant",
-        "shape_input",
-        "encoder",
-    }
-
-
-def test_recipe_9s_dr_twin_is_dr_gen_touch_fine_tuned_twice_as_long():
-    """dr_gen_touch_120k trains the committed DR on for 120,000 corpus steps instead of
-    60,000; nothing else differs from recipe 3's twin."""
-    short, long = (config_record(_recipe(name)) for name in ("dr_gen_touch", "dr_gen_touch_120k"))
-    assert {key for key in short if short[key] != long[key]} == {"policy_name", "total_steps"}
-    assert (short["total_steps"], long["total_steps"]) == (290000, 350000)
-
-
 @pytest.mark.parametrize("variant", ("sdp", "dr"))
 def test_the_60k_recipe_is_the_committed_one_stopped_at_60000_steps(variant):
     """docs/learner.md's cheaper Table III recipe: only the budget (and so the cone stage,
@@ -303,15 +271,3 @@ def test_two_envs_in_subprocesses_simulate_the_recipes_scenario():
         assert rewards.shape == (2,)
     finally:
         envs.close()
-
-
-def test_recipe_10_is_recipe_6_with_the_frontier_on_the_true_surface():
-    """sdp_gen_true_frontier differs from sdp_gen_long only in its shape input (and the
-    factor that was for the codes), as recipe 6's frontier did, with the true surface in
-    place of the decoded one; from its twin dr_gen_touch only in the shape input."""
-    long, true, twin = (
-        config_record(_recipe(name)) for name in ("sdp_gen_long", "sdp_gen_true_frontier", "dr_gen_touch")
-    )
-    assert {key for key in long if long[key] != true[key]} == {"policy_name", "shape_input", "shape_input_scale"}
-    assert (true["shape_input"], true["shape_input_scale"]) == ("true_frontier", 1.0)
-    assert {key for key in twin if twin[key] != true[key]} == {"policy_name", "variant", "shape_input", "encoder"}

@@ -49,7 +49,7 @@ def test_quick_recipe_keeps_the_stages():
 def test_unknown_artefact_is_named(capsys):
     assert main(["reproduce", "table4", "--quick"]) == 2
     assert (
-        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, general-encoder-long, general-encoder-pointnet, encoder-recognition, table3, table3-60k, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, corpus-policies-scaled, corpus-policies-long, corpus-policies-120k, corpus-policies-true-frontier, all"
+        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, general-encoder-long, general-encoder-pointnet, encoder-recognition, table3, table3-60k, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, corpus-policies-scaled, corpus-policies-long, all"
         in capsys.readouterr().err
     )
 
@@ -270,11 +270,9 @@ def test_corpus_policies_names_an_unknown_seed(capsys):
 def test_a_recipe_judged_on_seed_0_first_judges_seed_1_only_when_asked():
     """A recipe whose rule trains seed 1 only after seed 0 passes (``seeds=(0,)``) judges
     seed 0 by default, so ``reproduce`` does not train seed 1 unasked."""
-    first = rp.CorpusRecipe(("sdp_gen_frontier_120k", "dr_gen_touch_120k"), seeds=(0,))
+    first = rp.CorpusRecipe(("sdp_gen_long", "dr_gen_touch"), seeds=(0,))
     assert first.judged_seeds() == [0] and first.judged_seeds([1]) == [1]
     assert rp.CorpusRecipe(("sdp_gen", "dr_gen")).judged_seeds() == list(rp.SEED_REPLICATES)
-    assert rp.CORPUS_RECIPES["corpus-policies-120k"].judged_seeds() == [0]
-    assert rp.CORPUS_RECIPES["corpus-policies-true-frontier"].judged_seeds() == [0]
     with pytest.raises(ValueError, match=r"training seed\(s\) \[2\] have no models folder"):
         rp.CorpusRecipe(("a", "b"), seeds=(2,)).judged_seeds()
 

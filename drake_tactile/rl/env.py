@@ -18,10 +18,7 @@ clipped (``systems.joint_delta_commander``).
 (``ObservationAssembler.layout``): q (8) and v (8) of the arm and fingers, p_WL of the
 six arm links (18), p_WPadFace of the two pads (6); with ``observation="shape"`` also
 the shape code z and its completion z' (``latent_size`` each, 32 for the committed
-encoders), with ``observation="frontier"`` instead ShapeFrontier's four numbers (where
-the surface predicted from z' is still unexplored, from the hand), with
-``observation="true_frontier"`` the same four on the object's true surface (a
-diagnostic): n = 40, 40 + 2 latent_size or 44.
+encoders): n = 40 or 40 + 2 latent_size.
 
 ## Rewards
 The information gain of the step (Eq. 7, nats), plus ``contact_reward`` per new contact
@@ -67,14 +64,7 @@ from pydrake.gym import DrakeGymEnv
 from pydrake.systems.analysis import Simulator
 
 from drake_tactile.config import EPISODE_STEPS, MESH_SLOT, StationConfig
-from drake_tactile.exploration import (
-    OBSERVATIONS,
-    SHAPE_OBSERVATIONS,
-    load_shape_model,
-    make_exploration,
-    shape_belief,
-    true_frontier_reset,
-)
+from drake_tactile.exploration import OBSERVATIONS, load_shape_model, make_exploration, shape_belief
 from drake_tactile.objects import LIBRARY_OBJECTS, TRAINING_OBJECTS
 from drake_tactile.perception import PerceptionConfig, scalar
 from drake_tactile.station import reset_episode
@@ -92,9 +82,7 @@ class TactileExploreEnv(DrakeGymEnv):
         (objects with ``name`` and a ``mesh`` in frame O, e.g. ``CorpusShape``), corpus
         specs (``"corpus:train"``, ``"corpus:test:50"``), or one spec or ``CorpusSplit``
         alone, which stays lazy: a shape is generated when it is drawn.
-      observation: "shape" (robot state + z + z'), "frontier" (robot state + the
-        unexplored predicted surface, ``systems.shape_frontier``), "true_frontier" (the
-        same on the object's true surface, a diagnostic) or "robot" (robot state only).
+      observation: "shape" (robot state + z + z') or "robot" (robot state only).
       episode_steps: steps per episode (each ``station_config.action_period`` long).
       station_config, perception_config: the physical world and the sensing.
       encoder: directory of Shape-Belief Encoder weights (default: the committed one).
@@ -153,7 +141,7 @@ class TactileExploreEnv(DrakeGymEnv):
             mesh_slot=has_shapes,
         ).validate()
         shape_model = None
-        if observation in SHAPE_OBSERVATIONS or with_belief:
+        if observation == "shape" or with_belief:
             shape_model = load_shape_model(encoder)
         self.station_config: StationConfig = station_config
         """The station's config as built: ``objects`` narrowed to the library objects drawn."""
@@ -178,7 +166,6 @@ class TactileExploreEnv(DrakeGymEnv):
         self._entry = first
         self._object = _name(first)
         self._forced_object = None  # set by reset(options={"object": ...}) for its handler
-        self._true_frontier = observation == "true_frontier"
         simulator = Simulator(self.exploration)
         # DrakeGymEnv writes into self.metadata: give it an instance copy, not the class's.
         self.metadata = dict(type(self).metadata)
@@ -211,8 +198,6 @@ class TactileExploreEnv(DrakeGymEnv):
         self._entry, self._object = entry, _name(entry)
         noise_seed = int(self.np_random.integers(2**31 - 1))
         reset_episode(self.exploration, context, entry if isinstance(entry, str) else self._mesh(entry), noise_seed)
-        if self._true_frontier:
-            true_frontier_reset(self.exploration, context, self.current_mesh)
         simulator.Initialize()
 
     def _mesh(self, shape):

@@ -78,12 +78,11 @@ def _columns_times(state: dict, factors: torch.Tensor | None) -> dict:
 
 
 def first_layer_spread(run_dir, steps=None) -> dict[int, dict[str, float]]:
-    """How much the robot state and the shape input (codes or frontier) each move an SDP
-    run's actor features: for each checkpoint of ``run_dir`` (or those at ``steps``), the
-    standard deviation over the observations of the run's newest replay buffer of the
-    robot-state part and of the shape part of the first layer's pre-activations
-    (ScaledInputs' factor included), mean over the layer's units.
-    ``python -m drake_tactile.rl.input_scale RUN_DIR`` prints it."""
+    """How much the robot state and the shape codes each move an SDP run's actor features:
+    for each checkpoint of ``run_dir`` (or those at ``steps``), the standard deviation over
+    the observations of the run's newest replay buffer of the robot-state part and of the
+    shape part of the first layer's pre-activations (ScaledInputs' factor included), mean
+    over the layer's units. ``python -m drake_tactile.rl.input_scale RUN_DIR`` prints it."""
     from pathlib import Path
 
     from stable_baselines3.common.save_util import load_from_pkl
@@ -111,20 +110,10 @@ def first_layer_spread(run_dir, steps=None) -> dict[int, dict[str, float]]:
 
 
 def _shape_size(folder) -> int:
-    """The shape part's size of an SDP run's observation: the frontier's, or 2 x the latent
-    size of the encoder the run copied into ``folder/policy/encoder``."""
+    """2 x the latent size of the encoder an SDP run copied into ``folder/policy/encoder``."""
     import json
     from pathlib import Path
 
-    from drake_tactile.config import load_config
-    from drake_tactile.exploration import FRONTIER_OBSERVATIONS
-    from drake_tactile.rl.train import SHAPE_INPUTS, TrainConfig
-
-    recipe = Path(folder, "config.yaml")
-    if recipe.is_file() and SHAPE_INPUTS[load_config(recipe, TrainConfig).shape_input] in FRONTIER_OBSERVATIONS:
-        from drake_tactile.systems.shape_frontier import FRONTIER_SIZE
-
-        return FRONTIER_SIZE
     path = Path(folder, "policy", "encoder", "config.json")
     if not path.is_file():
         raise FileNotFoundError(f"{path} does not exist: {folder} is not an SDP run (it has no encoder copy)")

@@ -44,8 +44,6 @@ from drake_tactile.rl.checkpoint_selection import CheckpointSelection
 from drake_tactile.rl.policy_io import ALGOS
 
 VARIANTS: tuple[str, ...] = ("sdp", "dr", "single")
-SHAPE_INPUTS: dict[str, str] = {"codes": "shape", "frontier": "frontier", "true_frontier": "true_frontier"}
-"""SDP's ``shape_input`` choices and the env observation each gives."""
 
 EPISODE_COLUMNS: tuple[str, ...] = (
     "timesteps",
@@ -88,13 +86,6 @@ class TrainConfig:
     variant: str = "sdp"
     """"sdp" (shape-dependent, the training objects or ``objects``), "dr" (the same, no
     shape input) or "single" (one object, no shape input)."""
-
-    shape_input: str = "codes"
-    """"sdp": what of the shape it observes, "codes" (the paper's z and z') or
-    "frontier" (``systems.shape_frontier``: where the surface predicted from z' is still
-    unexplored, seen from the hand; four numbers that mean the same for any encoder) or
-    "true_frontier" (the same on the object's true surface: a diagnostic, the frontier
-    of a perfect encoder)."""
 
     object: Optional[str] = None
     """The object of a "single" policy."""
@@ -161,11 +152,11 @@ class TrainConfig:
     (``benchmarks/bench_learner.py``)."""
 
     shape_input_scale: float = 1.0
-    """"sdp" with SAC: a factor on the shape input (z and z', or the frontier) inside the
-    actor and critics (1: as observed). Below 1 their first-layer weights change the
-    networks' features more slowly against the robot state's, as if trained at that
-    fraction of the learning rate (``drake_tactile.rl.input_scale``). Exported policies
-    hold it folded into their weights and take the observation as it is."""
+    """"sdp" with SAC: a factor on the shape codes z, z' inside the actor and critics (1:
+    as observed). Below 1 their first-layer weights change the networks' features more
+    slowly against the robot state's, as if trained at that fraction of the learning
+    rate (``drake_tactile.rl.input_scale``). Exported policies hold it folded into their
+    weights and take the observation as it is."""
 
     reward_scale: float = 0.05
     """The reward (nats per step, up to ~100) is multiplied by this for SAC (the env's
@@ -220,12 +211,6 @@ class TrainConfig:
             raise ConfigError(f"algo {self.algo!r}; valid are {', '.join(ALGOS)}")
         if self.variant not in VARIANTS:
             raise ConfigError(f"variant {self.variant!r}; valid are {', '.join(VARIANTS)}")
-        if self.shape_input not in SHAPE_INPUTS:
-            raise ConfigError(f"shape_input {self.shape_input!r}; valid are {', '.join(SHAPE_INPUTS)}")
-        if self.shape_input != "codes" and self.variant != "sdp":
-            raise ConfigError(
-                f"shape_input {self.shape_input!r} is for variant 'sdp'; variant {self.variant!r} has no shape input"
-            )
         if self.variant == "single":
             if self.object not in LIBRARY_OBJECTS:
                 raise ConfigError(
@@ -387,7 +372,7 @@ class TrainConfig:
         if self.variant == "sdp":
             return dict(
                 objects=drawn,
-                observation=SHAPE_INPUTS[self.shape_input],
+                observation="shape",
                 episode_steps=self.episode_steps,
                 encoder=self.encoder,
                 contact_reward=self.contact_reward,
@@ -567,9 +552,8 @@ def new_model(cfg: TrainConfig, env):
 
             layout = env.get_attr("observation_layout")[0]
             scale = np.ones(env.observation_space.shape[0])
-            for part in ("z", "z_completed", "frontier"):
-                if part in layout:
-                    scale[layout[part]] = float(cfg.shape_input_scale)
+            for part in ("z", "z_completed"):
+                scale[layout[part]] = float(cfg.shape_input_scale)
             kwargs["policy_kwargs"].update(
                 features_extractor_class=ScaledInputs, features_extractor_kwargs=dict(scale=scale.tolist())
             )

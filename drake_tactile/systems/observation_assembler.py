@@ -19,13 +19,11 @@ LINK_NAMES: tuple[str, ...] = (
 
 
 class ObservationAssembler(LeafSystem):
-    """Concatenates the robot's configuration and, optionally, the shape input.
+    """Concatenates the robot's configuration and, optionally, the shape codes.
 
     observation = [q (8), v (8), p_WL for the six arm links (18), p_WPadFace for the two
     pads (6), z (n_latent), z_completed (n_latent)]: 40 + 2 n_latent values. The
-    shape-independent variant (``latent_size=0``) has no z inputs and 40 values. With
-    ``frontier_size`` > 0 the shape input is ShapeFrontier's ``frontier`` instead of the
-    codes: 40 + frontier_size values.
+    shape-independent variant (``latent_size=0``) has no z inputs and 40 values.
 
     .. pydrake_system::
 
@@ -35,7 +33,6 @@ class ObservationAssembler(LeafSystem):
         - body_poses
         - z (optional)
         - z_completed (optional)
-        - frontier (optional)
         output_ports:
         - observation
 
@@ -43,17 +40,14 @@ class ObservationAssembler(LeafSystem):
       state: the plant's state [q, v].
       body_poses: the plant's body poses (vector of RigidTransform).
       z, z_completed (latent_size each; only when latent_size > 0).
-      frontier (frontier_size; only when frontier_size > 0).
     Output ports:
       observation.
     """
 
-    def __init__(self, plant, model_instances, pad_bodies, p_BPadFace, latent_size: int = 0, frontier_size: int = 0):
+    def __init__(self, plant, model_instances, pad_bodies, p_BPadFace, latent_size: int = 0):
         super().__init__()
-        if latent_size < 0 or frontier_size < 0:
-            raise ValueError(f"latent_size = {latent_size!r} and frontier_size = {frontier_size!r} must be >= 0")
-        if latent_size and frontier_size:
-            raise ValueError("the shape input is the codes (latent_size) or the frontier (frontier_size), not both")
+        if latent_size < 0:
+            raise ValueError(f"latent_size = {latent_size!r} must be >= 0")
         q_idx, v_idx = [], []
         for m in model_instances:
             for j in plant.GetJointIndices(m):
@@ -69,31 +63,22 @@ class ObservationAssembler(LeafSystem):
         sizes = [("q", len(q_idx)), ("v", len(v_idx)), ("p_WL", 3 * len(self._link_idx))]
         sizes += [("p_WPadFace", 3 * len(self._pad_idx))]
         sizes += [("z", self._latent_size), ("z_completed", self._latent_size)] if self._latent_size else []
-        self._frontier_size = int(frontier_size)
-        sizes += [("frontier", self._frontier_size)] if self._frontier_size else []
         ends = np.cumsum([n for _, n in sizes])
         self.layout: dict[str, slice] = {name: slice(int(e - n), int(e)) for (name, n), e in zip(sizes, ends)}
         """The observation's parts by name, in order: q, v, p_WL, p_WPadFace and, with shape
-        codes, z and z_completed, or the frontier (the order ``_calc`` concatenates them in)."""
+        codes, z and z_completed (the order ``_calc`` concatenates them in)."""
         self.robot_size = int(ends[3])
         self._state = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         if self._latent_size:
             self._z = self.DeclareVectorInputPort("z", self._latent_size)
             self._z_completed = self.DeclareVectorInputPort("z_completed", self._latent_size)
-        if self._frontier_size:
-            self._frontier = self.DeclareVectorInputPort("frontier", self._frontier_size)
         self.DeclareVectorOutputPort("observation", int(ends[-1]), self._calc)
 
     @property
     def latent_size(self) -> int:
-        """Size of each of z and z_completed in the observation (0: no codes)."""
+        """Size of each of z and z_completed in the observation (0: the robot state alone)."""
         return self._latent_size
-
-    @property
-    def frontier_size(self) -> int:
-        """Size of the frontier in the observation (0: no frontier)."""
-        return self._frontier_size
 
     def _calc(self, context, output: BasicVector) -> None:
         x = self._state.Eval(context)
@@ -103,6 +88,4 @@ class ObservationAssembler(LeafSystem):
         parts += [X_WB[i] @ self._p_BPadFace for i in self._pad_idx]
         if self._latent_size:
             parts += [self._z.Eval(context), self._z_completed.Eval(context)]
-        if self._frontier_size:
-            parts += [self._frontier.Eval(context)]
         output.SetFromVector(np.concatenate(parts))
