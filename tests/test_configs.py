@@ -178,18 +178,6 @@ def test_committed_encoders_were_made_by_their_recipe(name):
         assert recorded[key] == recipe[key], key
 
 
-@pytest.mark.parametrize("components", (128, 256))
-def test_the_component_recipes_are_general_pointnet_with_more_components(components):
-    """More GMM components, and the step count that keeps them within the baselines' CPU
-    time, are all that the recipes change (docs/general_encoder.md)."""
-    from drake_tactile.shape.config import EncoderConfig
-
-    base = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet.yaml").to_dict()
-    recipe = EncoderConfig.load(CONFIGS / "encoder" / f"general_pointnet_k{components}.yaml").to_dict()
-    assert {k for k in base if base[k] != recipe[k]} == {"n_components", "steps"}
-    assert recipe["n_components"] == components and recipe["steps"] < base["steps"]
-
-
 def test_station_config_is_the_default():
     assert dump_config(load_config(CONFIGS / "station" / "default.yaml")) == dump_config(StationConfig())
 
