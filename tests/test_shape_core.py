@@ -126,6 +126,18 @@ def test_truncated_sampling_stays_within_the_truncation():
         g.sample(3, truncate=-1.0)
 
 
+def test_in_plane_sampling_drops_only_the_thinnest_axis():
+    R = rpy_to_matrix(torch.tensor([[0.4]]), torch.tensor([[0.2]]), torch.tensor([[-0.7]]))
+    mu = torch.tensor([[[0.1, -0.2, 0.3]]])
+    g = GMM(torch.zeros(1, 1), mu, torch.tensor([[[0.01, 0.0004, 0.04]]]), R)  # thinnest: the second axis
+    x = g.sample(2000, generator=torch.Generator().manual_seed(0), in_plane=True)[0]
+    y = (x - mu[0]) @ R[0, 0]  # coordinates along the principal axes
+    assert y[:, 1].abs().max() < 1e-6
+    assert y[:, 0].std() == pytest.approx(0.1, rel=0.1) and y[:, 2].std() == pytest.approx(0.2, rel=0.1)
+    within = g.sample(2000, generator=torch.Generator().manual_seed(0), truncate=1.0, in_plane=True)[0]
+    assert (((within - mu[0]) @ R[0, 0]).abs() <= torch.tensor([0.1, 1e-6, 0.2]) + 1e-6).all()
+
+
 def test_gmm_log_prob_is_finite_far_from_thin_components():
     R = torch.eye(3).expand(1, 2, 3, 3)
     g = GMM(torch.log(torch.tensor([[0.5, 0.5]])), torch.zeros(1, 2, 3), torch.full((1, 2, 3), 1e-6), R)

@@ -59,7 +59,10 @@ def test_chamfer_term_enters_the_loss_with_gradients_to_the_decoder():
     assert grad is not None and grad.abs().sum().item() > 0
 
 
-@pytest.mark.parametrize("field,value", [("chamfer_weight", -1.0), ("chamfer_points", 0), ("completion_patterns", -2)])
+@pytest.mark.parametrize(
+    "field,value",
+    [("chamfer_weight", -1.0), ("chamfer_points", 0), ("completion_patterns", -2), ("sample_in_plane", "yes")],
+)
 def test_bad_general_fields_are_named(field, value):
     with pytest.raises(ValueError, match=field):
         EncoderConfig(**{field: value})
@@ -186,3 +189,32 @@ def test_baseline_parts_are_shared_by_encoders_trained_on_the_same_data(general_
     with pytest.raises(ValueError, match="TopNet.npz was made with other training_data"):
         corpus_table(moved_dir, out, "corpus:test:2", models=["TopNet"], budget_s=1.0, station_dir=first)
     assert topnet.stat().st_mtime_ns == stamp
+
+
+def test_decoding_table_scores_every_decoding_of_the_same_codes(general_tiny, tmp_path):
+    from drake_tactile.shape.general import DECODINGS, decoding_table
+
+    weights = general_tiny.save_pretrained(tmp_path / "general")
+    rows = decoding_table(weights, tmp_path / "dec", test_spec="corpus:val:2")
+    assert sorted((r["sample_truncation"], r["sample_in_plane"]) for r in rows) == sorted(DECODINGS)
+    assert [r["chamfer_full"] for r in rows] == sorted(r["chamfer_full"] for r in rows)
+    assert len({r["chamfer_full"] for r in rows}) == len(DECODINGS)  # each decoding draws other points
+    md = (tmp_path / "dec" / "decoding.md").read_text()
+    assert md.count("\n| ") == len(DECODINGS) + 1 and "corpus:val:2" in md
+
+
+def test_a_part_of_ours_is_keyed_by_its_decoding(general_tiny, tmp_path):
+    from drake_tactile.shape.general import corpus_table
+
+    plain = general_tiny.save_pretrained(tmp_path / "plain")
+    out = tmp_path / "table"
+    corpus_table(plain, out, "corpus:test:2", models=["Ours"], budget_s=1.0, station_dir=plain, progress=False)
+    part = out / "parts" / "Ours.npz"
+    stamp = part.stat().st_mtime_ns
+    drawn = EncoderConfig.from_dict({**general_tiny.cfg.to_dict(), "sample_truncation": 1.5, "sample_in_plane": True})
+    other = ShapeBeliefModel(drawn, general_tiny.vae, general_tiny.memory, general_tiny.meta).save_pretrained(
+        tmp_path / "drawn"
+    )
+    with pytest.raises(ValueError, match="Ours.npz was made with other decoding"):
+        corpus_table(other, out, "corpus:test:2", models=["Ours"], budget_s=1.0, station_dir=plain)
+    assert part.stat().st_mtime_ns == stamp

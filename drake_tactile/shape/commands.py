@@ -79,6 +79,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     t.add_argument("--out", type=Path, default=Path("docs/results/general-encoder"), help="output folder")
     t.set_defaults(func=cmd_corpus_table)
 
+    d = subparsers.add_parser(
+        "encoder-decoding-table",
+        help="the general encoder's reconstructions with each GMM decoding (truncation, in-plane), to choose one",
+    )
+    d.add_argument("--weights", type=Path, help="encoder folder (default models/encoder/general)")
+    d.add_argument("--test", default="corpus:val:200", help="corpus spec of the shapes (default corpus:val:200)")
+    d.add_argument("--out", type=Path, required=True, help="output folder")
+    d.set_defaults(func=cmd_decoding_table)
+
 
 def _train_command(args: argparse.Namespace) -> str:
     """The canonical command line that reproduces a training run."""
@@ -198,4 +207,16 @@ def cmd_corpus_table(args: argparse.Namespace) -> int:
         raise ValueError(f"--models {bad} must be among Ours, {', '.join(BASELINES)}")
     res = corpus_table(args.weights, args.out, test_spec=args.test, models=models, budget_s=args.budget)
     print(json.dumps({"out": str(args.out), "table": res["table"]}))
+    return 0
+
+
+def cmd_decoding_table(args: argparse.Namespace) -> int:
+    """``encoder-decoding-table``: every decoding of ``DECODINGS`` on the same codes."""
+    import torch
+
+    from drake_tactile.shape.general import decoding_table
+
+    torch.set_num_threads(1)
+    rows = decoding_table(args.weights or models_dir("encoder", "general"), args.out, test_spec=args.test)
+    print(json.dumps({"out": str(args.out), "rows": rows}))
     return 0

@@ -63,6 +63,9 @@ class EncoderConfig:
     sample_truncation: float = 0.0
     """Reconstructions draw each component's Gaussian truncated at this many standard
     deviations along its principal axes (0: the plain GMM of Fig. 2; metrics report both)."""
+    sample_in_plane: bool = False
+    """Reconstructions draw each point in its component's principal plane, dropping the
+    spread along the component's thinnest axis (False: the plain GMM)."""
 
     # --- ELBO (Eq. 4) ---
     kl_weight: float = 1e-3
@@ -180,6 +183,8 @@ class EncoderConfig:
             raise ValueError(f"need 0 < eig_floor ({self.eig_floor!r}) < eig_init ({self.eig_init!r})")
         if not self.sample_truncation >= 0:
             raise ValueError(f"sample_truncation {self.sample_truncation!r} must be >= 0 (0: none)")
+        if not isinstance(self.sample_in_plane, bool):
+            raise ValueError(f"sample_in_plane {self.sample_in_plane!r} must be true or false")
         if self.kl_weight < 0 or self.kl_warmup_steps < 0:
             raise ValueError(f"kl_weight {self.kl_weight!r} and kl_warmup_steps {self.kl_warmup_steps!r} must be >= 0")
         if not self.hopfield_beta >= 0:

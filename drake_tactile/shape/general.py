@@ -58,13 +58,66 @@ def score(preds: Sequence[np.ndarray], truths: Sequence[np.ndarray]) -> tuple[li
 def encoder_predictions(
     model: ShapeBeliefModel, clouds: Sequence[np.ndarray], completed: bool = False, seed: int = 1
 ) -> list[np.ndarray]:
-    """1,024-point reconstructions (object frame, m) from z, or from z' with ``completed``."""
+    """1,024-point reconstructions (object frame, m) from z, or from z' with ``completed``,
+    drawn with the weights' decoding (``sample_truncation``, ``sample_in_plane``)."""
     out = []
     for j in range(0, len(clouds), 32):
         batch = list(clouds[j : j + 32])
         z = np.stack([model.encode(c).z_completed for c in batch]) if completed else model.encode_codes(batch)
-        out += list(model.sample_from_codes(z, PRED_POINTS, seed=seed, truncate=0.0))
+        out += list(model.sample_from_codes(z, PRED_POINTS, seed=seed))
     return out
+
+
+DECODINGS: tuple[tuple[float, bool], ...] = tuple((t, p) for p in (False, True) for t in (0.0, 1.0, 1.5, 2.0))
+"""The (``sample_truncation``, ``sample_in_plane``) pairs that ``decoding_table`` compares."""
+
+
+def decoding_table(
+    encoder_dir: str | Path,
+    out: str | Path,
+    test_spec: str = "corpus:val:200",
+    decodings: Sequence[tuple[float, bool]] = DECODINGS,
+) -> list[dict]:
+    """Chamfer x1000 and F-score@0.01 of the encoder's reconstructions from full clouds of
+    ``test_spec`` drawn with each (truncation, in-plane) decoding of its GMM, the same codes
+    and the same draws for all: ``OUT/decoding.{json,md}``, lowest Chamfer distance first.
+    The table's protocol is ``corpus_table``'s; it chooses the decoding that a recipe fixes."""
+    from drake_tactile.shape.train import corpus_shapes
+
+    out = Path(out)
+    model = ShapeBeliefModel.from_pretrained(encoder_dir)
+    clouds = evaluation_clouds(corpus_shapes(test_spec))
+    z = np.concatenate([model.encode_codes(clouds["full"][j : j + 32]) for j in range(0, len(clouds["full"]), 32)])
+    rows = []
+    for truncate, in_plane in decodings:
+        preds = list(model.sample_from_codes(z, PRED_POINTS, seed=1, truncate=truncate, in_plane=in_plane))
+        cds, fs = score(preds, clouds["truth"])
+        rows.append(
+            {
+                "sample_truncation": truncate,
+                "sample_in_plane": in_plane,
+                "chamfer_full": float(np.mean(cds)),
+                "fscore_full": float(np.mean(fs)),
+            }
+        )
+    rows.sort(key=lambda r: r["chamfer_full"])
+    out.mkdir(parents=True, exist_ok=True)
+    record = {"encoder": str(encoder_dir), "test_spec": test_spec, "n_test": len(clouds["full"]), "rows": rows}
+    (out / "decoding.json").write_text(json.dumps(record, indent=2) + "\n")
+    lines = [
+        f"Decodings of `{encoder_dir}`'s GMM on full clouds of {len(clouds['full'])} shapes (`{test_spec}`), "
+        "lowest Chamfer distance first (truncation in standard deviations, 0: none).",
+        "",
+        "| sample_truncation | sample_in_plane | CD full | F@0.01 x100 full |",
+        "|---|---|---|---|",
+    ]
+    lines += [
+        f"| {r['sample_truncation']:g} | {str(r['sample_in_plane']).lower()} | {r['chamfer_full']:.2f} "
+        f"| {100 * r['fscore_full']:.2f} |"
+        for r in rows
+    ]
+    (out / "decoding.md").write_text("\n".join(lines) + "\n")
+    return rows
 
 
 def train_baseline(name: str, cfg: EncoderConfig, pools: np.ndarray, budget_s: float, progress: bool = True):
@@ -120,7 +173,7 @@ def memory_ablation(model: ShapeBeliefModel, shapes: Sequence[Shape], seed: int 
         row: dict = {"touches": n}
         for label, mem in memories.items():
             zc = z if mem is None else mem.retrieve(z)[0]
-            preds = list(model.sample_from_codes(zc.numpy(), PRED_POINTS, seed=1, truncate=0.0))
+            preds = list(model.sample_from_codes(zc.numpy(), PRED_POINTS, seed=1))
             row[label] = float(np.mean(score(preds, clouds["truth"])[0]))
         rows.append(row)
     return rows
@@ -154,6 +207,9 @@ def _part_key(name: str, encoder_dir: Path, cfg: EncoderConfig, test_spec: str, 
 
     if name == "Ours":
         source = {"encoder_sha256": sha256_file(encoder_dir / "model.safetensors")}
+        decoding = {"sample_truncation": cfg.sample_truncation, "sample_in_plane": cfg.sample_in_plane}
+        if decoding != {"sample_truncation": 0.0, "sample_in_plane": False}:
+            source["decoding"] = decoding  # the plain GMM adds nothing to the key
     else:
         source = {"training_data": {f: getattr(cfg, f) for f in TRAINING_DATA_FIELDS}}
     return json.loads(json.dumps({**source, "test_spec": test_spec, "budget_cpu_seconds": budget_s}))

@@ -56,11 +56,20 @@ class GMM:
         log_n = -0.5 * (maha + log_det[:, None] + 3 * LOG_2PI)
         return torch.logsumexp(self.log_pi[:, None] + log_n, dim=-1)
 
-    def sample(self, n: int, generator: torch.Generator | None = None, truncate: float | None = None) -> torch.Tensor:
+    def sample(
+        self,
+        n: int,
+        generator: torch.Generator | None = None,
+        truncate: float | None = None,
+        in_plane: bool = False,
+    ) -> torch.Tensor:
         """Draws ``n`` points from each GMM (paper Fig. 2 right) -> (B, n, 3).
 
         ``truncate`` > 0 draws each component's standard-normal coordinates (along its
         principal axes) from a normal truncated at +-truncate; None or 0 is the plain GMM.
+        ``in_plane`` draws each point in its component's principal plane (the coordinate
+        along the smallest-eigenvalue axis set to 0): a component models a patch of surface,
+        and its spread across the patch is off the surface.
         """
         B, K, _ = self.mu.shape
         k = torch.multinomial(self.pi, n, replacement=True, generator=generator)  # (B, n)
@@ -73,7 +82,10 @@ class GMM:
         else:
             eps = torch.randn(B, n, 3, generator=generator, dtype=self.mu.dtype)
         mu = torch.gather(self.mu, 1, k[..., None].expand(B, n, 3))
-        sd = torch.gather(self.eig, 1, k[..., None].expand(B, n, 3)).sqrt()
+        eig = torch.gather(self.eig, 1, k[..., None].expand(B, n, 3))
+        sd = eig.sqrt()
+        if in_plane:
+            sd = sd * (1 - F.one_hot(eig.argmin(-1), 3).to(sd.dtype))
         rot = torch.gather(self.rot, 1, k[..., None, None].expand(B, n, 3, 3))
         return mu + torch.einsum("bnij,bnj->bni", rot, eps * sd)
 

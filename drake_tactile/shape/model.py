@@ -278,17 +278,25 @@ class ShapeBeliefModel:
 
     @torch.inference_mode()
     def sample_from_codes(
-        self, z: np.ndarray, n: int = 2048, seed: int = 0, truncate: float | None = None
+        self,
+        z: np.ndarray,
+        n: int = 2048,
+        seed: int = 0,
+        truncate: float | None = None,
+        in_plane: bool | None = None,
     ) -> np.ndarray:
         """Samples n points per code (B, D) -> (B, n, 3) in the workspace frame (m).
 
         ``truncate``: standard deviations at which each component's Gaussian is truncated
-        (None: the config's ``sample_truncation``; 0: the plain GMM)."""
+        (None: the config's ``sample_truncation``; 0: the plain GMM). ``in_plane``: each
+        point in its component's principal plane (None: the config's ``sample_in_plane``)."""
         if truncate is None:
             truncate = self.cfg.sample_truncation
+        if in_plane is None:
+            in_plane = self.cfg.sample_in_plane
         g = torch.Generator().manual_seed(seed)
         gmm = self.vae.decode(torch.as_tensor(np.asarray(z, dtype=np.float32)))
-        x = gmm.sample(n, generator=g, truncate=truncate or None).numpy()
+        x = gmm.sample(n, generator=g, truncate=truncate or None, in_plane=in_plane).numpy()
         return denormalize_points(x, self.cfg)
 
     # ------------------------------------------------------------------ files
