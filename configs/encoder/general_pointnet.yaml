@@ -6,6 +6,10 @@
 # distance on full clouds of corpus:val:200 is below general_long's 17.5
 # (docs/general_encoder.md, "A PointNet encoder").
 #   drake-tactile train-encoder --config configs/encoder/general_pointnet.yaml --out models/encoder/general_pointnet
+# Reconstructions are drawn in each component's principal plane, truncated at 2 standard
+# deviations: of eight decodings of the trained weights the lowest Chamfer distance on
+# corpus:val:200, 12.7 against the plain GMM's 14.4 (docs/general_encoder.md, "How the GMM
+# is drawn"; drake-tactile encoder-decoding-table, docs/results/general-encoder-pointnet/decoding).
 seed: 0
 steps: 28000
 n_components: 64
@@ -19,3 +23,5 @@ patch_probability: 0.25
 contact_probability: 0.25
 chamfer_weight: 0.1
 encoder: pointnet
+sample_truncation: 2.0
+sample_in_plane: true
