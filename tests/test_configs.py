@@ -178,6 +178,15 @@ def test_committed_encoders_were_made_by_their_recipe(name):
         assert recorded[key] == recipe[key], key
 
 
+def test_the_heavier_chamfer_recipe_is_general_pointnet_with_the_term_weighted_1():
+    from drake_tactile.shape.config import EncoderConfig
+
+    base = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet.yaml").to_dict()
+    recipe = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet_cd1.yaml").to_dict()
+    assert {k for k in base if base[k] != recipe[k]} == {"chamfer_weight"}
+    assert (base["chamfer_weight"], recipe["chamfer_weight"]) == (0.1, 1.0)
+
+
 def test_station_config_is_the_default():
     assert dump_config(load_config(CONFIGS / "station" / "default.yaml")) == dump_config(StationConfig())
 
