@@ -144,6 +144,7 @@ def test_cli_train_and_eval(tmp_path, capsys):
     assert rows["box"]["in_memory"] and not rows["screw"]["in_memory"]
     assert "recog_eighth_hopfield" in rows["box"] and "recog_eighth" not in rows["screw"]
     assert res["summary"]["cd_full"] > 0
+    assert (res["summary"]["truncate"], res["summary"]["in_plane"]) == (0.0, False)  # the weights' decoding
     assert cli_main(["eval-encoder", "--weights", str(tmp_path / "none")]) == 2
     assert "lacks" in capsys.readouterr().err
 
@@ -179,12 +180,16 @@ def test_cli_on_a_mesh_folder(tmp_path, capsys):
                 "64",
                 "--gt-points",
                 "128",
+                "--truncate",
+                "1.5",
+                "--in-plane",
                 "--json",
             ]
         )
         == 0
     )
     res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (res["summary"]["truncate"], res["summary"]["in_plane"]) == (1.5, True)
     assert [r["category"] for r in res["rows"]] == ["balls", "balls", "boxes", "boxes"]
     assert all(r["in_memory"] and 0.0 <= r["recog_full_hopfield"] <= 1.0 for r in res["rows"])
 

@@ -59,6 +59,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="GMM sampling truncation in standard deviations "
         "(default: the weights' sample_truncation; 0: plain GMM samples)",
     )
+    q.add_argument(
+        "--in-plane",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="draw each point in its GMM component's principal plane (default: the weights' sample_in_plane)",
+    )
     q.add_argument("--seed", type=int, default=0)
     q.add_argument("--threads", type=int, default=1)
     q.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -183,6 +189,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
         progress=not args.json,
         gt_points=args.gt_points,
         truncate=args.truncate,
+        in_plane=args.in_plane,
     )
     res["weights"] = str(args.weights)
     res["memory"] = model.memory_names

@@ -43,6 +43,7 @@ def evaluate_model(
     progress: bool = True,
     gt_points: int = GT_POINTS,
     truncate: float | None = None,
+    in_plane: bool | None = None,
 ) -> dict:
     """Per-shape and mean metrics.
 
@@ -52,7 +53,9 @@ def evaluate_model(
     the Hopfield-completed z', and compared with a ground truth of ``gt_points`` other
     surface samples. ``cd_oracle`` / ``f_oracle`` compare an independent true surface
     sample of ``n_points`` with the same ground truth: the floor that sampling sets.
-    ``truncate``: GMM sampling truncation in standard deviations (None: the config's).
+    ``truncate``: GMM sampling truncation in standard deviations, ``in_plane``: each point
+    in its component's principal plane (None: the config's ``sample_truncation`` and
+    ``sample_in_plane``).
     Recognition counts top-1 of the belief (Eq. 9 on z, and on z') for shapes whose
     name (or, failing that, category) is in the memory.
 
@@ -72,10 +75,12 @@ def evaluate_model(
             n_trials = 1 if frac == 1.0 else trials
             clouds = [make_partial(inp, "full" if frac == 1.0 else kind, frac, rng) for _ in range(n_trials)]
             z = model.encode_codes(clouds)
-            recs = {"": model.sample_from_codes(z, n_points, seed=seed, truncate=truncate)}
+            recs = {"": model.sample_from_codes(z, n_points, seed=seed, truncate=truncate, in_plane=in_plane)}
             if model.memory is not None:
                 b, zc, bc = complete_codes(model, z)
-                recs["_hopfield"] = model.sample_from_codes(zc, n_points, seed=seed, truncate=truncate)
+                recs["_hopfield"] = model.sample_from_codes(
+                    zc, n_points, seed=seed, truncate=truncate, in_plane=in_plane
+                )
                 top = [names[k] for k in b.argmax(1)]
                 top_c = [names[k] for k in bc.argmax(1)]
                 row[f"top1_{label}"] = top_c[0] if n_trials == 1 else max(set(top_c), key=top_c.count)
@@ -89,6 +94,7 @@ def evaluate_model(
         rows.append(row)
     summary: dict = {
         "truncate": model.cfg.sample_truncation if truncate is None else truncate,
+        "in_plane": model.cfg.sample_in_plane if in_plane is None else in_plane,
         "n_shapes": len(rows),
         "n_points": n_points,
         "gt_points": gt_points,
