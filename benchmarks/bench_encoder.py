@@ -100,7 +100,9 @@ def main(argv: list[str] | None = None) -> int:
     out["recognition_top1_eighth"] = round(float(np.mean(hits)), 4)
     out["recognition_top1_eighth_no_hopfield"] = round(float(np.mean(hits_raw)), 4)
 
-    ev = evaluate_model(model, shapes, trials=3, seed=args.seed, progress=False, truncate=0.0)["summary"]
+    ev = evaluate_model(model, shapes, trials=3, seed=args.seed, progress=False, truncate=0.0, in_plane=False)[
+        "summary"
+    ]
     out.update(
         chamfer_x1000_full=round(ev["cd_full"], 3),
         fscore_full=round(ev["f_full"], 4),
@@ -109,7 +111,9 @@ def main(argv: list[str] | None = None) -> int:
         chamfer_x1000_eighth_hopfield=round(ev["cd_eighth_hopfield"], 3),
         metric_points="2048 reconstructed vs 16384 ground truth, unit sphere, CD = squared L2 x1000, F@0.01",
     )
-    ev_t = evaluate_model(model, shapes, trials=3, seed=args.seed, progress=False, truncate=1.5)["summary"]
+    ev_t = evaluate_model(model, shapes, trials=3, seed=args.seed, progress=False, truncate=1.5, in_plane=False)[
+        "summary"
+    ]
     out.update(chamfer_x1000_full_trunc1p5=round(ev_t["cd_full"], 3), fscore_full_trunc1p5=round(ev_t["f_full"], 4))
     out["hopfield_beta"] = round(model.cfg.hopfield_beta, 3)
     out["load_avg_1min_at_end"] = round(os.getloadavg()[0], 2)

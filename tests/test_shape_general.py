@@ -3,6 +3,8 @@ memory (k-means patterns, beta chosen on held-out shapes) and its weights files.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 import torch
@@ -218,3 +220,11 @@ def test_a_part_of_ours_is_keyed_by_its_decoding(general_tiny, tmp_path):
     with pytest.raises(ValueError, match="Ours.npz was made with other decoding"):
         corpus_table(other, out, "corpus:test:2", models=["Ours"], budget_s=1.0, station_dir=plain)
     assert part.stat().st_mtime_ns == stamp
+    # The decoded table says how it was drawn; a plain encoder on its part is refused, naming it.
+    decoded = tmp_path / "decoded"
+    res = corpus_table(other, decoded, "corpus:test:2", models=["Ours"], budget_s=1.0, station_dir=plain)
+    assert res["decoding"] == {"sample_truncation": 1.5, "sample_in_plane": True}
+    assert "sample_truncation 1.5 and sample_in_plane true" in (decoded / "corpus_table.md").read_text()
+    assert "decoding" not in json.loads((out / "corpus_table.json").read_text())
+    with pytest.raises(ValueError, match=r"other decoding.*'sample_truncation': 1.5.* against {'decoding': None"):
+        corpus_table(plain, decoded, "corpus:test:2", models=["Ours"], budget_s=1.0, station_dir=plain)

@@ -8,7 +8,7 @@
 #   drake-tactile train-encoder --config configs/encoder/general_pointnet.yaml --out models/encoder/general_pointnet
 # Reconstructions are drawn in each component's principal plane, truncated at 2 standard
 # deviations: of eight decodings of the trained weights the lowest Chamfer distance on
-# corpus:val:200, 12.7 against the plain GMM's 14.4 (docs/general_encoder.md, "How the GMM
+# corpus:val:200 in the decoding table, 12.7 against the plain GMM's 14.4 (docs/general_encoder.md, "How the GMM
 # is drawn"; drake-tactile encoder-decoding-table, docs/results/general-encoder-pointnet/decoding).
 seed: 0
 steps: 28000

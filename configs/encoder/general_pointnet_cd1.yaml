@@ -5,7 +5,7 @@
 # as the point-set baselines' Chamfer loss does. Same 28,000 steps (the term is computed at
 # either weight, so a step costs the same). Rule, fixed before it was trained: adopted if its
 # mean Chamfer distance on full clouds of corpus:val:200, drawn with the decoding it shares
-# with general_pointnet, is below general_pointnet's 12.8 (docs/general_encoder.md,
+# with general_pointnet, is below general_pointnet's 12.755 (its val/corpus_table.json; docs/general_encoder.md,
 # "A heavier Chamfer term").
 #   drake-tactile train-encoder --config configs/encoder/general_pointnet_cd1.yaml --out models/encoder/general_pointnet_cd1
 seed: 0

@@ -56,8 +56,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     q.add_argument(
         "--truncate",
         type=float,
-        help="GMM sampling truncation in standard deviations "
-        "(default: the weights' sample_truncation; 0: plain GMM samples)",
+        help="GMM sampling truncation in standard deviations (default: the weights' sample_truncation; 0: untruncated)",
     )
     q.add_argument(
         "--in-plane",

@@ -65,7 +65,8 @@ class EncoderConfig:
     deviations along its principal axes (0: the plain GMM of Fig. 2; metrics report both)."""
     sample_in_plane: bool = False
     """Reconstructions draw each point in its component's principal plane, dropping the
-    spread along the component's thinnest axis (False: the plain GMM)."""
+    spread along the component's thinnest axis; combines with ``sample_truncation`` (both
+    off: the plain GMM). Decoding only: training's Chamfer term draws the plain GMM."""
 
     # --- ELBO (Eq. 4) ---
     kl_weight: float = 1e-3

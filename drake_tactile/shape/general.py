@@ -68,6 +68,8 @@ def encoder_predictions(
     return out
 
 
+PLAIN_DECODING = {"sample_truncation": 0.0, "sample_in_plane": False}
+"""The plain GMM of Fig. 2, as ``EncoderConfig`` fields."""
 DECODINGS: tuple[tuple[float, bool], ...] = tuple((t, p) for p in (False, True) for t in (0.0, 1.0, 1.5, 2.0))
 """The (``sample_truncation``, ``sample_in_plane``) pairs that ``decoding_table`` compares."""
 
@@ -81,7 +83,9 @@ def decoding_table(
     """Chamfer x1000 and F-score@0.01 of the encoder's reconstructions from full clouds of
     ``test_spec`` drawn with each (truncation, in-plane) decoding of its GMM, the same codes
     and the same draws for all: ``OUT/decoding.{json,md}``, lowest Chamfer distance first.
-    The table's protocol is ``corpus_table``'s; it chooses the decoding that a recipe fixes."""
+    Clouds and scores are ``corpus_table``'s, but the codes are drawn from in one call, not
+    in batches of 32, so the draws differ from the corpus table's. A recipe's decoding is
+    chosen from this table and then fixed in its config."""
     from drake_tactile.shape.train import corpus_shapes
 
     out = Path(out)
@@ -208,7 +212,7 @@ def _part_key(name: str, encoder_dir: Path, cfg: EncoderConfig, test_spec: str, 
     if name == "Ours":
         source = {"encoder_sha256": sha256_file(encoder_dir / "model.safetensors")}
         decoding = {"sample_truncation": cfg.sample_truncation, "sample_in_plane": cfg.sample_in_plane}
-        if decoding != {"sample_truncation": 0.0, "sample_in_plane": False}:
+        if decoding != PLAIN_DECODING:
             source["decoding"] = decoding  # the plain GMM adds nothing to the key
     else:
         source = {"training_data": {f: getattr(cfg, f) for f in TRAINING_DATA_FIELDS}}
@@ -236,10 +240,10 @@ def _load_part(path: Path, key: dict) -> tuple[dict[str, np.ndarray], dict] | No
     with np.load(path) as f:
         saved = json.loads(str(f["key"])) if "key" in f.files else {}
         if saved != key:
-            differ = sorted(k for k in key if saved.get(k) != key[k])
+            differ = sorted(k for k in set(key) | set(saved) if saved.get(k) != key.get(k))
             raise ValueError(
                 f"{path} was made with other {', '.join(differ)} ({ {k: saved.get(k) for k in differ} } "
-                f"against { {k: key[k] for k in differ} }); move it away or give another --out"
+                f"against { {k: key.get(k) for k in differ} }); move it away or give another --out"
             )
         return {k: f[k] for k in f.files if k not in ("info", "key")}, json.loads(str(f["info"]))
 
@@ -328,6 +332,9 @@ def corpus_table(
         "memory_ablation": memory_ablation(model, test),
         "training_objects_chamfer_full": library,
     }
+    decoding = {"sample_truncation": cfg.sample_truncation, "sample_in_plane": cfg.sample_in_plane}
+    if decoding != PLAIN_DECODING:  # a plain table reads as before decodings existed
+        result["decoding"] = decoding
     out.mkdir(parents=True, exist_ok=True)
     (out / "corpus_table.json").write_text(json.dumps(result, indent=2) + "\n")
     write_markdown(out / "corpus_table.md", result)
@@ -354,6 +361,15 @@ def write_markdown(path: str | Path, result: dict) -> Path:
         "encoder's training shapes for the CPU seconds in its row (the encoder's optimisation: "
         f"{result['budget_cpu_seconds']:.0f} s).",
         "",
+    ]
+    if "decoding" in result:
+        d = result["decoding"]
+        lines += [
+            f"Ours is drawn from its GMM with sample_truncation {d['sample_truncation']:g} and sample_in_plane "
+            f"{str(d['sample_in_plane']).lower()}; the station encoder of the last line with its own weights' decoding.",
+            "",
+        ]
+    lines += [
         f"| model | CD full | F@0.01 x100 full | CD {TABLE_TOUCHES} touches | CD {TABLE_TOUCHES} touches, z' "
         "| CPU s | steps | params |",
         "|---|---|---|---|---|---|---|---|",

@@ -66,10 +66,10 @@ class GMM:
         """Draws ``n`` points from each GMM (paper Fig. 2 right) -> (B, n, 3).
 
         ``truncate`` > 0 draws each component's standard-normal coordinates (along its
-        principal axes) from a normal truncated at +-truncate; None or 0 is the plain GMM.
+        principal axes) from a normal truncated at +-truncate; None or 0: untruncated.
         ``in_plane`` draws each point in its component's principal plane (the coordinate
         along the smallest-eigenvalue axis set to 0): a component models a patch of surface,
-        and its spread across the patch is off the surface.
+        and its spread normal to the patch is off the surface. Neither: the plain GMM.
         """
         B, K, _ = self.mu.shape
         k = torch.multinomial(self.pi, n, replacement=True, generator=generator)  # (B, n)

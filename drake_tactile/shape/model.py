@@ -265,16 +265,22 @@ class ShapeBeliefModel:
 
     @torch.inference_mode()
     def reconstruct(
-        self, points: np.ndarray, n: int = 2048, complete: bool = False, seed: int = 0, truncate: float | None = None
+        self,
+        points: np.ndarray,
+        n: int = 2048,
+        complete: bool = False,
+        seed: int = 0,
+        truncate: float | None = None,
+        in_plane: bool | None = None,
     ) -> np.ndarray:
         """Samples ``n`` points (workspace frame, m) from the GMM decoded from the cloud's
-        code (``complete=False``) or from its Hopfield-completed code (``truncate``: see
-        ``sample_from_codes``)."""
+        code (``complete=False``) or from its Hopfield-completed code (``truncate``,
+        ``in_plane``: see ``sample_from_codes``)."""
         if complete:
             z = torch.as_tensor(self.encode(points).z_completed)[None]
         else:
             z = torch.as_tensor(self.encode_codes([points]))
-        return self.sample_from_codes(z.numpy(), n, seed, truncate)[0]
+        return self.sample_from_codes(z.numpy(), n, seed, truncate, in_plane)[0]
 
     @torch.inference_mode()
     def sample_from_codes(
@@ -288,8 +294,9 @@ class ShapeBeliefModel:
         """Samples n points per code (B, D) -> (B, n, 3) in the workspace frame (m).
 
         ``truncate``: standard deviations at which each component's Gaussian is truncated
-        (None: the config's ``sample_truncation``; 0: the plain GMM). ``in_plane``: each
-        point in its component's principal plane (None: the config's ``sample_in_plane``)."""
+        (None: the config's ``sample_truncation``; 0: untruncated). ``in_plane``: each
+        point in its component's principal plane (None: the config's ``sample_in_plane``).
+        0 and False: the plain GMM."""
         if truncate is None:
             truncate = self.cfg.sample_truncation
         if in_plane is None:
