@@ -17,8 +17,9 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   and its adoption rule (``CHEAPER_TABLE3``, ``docs/learner.md``);
 * ``encoder-recognition``: the station encoder's belief over the Hopfield beta and from
   touches (``drake_tactile.shape.recognition``);
-* ``general-encoder``, ``general-encoder-long`` and ``general-encoder-pointnet``
-  (``GENERAL_ENCODERS``): an encoder trained on the shape corpus, on unseen corpus shapes,
+* ``general-encoder``, ``general-encoder-long``, ``general-encoder-pointnet`` and
+  ``general-encoder-pointnet-cd1`` (``GENERAL_ENCODERS``): an encoder trained on the shape
+  corpus, on unseen corpus shapes,
   against the point-set baselines at equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
 * ``seeds``: SDP − DR per training seed (``models/policies`` and ``models/seed1``);
@@ -513,6 +514,7 @@ GENERAL_ENCODERS: dict[str, GeneralEncoderRecipe] = {
     "general-encoder": GeneralEncoderRecipe("general"),
     "general-encoder-long": GeneralEncoderRecipe("general_long"),
     "general-encoder-pointnet": GeneralEncoderRecipe("general_pointnet", baselines_of="general_long"),
+    "general-encoder-pointnet-cd1": GeneralEncoderRecipe("general_pointnet_cd1", baselines_of="general_long"),
 }
 """Each general-encoder artefact and its encoder's recipe."""
 
