@@ -70,6 +70,14 @@ def encoder_predictions(
 
 PLAIN_DECODING = {"sample_truncation": 0.0, "sample_in_plane": False}
 """The plain GMM of Fig. 2, as ``EncoderConfig`` fields."""
+
+
+def decoding_of(cfg: EncoderConfig) -> dict | None:
+    """The config's GMM decoding as ``PLAIN_DECODING``'s fields, or None for the plain GMM."""
+    decoding = {k: getattr(cfg, k) for k in PLAIN_DECODING}
+    return None if decoding == PLAIN_DECODING else decoding
+
+
 DECODINGS: tuple[tuple[float, bool], ...] = tuple((t, p) for p in (False, True) for t in (0.0, 1.0, 1.5, 2.0))
 """The (``sample_truncation``, ``sample_in_plane``) pairs that ``decoding_table`` compares."""
 
@@ -211,9 +219,8 @@ def _part_key(name: str, encoder_dir: Path, cfg: EncoderConfig, test_spec: str, 
 
     if name == "Ours":
         source = {"encoder_sha256": sha256_file(encoder_dir / "model.safetensors")}
-        decoding = {"sample_truncation": cfg.sample_truncation, "sample_in_plane": cfg.sample_in_plane}
-        if decoding != PLAIN_DECODING:
-            source["decoding"] = decoding  # the plain GMM adds nothing to the key
+        if decoding_of(cfg):
+            source["decoding"] = decoding_of(cfg)  # the plain GMM adds nothing to the key
     else:
         source = {"training_data": {f: getattr(cfg, f) for f in TRAINING_DATA_FIELDS}}
     return json.loads(json.dumps({**source, "test_spec": test_spec, "budget_cpu_seconds": budget_s}))
@@ -332,9 +339,8 @@ def corpus_table(
         "memory_ablation": memory_ablation(model, test),
         "training_objects_chamfer_full": library,
     }
-    decoding = {"sample_truncation": cfg.sample_truncation, "sample_in_plane": cfg.sample_in_plane}
-    if decoding != PLAIN_DECODING:  # a plain table reads as before decodings existed
-        result["decoding"] = decoding
+    if decoding_of(cfg):  # a plain table reads as before decodings existed
+        result["decoding"] = decoding_of(cfg)
     out.mkdir(parents=True, exist_ok=True)
     (out / "corpus_table.json").write_text(json.dumps(result, indent=2) + "\n")
     write_markdown(out / "corpus_table.md", result)
