@@ -93,6 +93,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     d.add_argument("--out", type=Path, required=True, help="output folder")
     d.set_defaults(func=cmd_decoding_table)
 
+    r = subparsers.add_parser(
+        "encoder-refinement-table",
+        help="the general encoder's reconstructions with its codes refined to each cloud (Adam steps on z), to choose a setting",
+    )
+    r.add_argument("--weights", type=Path, help="encoder folder (default models/encoder/general)")
+    r.add_argument("--test", default="corpus:val:200", help="corpus spec of the shapes (default corpus:val:200)")
+    r.add_argument("--out", type=Path, required=True, help="output folder")
+    r.set_defaults(func=cmd_refinement_table)
+
 
 def _train_command(args: argparse.Namespace) -> str:
     """The canonical command line that reproduces a training run."""
@@ -224,5 +233,17 @@ def cmd_decoding_table(args: argparse.Namespace) -> int:
 
     torch.set_num_threads(1)
     rows = decoding_table(args.weights or models_dir("encoder", "general"), args.out, test_spec=args.test)
+    print(json.dumps({"out": str(args.out), "rows": rows}))
+    return 0
+
+
+def cmd_refinement_table(args: argparse.Namespace) -> int:
+    """``encoder-refinement-table``: every refinement of ``REFINEMENTS`` on the same codes."""
+    import torch
+
+    from drake_tactile.shape.general import refinement_table
+
+    torch.set_num_threads(1)
+    rows = refinement_table(args.weights or models_dir("encoder", "general"), args.out, test_spec=args.test)
     print(json.dumps({"out": str(args.out), "rows": rows}))
     return 0

@@ -138,21 +138,40 @@ class ShapeVAE(nn.Module):
         gmm = self.decode(z)
         if target is None:
             target, target_mask = points, mask
-        lp = gmm.log_prob(target)
-        if target_mask is None:
-            ll = lp.mean(-1)
-        else:
-            m = target_mask.to(lp.dtype)
-            ll = (lp * m).sum(-1) / m.sum(-1).clamp_min(1.0)
+        nll, chamfer = reconstruction_terms(gmm, target, target_mask, chamfer_weight, chamfer_points)
         kl = 0.5 * (mu.pow(2) + logvar.exp() - 1.0 - logvar).sum(-1)
-        nll = -ll.mean()
         kl_mean = kl.mean()
         loss = nll + kl_weight * kl_mean
-        chamfer = None
-        if chamfer_weight > 0:
-            chamfer = masked_chamfer_x1000(gmm.sample(chamfer_points), target, target_mask)
+        if chamfer is not None:
             loss = loss + chamfer_weight * chamfer
         return ELBOTerms(loss=loss, nll=nll, kl=kl_mean, chamfer=chamfer)
+
+
+def reconstruction_terms(
+    gmm: GMM,
+    target: torch.Tensor,
+    target_mask: torch.Tensor | None,
+    chamfer_weight: float = 0.0,
+    chamfer_points: int = 256,
+    generator: torch.Generator | None = None,
+    truncate: float | None = None,
+    in_plane: bool = False,
+) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """(mean per-point NLL of ``target``'s valid points, Chamfer x1000 of ``chamfer_points``
+    reparameterised samples, or None when ``chamfer_weight`` is 0), each averaged over the
+    batch: the reconstruction part of the training loss. ``generator``, ``truncate`` and
+    ``in_plane`` are ``GMM.sample``'s."""
+    lp = gmm.log_prob(target)
+    if target_mask is None:
+        ll = lp.mean(-1)
+    else:
+        m = target_mask.to(lp.dtype)
+        ll = (lp * m).sum(-1) / m.sum(-1).clamp_min(1.0)
+    chamfer = None
+    if chamfer_weight > 0:
+        samples = gmm.sample(chamfer_points, generator=generator, truncate=truncate, in_plane=in_plane)
+        chamfer = masked_chamfer_x1000(samples, target, target_mask)
+    return -ll.mean(), chamfer
 
 
 def masked_chamfer_x1000(pred: torch.Tensor, target: torch.Tensor, target_mask: torch.Tensor | None) -> torch.Tensor:

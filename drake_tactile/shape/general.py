@@ -58,12 +58,13 @@ def score(preds: Sequence[np.ndarray], truths: Sequence[np.ndarray]) -> tuple[li
 def encoder_predictions(
     model: ShapeBeliefModel, clouds: Sequence[np.ndarray], completed: bool = False, seed: int = 1
 ) -> list[np.ndarray]:
-    """1,024-point reconstructions (object frame, m) from z, or from z' with ``completed``,
-    drawn with the weights' decoding (``sample_truncation``, ``sample_in_plane``)."""
+    """1,024-point reconstructions (object frame, m) from z (refined to each cloud by the
+    weights' ``refine_steps``), or from z' with ``completed``, drawn with the weights'
+    decoding (``sample_truncation``, ``sample_in_plane``)."""
     out = []
     for j in range(0, len(clouds), 32):
         batch = list(clouds[j : j + 32])
-        z = np.stack([model.encode(c).z_completed for c in batch]) if completed else model.encode_codes(batch)
+        z = np.stack([model.encode(c).z_completed for c in batch]) if completed else model.refine_codes(batch)
         out += list(model.sample_from_codes(z, PRED_POINTS, seed=seed))
     return out
 
@@ -73,8 +74,12 @@ PLAIN_DECODING = {"sample_truncation": 0.0, "sample_in_plane": False}
 
 
 def decoding_of(cfg: EncoderConfig) -> dict | None:
-    """The config's GMM decoding as ``PLAIN_DECODING``'s fields, or None for the plain GMM."""
+    """How the config turns a cloud into a reconstruction: ``PLAIN_DECODING``'s fields, and
+    ``refine_steps`` and ``refine_lr`` when it refines codes; None for the plain GMM of
+    unrefined codes."""
     decoding = {k: getattr(cfg, k) for k in PLAIN_DECODING}
+    if cfg.refine_steps:
+        decoding |= {"refine_steps": cfg.refine_steps, "refine_lr": cfg.refine_lr}
     return None if decoding == PLAIN_DECODING else decoding
 
 
@@ -132,6 +137,63 @@ def decoding_table(
     return rows
 
 
+REFINEMENTS: tuple[tuple[int, float], ...] = ((25, 0.01), (25, 0.03), (100, 0.01), (100, 0.03))
+"""The (``refine_steps``, ``refine_lr``) settings that ``refinement_table`` compares."""
+
+
+def refinement_table(
+    encoder_dir: str | Path,
+    out: str | Path,
+    test_spec: str = "corpus:val:200",
+    refinements: Sequence[tuple[int, float]] = REFINEMENTS,
+) -> list[dict]:
+    """Chamfer x1000 and F-score@0.01 of the encoder's reconstructions from full clouds and
+    from 20 touches of ``test_spec`` with the codes refined by each (steps, lr) setting,
+    beside the unrefined codes (steps 0), with the weights' decoding and the clouds, codes
+    and draws of ``decoding_table``; CPU seconds per cloud of the refinement of full
+    clouds. ``OUT/refinement.{json,md}``, lowest Chamfer distance on full clouds first. A
+    recipe's refinement is chosen from this table and then fixed in its config."""
+    from drake_tactile.shape.train import corpus_shapes
+
+    out = Path(out)
+    model = ShapeBeliefModel.from_pretrained(encoder_dir)
+    clouds = evaluation_clouds(corpus_shapes(test_spec))
+    n = len(clouds["full"])
+    batches = {kind: [clouds[kind][j : j + 32] for j in range(0, n, 32)] for kind in ("full", "touches")}
+    codes = {kind: [model.encode_codes(b) for b in bs] for kind, bs in batches.items()}
+    model.refine_codes(batches["full"][0], codes["full"][0], 1)  # warm-up, so the first row's time is like the others'
+    rows = []
+    for steps, lr in [(0, 0.0), *refinements]:
+        row: dict = {"refine_steps": steps, "refine_lr": lr}
+        for kind, bs in batches.items():
+            cpu0 = time.process_time()
+            z = np.concatenate([model.refine_codes(b, z, steps, lr or None) for b, z in zip(bs, codes[kind])])
+            if kind == "full":
+                row["cpu_seconds_per_cloud"] = (time.process_time() - cpu0) / n
+            cds, fs = score(list(model.sample_from_codes(z, PRED_POINTS, seed=1)), clouds["truth"])
+            row[f"chamfer_{kind}"] = float(np.mean(cds))
+            row[f"fscore_{kind}"] = float(np.mean(fs))
+        rows.append(row)
+    rows.sort(key=lambda r: r["chamfer_full"])
+    out.mkdir(parents=True, exist_ok=True)
+    record = {"encoder": str(encoder_dir), "test_spec": test_spec, "n_test": n, "decoding": decoding_of(model.cfg)}
+    (out / "refinement.json").write_text(json.dumps(record | {"rows": rows}, indent=2) + "\n")
+    lines = [
+        f"Reconstructions of `{encoder_dir}` from clouds of {n} shapes (`{test_spec}`) with the codes refined "
+        "to each cloud (Adam steps on z; 0: the encoder's code), lowest Chamfer distance on full clouds first.",
+        "",
+        f"| refine_steps | refine_lr | CD full | F@0.01 x100 full | CD {TABLE_TOUCHES} touches | CPU s per cloud |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {r['refine_steps']} | {r['refine_lr']:g} | {r['chamfer_full']:.2f} | {100 * r['fscore_full']:.2f} "
+        f"| {r['chamfer_touches']:.2f} | {r['cpu_seconds_per_cloud']:.3f} |"
+        for r in rows
+    ]
+    (out / "refinement.md").write_text("\n".join(lines) + "\n")
+    return rows
+
+
 def train_baseline(name: str, cfg: EncoderConfig, pools: np.ndarray, budget_s: float, progress: bool = True):
     """Trains baseline ``name`` for ``budget_s`` CPU seconds on ``pools`` (normalised)
     with the encoder's input distribution (``cfg``); returns (network, info)."""
@@ -173,7 +235,9 @@ def baseline_predictions(net, cfg: EncoderConfig, inputs: Sequence[np.ndarray]) 
 def memory_ablation(model: ShapeBeliefModel, shapes: Sequence[Shape], seed: int = 0) -> list[dict]:
     """Chamfer x1000 of reconstructions from touch-like partial clouds of ``shapes``: from
     z alone, from z' of the completion memory, and from z' of the memory of the five
-    reference objects (the paper's memory, in the same encoder). One row per touch count."""
+    reference objects (the paper's memory, in the same encoder). One row per touch count.
+    The codes are the encoder's, never refined (``refine_steps``), so every memory retrieves
+    from the same ones."""
     rng = np.random.default_rng(seed)
     clouds = evaluation_clouds(shapes, seed)
     memories = {"z (no memory)": None, "z' reference objects": model.memory}
@@ -370,9 +434,15 @@ def write_markdown(path: str | Path, result: dict) -> Path:
     ]
     if "decoding" in result:
         d = result["decoding"]
+        refined = (
+            f", its codes from z refined by {d['refine_steps']} Adam steps of lr {d['refine_lr']:g}"
+            if "refine_steps" in d
+            else ""
+        )
         lines += [
             f"Ours is drawn from its GMM with sample_truncation {d['sample_truncation']:g} and sample_in_plane "
-            f"{str(d['sample_in_plane']).lower()}; the station encoder of the last line with its own weights' decoding.",
+            f"{str(d['sample_in_plane']).lower()}{refined}; the station encoder of the last line with its own "
+            "weights' decoding.",
             "",
         ]
     lines += [

@@ -30,7 +30,7 @@ from drake_tactile.errors import InputError, WeightsFileError
 from drake_tactile.shape.baselines import POINTNET_CODE
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.data import pad_clouds
-from drake_tactile.shape.encoder import ShapeVAE
+from drake_tactile.shape.encoder import ShapeVAE, reconstruction_terms
 from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
 from drake_tactile.shape.projection import denormalize_points, prepare_cloud
 
@@ -220,6 +220,59 @@ class ShapeBeliefModel:
         mu, _ = self.vae.encode(p, m)
         return mu.numpy()
 
+    def refine_codes(
+        self,
+        clouds: Sequence[np.ndarray],
+        z: np.ndarray | None = None,
+        steps: int | None = None,
+        lr: float | None = None,
+        seed: int = 0,
+    ) -> np.ndarray:
+        """Codes (B, D) refined to their clouds (workspace frame, m): ``steps`` Adam steps
+        of learning rate ``lr`` (None: the config's ``refine_steps``, ``refine_lr``) on the
+        codes alone, from ``z`` (default: mu_z of the clouds), minimising each cloud's
+        training loss under the decoder: the GMM's mean negative log-likelihood of the
+        cloud, ``chamfer_weight`` times the Chamfer term of samples drawn with the
+        weights' decoding, and ``kl_weight`` |z|^2 / 2. Each step scores a random subset of
+        ``points_per_cloud`` of the cloud's points (the training inputs' size: a step's cost
+        does not grow with the cloud); subsets and samples are seeded by ``seed``. The
+        encoder amortises this fit over all clouds; refining closes part of its gap for
+        one. A cloud with no points in the workspace keeps its code."""
+        c = self.cfg
+        steps = c.refine_steps if steps is None else steps
+        lr = c.refine_lr if lr is None else lr
+        z = self.encode_codes(clouds) if z is None else np.array(z, dtype=np.float32)
+        pts, _ = self._normalised(clouds)
+        keep = [i for i, p in enumerate(pts) if len(p)]
+        if steps == 0 or not keep:
+            return z
+        with torch.inference_mode(False), torch.enable_grad():
+            target, mask = pad_clouds([pts[i] for i in keep])
+            code = torch.tensor(z[keep], requires_grad=True)
+            opt = torch.optim.Adam([code], lr=lr)
+            g = torch.Generator().manual_seed(seed)
+            k = min(c.points_per_cloud, target.shape[1])
+            for _ in range(steps):
+                keys = torch.rand(mask.shape, generator=g).masked_fill(~mask, 2.0)
+                idx = keys.argsort(-1)[:, :k]  # k random valid points first, then padding
+                nll, chamfer = reconstruction_terms(
+                    self.vae.decode(code),
+                    torch.gather(target, 1, idx[..., None].expand(-1, -1, 3)),
+                    torch.gather(mask, 1, idx),
+                    c.chamfer_weight,
+                    c.chamfer_points,
+                    generator=g,
+                    truncate=c.sample_truncation or None,
+                    in_plane=c.sample_in_plane,
+                )
+                loss = nll + c.kl_weight * 0.5 * code.pow(2).sum(-1).mean()
+                if chamfer is not None:
+                    loss = loss + c.chamfer_weight * chamfer
+                (code.grad,) = torch.autograd.grad(loss, code)
+                opt.step()
+        z[keep] = code.detach().numpy()
+        return z
+
     @torch.inference_mode()
     def encode(self, points: np.ndarray | torch.Tensor) -> BeliefOutput:
         """Projection + encoder + Hopfield for one cloud (N, 3) in the workspace frame (m).
@@ -274,13 +327,13 @@ class ShapeBeliefModel:
         in_plane: bool | None = None,
     ) -> np.ndarray:
         """Samples ``n`` points (workspace frame, m) from the GMM decoded from the cloud's
-        code (``complete=False``) or from its Hopfield-completed code (``truncate``,
-        ``in_plane``: see ``sample_from_codes``)."""
+        code (``complete=False``; refined to the cloud by the config's ``refine_steps``) or
+        from its Hopfield-completed code (``truncate``, ``in_plane``: see ``sample_from_codes``)."""
         if complete:
-            z = torch.as_tensor(self.encode(points).z_completed)[None]
+            z = self.encode(points).z_completed[None]
         else:
-            z = torch.as_tensor(self.encode_codes([points]))
-        return self.sample_from_codes(z.numpy(), n, seed, truncate, in_plane)[0]
+            z = self.refine_codes([points])
+        return self.sample_from_codes(z, n, seed, truncate, in_plane)[0]
 
     @torch.inference_mode()
     def sample_from_codes(
