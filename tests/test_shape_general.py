@@ -63,7 +63,14 @@ def test_chamfer_term_enters_the_loss_with_gradients_to_the_decoder():
 
 @pytest.mark.parametrize(
     "field,value",
-    [("chamfer_weight", -1.0), ("chamfer_points", 0), ("completion_patterns", -2), ("sample_in_plane", "yes")],
+    [
+        ("chamfer_weight", -1.0),
+        ("chamfer_points", 0),
+        ("completion_patterns", -2),
+        ("sample_in_plane", "yes"),
+        ("refine_steps", -1),
+        ("refine_lr", 0.0),
+    ],
 )
 def test_bad_general_fields_are_named(field, value):
     with pytest.raises(ValueError, match=field):
@@ -228,3 +235,64 @@ def test_a_part_of_ours_is_keyed_by_its_decoding(general_tiny, tmp_path):
     assert "decoding" not in json.loads((out / "corpus_table.json").read_text())
     with pytest.raises(ValueError, match=r"other decoding.*'sample_truncation': 1.5.* against {'decoding': None"):
         corpus_table(plain, decoded, "corpus:test:2", models=["Ours"], budget_s=1.0, station_dir=plain)
+
+
+def _cloud_nll(model: ShapeBeliefModel, clouds: list, z: np.ndarray) -> np.ndarray:
+    """Each cloud's mean negative log-likelihood under the GMM of its code."""
+    from drake_tactile.shape.data import pad_clouds
+
+    pts, _ = model._normalised(clouds)
+    target, mask = pad_clouds(pts)
+    with torch.no_grad():
+        lp = model.vae.decode(torch.as_tensor(z)).log_prob(target)
+    return -((lp * mask).sum(-1) / mask.sum(-1)).numpy()
+
+
+def test_refined_codes_fit_their_clouds_better_and_leave_the_weights_alone(general_tiny):
+    m = general_tiny
+    shapes = station_shapes(("box", "cone", "bell"))
+    clouds = [sample_surface(s.mesh, 600, seed=i) for i, s in enumerate(shapes)] + [np.zeros((0, 3))]
+    z0 = m.encode_codes(clouds)
+    before = {k: v.clone() for k, v in m.vae.state_dict().items()}
+    z = m.refine_codes(clouds, steps=30, lr=0.03)
+    assert all(torch.equal(v, m.vae.state_dict()[k]) for k, v in before.items())
+    assert np.all(_cloud_nll(m, clouds[:3], z[:3]) < _cloud_nll(m, clouds[:3], z0[:3]))
+    np.testing.assert_array_equal(z[3], z0[3])  # no points: no evidence to fit
+    np.testing.assert_array_equal(m.refine_codes(clouds, steps=30, lr=0.03), z)  # seeded
+    np.testing.assert_array_equal(m.refine_codes(clouds, steps=0), z0)
+    assert m.cfg.refine_steps == 0  # so the default is the encoder's code
+    np.testing.assert_array_equal(m.refine_codes(clouds), z0)
+
+
+def test_reconstructions_refine_by_the_config_and_the_codes_the_policies_read_do_not(general_tiny):
+    from drake_tactile.shape.general import decoding_of
+
+    refined_cfg = EncoderConfig.from_dict({**general_tiny.cfg.to_dict(), "refine_steps": 10, "refine_lr": 0.03})
+    refined = ShapeBeliefModel(refined_cfg, general_tiny.vae, general_tiny.memory, general_tiny.meta)
+    refined.completion_memory = general_tiny.completion_memory
+    cloud = sample_surface(station_shapes(("cylinder",))[0].mesh, 500, seed=3)
+    np.testing.assert_array_equal(refined.encode(cloud).z, general_tiny.encode(cloud).z)
+    assert not np.array_equal(refined.reconstruct(cloud, 64), general_tiny.reconstruct(cloud, 64))
+    np.testing.assert_array_equal(
+        refined.reconstruct(cloud, 64, complete=True), general_tiny.reconstruct(cloud, 64, complete=True)
+    )
+    assert decoding_of(general_tiny.cfg) is None
+    assert decoding_of(refined_cfg) == {
+        "sample_truncation": 0.0,
+        "sample_in_plane": False,
+        "refine_steps": 10,
+        "refine_lr": 0.03,
+    }
+
+
+def test_refinement_table_scores_every_setting_on_the_same_codes(general_tiny, tmp_path):
+    from drake_tactile.shape.general import REFINEMENTS, refinement_table
+
+    weights = general_tiny.save_pretrained(tmp_path / "general")
+    rows = refinement_table(weights, tmp_path / "ref", test_spec="corpus:val:2", refinements=REFINEMENTS[:2])
+    assert sorted((r["refine_steps"], r["refine_lr"]) for r in rows) == sorted([(0, 0.0), *REFINEMENTS[:2]])
+    assert [r["chamfer_full"] for r in rows] == sorted(r["chamfer_full"] for r in rows)
+    assert len({r["chamfer_full"] for r in rows}) == 3  # each setting gives other codes
+    assert all(r["cpu_seconds_per_cloud"] >= 0 and r["chamfer_touches"] > 0 for r in rows)
+    md = (tmp_path / "ref" / "refinement.md").read_text()
+    assert md.count("\n| ") == 3 + 1 and "corpus:val:2" in md

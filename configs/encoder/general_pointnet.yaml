@@ -10,6 +10,10 @@
 # deviations: of eight decodings of the trained weights the lowest Chamfer distance on
 # corpus:val:200 in the decoding table, 12.7 against the plain GMM's 14.4 (docs/general_encoder.md, "How the GMM
 # is drawn"; drake-tactile encoder-decoding-table, docs/results/general-encoder-pointnet/decoding).
+# Reconstructions from z refine the code to its cloud first: 100 Adam steps of lr 0.03 on z
+# alone. Of four settings, the lowest Chamfer distance on corpus:val:200 in the refinement
+# table, 11.0 against the unrefined 12.7 (docs/general_encoder.md, "Codes refined to the
+# cloud"; drake-tactile encoder-refinement-table, docs/results/general-encoder-pointnet/refinement).
 seed: 0
 steps: 28000
 n_components: 64
@@ -25,3 +29,5 @@ chamfer_weight: 0.1
 encoder: pointnet
 sample_truncation: 2.0
 sample_in_plane: true
+refine_steps: 100
+refine_lr: 0.03

@@ -212,7 +212,10 @@ class FoldingNet(nn.Module):
 
     def forward(self, x, mask=None) -> list[torch.Tensor]:
         """The predicted cloud, [(B, M, 3)], of input ``x`` (B, N, 3)."""
-        c = self.encoder(x, mask)
+        return self.decode(self.encoder(x, mask))
+
+    def decode(self, c: torch.Tensor) -> list[torch.Tensor]:
+        """The predicted cloud, [(B, M, 3)], of codes ``c`` (B, code)."""
         M = self.grid.shape[0]
         cc = c[:, None].expand(-1, M, -1)
         f1 = self.fold1(torch.cat([cc, self.grid.expand(c.shape[0], -1, -1)], -1))
@@ -236,7 +239,10 @@ class PCN(nn.Module):
 
     def forward(self, x, mask=None) -> list[torch.Tensor]:
         """[coarse (B, n_coarse, 3), fine (B, n_coarse x grid^2, 3)] clouds of input ``x`` (B, N, 3)."""
-        c = self.encoder(x, mask)
+        return self.decode(self.encoder(x, mask))
+
+    def decode(self, c: torch.Tensor) -> list[torch.Tensor]:
+        """[coarse, fine] clouds of codes ``c`` (B, code)."""
         B = c.shape[0]
         coarse = self.coarse(c).view(B, self.n_coarse, 3)
         G = self.grid.shape[0]
@@ -265,7 +271,10 @@ class TopNet(nn.Module):
 
     def forward(self, x, mask=None) -> list[torch.Tensor]:
         """The predicted cloud, [(B, prod(degrees), 3)], of input ``x`` (B, N, 3)."""
-        c = self.encoder(x, mask)
+        return self.decode(self.encoder(x, mask))
+
+    def decode(self, c: torch.Tensor) -> list[torch.Tensor]:
+        """The predicted cloud, [(B, prod(degrees), 3)], of codes ``c`` (B, code)."""
         B = c.shape[0]
         nodes = torch.tanh(self.root(c).view(B, self.degrees[0], self.feat))
         for i, (lvl, d) in enumerate(zip(self.levels, self.degrees[1:])):

@@ -221,6 +221,31 @@ def train_baseline(name: str, cfg: EncoderConfig, pools: np.ndarray, budget_s: f
     return net, {"cpu_seconds": round(secs, 1), "steps": hist[-1]["step"] + 1, "params": n_parameters(net)}
 
 
+def save_baseline_net(net: torch.nn.Module, path: Path) -> None:
+    """A trained baseline's weights beside its part (``parts/NAME.safetensors``), so that
+    its codes can be refined later without training it again."""
+    from safetensors.torch import save_file
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    save_file({k: v.contiguous() for k, v in net.state_dict().items()}, str(path))
+
+
+def load_baseline_net(name: str, path: Path) -> torch.nn.Module:
+    """The baseline ``name`` with the weights that ``save_baseline_net`` wrote to ``path``."""
+    from safetensors.torch import load_file
+
+    from drake_tactile.shape.baselines import DECODER_BASELINES
+
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"{str(path)!r} does not exist: a baseline's weights are written beside its part when it is "
+            "trained (drake-tactile encoder-corpus-table --models NAME)"
+        )
+    net = DECODER_BASELINES[name]()
+    net.load_state_dict(load_file(str(path)))
+    return net.eval()
+
+
 def baseline_predictions(net, cfg: EncoderConfig, inputs: Sequence[np.ndarray]) -> list[np.ndarray]:
     """A trained baseline's 1,024-point predictions (object frame, m) for ``inputs``."""
     from drake_tactile.shape.baselines import predict_pointset
@@ -373,6 +398,7 @@ def corpus_table(
             if pools is None:
                 pools = shape_pools(training_shapes(cfg), cfg.pool_points, cfg, seed=cfg.seed * 1000)
             net, info = train_baseline(name, cfg, pools, budget_s, progress=progress)
+            save_baseline_net(net, path.with_suffix(".safetensors"))
             preds = {
                 "full": baseline_predictions(net, cfg, clouds["full"]),
                 "touches": baseline_predictions(net, cfg, clouds["touches"]),
