@@ -500,6 +500,10 @@ class GeneralEncoderRecipe:
     """An encoder whose table's baselines this one reuses: trained on the same data for that
     encoder's CPU seconds, so the two tables share their parts. None: the baselines get this
     encoder's own CPU seconds."""
+    baseline_refinements: dict[str, tuple[int, float]] | None = None
+    """{baseline: (Adam steps, learning rate)}: the table adds each baseline with its codes
+    refined to the cloud (``corpus_table``'s ``baseline_refinements``), each setting the
+    lowest of its refinement table on validation shapes (docs/general_encoder.md)."""
 
     def baselines_budget_s(self) -> float | None:
         """The baselines' CPU seconds that ``baselines_of`` fixes (its committed
@@ -564,7 +568,14 @@ def general_encoder(
     if budget_s is None:
         budget_s = recipe.baselines_budget_s()
     log(f"{name} encoder table on {budget.general_test}")
-    corpus_table(weights, out, test_spec=budget.general_test, budget_s=budget_s, progress=False)
+    corpus_table(
+        weights,
+        out,
+        test_spec=budget.general_test,
+        budget_s=budget_s,
+        progress=False,
+        baseline_refinements=recipe.baseline_refinements,
+    )
     return {
         "md": out / "corpus_table.md",
         "record": _record(out, artefact, budget, started, encoder=str(weights)),

@@ -159,6 +159,33 @@ def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, 
     assert {r["touches"] for r in res["memory_ablation"]} == {5, 20, 60}
     md = (out / "corpus_table.md").read_text()
     assert "TopNet" in md and "Memory ablation" in md and "z' completion memory" in md
+    # The baseline's weights are kept beside its part, so its codes can be refined later.
+    topnet = out / "parts" / "TopNet.npz"
+    stamp_topnet = topnet.stat().st_mtime_ns
+    refined = corpus_table(
+        weights,
+        out,
+        test_spec="corpus:test:2",
+        models=["Ours", "TopNet"],
+        budget_s=1.0,
+        station_dir=weights,
+        progress=False,
+        baseline_refinements={"TopNet": (3, 0.01)},
+    )
+    assert topnet.stat().st_mtime_ns == stamp_topnet  # not trained again
+    rows = {r["model"]: r for r in refined["table"]}
+    assert rows["TopNet, codes refined"]["refine_steps"] == 3
+    assert rows["TopNet, codes refined"]["chamfer_full"] != rows["TopNet"]["chamfer_full"]
+    assert "TopNet, codes refined" in refined["per_family_chamfer_full"]
+    with pytest.raises(ValueError, match="'PCN', which is not a baseline of this table"):
+        corpus_table(
+            weights,
+            out,
+            "corpus:test:2",
+            models=["Ours", "TopNet"],
+            budget_s=1.0,
+            baseline_refinements={"PCN": (3, 0.01)},
+        )
     # A part made at another budget is named, not reused or overwritten.
     with pytest.raises(ValueError, match=r"Ours.npz was made with other budget_cpu_seconds .*move it away"):
         corpus_table(weights, out, test_spec="corpus:test:2", models=["Ours"], budget_s=2.0, station_dir=weights)
@@ -296,3 +323,49 @@ def test_refinement_table_scores_every_setting_on_the_same_codes(general_tiny, t
     assert all(r["cpu_seconds_per_cloud"] >= 0 and r["chamfer_touches"] > 0 for r in rows)
     md = (tmp_path / "ref" / "refinement.md").read_text()
     assert md.count("\n| ") == 3 + 1 and "corpus:val:2" in md
+
+
+def test_a_baselines_codes_refined_to_their_clouds_fit_them_better():
+    from drake_tactile.shape.baselines import TopNet, predict_pointset
+    from drake_tactile.shape.metrics import chamfer_x1000
+
+    torch.manual_seed(0)
+    net = TopNet().eval()
+    clouds = [sample_surface(s.mesh, 400, seed=i) / 0.1 for i, s in enumerate(station_shapes(("box", "bell")))]
+    clouds = [c.astype(np.float32) for c in clouds] + [np.zeros((0, 3), np.float32)]
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    plain = predict_pointset(net, clouds)
+    refined = predict_pointset(net, clouds, refine_steps=20, refine_lr=0.03, refine_points=128)
+    assert all(torch.equal(v, net.state_dict()[k]) for k, v in before.items())
+    for c, p, r in zip(clouds[:2], plain, refined):
+        assert chamfer_x1000(r, c, normalize=False) < chamfer_x1000(p, c, normalize=False)
+    np.testing.assert_array_equal(refined[2], plain[2])  # no points: the code is kept
+    again = predict_pointset(net, clouds, refine_steps=20, refine_lr=0.03, refine_points=128)
+    np.testing.assert_array_equal(again, refined)  # seeded
+
+
+def test_a_baselines_refinement_table_reads_its_kept_weights(general_tiny, tmp_path):
+    from drake_tactile.shape.baselines import TopNet
+    from drake_tactile.shape.general import load_baseline_net, refinement_table, save_baseline_net
+
+    weights = general_tiny.save_pretrained(tmp_path / "general")
+    torch.manual_seed(0)
+    save_baseline_net(TopNet(), tmp_path / "parts" / "TopNet.safetensors")
+    rows = refinement_table(
+        weights,
+        tmp_path / "ref",
+        "corpus:val:2",
+        refinements=[(3, 0.03)],
+        model="TopNet",
+        baseline_weights=tmp_path / "parts" / "TopNet.safetensors",
+    )
+    assert sorted(r["refine_steps"] for r in rows) == [0, 3]
+    record = json.loads((tmp_path / "ref" / "refinement.json").read_text())
+    assert record["model"] == "TopNet" and "decoding" not in record
+    assert "TopNet (`" in (tmp_path / "ref" / "refinement.md").read_text()
+    with pytest.raises(ValueError, match="needs its weights"):
+        refinement_table(weights, tmp_path / "ref2", "corpus:val:2", model="TopNet")
+    with pytest.raises(ValueError, match="baseline 'TopNut' must be one of"):
+        load_baseline_net("TopNut", tmp_path / "parts" / "TopNet.safetensors")
+    with pytest.raises(FileNotFoundError, match="written beside its part"):
+        load_baseline_net("PCN", tmp_path / "parts" / "PCN.safetensors")

@@ -99,6 +99,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     r.add_argument("--weights", type=Path, help="encoder folder (default models/encoder/general)")
     r.add_argument("--test", default="corpus:val:200", help="corpus spec of the shapes (default corpus:val:200)")
+    r.add_argument("--model", default="Ours", help="whose codes: Ours (default) or a baseline, e.g. TopNet")
+    r.add_argument(
+        "--baseline-weights",
+        type=Path,
+        help="a baseline's weights, parts/NAME.safetensors of the encoder's corpus table (needed with a baseline --model)",
+    )
     r.add_argument("--out", type=Path, required=True, help="output folder")
     r.set_defaults(func=cmd_refinement_table)
 
@@ -244,6 +250,12 @@ def cmd_refinement_table(args: argparse.Namespace) -> int:
     from drake_tactile.shape.general import refinement_table
 
     torch.set_num_threads(1)
-    rows = refinement_table(args.weights or models_dir("encoder", "general"), args.out, test_spec=args.test)
+    rows = refinement_table(
+        args.weights or models_dir("encoder", "general"),
+        args.out,
+        test_spec=args.test,
+        model=args.model,
+        baseline_weights=args.baseline_weights,
+    )
     print(json.dumps({"out": str(args.out), "rows": rows}))
     return 0

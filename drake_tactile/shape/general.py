@@ -146,41 +146,67 @@ def refinement_table(
     out: str | Path,
     test_spec: str = "corpus:val:200",
     refinements: Sequence[tuple[int, float]] = REFINEMENTS,
+    model: str = "Ours",
+    baseline_weights: str | Path | None = None,
 ) -> list[dict]:
-    """Chamfer x1000 and F-score@0.01 of the encoder's reconstructions from full clouds and
-    from 20 touches of ``test_spec`` with the codes refined by each (steps, lr) setting,
-    beside the unrefined codes (steps 0), with the weights' decoding and the clouds, codes
-    and draws of ``decoding_table``; CPU seconds per cloud of the refinement of full
-    clouds. ``OUT/refinement.{json,md}``, lowest Chamfer distance on full clouds first. A
-    recipe's refinement is chosen from this table and then fixed in its config."""
+    """Chamfer x1000 and F-score@0.01 of reconstructions from full clouds and from 20
+    touches of ``test_spec`` with the codes refined by each (steps, lr) setting, beside the
+    unrefined codes (steps 0); CPU seconds per cloud of the refinement of full clouds.
+    ``model`` "Ours": the encoder's, with its weights' sampling and the clouds, codes and
+    draws of ``decoding_table``; a baseline name: that baseline with the weights
+    ``baseline_weights`` (``parts/NAME.safetensors`` of a corpus table of the encoder), its
+    code refined by ``predict_pointset``. ``OUT/refinement.{json,md}``, lowest Chamfer
+    distance on full clouds first. A model's refinement is chosen from this table and then
+    fixed (the encoder's in its config)."""
     from drake_tactile.shape.train import corpus_shapes
 
     out = Path(out)
-    model = ShapeBeliefModel.from_pretrained(encoder_dir)
+    ours = ShapeBeliefModel.from_pretrained(encoder_dir)
     clouds = evaluation_clouds(corpus_shapes(test_spec))
     n = len(clouds["full"])
-    batches = {kind: [clouds[kind][j : j + 32] for j in range(0, n, 32)] for kind in ("full", "touches")}
-    codes = {kind: [model.encode_codes(b) for b in bs] for kind, bs in batches.items()}
-    model.refine_codes(batches["full"][0], codes["full"][0], 1)  # warm-up, so the first row's time is like the others'
+    if model == "Ours":
+        batches = {kind: [clouds[kind][j : j + 32] for j in range(0, n, 32)] for kind in ("full", "touches")}
+        codes = {kind: [ours.encode_codes(b) for b in bs] for kind, bs in batches.items()}
+
+        def predict(kind: str, steps: int, lr: float) -> list[np.ndarray]:
+            z = np.concatenate([ours.refine_codes(b, z, steps, lr or None) for b, z in zip(batches[kind], codes[kind])])
+            return list(ours.sample_from_codes(z, PRED_POINTS, seed=1))
+
+        described = f"`{encoder_dir}`"
+    else:
+        if baseline_weights is None:
+            raise ValueError(f"the refinement table of baseline {model!r} needs its weights (baseline_weights)")
+        net = load_baseline_net(model, Path(baseline_weights))
+
+        def predict(kind: str, steps: int, lr: float) -> list[np.ndarray]:
+            return baseline_predictions(net, ours.cfg, clouds[kind], (steps, lr) if steps else None)
+
+        described = f"{model} (`{baseline_weights}`)"
+    predict("full", 1, 0.01)  # warm-up, so the first row's time is like the others'
     rows = []
     for steps, lr in [(0, 0.0), *refinements]:
         row: dict = {"refine_steps": steps, "refine_lr": lr}
-        for kind, bs in batches.items():
+        for kind in ("full", "touches"):
             cpu0 = time.process_time()
-            z = np.concatenate([model.refine_codes(b, z, steps, lr or None) for b, z in zip(bs, codes[kind])])
+            preds = predict(kind, steps, lr)
             if kind == "full":
                 row["cpu_seconds_per_cloud"] = (time.process_time() - cpu0) / n
-            cds, fs = score(list(model.sample_from_codes(z, PRED_POINTS, seed=1)), clouds["truth"])
+            cds, fs = score(preds, clouds["truth"])
             row[f"chamfer_{kind}"] = float(np.mean(cds))
             row[f"fscore_{kind}"] = float(np.mean(fs))
         rows.append(row)
     rows.sort(key=lambda r: r["chamfer_full"])
     out.mkdir(parents=True, exist_ok=True)
-    record = {"encoder": str(encoder_dir), "test_spec": test_spec, "n_test": n, "decoding": decoding_of(model.cfg)}
+    record = {"encoder": str(encoder_dir), "test_spec": test_spec, "n_test": n}
+    if model == "Ours":
+        record["decoding"] = {k: getattr(ours.cfg, k) for k in PLAIN_DECODING}
+    else:
+        record |= {"model": model, "baseline_weights": str(baseline_weights)}
     (out / "refinement.json").write_text(json.dumps(record | {"rows": rows}, indent=2) + "\n")
     lines = [
-        f"Reconstructions of `{encoder_dir}` from clouds of {n} shapes (`{test_spec}`) with the codes refined "
-        "to each cloud (Adam steps on z; 0: the encoder's code), lowest Chamfer distance on full clouds first.",
+        f"Reconstructions of {described} from clouds of {n} shapes (`{test_spec}`) with the codes refined "
+        f"to each cloud (Adam steps on {'z' if model == 'Ours' else 'the code'}; 0: the encoder's code), lowest "
+        "Chamfer distance on full clouds first.",
         "",
         f"| refine_steps | refine_lr | CD full | F@0.01 x100 full | CD {TABLE_TOUCHES} touches | CPU s per cloud |",
         "|---|---|---|---|---|---|",
@@ -236,6 +262,8 @@ def load_baseline_net(name: str, path: Path) -> torch.nn.Module:
 
     from drake_tactile.shape.baselines import DECODER_BASELINES
 
+    if name not in DECODER_BASELINES:
+        raise ValueError(f"baseline {name!r} must be one of {', '.join(DECODER_BASELINES)}")
     if not path.is_file():
         raise FileNotFoundError(
             f"{str(path)!r} does not exist: a baseline's weights are written beside its part when it is "
@@ -246,14 +274,20 @@ def load_baseline_net(name: str, path: Path) -> torch.nn.Module:
     return net.eval()
 
 
-def baseline_predictions(net, cfg: EncoderConfig, inputs: Sequence[np.ndarray]) -> list[np.ndarray]:
-    """A trained baseline's 1,024-point predictions (object frame, m) for ``inputs``."""
+def baseline_predictions(
+    net, cfg: EncoderConfig, inputs: Sequence[np.ndarray], refinement: tuple[int, float] | None = None
+) -> list[np.ndarray]:
+    """A trained baseline's 1,024-point predictions (object frame, m) for ``inputs``, with
+    each code refined to its cloud by ``refinement`` = (Adam steps, learning rate) when
+    given (``predict_pointset``; 256-point subsets, as ``ShapeBeliefModel.refine_codes``)."""
     from drake_tactile.shape.baselines import predict_pointset
 
+    steps, lr = refinement or (0, 0.01)
     norm = [normalize_points(p, cfg).astype(np.float32) for p in inputs]
     preds = []
     for j in range(0, len(norm), 32):
-        preds += [denormalize_points(p, cfg) for p in predict_pointset(net, norm[j : j + 32])]
+        batch = predict_pointset(net, norm[j : j + 32], steps, lr, refine_points=cfg.points_per_cloud)
+        preds += [denormalize_points(p, cfg) for p in batch]
     return preds
 
 
@@ -352,6 +386,7 @@ def corpus_table(
     budget_s: float | None = None,
     station_dir: str | Path | None = None,
     progress: bool = True,
+    baseline_refinements: dict[str, tuple[int, float]] | None = None,
 ) -> dict:
     """The general encoder (``encoder_dir``) against the baselines on ``test_spec``.
 
@@ -363,6 +398,9 @@ def corpus_table(
     seconds of the encoder's training loop).
     ``station_dir``: the station encoder that the five training objects compare with
     (default the committed one, ``models/encoder/station``).
+    ``baseline_refinements``: {baseline: (Adam steps, learning rate)} adds a row "NAME,
+    codes refined" for each, from the weights kept beside its part (``parts/NAME.safetensors``;
+    its part ``parts/NAME_refined.npz``).
     """
     from drake_tactile.shape.train import corpus_shapes, shape_pools, training_shapes
 
@@ -404,6 +442,17 @@ def corpus_table(
                 "touches": baseline_predictions(net, cfg, clouds["touches"]),
             }
         parts[name] = _save_part(path, preds, info, key)
+    for name, (steps, lr) in (baseline_refinements or {}).items():
+        if name not in models or name == "Ours":
+            raise ValueError(f"a refinement for {name!r}, which is not a baseline of this table ({', '.join(models)})")
+        path = out / "parts" / f"{name}_refined.npz"
+        key = {**_part_key(name, Path(encoder_dir), cfg, test_spec, budget_s), "refinement": [steps, lr]}
+        refined = _load_part(path, key)
+        if refined is None:
+            net = load_baseline_net(name, out / "parts" / f"{name}.safetensors")
+            preds = {kind: baseline_predictions(net, cfg, clouds[kind], (steps, lr)) for kind in ("full", "touches")}
+            refined = _save_part(path, preds, {**parts[name][1], "refine_steps": steps, "refine_lr": lr}, key)
+        parts[f"{name}, codes refined"] = refined
     oracle = [sample_surface(s.mesh, PRED_POINTS, seed=5000 + i) for i, s in enumerate(test)]
     table = [{"model": "oracle (true 1,024-point sample)", **_scores({"full": oracle}, clouds["truth"])}]
     for name, (preds, info) in parts.items():

@@ -29,7 +29,7 @@ from drake_tactile.checksums import CHECKSUM_KEY, checksums, load_safetensors, r
 from drake_tactile.errors import InputError, WeightsFileError
 from drake_tactile.shape.baselines import POINTNET_CODE
 from drake_tactile.shape.config import EncoderConfig
-from drake_tactile.shape.data import pad_clouds
+from drake_tactile.shape.data import pad_clouds, random_subsets
 from drake_tactile.shape.encoder import ShapeVAE, reconstruction_terms
 from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
 from drake_tactile.shape.projection import denormalize_points, prepare_cloud
@@ -251,14 +251,10 @@ class ShapeBeliefModel:
             code = torch.tensor(z[keep], requires_grad=True)
             opt = torch.optim.Adam([code], lr=lr)
             g = torch.Generator().manual_seed(seed)
-            k = min(c.points_per_cloud, target.shape[1])
             for _ in range(steps):
-                keys = torch.rand(mask.shape, generator=g).masked_fill(~mask, 2.0)
-                idx = keys.argsort(-1)[:, :k]  # k random valid points first, then padding
                 nll, chamfer = reconstruction_terms(
                     self.vae.decode(code),
-                    torch.gather(target, 1, idx[..., None].expand(-1, -1, 3)),
-                    torch.gather(mask, 1, idx),
+                    *random_subsets(target, mask, c.points_per_cloud, g),
                     c.chamfer_weight,
                     c.chamfer_points,
                     generator=g,
