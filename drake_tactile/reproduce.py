@@ -500,8 +500,8 @@ class GeneralEncoderRecipe:
     """An encoder whose table's baselines this one reuses: trained on the same data for that
     encoder's CPU seconds, so the two tables share their parts. None: the baselines get this
     encoder's own CPU seconds."""
-    baseline_refinements: dict[str, tuple[int, float]] | None = None
-    """{baseline: (Adam steps, learning rate)}: the table adds each baseline with its codes
+    baseline_refinements: tuple[tuple[str, int, float], ...] = ()
+    """(baseline, Adam steps, learning rate) triples: the table adds each baseline with its codes
     refined to the cloud (``corpus_table``'s ``baseline_refinements``), each setting the
     lowest of its refinement table on validation shapes (docs/general_encoder.md)."""
 
@@ -574,7 +574,7 @@ def general_encoder(
         test_spec=budget.general_test,
         budget_s=budget_s,
         progress=False,
-        baseline_refinements=recipe.baseline_refinements,
+        baseline_refinements={name: (steps, lr) for name, steps, lr in recipe.baseline_refinements},
     )
     return {
         "md": out / "corpus_table.md",

@@ -186,8 +186,8 @@ def test_the_heavier_chamfer_recipe_is_general_pointnet_with_the_term_weighted_1
     base = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet.yaml").to_dict()
     recipe = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet_cd1.yaml").to_dict()
     # The code refinement was adopted for general_pointnet after cd1 was judged without it.
-    refinement = {"refine_steps", "refine_lr"}
-    assert {k for k in base if base[k] != recipe[k]} - refinement == {"chamfer_weight"}
+    assert {k for k in base if base[k] != recipe[k]} == {"chamfer_weight", "refine_steps", "refine_lr"}
+    assert (recipe["refine_steps"], recipe["refine_lr"]) == (0, 0.01)  # judged unrefined
     assert (base["chamfer_weight"], recipe["chamfer_weight"]) == (0.1, 1.0)
 
 

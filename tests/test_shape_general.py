@@ -174,9 +174,9 @@ def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, 
     )
     assert topnet.stat().st_mtime_ns == stamp_topnet  # not trained again
     rows = {r["model"]: r for r in refined["table"]}
-    assert rows["TopNet, codes refined"]["refine_steps"] == 3
-    assert rows["TopNet, codes refined"]["chamfer_full"] != rows["TopNet"]["chamfer_full"]
-    assert "TopNet, codes refined" in refined["per_family_chamfer_full"]
+    label = "TopNet, codes refined (3 steps, lr 0.01)"
+    assert rows[label]["refine_steps"] == 3 and rows[label]["chamfer_full"] != rows["TopNet"]["chamfer_full"]
+    assert label in refined["per_family_chamfer_full"] and label in (out / "corpus_table.md").read_text()
     with pytest.raises(ValueError, match="'PCN', which is not a baseline of this table"):
         corpus_table(
             weights,
@@ -185,6 +185,20 @@ def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, 
             models=["Ours", "TopNet"],
             budget_s=1.0,
             baseline_refinements={"PCN": (3, 0.01)},
+        )
+    # A refined part is tied to the weights it was refined from.
+    from drake_tactile.shape.baselines import TopNet
+    from drake_tactile.shape.general import save_baseline_net
+
+    save_baseline_net(TopNet(), out / "parts" / "TopNet.safetensors")
+    with pytest.raises(ValueError, match="TopNet_refined.npz was made with other weights_sha256"):
+        corpus_table(
+            weights,
+            out,
+            "corpus:test:2",
+            models=["Ours", "TopNet"],
+            budget_s=1.0,
+            baseline_refinements={"TopNet": (3, 0.01)},
         )
     # A part made at another budget is named, not reused or overwritten.
     with pytest.raises(ValueError, match=r"Ours.npz was made with other budget_cpu_seconds .*move it away"):
@@ -303,6 +317,8 @@ def test_reconstructions_refine_by_the_config_and_the_codes_the_policies_read_do
     np.testing.assert_array_equal(
         refined.reconstruct(cloud, 64, complete=True), general_tiny.reconstruct(cloud, 64, complete=True)
     )
+    completed = refined.encode(cloud).z_completed
+    np.testing.assert_array_equal(completed, general_tiny.encode(cloud).z_completed)  # z' is never refined
     assert decoding_of(general_tiny.cfg) is None
     assert decoding_of(refined_cfg) == {
         "sample_truncation": 0.0,
@@ -323,6 +339,25 @@ def test_refinement_table_scores_every_setting_on_the_same_codes(general_tiny, t
     assert all(r["cpu_seconds_per_cloud"] >= 0 and r["chamfer_touches"] > 0 for r in rows)
     md = (tmp_path / "ref" / "refinement.md").read_text()
     assert md.count("\n| ") == 3 + 1 and "corpus:val:2" in md
+    # Its unrefined row is the decoding table's row of the weights' decoding: the same codes and draws.
+    from drake_tactile.shape.general import decoding_table
+
+    dec = decoding_table(weights, tmp_path / "dec", "corpus:val:2")
+    plain = next(r for r in dec if r["sample_truncation"] == 0 and not r["sample_in_plane"])
+    assert next(r for r in rows if r["refine_steps"] == 0)["chamfer_full"] == plain["chamfer_full"]
+
+
+def test_random_subsets_keep_small_clouds_whole_and_put_padding_last():
+    from drake_tactile.shape.data import pad_clouds
+    from drake_tactile.shape.refine import random_subsets
+
+    clouds = [np.arange(30, dtype=np.float32).reshape(10, 3), np.ones((2, 3), np.float32), np.zeros((0, 3))]
+    points, mask = pad_clouds(clouds)
+    sub, sub_mask = random_subsets(points, mask, 4, torch.Generator().manual_seed(0))
+    assert sub.shape == (3, 4, 3) and sub_mask.sum(-1).tolist() == [4, 2, 0]
+    assert sub_mask[1].tolist() == [True, True, False, False]
+    assert {tuple(r) for r in sub[0].tolist()} <= {tuple(r) for r in clouds[0].tolist()}
+    assert len({tuple(r) for r in sub[0].tolist()}) == 4  # without replacement
 
 
 def test_a_baselines_codes_refined_to_their_clouds_fit_them_better():
@@ -363,8 +398,10 @@ def test_a_baselines_refinement_table_reads_its_kept_weights(general_tiny, tmp_p
     record = json.loads((tmp_path / "ref" / "refinement.json").read_text())
     assert record["model"] == "TopNet" and "decoding" not in record
     assert "TopNet (`" in (tmp_path / "ref" / "refinement.md").read_text()
-    with pytest.raises(ValueError, match="needs its weights"):
+    with pytest.raises(ValueError, match="needs baseline_weights for a baseline and none for Ours"):
         refinement_table(weights, tmp_path / "ref2", "corpus:val:2", model="TopNet")
+    with pytest.raises(ValueError, match="model 'ours' must be Ours or a baseline"):
+        refinement_table(weights, tmp_path / "ref2", "corpus:val:2", model="ours")
     with pytest.raises(ValueError, match="baseline 'TopNut' must be one of"):
         load_baseline_net("TopNut", tmp_path / "parts" / "TopNet.safetensors")
     with pytest.raises(FileNotFoundError, match="written beside its part"):

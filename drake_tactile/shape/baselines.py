@@ -345,7 +345,6 @@ def fit_pointset(
     return hist, clock() - t0
 
 
-@torch.inference_mode()
 def predict_pointset(
     model: nn.Module,
     clouds: list[np.ndarray],
@@ -355,31 +354,27 @@ def predict_pointset(
     seed: int = 0,
 ) -> np.ndarray:
     """Final output (B, M, 3) of a decoder baseline for normalised clouds. With
-    ``refine_steps`` > 0 each cloud's code is first refined to it: that many Adam steps of
-    ``refine_lr`` on the code alone, minimising the Chamfer distance (the baselines'
-    training loss) between the prediction and ``refine_points`` random points of the
-    cloud, drawn anew each step (seeded by ``seed``); clouds without points keep their code."""
-    from drake_tactile.shape.data import pad_clouds, random_subsets
+    ``refine_steps`` > 0 each cloud's code is first refined to it
+    (``drake_tactile.shape.refine.refine``): that many Adam steps of ``refine_lr`` on the
+    code alone, minimising the Chamfer distance (x1000) between the final output and
+    ``refine_points`` random points of the cloud, drawn anew each step (seeded by
+    ``seed``). (Training sums the Chamfer distance of every output to samples of the whole
+    shape; here the input cloud is all there is.) A cloud without points keeps its code."""
+    from drake_tactile.shape.data import pad_clouds
     from drake_tactile.shape.encoder import masked_chamfer_x1000  # encoder imports this module
+    from drake_tactile.shape.refine import refine
 
-    with torch.inference_mode(False):  # the refinement needs autograd under any caller's mode
-        p, m = pad_clouds(clouds)
-        with torch.no_grad():
-            code = model.encoder(p, m)
-        keep = m.any(-1)
-        if refine_steps and keep.any():
-            g = torch.Generator().manual_seed(seed)
-            c = code[keep].clone().requires_grad_(True)
-            opt = torch.optim.Adam([c], lr=refine_lr)
-            with torch.enable_grad():
-                for _ in range(refine_steps):
-                    target, target_mask = random_subsets(p[keep], m[keep], refine_points, g)
-                    loss = masked_chamfer_x1000(model.decode(c)[-1], target, target_mask)
-                    (c.grad,) = torch.autograd.grad(loss, c)
-                    opt.step()
-            code[keep] = c.detach()
-        with torch.no_grad():
-            return model.decode(code)[-1].numpy()
+    p, m = pad_clouds(clouds)
+    with torch.no_grad():
+        code = model.encoder(p, m)
+
+    def loss(c: torch.Tensor, points: torch.Tensor, points_mask: torch.Tensor, _g: torch.Generator) -> torch.Tensor:
+        return masked_chamfer_x1000(model.decode(c)[-1], points, points_mask)
+
+    if refine_steps:
+        code = refine(code, p, m, loss, refine_steps, refine_lr, refine_points, seed)
+    with torch.no_grad():
+        return model.decode(code)[-1].numpy()
 
 
 def n_parameters(model: nn.Module) -> int:

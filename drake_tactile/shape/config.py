@@ -69,8 +69,9 @@ class EncoderConfig:
     off: the plain GMM). Decoding only: training's Chamfer term draws the plain GMM."""
     refine_steps: int = 0
     """Reconstructions from z first refine the code to its cloud: this many Adam steps on
-    z alone, from mu_z, on the cloud's training loss (``ShapeBeliefModel.refine_codes``;
-    0: the encoder's code as it is). The codes the policies and memories read are not refined."""
+    z alone, from mu_z (``ShapeBeliefModel.refine_codes``; 0: the encoder's code as it is).
+    Read by ``reconstruct``, ``eval-encoder`` and the corpus and refinement tables; the
+    codes that the policies and the memories read, and the memory ablation's, are not refined."""
     refine_lr: float = 0.01
     """Adam's learning rate of the code refinement (``refine_steps``)."""
 
@@ -192,11 +193,10 @@ class EncoderConfig:
             raise ValueError(f"sample_truncation {self.sample_truncation!r} must be >= 0 (0: none)")
         if not isinstance(self.sample_in_plane, bool):
             raise ValueError(f"sample_in_plane {self.sample_in_plane!r} must be true or false")
-        if not isinstance(self.refine_steps, int) or self.refine_steps < 0 or not self.refine_lr > 0:
-            raise ValueError(
-                f"refine_steps {self.refine_steps!r} must be an integer >= 0 (0: no refinement) "
-                f"and refine_lr {self.refine_lr!r} > 0"
-            )
+        if isinstance(self.refine_steps, bool) or not isinstance(self.refine_steps, int) or self.refine_steps < 0:
+            raise ValueError(f"refine_steps {self.refine_steps!r} must be an integer >= 0 (0: no refinement)")
+        if not self.refine_lr > 0:
+            raise ValueError(f"refine_lr {self.refine_lr!r} must be > 0")
         if self.kl_weight < 0 or self.kl_warmup_steps < 0:
             raise ValueError(f"kl_weight {self.kl_weight!r} and kl_warmup_steps {self.kl_warmup_steps!r} must be >= 0")
         if not self.hopfield_beta >= 0:

@@ -142,16 +142,6 @@ def pad_clouds(clouds: list[np.ndarray]) -> tuple[torch.Tensor, torch.Tensor]:
     return pts, mask
 
 
-def random_subsets(
-    points: torch.Tensor, mask: torch.Tensor, k: int, generator: torch.Generator
-) -> tuple[torch.Tensor, torch.Tensor]:
-    """Up to ``k`` random valid points of each padded cloud (B, N, 3) -> (B, min(k, N), 3)
-    and their mask; a cloud with fewer valid points keeps them all, then padding."""
-    keys = torch.rand(mask.shape, generator=generator).masked_fill(~mask, 2.0)
-    idx = keys.argsort(-1)[:, : min(k, mask.shape[1])]
-    return torch.gather(points, 1, idx[..., None].expand(-1, -1, 3)), torch.gather(mask, 1, idx)
-
-
 class CloudSampler:
     """Draws training batches of partial clouds from per-shape point pools.
 

@@ -75,7 +75,8 @@ def evaluate_model(
             n_trials = 1 if frac == 1.0 else trials
             clouds = [make_partial(inp, "full" if frac == 1.0 else kind, frac, rng) for _ in range(n_trials)]
             z = model.encode_codes(clouds)
-            recs = {"": model.sample_from_codes(z, n_points, seed=seed, truncate=truncate, in_plane=in_plane)}
+            refined = model.refine_codes(clouds, z, seed=seed)  # the weights' refine_steps (0: z itself)
+            recs = {"": model.sample_from_codes(refined, n_points, seed=seed, truncate=truncate, in_plane=in_plane)}
             if model.memory is not None:
                 b, zc, bc = complete_codes(model, z)
                 recs["_hopfield"] = model.sample_from_codes(
@@ -95,6 +96,7 @@ def evaluate_model(
     summary: dict = {
         "truncate": model.cfg.sample_truncation if truncate is None else truncate,
         "in_plane": model.cfg.sample_in_plane if in_plane is None else in_plane,
+        "refine_steps": model.cfg.refine_steps,
         "n_shapes": len(rows),
         "n_points": n_points,
         "gt_points": gt_points,

@@ -23,6 +23,7 @@ from typing import Sequence
 import numpy as np
 import torch
 
+from drake_tactile.checksums import sha256_file
 from drake_tactile.resources import station_encoder_dir
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.data import Shape, contact_like, sample_surface, station_shapes
@@ -160,6 +161,13 @@ def refinement_table(
     fixed (the encoder's in its config)."""
     from drake_tactile.shape.train import corpus_shapes
 
+    if model not in ("Ours", *BASELINES):
+        raise ValueError(f"model {model!r} must be Ours or a baseline ({', '.join(BASELINES)})")
+    if (model == "Ours") != (baseline_weights is None):
+        raise ValueError(
+            f"the refinement table of {model!r} needs baseline_weights for a baseline and none for Ours "
+            f"(got {str(baseline_weights)!r})"
+        )
     out = Path(out)
     ours = ShapeBeliefModel.from_pretrained(encoder_dir)
     clouds = evaluation_clouds(corpus_shapes(test_spec))
@@ -169,13 +177,14 @@ def refinement_table(
         codes = {kind: [ours.encode_codes(b) for b in bs] for kind, bs in batches.items()}
 
         def predict(kind: str, steps: int, lr: float) -> list[np.ndarray]:
-            z = np.concatenate([ours.refine_codes(b, z, steps, lr or None) for b, z in zip(batches[kind], codes[kind])])
+            lr_or_config = lr if steps else None  # the unrefined row has no learning rate
+            z = np.concatenate(
+                [ours.refine_codes(b, z, steps, lr_or_config) for b, z in zip(batches[kind], codes[kind])]
+            )
             return list(ours.sample_from_codes(z, PRED_POINTS, seed=1))
 
         described = f"`{encoder_dir}`"
     else:
-        if baseline_weights is None:
-            raise ValueError(f"the refinement table of baseline {model!r} needs its weights (baseline_weights)")
         net = load_baseline_net(model, Path(baseline_weights))
 
         def predict(kind: str, steps: int, lr: float) -> list[np.ndarray]:
@@ -267,7 +276,7 @@ def load_baseline_net(name: str, path: Path) -> torch.nn.Module:
     if not path.is_file():
         raise FileNotFoundError(
             f"{str(path)!r} does not exist: a baseline's weights are written beside its part when it is "
-            "trained (drake-tactile encoder-corpus-table --models NAME)"
+            "trained: move its part (NAME.npz) away, so that the corpus table trains it again and keeps them"
         )
     net = DECODER_BASELINES[name]()
     net.load_state_dict(load_file(str(path)))
@@ -279,7 +288,8 @@ def baseline_predictions(
 ) -> list[np.ndarray]:
     """A trained baseline's 1,024-point predictions (object frame, m) for ``inputs``, with
     each code refined to its cloud by ``refinement`` = (Adam steps, learning rate) when
-    given (``predict_pointset``; 256-point subsets, as ``ShapeBeliefModel.refine_codes``)."""
+    given (``predict_pointset``, on subsets of ``cfg.points_per_cloud`` points, as
+    ``ShapeBeliefModel.refine_codes``)."""
     from drake_tactile.shape.baselines import predict_pointset
 
     steps, lr = refinement or (0, 0.01)
@@ -411,6 +421,9 @@ def corpus_table(
         budget_s = model.meta.get("loop_cpu_seconds")
         if budget_s is None:
             raise ValueError(f"{str(encoder_dir)!r} records no loop_cpu_seconds; give budget_s")
+    for name in baseline_refinements or {}:
+        if name not in models or name == "Ours":
+            raise ValueError(f"a refinement for {name!r}, which is not a baseline of this table ({', '.join(models)})")
     test = corpus_shapes(test_spec)
     clouds = evaluation_clouds(test)
     pools = None
@@ -443,16 +456,19 @@ def corpus_table(
             }
         parts[name] = _save_part(path, preds, info, key)
     for name, (steps, lr) in (baseline_refinements or {}).items():
-        if name not in models or name == "Ours":
-            raise ValueError(f"a refinement for {name!r}, which is not a baseline of this table ({', '.join(models)})")
+        weights = out / "parts" / f"{name}.safetensors"
+        net = load_baseline_net(name, weights)
         path = out / "parts" / f"{name}_refined.npz"
-        key = {**_part_key(name, Path(encoder_dir), cfg, test_spec, budget_s), "refinement": [steps, lr]}
+        key = {
+            **_part_key(name, Path(encoder_dir), cfg, test_spec, budget_s),
+            "refinement": [steps, lr],
+            "weights_sha256": sha256_file(weights),  # the weights it was refined from
+        }
         refined = _load_part(path, key)
         if refined is None:
-            net = load_baseline_net(name, out / "parts" / f"{name}.safetensors")
             preds = {kind: baseline_predictions(net, cfg, clouds[kind], (steps, lr)) for kind in ("full", "touches")}
             refined = _save_part(path, preds, {**parts[name][1], "refine_steps": steps, "refine_lr": lr}, key)
-        parts[f"{name}, codes refined"] = refined
+        parts[f"{name}, codes refined ({steps} steps, lr {lr:g})"] = refined
     oracle = [sample_surface(s.mesh, PRED_POINTS, seed=5000 + i) for i, s in enumerate(test)]
     table = [{"model": "oracle (true 1,024-point sample)", **_scores({"full": oracle}, clouds["truth"])}]
     for name, (preds, info) in parts.items():
@@ -517,7 +533,7 @@ def write_markdown(path: str | Path, result: dict) -> Path:
         lines += [
             f"Ours is drawn from its GMM with sample_truncation {d['sample_truncation']:g} and sample_in_plane "
             f"{str(d['sample_in_plane']).lower()}{refined}; the station encoder of the last line with its own "
-            "weights' decoding.",
+            "weights' decoding." + (" The memory ablation's codes are not refined." if refined else ""),
             "",
         ]
     lines += [

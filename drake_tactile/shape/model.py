@@ -29,10 +29,11 @@ from drake_tactile.checksums import CHECKSUM_KEY, checksums, load_safetensors, r
 from drake_tactile.errors import InputError, WeightsFileError
 from drake_tactile.shape.baselines import POINTNET_CODE
 from drake_tactile.shape.config import EncoderConfig
-from drake_tactile.shape.data import pad_clouds, random_subsets
+from drake_tactile.shape.data import pad_clouds
 from drake_tactile.shape.encoder import ShapeVAE, reconstruction_terms
 from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
 from drake_tactile.shape.projection import denormalize_points, prepare_cloud
+from drake_tactile.shape.refine import refine
 
 FORMAT = "drake-tactile-shape-belief/1"
 WEIGHTS_FILE = "model.safetensors"
@@ -228,46 +229,39 @@ class ShapeBeliefModel:
         lr: float | None = None,
         seed: int = 0,
     ) -> np.ndarray:
-        """Codes (B, D) refined to their clouds (workspace frame, m): ``steps`` Adam steps
-        of learning rate ``lr`` (None: the config's ``refine_steps``, ``refine_lr``) on the
-        codes alone, from ``z`` (default: mu_z of the clouds), minimising each cloud's
-        training loss under the decoder: the GMM's mean negative log-likelihood of the
-        cloud, ``chamfer_weight`` times the Chamfer term of samples drawn with the
-        weights' decoding, and ``kl_weight`` |z|^2 / 2. Each step scores a random subset of
-        ``points_per_cloud`` of the cloud's points (the training inputs' size: a step's cost
-        does not grow with the cloud); subsets and samples are seeded by ``seed``. The
-        encoder amortises this fit over all clouds; refining closes part of its gap for
-        one. A cloud with no points in the workspace keeps its code."""
+        """Codes (B, D) refined to their clouds (workspace frame, m) by
+        ``drake_tactile.shape.refine.refine``: ``steps`` Adam steps of learning rate ``lr``
+        (None: the config's ``refine_steps``, ``refine_lr``) on the codes alone, from ``z``
+        (default: mu_z of the clouds). Each step scores a random subset of
+        ``points_per_cloud`` of the cloud's points (the training inputs' size) by the
+        training loss's terms under the decoder: the GMM's mean negative log-likelihood,
+        ``chamfer_weight`` times the Chamfer term of samples drawn with the weights'
+        decoding, and ``kl_weight`` |z|^2 / 2 in place of the KL term (the prior of a
+        point code). Seeded by ``seed``; a cloud with no points in the workspace keeps its code."""
         c = self.cfg
         steps = c.refine_steps if steps is None else steps
         lr = c.refine_lr if lr is None else lr
-        z = self.encode_codes(clouds) if z is None else np.array(z, dtype=np.float32)
+        z = self.encode_codes(clouds) if z is None else np.asarray(z, dtype=np.float32)
+        if len(z) != len(clouds):
+            raise ValueError(f"{len(z)} codes for {len(clouds)} clouds; give one code per cloud")
         pts, _ = self._normalised(clouds)
-        keep = [i for i, p in enumerate(pts) if len(p)]
-        if steps == 0 or not keep:
-            return z
-        with torch.inference_mode(False), torch.enable_grad():
-            target, mask = pad_clouds([pts[i] for i in keep])
-            code = torch.tensor(z[keep], requires_grad=True)
-            opt = torch.optim.Adam([code], lr=lr)
-            g = torch.Generator().manual_seed(seed)
-            for _ in range(steps):
-                nll, chamfer = reconstruction_terms(
-                    self.vae.decode(code),
-                    *random_subsets(target, mask, c.points_per_cloud, g),
-                    c.chamfer_weight,
-                    c.chamfer_points,
-                    generator=g,
-                    truncate=c.sample_truncation or None,
-                    in_plane=c.sample_in_plane,
-                )
-                loss = nll + c.kl_weight * 0.5 * code.pow(2).sum(-1).mean()
-                if chamfer is not None:
-                    loss = loss + c.chamfer_weight * chamfer
-                (code.grad,) = torch.autograd.grad(loss, code)
-                opt.step()
-        z[keep] = code.detach().numpy()
-        return z
+        target, mask = pad_clouds(pts)
+
+        def loss(code: torch.Tensor, points: torch.Tensor, points_mask: torch.Tensor, g: torch.Generator):
+            nll, chamfer = reconstruction_terms(
+                self.vae.decode(code),
+                points,
+                points_mask,
+                c.chamfer_weight,
+                c.chamfer_points,
+                generator=g,
+                truncate=c.sample_truncation or None,
+                in_plane=c.sample_in_plane,
+            )
+            total = nll + c.kl_weight * 0.5 * code.pow(2).sum(-1).mean()
+            return total if chamfer is None else total + c.chamfer_weight * chamfer
+
+        return refine(torch.as_tensor(z), target, mask, loss, steps, lr, c.points_per_cloud, seed).numpy()
 
     @torch.inference_mode()
     def encode(self, points: np.ndarray | torch.Tensor) -> BeliefOutput:
@@ -328,7 +322,7 @@ class ShapeBeliefModel:
         if complete:
             z = self.encode(points).z_completed[None]
         else:
-            z = self.refine_codes([points])
+            z = self.refine_codes([points], seed=seed)
         return self.sample_from_codes(z, n, seed, truncate, in_plane)[0]
 
     @torch.inference_mode()
