@@ -517,7 +517,11 @@ class GeneralEncoderRecipe:
 GENERAL_ENCODERS: dict[str, GeneralEncoderRecipe] = {
     "general-encoder": GeneralEncoderRecipe("general"),
     "general-encoder-long": GeneralEncoderRecipe("general_long"),
-    "general-encoder-pointnet": GeneralEncoderRecipe("general_pointnet", baselines_of="general_long"),
+    "general-encoder-pointnet": GeneralEncoderRecipe(
+        "general_pointnet",
+        baselines_of="general_long",
+        baseline_refinements=(("TopNet", 100, 0.01), ("PCN", 100, 0.01), ("FoldingNet", 100, 0.01)),
+    ),
     "general-encoder-pointnet-cd1": GeneralEncoderRecipe("general_pointnet_cd1", baselines_of="general_long"),
 }
 """Each general-encoder artefact and its encoder's recipe."""
