@@ -134,24 +134,19 @@ def test_completion_patterns_of_the_wrong_shape_are_refused(general_tiny, tmp_pa
 
 
 def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, tmp_path):
+    from functools import partial
+
     from drake_tactile.shape.general import corpus_table
 
     weights = general_tiny.save_pretrained(tmp_path / "general")
     out = tmp_path / "table"
-    partial = corpus_table(
-        weights, out, test_spec="corpus:test:2", models=["Ours"], budget_s=1.0, station_dir=weights, progress=False
+    table = partial(
+        corpus_table, weights, out, test_spec="corpus:test:2", budget_s=1.0, station_dir=weights, progress=False
     )
-    assert "table" in partial and (out / "parts" / "Ours.npz").is_file()
+    first = table(models=["Ours"])
+    assert "table" in first and (out / "parts" / "Ours.npz").is_file()
     stamp = (out / "parts" / "Ours.npz").stat().st_mtime_ns
-    res = corpus_table(
-        weights,
-        out,
-        test_spec="corpus:test:2",
-        models=["Ours", "TopNet"],
-        budget_s=1.0,
-        station_dir=weights,
-        progress=False,
-    )
+    res = table(models=["Ours", "TopNet"])
     assert (out / "parts" / "Ours.npz").stat().st_mtime_ns == stamp  # reused, not recomputed
     names = [r["model"] for r in res["table"]]
     assert names[1:] == ["Ours", "TopNet"] and names[0].startswith("oracle")
@@ -162,47 +157,24 @@ def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, 
     # The baseline's weights are kept beside its part, so its codes can be refined later.
     topnet = out / "parts" / "TopNet.npz"
     stamp_topnet = topnet.stat().st_mtime_ns
-    refined = corpus_table(
-        weights,
-        out,
-        test_spec="corpus:test:2",
-        models=["Ours", "TopNet"],
-        budget_s=1.0,
-        station_dir=weights,
-        progress=False,
-        baseline_refinements={"TopNet": (3, 0.01)},
-    )
+    refined = table(models=["Ours", "TopNet"], baseline_refinements={"TopNet": (3, 0.01)})
     assert topnet.stat().st_mtime_ns == stamp_topnet  # not trained again
     rows = {r["model"]: r for r in refined["table"]}
     label = "TopNet, codes refined (3 steps, lr 0.01)"
     assert rows[label]["refine_steps"] == 3 and rows[label]["chamfer_full"] != rows["TopNet"]["chamfer_full"]
     assert label in refined["per_family_chamfer_full"] and label in (out / "corpus_table.md").read_text()
     with pytest.raises(ValueError, match="'PCN', which is not a baseline of this table"):
-        corpus_table(
-            weights,
-            out,
-            "corpus:test:2",
-            models=["Ours", "TopNet"],
-            budget_s=1.0,
-            baseline_refinements={"PCN": (3, 0.01)},
-        )
+        table(models=["Ours", "TopNet"], baseline_refinements={"PCN": (3, 0.01)})
     # A refined part is tied to the weights it was refined from.
     from drake_tactile.shape.baselines import TopNet
     from drake_tactile.shape.general import save_baseline_net
 
     save_baseline_net(TopNet(), out / "parts" / "TopNet.safetensors")
     with pytest.raises(ValueError, match="TopNet_refined.npz was made with other weights_sha256"):
-        corpus_table(
-            weights,
-            out,
-            "corpus:test:2",
-            models=["Ours", "TopNet"],
-            budget_s=1.0,
-            baseline_refinements={"TopNet": (3, 0.01)},
-        )
+        table(models=["Ours", "TopNet"], baseline_refinements={"TopNet": (3, 0.01)})
     # A part made at another budget is named, not reused or overwritten.
     with pytest.raises(ValueError, match=r"Ours.npz was made with other budget_cpu_seconds .*move it away"):
-        corpus_table(weights, out, test_spec="corpus:test:2", models=["Ours"], budget_s=2.0, station_dir=weights)
+        table(models=["Ours"], budget_s=2.0)
     assert (out / "parts" / "Ours.npz").stat().st_mtime_ns == stamp
 
 

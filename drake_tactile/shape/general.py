@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 import torch
@@ -119,23 +119,33 @@ def decoding_table(
             }
         )
     rows.sort(key=lambda r: r["chamfer_full"])
-    out.mkdir(parents=True, exist_ok=True)
-    record = {"encoder": str(encoder_dir), "test_spec": test_spec, "n_test": len(clouds["full"]), "rows": rows}
-    (out / "decoding.json").write_text(json.dumps(record, indent=2) + "\n")
-    lines = [
+    _write_choice_table(
+        out / "decoding",
+        {"encoder": str(encoder_dir), "test_spec": test_spec, "n_test": len(clouds["full"])},
+        rows,
         f"Decodings of `{encoder_dir}`'s GMM on full clouds of {len(clouds['full'])} shapes (`{test_spec}`), "
         "lowest Chamfer distance first (truncation in standard deviations, 0: none).",
-        "",
-        "| sample_truncation | sample_in_plane | CD full | F@0.01 x100 full |",
-        "|---|---|---|---|",
-    ]
-    lines += [
-        f"| {r['sample_truncation']:g} | {str(r['sample_in_plane']).lower()} | {r['chamfer_full']:.2f} "
-        f"| {100 * r['fscore_full']:.2f} |"
-        for r in rows
-    ]
-    (out / "decoding.md").write_text("\n".join(lines) + "\n")
+        [
+            ("sample_truncation", lambda r: f"{r['sample_truncation']:g}"),
+            ("sample_in_plane", lambda r: str(r["sample_in_plane"]).lower()),
+            ("CD full", lambda r: f"{r['chamfer_full']:.2f}"),
+            ("F@0.01 x100 full", lambda r: f"{100 * r['fscore_full']:.2f}"),
+        ],
+    )
     return rows
+
+
+def _write_choice_table(
+    stem: Path, record: dict, rows: list[dict], caption: str, columns: Sequence[tuple[str, Callable[[dict], str]]]
+) -> None:
+    """A table that a recipe's choice is read from: ``record`` with its ``rows`` as
+    ``STEM.json``, and ``caption`` over a Markdown table of the rows' ``columns`` (header,
+    cell of a row) as ``STEM.md``."""
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    stem.with_suffix(".json").write_text(json.dumps(record | {"rows": rows}, indent=2) + "\n")
+    lines = [caption, "", "| " + " | ".join(h for h, _ in columns) + " |", "|---" * len(columns) + "|"]
+    lines += ["| " + " | ".join(cell(r) for _, cell in columns) + " |" for r in rows]
+    stem.with_suffix(".md").write_text("\n".join(lines) + "\n")
 
 
 REFINEMENTS: tuple[tuple[int, float], ...] = ((25, 0.01), (25, 0.03), (100, 0.01), (100, 0.03))
@@ -205,27 +215,27 @@ def refinement_table(
             row[f"fscore_{kind}"] = float(np.mean(fs))
         rows.append(row)
     rows.sort(key=lambda r: r["chamfer_full"])
-    out.mkdir(parents=True, exist_ok=True)
     record = {"encoder": str(encoder_dir), "test_spec": test_spec, "n_test": n}
     if model == "Ours":
         record["decoding"] = {k: getattr(ours.cfg, k) for k in PLAIN_DECODING}
     else:
         record |= {"model": model, "baseline_weights": str(baseline_weights)}
-    (out / "refinement.json").write_text(json.dumps(record | {"rows": rows}, indent=2) + "\n")
-    lines = [
+    _write_choice_table(
+        out / "refinement",
+        record,
+        rows,
         f"Reconstructions of {described} from clouds of {n} shapes (`{test_spec}`) with the codes refined "
         f"to each cloud (Adam steps on {'z' if model == 'Ours' else 'the code'}; 0: the encoder's code), lowest "
         "Chamfer distance on full clouds first.",
-        "",
-        f"| refine_steps | refine_lr | CD full | F@0.01 x100 full | CD {TABLE_TOUCHES} touches | CPU s per cloud |",
-        "|---|---|---|---|---|---|",
-    ]
-    lines += [
-        f"| {r['refine_steps']} | {r['refine_lr']:g} | {r['chamfer_full']:.2f} | {100 * r['fscore_full']:.2f} "
-        f"| {r['chamfer_touches']:.2f} | {r['cpu_seconds_per_cloud']:.3f} |"
-        for r in rows
-    ]
-    (out / "refinement.md").write_text("\n".join(lines) + "\n")
+        [
+            ("refine_steps", lambda r: str(r["refine_steps"])),
+            ("refine_lr", lambda r: f"{r['refine_lr']:g}"),
+            ("CD full", lambda r: f"{r['chamfer_full']:.2f}"),
+            ("F@0.01 x100 full", lambda r: f"{100 * r['fscore_full']:.2f}"),
+            (f"CD {TABLE_TOUCHES} touches", lambda r: f"{r['chamfer_touches']:.2f}"),
+            ("CPU s per cloud", lambda r: f"{r['cpu_seconds_per_cloud']:.3f}"),
+        ],
+    )
     return rows
 
 
