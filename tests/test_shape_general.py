@@ -44,6 +44,27 @@ def test_masked_chamfer_ignores_padding_and_matches_a_hand_computed_value():
     assert masked_chamfer_x1000(a, b, None).item() > 1000.0  # the padding point counts without the mask
 
 
+def test_elbo_is_the_papers_terms_of_one_seeded_draw():
+    # Each term computed by hand from the same draws: z, then the GMM samples of the Chamfer term.
+    cfg = EncoderConfig(**TINY)
+    sampler = CloudSampler(shape_pools(station_shapes(["box"]), 256, cfg), 64, 0.5, 0.0, seed=0)
+    torch.manual_seed(0)
+    vae = ShapeVAE.from_config(cfg)
+    pts, mask, _ = sampler.batch(3)
+    torch.manual_seed(7)
+    terms = vae.elbo(pts, mask, 0.01, chamfer_weight=0.5, chamfer_points=16)
+    torch.manual_seed(7)
+    mu, logvar = vae.encode(pts, mask)
+    gmm = vae.decode(mu + torch.randn_like(mu) * (0.5 * logvar).exp())
+    m = mask.float()
+    nll = -((gmm.log_prob(pts) * m).sum(-1) / m.sum(-1)).mean()
+    kl = (0.5 * (mu**2 + logvar.exp() - 1 - logvar).sum(-1)).mean()
+    chamfer = masked_chamfer_x1000(gmm.sample(16), pts, mask)
+    for got, want in [(terms.nll, nll), (terms.kl, kl), (terms.chamfer, chamfer)]:
+        assert got.item() == pytest.approx(want.item(), rel=1e-6)
+    assert terms.loss.item() == pytest.approx((nll + 0.01 * kl + 0.5 * chamfer).item(), rel=1e-6)
+
+
 def test_chamfer_term_enters_the_loss_with_gradients_to_the_decoder():
     cfg = EncoderConfig(**TINY)
     sampler = CloudSampler(shape_pools(station_shapes(["box"]), 256, cfg), 64, 0.5, 0.0, seed=0)

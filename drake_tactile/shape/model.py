@@ -247,11 +247,13 @@ class ShapeBeliefModel:
             chamfer_weight = c.chamfer_weight if c.refine_chamfer_weight is None else c.refine_chamfer_weight
         if not chamfer_weight >= 0:
             raise ValueError(f"the refinement's chamfer_weight {chamfer_weight!r} must be >= 0")
-        z = self.encode_codes(clouds) if z is None else np.asarray(z, dtype=np.float32)
-        if len(z) != len(clouds):
+        if z is not None and len(z) != len(clouds):
             raise ValueError(f"{len(z)} codes for {len(clouds)} clouds; give one code per cloud")
         pts, _ = self._normalised(clouds)
         target, mask = pad_clouds(pts)
+        if z is None:
+            with torch.inference_mode():
+                z = self.vae.encode(target, mask)[0].numpy()  # encode_codes's, of the same prepared clouds
 
         def loss(code: torch.Tensor, points: torch.Tensor, points_mask: torch.Tensor, g: torch.Generator):
             nll, chamfer = reconstruction_terms(
@@ -267,7 +269,8 @@ class ShapeBeliefModel:
             total = nll + c.kl_weight * 0.5 * code.pow(2).sum(-1).mean()
             return total if chamfer is None else total + chamfer_weight * chamfer
 
-        return refine(torch.as_tensor(z), target, mask, loss, steps, lr, c.points_per_cloud, seed).numpy()
+        z = torch.as_tensor(np.asarray(z, dtype=np.float32))
+        return refine(z, target, mask, loss, steps, lr, c.points_per_cloud, seed).numpy()
 
     @torch.inference_mode()
     def encode(self, points: np.ndarray | torch.Tensor) -> BeliefOutput:
