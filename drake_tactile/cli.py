@@ -101,6 +101,7 @@ def cmd_demo(args) -> int:
         args.steps,
         base_config=config,
         seed=None if args.mean_action else args.seed,
+        encoder=args.encoder,
     )
     from drake_tactile.demo import format_summary
 
@@ -293,6 +294,12 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--steps", type=_count, default=EPISODE_STEPS, help="action steps of the policy episode")
     demo.add_argument("--seed", type=int, default=0, help="seed of the policy's sampled actions")
     demo.add_argument("--mean-action", action="store_true", help="take the policy's mean action instead of sampling")
+    demo.add_argument(
+        "--encoder",
+        default=None,
+        help="encoder weights of the belief and predicted shape for a policy without a shape input "
+        "(default models/encoder/general_pointnet; a shape policy uses its own)",
+    )
     demo.set_defaults(func=cmd_demo)
 
     train = sub.add_parser("train-policy", help="train an exploration policy with SAC (resumes by default)")

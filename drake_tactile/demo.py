@@ -7,7 +7,7 @@ import logging
 from pathlib import Path
 
 from drake_tactile.config import EPISODE_STEPS, StationConfig
-from drake_tactile.resources import models_dir, station_encoder_dir
+from drake_tactile.resources import general_encoder_dir, models_dir
 
 DEMO_SPEED = 4.0
 """The replay starts at this multiple of real time (a 120 s episode in 30 s)."""
@@ -33,20 +33,24 @@ def _hide_clutter(meshcat, station, object_name: str) -> None:
         meshcat.SetProperty("/Background", side, [0.93, 0.94, 0.96])
 
 
-def demo_legend(object_name: str) -> list[tuple[str, str]]:
-    """The legend of the demo page: (CSS colour, what it shows) for every layer."""
+def demo_legend(object_name: str, shape_from: str = "z_completed") -> list[tuple[str, str]]:
+    """The legend of the demo page: (CSS colour, what it shows) for every layer;
+    ``shape_from``: the code the predicted shape is decoded from (``meshcat_layers.shape_code``)."""
     from drake_tactile.meshcat_layers import FINGER_COLOURS, SHAPE_COLOUR
     from drake_tactile.objects import OBJECT_COLORS, USER_OBJECT_COLOR
     from drake_tactile.replay_page import _rgb_css
 
     # The object's own colour in the station: a library object's, else the mesh slot's.
     rgba = [float(c) for c in OBJECT_COLORS.get(object_name, USER_OBJECT_COLOR).split()]
+    shapes = {"z_completed": "completed shape", "z": "shape from the points touched"}
+    if shape_from not in shapes:
+        raise ValueError(f"shape_from {shape_from!r} must be one of {', '.join(shapes)}")
     return [
         ("rgb(200,200,205)", "UR5e arm and the tactile gripper (its two fingertip pads at the tips)"),
         (_rgb_css(rgba[:3]), f"the object explored: {object_name}"),
         (_rgb_css(FINGER_COLOURS["left"]), "contact points felt by the left fingertip pad (the blue pad)"),
         (_rgb_css(FINGER_COLOURS["right"]), "contact points felt by the right fingertip pad (the red pad)"),
-        (_rgb_css(SHAPE_COLOUR), "predicted shape: points of the encoder's completed shape (translucent)"),
+        (_rgb_css(SHAPE_COLOUR), f"predicted shape: points of the encoder's {shapes[shape_from]} (translucent)"),
         ("rgb(230,25,25)", "voxel map: cells found occupied (p_c > 0.5, Eq. 5); hidden at first"),
         ("rgb(235,235,235)", "voxel map: uncertain cells (p_c near 0.5, touched and swept)"),
     ]
@@ -73,6 +77,7 @@ def run_policy_demo(
     base_config: StationConfig | None = None,
     progress: bool = True,
     seed: int | None = 0,
+    encoder: str | Path | None = None,
 ) -> dict:
     """Runs ``steps`` action steps of the policy in ``policy_dir`` (default the
     committed SDP, ``models/policies/sdp``) on ``object_name``
@@ -84,13 +89,17 @@ def run_policy_demo(
     ``seed``: the policy samples its actions from SAC's distribution with this seed, as
     ``evaluate --stochastic`` (Table III) does; None takes the mean action instead.
     ``base_config``: the station (default: the one the policy was trained in, as
-    ``evaluate`` uses; the perception is always the policy's)."""
+    ``evaluate`` uses; the perception is always the policy's). ``encoder``: the weights
+    of the belief and the predicted-shape layer for a policy without a shape input
+    (default ``resources.general_encoder_dir()``, trained on the shape corpus); a policy
+    with a shape input always uses its own."""
     import numpy as np
     from pydrake.systems.analysis import Simulator
     from tqdm import tqdm
 
     from drake_tactile.coverage import SurfaceCoverage
-    from drake_tactile.exploration import make_exploration
+    from drake_tactile.exploration import load_shape_model, make_exploration
+    from drake_tactile.meshcat_layers import shape_code
     from drake_tactile.objects import load_object_mesh
     from drake_tactile.replay_page import EpisodeLog, episode_page, slim_replay
     from drake_tactile.rl.evaluate import recorded_scenario
@@ -105,8 +114,15 @@ def run_policy_demo(
         )
     saved = load_policy(policy_dir)
     policy = saved if seed is None else saved.stochastic(int(seed))
-    # A robot-only policy still gets the belief and shape layers from the station encoder.
-    encoder = policy_dir / policy.config["encoder"] if policy.config.get("encoder") else station_encoder_dir()
+    own = policy.config.get("encoder")
+    if own and encoder is not None:
+        raise ValueError(
+            f"policy {str(policy_dir)!r} reads its own encoder ({own!r}), so encoder {str(encoder)!r} cannot "
+            "replace it; an encoder is for a policy without a shape input (e.g. dr_gen_touch)"
+        )
+    # A robot-only policy still gets the belief and shape layers, from an encoder of any shape.
+    encoder = policy_dir / own if own else Path(encoder) if encoder is not None else general_encoder_dir()
+    shape_model = load_shape_model(encoder)
     trained_station, perception = recorded_scenario(saved.config)
     config = base_config or trained_station
     if object_name == "user":
@@ -127,7 +143,7 @@ def run_policy_demo(
         policy.config["observation"],
         config,
         perception,
-        shape_model=encoder,
+        shape_model=shape_model,
         policy=policy,
         meshcat=meshcat,
         layers=("contact_points", "voxels", "shape"),
@@ -184,6 +200,7 @@ def run_policy_demo(
         "object": object_name,
         "steps": steps,
         "actions": "mean" if seed is None else f"sampled (seed {seed})",
+        "encoder": str(encoder),
         "information_gain": float(diagram.GetOutputPort("cumulative_gain").Eval(context)[0]),
         "explored_cells": int(diagram.GetOutputPort("explored_cells").Eval(context)[0]),
         "contact_points": int(diagram.GetOutputPort("contact_points").Eval(context)[0]),
@@ -203,7 +220,7 @@ def run_policy_demo(
         slim_replay(meshcat.StaticHtml()),
         log,
         f"{name} policy exploring the {object_name}",
-        demo_legend(object_name),
+        demo_legend(object_name, shape_code(shape_model)),
         shown,
         speed=DEMO_SPEED,
     )
@@ -229,6 +246,7 @@ def format_summary(summary: dict) -> str:
     if "belief" in summary:
         top = sorted(summary["belief"].items(), key=lambda kv: -kv[1])[:3]
         rows.append(("belief", ", ".join(f"{n} {p:.2f}" for n, p in top)))
+    rows.append(("encoder", summary["encoder"]))
     rows += [
         ("episode page", f"{summary['html']} ({summary['html_mb']:.1f} MB; open it in a browser)"),
         ("per-step series", summary["csv"]),

@@ -7,8 +7,8 @@ the robot and the object):
   the finger whose pad touched it.
 * ``VoxelLayer``: the voxel map's observed cells, coloured by the occupancy estimate
   p_c (Eq. 5: blue free, red occupied) or by the cell entropy H(c) (Eq. 6).
-* ``ShapeLayer``: the encoder's predicted complete shape, points sampled from the GMM
-  decoded from z_completed (the Hopfield-completed code).
+* ``ShapeLayer``: the encoder's predicted shape, points sampled from the GMM decoded
+  from the code that ``shape_code`` picks for the encoder (z_completed or z).
 * ``BeliefLayer``: the belief over the reference objects, as bars beside the table,
   each behind a small copy of its object.
 
@@ -316,8 +316,8 @@ class VoxelLayer(_Layer):
 
 
 class ShapeLayer(_Layer):
-    """The encoder's predicted complete shape: ``n_points`` points sampled from the GMM
-    decoded from the input code (z_completed by default), shifted to the world by
+    """The encoder's predicted shape: ``n_points`` points sampled from the GMM decoded
+    from the input code (``add_meshcat_layers`` connects ``shape_code``'s), shifted to the world by
     ``p_WO`` (the object frame the encoder works in), ``opacity`` (1 opaque).
 
     .. pydrake_system::
@@ -467,6 +467,16 @@ def _abstract(value):
     return AbstractValue.Make(value)
 
 
+def shape_code(shape_model) -> str:
+    """The code whose decoding the predicted-shape layer draws: "z_completed" (z') for an
+    encoder whose Hopfield memory holds whole objects, which z' completes a touched one
+    to; "z" for an encoder with a completion memory (the general encoders, trained on the
+    shape corpus), whose z from touches is the closer shape on unseen objects (Chamfer
+    x1000 from 20 touches of 100 test-split shapes, general_pointnet: 17.4 from z, 44.1 from
+    z'; ``docs/general_encoder.md``)."""
+    return "z" if getattr(shape_model, "completion_memory", None) is not None else "z_completed"
+
+
 def add_meshcat_layers(
     builder,
     source,
@@ -478,9 +488,9 @@ def add_meshcat_layers(
     layers=None,
 ) -> dict:
     """Adds the layers that ``source`` (a system in ``builder`` with the exploration's
-    output ports: point_cloud, p_WC, touch; voxel_cells; z_completed, belief) can feed,
+    output ports: point_cloud, p_WC, touch; voxel_cells; z, z_completed, belief) can feed,
     connected to it. ``shape_model`` (a ShapeBeliefModel) enables the predicted-shape
-    layer. ``layers`` restricts to some of "contact_points", "voxels", "shape",
+    layer, drawn from the code ``shape_code`` picks. ``layers`` restricts to some of "contact_points", "voxels", "shape",
     "belief". Returns the added layers by name.
 
     The belief and shape layers publish every ``max(period, 0.25)`` s (they change
@@ -510,10 +520,11 @@ def add_meshcat_layers(
         builder.Connect(source.GetOutputPort("voxel_cells"), layer.GetInputPort("voxel_cells"))
         added["voxels"] = layer
     slow = max(period, 0.25)
-    if "shape" in wanted and shape_model is not None and has("z_completed") and belief_system is not None:
+    code = shape_code(shape_model) if shape_model is not None else None
+    if "shape" in wanted and code is not None and has(code) and belief_system is not None:
         p_WO = belief_system.p_WO
         layer = builder.AddNamedSystem("shape_layer", ShapeLayer(meshcat, shape_model, p_WO, slow, record))
-        builder.Connect(source.GetOutputPort("z_completed"), layer.GetInputPort("z"))
+        builder.Connect(source.GetOutputPort(code), layer.GetInputPort("z"))
         added["shape"] = layer
     if "belief" in wanted and has("belief"):
         names = [] if belief_system is None else list(belief_system.reference_names)

@@ -63,6 +63,13 @@ def station_encoder_dir() -> Path:
     return models_dir("encoder", "station")
 
 
+def general_encoder_dir() -> Path:
+    """The committed encoder trained on the shape corpus with the lowest Chamfer distance on
+    its unseen test shapes (``general_pointnet``; ``docs/general_encoder.md``): the shape
+    layer and belief of a demo whose policy has no shape input."""
+    return models_dir("encoder", "general_pointnet")
+
+
 def configs_dir(*parts: str) -> Path:
     """The ``configs/`` folder (or ``configs/<parts...>``): station scenario and training recipes."""
     return _resolve("configs", CONFIGS_ENV).joinpath(*parts)

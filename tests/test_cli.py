@@ -5,6 +5,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 from drake_tactile.cli import main
 
 
@@ -56,3 +58,27 @@ def test_policy_demo_is_seeded_and_writes_a_replay(tmp_path):
     assert a["actions"] == "sampled (seed 1)" and mean["actions"] == "mean"
     assert a["policy"] == "sdp" and set(a["belief"]) == {"box", "ball", "cylinder", "bell", "cone"}
     assert (tmp_path / "a.html").stat().st_size > 100_000
+
+
+def test_a_robot_only_policy_demo_draws_the_corpus_encoders_shape_from_z(tmp_path):
+    from drake_tactile.demo import run_policy_demo
+    from drake_tactile.exploration import load_shape_model
+    from drake_tactile.meshcat_layers import shape_code
+    from drake_tactile.resources import general_encoder_dir, models_dir, station_encoder_dir
+
+    # The station encoder's memory holds whole objects, which z' completes a touch to; the
+    # general encoder's z from touches is the closer shape on unseen objects.
+    assert shape_code(load_shape_model(station_encoder_dir())) == "z_completed"
+    assert shape_code(load_shape_model(general_encoder_dir())) == "z"
+    dr = models_dir("policies", "dr_gen_touch")
+    out = run_policy_demo(tmp_path / "dr.html", "ball", dr, steps=2, progress=False, seed=0)
+    assert out["encoder"] == str(general_encoder_dir())
+    assert set(out["belief"]) == {"box", "ball", "cylinder", "bell", "cone"}
+    assert (
+        "predicted shape: points of the encoder&#x27;s shape from the points touched"
+        in (tmp_path / "dr.html").read_text()
+    )  # the legend, escaped in the page
+    station = run_policy_demo(tmp_path / "s.html", "ball", dr, steps=2, progress=False, encoder=station_encoder_dir())
+    assert station["encoder"] == str(station_encoder_dir()) and station["contact_points"] == out["contact_points"]
+    with pytest.raises(ValueError, match="reads its own encoder"):
+        run_policy_demo(tmp_path / "x.html", "ball", steps=2, progress=False, encoder=station_encoder_dir())
