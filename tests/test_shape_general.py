@@ -91,7 +91,6 @@ def test_chamfer_term_enters_the_loss_with_gradients_to_the_decoder():
         ("sample_in_plane", "yes"),
         ("refine_steps", -1),
         ("refine_lr", 0.0),
-        ("refine_chamfer_weight", -0.1),
     ],
 )
 def test_bad_general_fields_are_named(field, value):
@@ -297,17 +296,6 @@ def test_refined_codes_fit_their_clouds_better_and_leave_the_weights_alone(gener
     np.testing.assert_array_equal(m.refine_codes(clouds, steps=0), z0)
     assert m.cfg.refine_steps == 0  # so the default is the encoder's code
     np.testing.assert_array_equal(m.refine_codes(clouds), z0)
-    # The refinement's Chamfer weight defaults to the training's and can be set apart from it.
-    same = m.refine_codes(clouds, steps=30, lr=0.03, chamfer_weight=m.cfg.chamfer_weight)
-    np.testing.assert_array_equal(same, z)
-    heavier = m.refine_codes(clouds, steps=30, lr=0.03, chamfer_weight=5.0)
-    assert not np.array_equal(heavier, z)
-    own = EncoderConfig.from_dict({**m.cfg.to_dict(), "refine_chamfer_weight": 5.0})
-    np.testing.assert_array_equal(
-        ShapeBeliefModel(own, m.vae, m.memory, m.meta).refine_codes(clouds, steps=30, lr=0.03), heavier
-    )
-    with pytest.raises(ValueError, match="chamfer_weight -1"):
-        m.refine_codes(clouds, steps=3, lr=0.03, chamfer_weight=-1.0)
 
 
 def test_reconstructions_refine_by_the_config_and_the_codes_the_policies_read_do_not(general_tiny):
@@ -331,8 +319,6 @@ def test_reconstructions_refine_by_the_config_and_the_codes_the_policies_read_do
         "refine_steps": 10,
         "refine_lr": 0.03,
     }
-    weighted = EncoderConfig.from_dict({**refined_cfg.to_dict(), "refine_chamfer_weight": 1.0})
-    assert decoding_of(weighted)["refine_chamfer_weight"] == 1.0
 
 
 def test_refinement_table_scores_every_setting_on_the_same_codes(general_tiny, tmp_path):
@@ -352,19 +338,6 @@ def test_refinement_table_scores_every_setting_on_the_same_codes(general_tiny, t
     dec = decoding_table(weights, tmp_path / "dec", "corpus:val:2")
     plain = next(r for r in dec if r["sample_truncation"] == 0 and not r["sample_in_plane"])
     assert next(r for r in rows if r["refine_steps"] == 0)["chamfer_full"] == plain["chamfer_full"]
-    # Each setting with each weight of the refinement's Chamfer term; the weights' own weight
-    # gives the row of the setting above.
-    weighted = refinement_table(
-        weights, tmp_path / "w", "corpus:val:2", refinements=REFINEMENTS[:1], chamfer_weights=[0.5, 3.0]
-    )
-    assert sorted((r["refine_steps"], r["refine_chamfer_weight"]) for r in weighted if r["refine_steps"]) == [
-        (REFINEMENTS[0][0], 0.5),
-        (REFINEMENTS[0][0], 3.0),
-    ]
-    own = next(r for r in rows if (r["refine_steps"], r["refine_lr"]) == REFINEMENTS[0])
-    assert own["refine_chamfer_weight"] == general_tiny.cfg.chamfer_weight == 0.5
-    assert next(r for r in weighted if r["refine_chamfer_weight"] == 0.5)["chamfer_full"] == own["chamfer_full"]
-    assert "| Chamfer weight |" in (tmp_path / "w" / "refinement.md").read_text()
 
 
 def test_random_subsets_keep_small_clouds_whole_and_put_padding_last():
@@ -422,15 +395,6 @@ def test_a_baselines_refinement_table_reads_its_kept_weights(general_tiny, tmp_p
         refinement_table(weights, tmp_path / "ref2", "corpus:val:2", model="TopNet")
     with pytest.raises(ValueError, match="model 'ours' must be Ours or a baseline"):
         refinement_table(weights, tmp_path / "ref2", "corpus:val:2", model="ours")
-    with pytest.raises(ValueError, match=r"chamfer_weights \[1.0\] must be weights >= 0, and only for Ours"):
-        refinement_table(
-            weights,
-            tmp_path / "ref2",
-            "corpus:val:2",
-            model="TopNet",
-            baseline_weights=tmp_path / "x",
-            chamfer_weights=[1.0],
-        )
     with pytest.raises(ValueError, match="baseline 'TopNut' must be one of"):
         load_baseline_net("TopNut", tmp_path / "parts" / "TopNet.safetensors")
     with pytest.raises(FileNotFoundError, match="written beside its part"):

@@ -105,34 +105,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=Path,
         help="a baseline's weights, parts/NAME.safetensors of the encoder's corpus table (needed with a baseline --model)",
     )
-    r.add_argument(
-        "--settings",
-        nargs="+",
-        type=_refinement_setting,
-        metavar="STEPS:LR",
-        help="the (Adam steps, learning rate) settings to compare (default 25:0.01 25:0.03 100:0.01 100:0.03)",
-    )
-    r.add_argument(
-        "--chamfer-weights",
-        nargs="+",
-        type=float,
-        metavar="W",
-        help="Ours only: each setting with each weight of the refinement's Chamfer term (default: the weights' own)",
-    )
     r.add_argument("--out", type=Path, required=True, help="output folder")
     r.set_defaults(func=cmd_refinement_table)
-
-
-def _refinement_setting(text: str) -> tuple[int, float]:
-    """``STEPS:LR`` -> (steps, lr), for ``--settings``."""
-    try:
-        steps, lr = text.split(":")
-        setting = int(steps), float(lr)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"setting {text!r} must be STEPS:LR, e.g. 100:0.03") from None
-    if setting[0] < 1 or not setting[1] > 0:
-        raise argparse.ArgumentTypeError(f"setting {text!r} needs steps >= 1 and a learning rate > 0")
-    return setting
 
 
 def _train_command(args: argparse.Namespace) -> str:
@@ -270,21 +244,18 @@ def cmd_decoding_table(args: argparse.Namespace) -> int:
 
 
 def cmd_refinement_table(args: argparse.Namespace) -> int:
-    """``encoder-refinement-table``: every refinement setting (``REFINEMENTS`` by default)
-    on the same codes."""
+    """``encoder-refinement-table``: every refinement of ``REFINEMENTS`` on the same codes."""
     import torch
 
-    from drake_tactile.shape.general import REFINEMENTS, refinement_table
+    from drake_tactile.shape.general import refinement_table
 
     torch.set_num_threads(1)
     rows = refinement_table(
         args.weights or models_dir("encoder", "general"),
         args.out,
         test_spec=args.test,
-        refinements=args.settings or REFINEMENTS,
         model=args.model,
         baseline_weights=args.baseline_weights,
-        chamfer_weights=args.chamfer_weights,
     )
     print(json.dumps({"out": str(args.out), "rows": rows}))
     return 0

@@ -74,9 +74,6 @@ class EncoderConfig:
     codes that the policies and the memories read, and the memory ablation's, are not refined."""
     refine_lr: float = 0.01
     """Adam's learning rate of the code refinement (``refine_steps``)."""
-    refine_chamfer_weight: float | None = None
-    """Weight of the Chamfer term in the refinement's loss (None: ``chamfer_weight``, the
-    training's; the weights are the same either way)."""
 
     # --- ELBO (Eq. 4) ---
     kl_weight: float = 1e-3
@@ -200,10 +197,6 @@ class EncoderConfig:
             raise ValueError(f"refine_steps {self.refine_steps!r} must be an integer >= 0 (0: no refinement)")
         if not self.refine_lr > 0:
             raise ValueError(f"refine_lr {self.refine_lr!r} must be > 0")
-        if self.refine_chamfer_weight is not None and not self.refine_chamfer_weight >= 0:
-            raise ValueError(
-                f"refine_chamfer_weight {self.refine_chamfer_weight!r} must be >= 0, or null for chamfer_weight"
-            )
         if self.kl_weight < 0 or self.kl_warmup_steps < 0:
             raise ValueError(f"kl_weight {self.kl_weight!r} and kl_warmup_steps {self.kl_warmup_steps!r} must be >= 0")
         if not self.hopfield_beta >= 0:

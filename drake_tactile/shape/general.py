@@ -76,13 +76,11 @@ PLAIN_DECODING = {"sample_truncation": 0.0, "sample_in_plane": False}
 
 def decoding_of(cfg: EncoderConfig) -> dict | None:
     """How the config turns a cloud into a reconstruction: ``PLAIN_DECODING``'s fields, and
-    ``refine_steps``, ``refine_lr`` (and ``refine_chamfer_weight`` when set) when it refines
-    codes; None for the plain GMM of unrefined codes."""
+    ``refine_steps`` and ``refine_lr`` when it refines codes; None for the plain GMM of
+    unrefined codes."""
     decoding = {k: getattr(cfg, k) for k in PLAIN_DECODING}
     if cfg.refine_steps:
         decoding |= {"refine_steps": cfg.refine_steps, "refine_lr": cfg.refine_lr}
-        if cfg.refine_chamfer_weight is not None:
-            decoding["refine_chamfer_weight"] = cfg.refine_chamfer_weight
     return None if decoding == PLAIN_DECODING else decoding
 
 
@@ -161,18 +159,16 @@ def refinement_table(
     refinements: Sequence[tuple[int, float]] = REFINEMENTS,
     model: str = "Ours",
     baseline_weights: str | Path | None = None,
-    chamfer_weights: Sequence[float] | None = None,
 ) -> list[dict]:
     """Chamfer x1000 and F-score@0.01 of reconstructions from full clouds and from 20
     touches of ``test_spec`` with the codes refined by each (steps, lr) setting, beside the
     unrefined codes (steps 0); CPU seconds per cloud of the refinement of full clouds.
     ``model`` "Ours": the encoder's, with its weights' sampling and the clouds, codes and
-    draws of ``decoding_table``, each setting with each weight of the refinement's Chamfer
-    term in ``chamfer_weights`` (None: the weights' own); a baseline name: that baseline
-    with the weights ``baseline_weights`` (``parts/NAME.safetensors`` of a corpus table of
-    the encoder), its code refined by ``predict_pointset`` (on the Chamfer distance alone).
-    ``OUT/refinement.{json,md}``, lowest Chamfer distance on full clouds first. A model's
-    refinement is chosen from this table and then fixed (the encoder's in its config)."""
+    draws of ``decoding_table``; a baseline name: that baseline with the weights
+    ``baseline_weights`` (``parts/NAME.safetensors`` of a corpus table of the encoder), its
+    code refined by ``predict_pointset``. ``OUT/refinement.{json,md}``, lowest Chamfer
+    distance on full clouds first. A model's refinement is chosen from this table and then
+    fixed (the encoder's in its config)."""
     from drake_tactile.shape.train import corpus_shapes
 
     if model not in ("Ours", *BASELINES):
@@ -182,11 +178,6 @@ def refinement_table(
             f"the refinement table of {model!r} needs baseline_weights for a baseline and none for Ours "
             f"(got {str(baseline_weights)!r})"
         )
-    if chamfer_weights is not None and (model != "Ours" or not chamfer_weights or min(chamfer_weights) < 0):
-        raise ValueError(
-            f"chamfer_weights {chamfer_weights!r} must be weights >= 0, and only for Ours (a baseline's "
-            f"refinement minimises the Chamfer distance alone; model {model!r})"
-        )
     out = Path(out)
     ours = ShapeBeliefModel.from_pretrained(encoder_dir)
     clouds = evaluation_clouds(corpus_shapes(test_spec))
@@ -194,37 +185,29 @@ def refinement_table(
     if model == "Ours":
         batches = {kind: [clouds[kind][j : j + 32] for j in range(0, n, 32)] for kind in ("full", "touches")}
         codes = {kind: [ours.encode_codes(b) for b in bs] for kind, bs in batches.items()}
-        own = ours.cfg.chamfer_weight if ours.cfg.refine_chamfer_weight is None else ours.cfg.refine_chamfer_weight
-        settings = [(s, lr, w) for s, lr in refinements for w in (chamfer_weights or [own])]
 
-        def predict(kind: str, steps: int, lr: float, weight: float | None) -> list[np.ndarray]:
+        def predict(kind: str, steps: int, lr: float) -> list[np.ndarray]:
             lr_or_config = lr if steps else None  # the unrefined row has no learning rate
             z = np.concatenate(
-                [
-                    ours.refine_codes(b, z, steps, lr_or_config, chamfer_weight=weight)
-                    for b, z in zip(batches[kind], codes[kind])
-                ]
+                [ours.refine_codes(b, z, steps, lr_or_config) for b, z in zip(batches[kind], codes[kind])]
             )
             return list(ours.sample_from_codes(z, PRED_POINTS, seed=1))
 
         described = f"`{encoder_dir}`"
     else:
         net = load_baseline_net(model, Path(baseline_weights))
-        settings = [(s, lr, None) for s, lr in refinements]
 
-        def predict(kind: str, steps: int, lr: float, weight: float | None) -> list[np.ndarray]:
+        def predict(kind: str, steps: int, lr: float) -> list[np.ndarray]:
             return baseline_predictions(net, ours.cfg, clouds[kind], (steps, lr) if steps else None)
 
         described = f"{model} (`{baseline_weights}`)"
-    predict("full", 1, 0.01, None)  # warm-up, so the first row's time is like the others'
+    predict("full", 1, 0.01)  # warm-up, so the first row's time is like the others'
     rows = []
-    for steps, lr, weight in [(0, 0.0, None), *settings]:
+    for steps, lr in [(0, 0.0), *refinements]:
         row: dict = {"refine_steps": steps, "refine_lr": lr}
-        if model == "Ours":
-            row["refine_chamfer_weight"] = weight
         for kind in ("full", "touches"):
             cpu0 = time.process_time()
-            preds = predict(kind, steps, lr, weight)
+            preds = predict(kind, steps, lr)
             if kind == "full":
                 row["cpu_seconds_per_cloud"] = (time.process_time() - cpu0) / n
             cds, fs = score(preds, clouds["truth"])
@@ -237,19 +220,6 @@ def refinement_table(
         record["decoding"] = {k: getattr(ours.cfg, k) for k in PLAIN_DECODING}
     else:
         record |= {"model": model, "baseline_weights": str(baseline_weights)}
-    columns = [
-        ("refine_steps", lambda r: str(r["refine_steps"])),
-        ("refine_lr", lambda r: f"{r['refine_lr']:g}"),
-    ]
-    if model == "Ours":
-        weight = "refine_chamfer_weight"
-        columns.append(("Chamfer weight", lambda r: "" if r[weight] is None else f"{r[weight]:g}"))
-    columns += [
-        ("CD full", lambda r: f"{r['chamfer_full']:.2f}"),
-        ("F@0.01 x100 full", lambda r: f"{100 * r['fscore_full']:.2f}"),
-        (f"CD {TABLE_TOUCHES} touches", lambda r: f"{r['chamfer_touches']:.2f}"),
-        ("CPU s per cloud", lambda r: f"{r['cpu_seconds_per_cloud']:.3f}"),
-    ]
     _write_choice_table(
         out / "refinement",
         record,
@@ -257,7 +227,14 @@ def refinement_table(
         f"Reconstructions of {described} from clouds of {n} shapes (`{test_spec}`) with the codes refined "
         f"to each cloud (Adam steps on {'z' if model == 'Ours' else 'the code'}; 0: the encoder's code), lowest "
         "Chamfer distance on full clouds first.",
-        columns,
+        [
+            ("refine_steps", lambda r: str(r["refine_steps"])),
+            ("refine_lr", lambda r: f"{r['refine_lr']:g}"),
+            ("CD full", lambda r: f"{r['chamfer_full']:.2f}"),
+            ("F@0.01 x100 full", lambda r: f"{100 * r['fscore_full']:.2f}"),
+            (f"CD {TABLE_TOUCHES} touches", lambda r: f"{r['chamfer_touches']:.2f}"),
+            ("CPU s per cloud", lambda r: f"{r['cpu_seconds_per_cloud']:.3f}"),
+        ],
     )
     return rows
 

@@ -228,7 +228,6 @@ class ShapeBeliefModel:
         steps: int | None = None,
         lr: float | None = None,
         seed: int = 0,
-        chamfer_weight: float | None = None,
     ) -> np.ndarray:
         """Codes (B, D) refined to their clouds (workspace frame, m) by
         ``drake_tactile.shape.refine.refine``: ``steps`` Adam steps of learning rate ``lr``
@@ -236,17 +235,12 @@ class ShapeBeliefModel:
         (default: mu_z of the clouds). Each step scores a random subset of
         ``points_per_cloud`` of the cloud's points (the training inputs' size) by the
         training loss's terms under the decoder: the GMM's mean negative log-likelihood,
-        ``chamfer_weight`` (None: the config's ``refine_chamfer_weight``, else the training's
-        ``chamfer_weight``) times the Chamfer term of samples drawn with the weights'
+        ``chamfer_weight`` times the Chamfer term of samples drawn with the weights'
         decoding, and ``kl_weight`` |z|^2 / 2 in place of the KL term (the prior of a
         point code). Seeded by ``seed``; a cloud with no points in the workspace keeps its code."""
         c = self.cfg
         steps = c.refine_steps if steps is None else steps
         lr = c.refine_lr if lr is None else lr
-        if chamfer_weight is None:
-            chamfer_weight = c.chamfer_weight if c.refine_chamfer_weight is None else c.refine_chamfer_weight
-        if not chamfer_weight >= 0:
-            raise ValueError(f"the refinement's chamfer_weight {chamfer_weight!r} must be >= 0")
         if z is not None and len(z) != len(clouds):
             raise ValueError(f"{len(z)} codes for {len(clouds)} clouds; give one code per cloud")
         pts, _ = self._normalised(clouds)
@@ -260,14 +254,14 @@ class ShapeBeliefModel:
                 self.vae.decode(code),
                 points,
                 points_mask,
-                chamfer_weight,
+                c.chamfer_weight,
                 c.chamfer_points,
                 generator=g,
                 truncate=c.sample_truncation or None,
                 in_plane=c.sample_in_plane,
             )
             total = nll + c.kl_weight * 0.5 * code.pow(2).sum(-1).mean()
-            return total if chamfer is None else total + chamfer_weight * chamfer
+            return total if chamfer is None else total + c.chamfer_weight * chamfer
 
         z = torch.as_tensor(np.asarray(z, dtype=np.float32))
         return refine(z, target, mask, loss, steps, lr, c.points_per_cloud, seed).numpy()
