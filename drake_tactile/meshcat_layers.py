@@ -317,8 +317,8 @@ class VoxelLayer(_Layer):
 
 class ShapeLayer(_Layer):
     """The encoder's predicted shape: ``n_points`` points sampled from the GMM decoded
-    from the input code (``add_meshcat_layers`` connects ``shape_code``'s), shifted to the world by
-    ``p_WO`` (the object frame the encoder works in), ``opacity`` (1 opaque).
+    from the input code (``add_meshcat_layers`` connects ``shape_code``'s), shifted to
+    the world by ``p_WO`` (the object frame the encoder works in), ``opacity`` (1 opaque).
 
     .. pydrake_system::
 
@@ -490,8 +490,8 @@ def add_meshcat_layers(
     """Adds the layers that ``source`` (a system in ``builder`` with the exploration's
     output ports: point_cloud, p_WC, touch; voxel_cells; z, z_completed, belief) can feed,
     connected to it. ``shape_model`` (a ShapeBeliefModel) enables the predicted-shape
-    layer, drawn from the code ``shape_code`` picks. ``layers`` restricts to some of "contact_points", "voxels", "shape",
-    "belief". Returns the added layers by name.
+    layer, drawn from the code ``shape_code`` picks. ``layers`` restricts to some of
+    "contact_points", "voxels", "shape", "belief". Returns the added layers by name.
 
     The belief and shape layers publish every ``max(period, 0.25)`` s (they change
     once per action step at most).
