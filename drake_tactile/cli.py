@@ -201,7 +201,14 @@ def cmd_evaluate(args) -> int:
         check_mesh_size(args.size)
     except ValueError as e:
         raise ValueError(f"--size: {e}") from None
-    old = ev.load_results_for_update(args.out, args.objects, args.trials, args.size) if args.update else {}
+    settings = ev.evaluation_settings(args.trials, args.seed, args.episode_steps, args.stochastic, args.size)
+    done = Path(args.out) / "results.json"
+    if done.is_file() and not (args.update or args.overwrite):
+        raise FileExistsError(
+            f"{done} already holds an evaluation; pass --update to merge these policies' columns into it, "
+            "--overwrite to replace it, or another --out"
+        )
+    old = ev.load_results_for_update(args.out, args.objects, args.trials, args.size, settings) if args.update else {}
     parts = Path(args.out) / "parts"  # finished cells, kept until the table is written
     if args.no_resume and parts.is_dir():
         shutil.rmtree(parts)
@@ -222,6 +229,7 @@ def cmd_evaluate(args) -> int:
     if old:
         results = ev.merge_results(old, results)
     paths = ev.write_table3(results, args.out)
+    paths["settings"] = ev.write_settings(args.out, settings)
     shutil.rmtree(parts, ignore_errors=True)
     summary = ev.summarize(results)
     if "sdp" in args.policies and args.belief_plot and "box" in args.objects:
@@ -287,11 +295,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo = sub.add_parser("demo", help="explore an object and write a Meshcat HTML replay")
     _add_station_args(demo)
-    demo.add_argument("--html", default="out/demo.html", help="output HTML file")
+    demo.add_argument(
+        "--html", default="out/demo.html", help="output HTML file, the per-step CSV beside it (default out/demo.html)"
+    )
     demo.add_argument("--grid", type=_count, default=3, help="touches per side of the scripted poke grid")
     demo.add_argument("--scripted", action="store_true", help="scripted poke grid instead of a trained policy")
-    demo.add_argument("--policy", default=None, help="policy directory (default models/policies/sdp)")
-    demo.add_argument("--steps", type=_count, default=EPISODE_STEPS, help="action steps of the policy episode")
+    demo.add_argument("--policy", default=None, help="policy directory, or a name under models/policies (default sdp)")
+    demo.add_argument(
+        "--steps",
+        type=_count,
+        default=EPISODE_STEPS,
+        help=f"action steps of the policy episode (default {EPISODE_STEPS})",
+    )
     demo.add_argument("--seed", type=int, default=0, help="seed of the policy's sampled actions")
     demo.add_argument("--mean-action", action="store_true", help="take the policy's mean action instead of sampling")
     demo.add_argument(
@@ -419,11 +434,11 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"largest extent (m) mesh files are fitted to (default {DEFAULT_MESH_SIZE}); "
         "library objects and corpus shapes keep their own sizes",
     )
-    ev.add_argument("--trials", type=int, default=10)
-    ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument("--trials", type=_count, default=10, help="episodes per (policy, object) cell (default 10)")
+    ev.add_argument("--seed", type=int, default=0, help="trial k of every cell is seeded with SEED + k (default 0)")
     ev.add_argument(
         "--workers",
-        type=int,
+        type=_count,
         default=1,
         help="processes to spread the (policy, object) pairs over (the results do not depend on it)",
     )
@@ -432,9 +447,14 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="trained policies sample their actions (seeded per trial) instead of the mean action",
     )
-    ev.add_argument("--episode-steps", type=int, default=EPISODE_STEPS)
+    ev.add_argument(
+        "--episode-steps",
+        type=_count,
+        default=EPISODE_STEPS,
+        help=f"action steps per episode (default {EPISODE_STEPS})",
+    )
     ev.add_argument("--policies-dir", default=None, help="folder of policy directories (default models/policies)")
-    ev.add_argument("--out", default="out/evaluation", help="output directory")
+    ev.add_argument("--out", default="out/evaluation", help="output directory (default out/evaluation)")
     ev.add_argument(
         "--no-belief-plot",
         dest="belief_plot",
@@ -445,7 +465,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--update",
         action="store_true",
         help="merge into the results.json in --out: these policies' columns are replaced, "
-        "the others kept (same objects and --trials required)",
+        "the others kept (same objects, --trials, --seed, --episode-steps, --stochastic and --size required)",
+    )
+    ev.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the results already in --out (without it, an --out holding results is refused)",
     )
     ev.add_argument(
         "--no-resume",
@@ -479,9 +504,16 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (InputError, ConfigError, ValueError, FileNotFoundError) as e:  # bad input: its message, no traceback
+    except (InputError, ConfigError, ValueError, FileNotFoundError, FileExistsError) as e:  # bad input: no traceback
         print(f"drake-tactile {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(
+            f"drake-tactile {args.command}: interrupted; what was saved is kept "
+            "(train-policy, evaluate and reproduce go on from it when run again)",
+            file=sys.stderr,
+        )
+        return 130
 
 
 if __name__ == "__main__":

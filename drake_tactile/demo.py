@@ -7,7 +7,7 @@ import logging
 from pathlib import Path
 
 from drake_tactile.config import EPISODE_STEPS, StationConfig
-from drake_tactile.resources import general_encoder_dir, models_dir
+from drake_tactile.resources import general_encoder_dir
 
 DEMO_SPEED = 4.0
 """The replay starts at this multiple of real time (a 120 s episode in 30 s)."""
@@ -60,11 +60,12 @@ def trained_station(policy_dir: str | Path | None = None) -> StationConfig:
     """The station the policy in ``policy_dir`` (default the committed SDP) was trained in
     (``rl.evaluate.recorded_scenario``); the defaults when it has no policy.json (the demo
     then says what is missing)."""
-    from drake_tactile.rl.evaluate import recorded_scenario
+    from drake_tactile.rl.evaluate import policy_directory, recorded_scenario
     from drake_tactile.rl.policy_io import load_policy
 
-    policy_dir = Path(policy_dir) if policy_dir is not None else models_dir("policies", "sdp")
-    if not (policy_dir / "policy.json").is_file():
+    try:
+        policy_dir = policy_directory(policy_dir if policy_dir is not None else "sdp")
+    except FileNotFoundError:
         return StationConfig()
     return recorded_scenario(load_policy(policy_dir).config)[0]
 
@@ -79,8 +80,8 @@ def run_policy_demo(
     seed: int | None = 0,
     encoder: str | Path | None = None,
 ) -> dict:
-    """Runs ``steps`` action steps of the policy in ``policy_dir`` (default the
-    committed SDP, ``models/policies/sdp``) on ``object_name``
+    """Runs ``steps`` action steps of the policy ``policy_dir`` (a policy directory or a
+    name under ``models/policies``; default the committed SDP, ``sdp``) on ``object_name``
     in a plain Simulator (PolicySystem closing the loop, no gym), records the episode in
     Meshcat and writes the episode page (``drake_tactile.replay_page``: the slimmed
     replay, its legend, belief bars and plots) to ``html_path``, and the per-step
@@ -102,16 +103,16 @@ def run_policy_demo(
     from drake_tactile.meshcat_layers import shape_code
     from drake_tactile.objects import load_object_mesh
     from drake_tactile.replay_page import EpisodeLog, episode_page, slim_replay
-    from drake_tactile.rl.evaluate import recorded_scenario
+    from drake_tactile.rl.evaluate import policy_directory, recorded_scenario
     from drake_tactile.rl.policy_io import load_policy
     from drake_tactile.viz import start_meshcat
 
-    policy_dir = Path(policy_dir) if policy_dir is not None else models_dir("policies", "sdp")
-    if not (policy_dir / "policy.json").is_file():
+    try:
+        policy_dir = policy_directory(policy_dir if policy_dir is not None else "sdp")
+    except FileNotFoundError as e:
         raise FileNotFoundError(
-            f"no policy at {str(policy_dir)!r} (policy.json missing); train one with "
-            "`drake-tactile train-policy` or run `drake-tactile demo --scripted`"
-        )
+            f"{e}; train one with `drake-tactile train-policy` or run `drake-tactile demo --scripted`"
+        ) from None
     saved = load_policy(policy_dir)
     policy = saved if seed is None else saved.stochastic(int(seed))
     own = policy.config.get("encoder")
@@ -121,7 +122,7 @@ def run_policy_demo(
             "replace it; an encoder is for a policy without a shape input (e.g. dr_gen_touch)"
         )
     # A robot-only policy still gets the belief and shape layers, from an encoder of any shape.
-    encoder = policy_dir / own if own else Path(encoder) if encoder is not None else general_encoder_dir()
+    encoder = (policy_dir / own if own else Path(encoder) if encoder is not None else general_encoder_dir()).resolve()
     shape_model = load_shape_model(encoder)
     trained_station, perception = recorded_scenario(saved.config)
     config = base_config or trained_station
@@ -130,6 +131,8 @@ def run_policy_demo(
     else:
         config = dataclasses.replace(config, objects=[object_name], object=object_name)
     config.validate()
+    # A mesh file's row name, as evaluate's (mesh:STEM); "user" is the station's slot.
+    label = f"mesh:{Path(config.user_mesh).stem}" if object_name == "user" else object_name
     drake_log = logging.getLogger("drake")
     level = drake_log.level
     drake_log.setLevel(logging.WARNING)  # no "Meshcat listening..." line: the page is the output
@@ -173,7 +176,7 @@ def run_policy_demo(
     period = config.action_period
     for k in tqdm(
         range(steps),
-        desc=f"{policy.config.get('name', 'policy')} exploring {object_name}",
+        desc=f"{policy.config.get('name', 'policy')} exploring {label}",
         unit="step",
         disable=not progress,
         leave=False,
@@ -197,7 +200,7 @@ def run_policy_demo(
     name = policy.config.get("name", policy_dir.name)
     summary = {
         "policy": name,
-        "object": object_name,
+        "object": label,
         "steps": steps,
         "actions": "mean" if seed is None else f"sampled (seed {seed})",
         "encoder": str(encoder),
@@ -210,7 +213,7 @@ def run_policy_demo(
         summary["belief"] = dict(zip(log.belief_names, np.round(log.belief[-1], 3).tolist()))
     shown = {
         "policy": name,
-        "object": object_name,
+        "object": label,
         "steps": steps,
         "information gain (nats)": f"{summary['information_gain']:.0f}",
         "contact points": summary["contact_points"],
@@ -219,8 +222,8 @@ def run_policy_demo(
     page = episode_page(
         slim_replay(meshcat.StaticHtml()),
         log,
-        f"{name} policy exploring the {object_name}",
-        demo_legend(object_name, shape_code(shape_model)),
+        f"{name} policy exploring the {label}",
+        demo_legend(label, shape_code(shape_model)),
         shown,
         speed=DEMO_SPEED,
     )

@@ -82,3 +82,26 @@ def test_a_robot_only_policy_demo_draws_the_corpus_encoders_shape_from_z(tmp_pat
     assert station["encoder"] == str(station_encoder_dir()) and station["contact_points"] == out["contact_points"]
     with pytest.raises(ValueError, match="reads its own encoder"):
         run_policy_demo(tmp_path / "x.html", "ball", steps=2, progress=False, encoder=station_encoder_dir())
+
+
+def test_every_help_page_formats():
+    # A help string is a %-format: a bare % in one breaks `drake-tactile --help`.
+    import argparse
+
+    from drake_tactile.cli import build_parser
+
+    parser = build_parser()
+    assert "evaluate" in parser.format_help()
+    (commands,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    for name, sub in commands.choices.items():
+        assert sub.format_help().startswith("usage: "), name
+
+
+def test_demo_takes_a_policy_name_and_names_the_available_ones(tmp_path, capsys):
+    from drake_tactile.demo import run_policy_demo
+
+    out = run_policy_demo(tmp_path / "d.html", "ball", "dr_gen_touch", steps=1, progress=False)
+    assert out["policy"] == "dr_gen_touch"
+    assert main(["demo", "--policy", "dr_gen_tuoch", "--steps", "1", "--html", str(tmp_path / "x.html")]) == 2
+    err = capsys.readouterr().err
+    assert "no policy 'dr_gen_tuoch'" in err and "dr_gen_touch" in err and "train-policy" in err

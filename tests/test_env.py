@@ -227,7 +227,7 @@ def test_closed_loop_policy_system_matches_the_gym_env():
     np.testing.assert_allclose(diagram.GetOutputPort("observation").Eval(context), obs, atol=1e-9)
 
 
-def test_train_resume_save_load_and_evaluate(tmp_path):
+def test_train_resume_save_load_and_evaluate(tmp_path, capsys):
     from drake_tactile.rl import evaluate as ev
     from drake_tactile.rl.train import train_policy
 
@@ -330,6 +330,12 @@ def test_train_resume_save_load_and_evaluate(tmp_path):
     assert merged["contact_points"]["ball"]["random"] == results["contact_points"]["ball"]["random"]
     assert merged["contact_points"]["ball"]["sdp"] == results["contact_points"]["ball"]["sdp"]
     assert set(merged["belief_top1"]["ball"]) == {"sdp"}
+    # The update recorded its settings; columns run otherwise are refused, naming the setting.
+    assert json.loads((tmp_path / "eval" / "settings.json").read_text())["episode_steps"] == 3
+    steps_at = base.index("--episode-steps") + 1
+    assert main(base[:steps_at] + ["4"] + base[steps_at + 1 :] + ["--trials", "2"]) == 2
+    assert "episode_steps 4 (its columns: 3)" in capsys.readouterr().err
+    assert json.loads(paths["json"].read_text()) == merged  # nothing lost
 
     # A run killed before its file had a line goes on with a header (not a crash or a headless CSV).
     from drake_tactile.rl.train import EPISODE_COLUMNS
@@ -679,7 +685,11 @@ def test_evaluate_cli_resumes_from_out_parts_unless_no_resume(tmp_path, capsys):
     assert json.loads((out / "results.json").read_text())["contact_points"]["ball"]["random"] == [-1]
     (out / "parts").mkdir()
     part.write_text(json.dumps(record))
-    assert main(args + ["--no-resume"]) == 0
+    # An --out holding results is refused, and they stay; --overwrite replaces them.
+    assert main(args + ["--no-resume"]) == 2
+    assert "already holds an evaluation; pass --update" in capsys.readouterr().err
+    assert json.loads((out / "results.json").read_text())["contact_points"]["ball"]["random"] == [-1]
+    assert main(args + ["--no-resume", "--overwrite"]) == 0
     assert json.loads((out / "results.json").read_text())["contact_points"]["ball"]["random"] != [-1]
 
 

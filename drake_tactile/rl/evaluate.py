@@ -105,6 +105,22 @@ def recorded_scenario(policy_config: dict) -> tuple[StationConfig, PerceptionCon
     return station, perception
 
 
+def policy_directory(name: str | Path, policies_dir: str | Path | None = None, also: str = "") -> Path:
+    """The directory of policy ``name``: a path to a policy directory, or a directory's name
+    under ``policies_dir`` (default the committed ``models/policies``). FileNotFoundError
+    naming the available ones (and ``also``, a name the caller accepts besides) if none."""
+    if policies_dir is None and not Path(name).is_dir():
+        policies_dir = models_dir("policies")
+    directory = Path(name) if Path(name).is_dir() else Path(policies_dir) / name
+    if not (directory / "policy.json").is_file():
+        listed = Path(policies_dir) if policies_dir is not None else directory.parent
+        available = sorted(p.name for p in listed.glob("*") if (p / "policy.json").is_file()) + ([also] if also else [])
+        raise FileNotFoundError(
+            f"no policy {str(name)!r} (looked for {directory}/policy.json); available: {', '.join(available) or 'none'}"
+        )
+    return directory
+
+
 def resolve_policy(name: str, policies_dir: str | Path | None = None, stochastic: bool = False) -> PolicySpec:
     """The PolicySpec of ``name`` ("random", or a directory under ``policies_dir``, or a
     path to a policy directory). ``stochastic``: trained policies sample their actions,
@@ -114,16 +130,7 @@ def resolve_policy(name: str, policies_dir: str | Path | None = None, stochastic
 
     if name == "random":
         return PolicySpec("random", lambda seed: RandomPolicy(7, seed), "robot")
-    if policies_dir is None and not Path(name).is_dir():
-        policies_dir = models_dir("policies")
-    directory = Path(name) if Path(name).is_dir() else Path(policies_dir) / name
-    if not (directory / "policy.json").is_file():
-        listed = Path(policies_dir) if policies_dir is not None else directory.parent
-        available = sorted(p.name for p in listed.glob("*") if (p / "policy.json").is_file())
-        raise FileNotFoundError(
-            f"no policy {name!r} (looked for {directory}/policy.json); available: "
-            f"{', '.join(available + ['random']) or 'random'}"
-        )
+    directory = policy_directory(name, policies_dir, also="random")
     policy = load_policy(directory)
     encoder = directory / policy.config["encoder"] if policy.config.get("encoder") else None
     make_act = (lambda seed: policy.stochastic(seed)) if stochastic else (lambda seed: policy)
@@ -456,16 +463,54 @@ def merge_results(*parts: dict) -> dict:
     return merged
 
 
+SETTINGS_FILE = "settings.json"
+"""Beside an ``evaluate`` command's results.json: the settings its columns were run with."""
+
+
+def evaluation_settings(trials: int, seed: int, episode_steps: int, stochastic: bool, size: float) -> dict:
+    """The settings that make two evaluations' columns comparable (the objects aside)."""
+    return {
+        "trials": int(trials),
+        "seed": int(seed),
+        "episode_steps": int(episode_steps),
+        "stochastic": bool(stochastic),
+        "size": float(size),
+    }
+
+
+def write_settings(out_dir: str | Path, settings: dict) -> Path:
+    """``settings`` (``evaluation_settings``) as ``OUT/settings.json``."""
+    path = Path(out_dir) / SETTINGS_FILE
+    path.write_text(json.dumps(settings, indent=1) + "\n")
+    return path
+
+
 def load_results_for_update(
-    out_dir: str | Path, objects: Sequence[str], trials: int, size: float = DEFAULT_MESH_SIZE
+    out_dir: str | Path,
+    objects: Sequence[str],
+    trials: int,
+    size: float = DEFAULT_MESH_SIZE,
+    settings: dict | None = None,
 ) -> dict:
     """The results.json already in ``out_dir``, checked to be mergeable with a new
-    evaluation of ``objects`` over ``trials`` (same objects, same trial count), so that a
-    retrained policy's column can replace the old one without re-running the others.
-    Raises before any simulation when it is not; an absent file gives ``{}``."""
+    evaluation of ``objects`` over ``trials`` (same objects, same trial count, and, when
+    both this call and the folder's settings.json give them, the same ``settings``: seed,
+    episode steps, sampled or mean actions, mesh size), so that a retrained policy's column
+    can replace the old one without re-running the others. Raises before any simulation
+    when it is not; an absent file gives ``{}``."""
     path = Path(out_dir) / "results.json"
     if not path.is_file():
         return {}
+    saved = Path(out_dir) / SETTINGS_FILE
+    if settings is not None and saved.is_file():
+        before = json.loads(saved.read_text())
+        differ = {k: (before[k], v) for k, v in settings.items() if k in before and before[k] != v}
+        if differ:
+            named = ", ".join(f"{k} {new!r} (its columns: {old!r})" for k, (old, new) in differ.items())
+            raise ValueError(
+                f"{path}'s columns were run with other settings: {named}; "
+                "evaluate with the same settings or use another --out"
+            )
     try:
         old = json.loads(path.read_text())
         rows = old["contact_points"]

@@ -398,7 +398,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Adds the ``seed-stats`` subcommand to the CLI."""
     p = subparsers.add_parser(
         "seed-stats",
-        help="seed-level statistics of Table III results over training seeds (mean, 95% CI, paired test)",
+        help="seed-level statistics of Table III results over training seeds (mean, 95%% CI, paired test)",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
