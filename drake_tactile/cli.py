@@ -16,10 +16,14 @@ def _station_config(args, default: StationConfig | None = None) -> StationConfig
     """The station of ``--config`` (else ``default``, else the defaults) with ``--object``."""
     from pathlib import Path
 
-    from drake_tactile.objects import MESH_SUFFIXES, check_object_name
+    from drake_tactile.objects import MAX_OBJECT_SIZE, MESH_SUFFIXES, check_object_name
     from drake_tactile.viz import station_config_for
 
     base = load_config(args.config) if args.config else default
+    for flag, value in (("--size", args.size), ("--scale", args.scale)):
+        if value is not None and not (value > 0 and (flag == "--scale" or value <= MAX_OBJECT_SIZE)):
+            valid = "> 0" if flag == "--scale" else f"> 0 and <= {MAX_OBJECT_SIZE} m (the encoder's workspace)"
+            raise InputError(f"{flag} {value:g} is out of range; valid values are {valid}")
     if Path(args.object).suffix.lower() not in MESH_SUFFIXES:
         check_object_name(args.object)
         for flag, value in (("--size", args.size), ("--scale", args.scale)):
@@ -159,6 +163,12 @@ def cmd_train_policy(args) -> int:
         changes["variant"] = args.variant
         if args.variant != "single" and args.object is None:
             changes["object"] = None  # e.g. --config configs/train/box.yaml --variant dr
+    if args.steps is not None and len(cfg.stages) > 1 and args.steps <= cfg.stages[-2].total_steps:
+        raise InputError(
+            f"--steps {args.steps} must be above {cfg.stages[-2].total_steps}, where the config's stage before "
+            f"its last ends (stages end at {[st.total_steps for st in cfg.stages]}); for a short run leave out "
+            "--config (e.g. --variant dr --steps 500)"
+        )
     if args.steps is not None and cfg.stages:  # the run's total is where its last stage ends
         changes["stages"] = cfg.stages[:-1] + [dataclasses.replace(cfg.stages[-1], total_steps=args.steps)]
     if args.object_weights is not None:
@@ -350,7 +360,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=None,
         metavar="N",
-        help="gradient steps per env step, the update-to-data ratio (default: the config's, without 1)",
+        help="gradient steps per env step, the update-to-data ratio (default: the config's; without --config 1)",
     )
     train.add_argument(
         "--steps",
@@ -358,7 +368,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="total env steps (default: the config's; of a staged config: where its last stage ends)",
     )
-    train.add_argument("--seed", type=int, default=None, help="training seed (default: the config's; without 0)")
+    train.add_argument(
+        "--seed", type=int, default=None, help="training seed (default: the config's; without --config 0)"
+    )
     train.add_argument("--n-envs", type=int, default=None, help="parallel envs (SubprocVecEnv)")
     train.add_argument(
         "--contact-reward",

@@ -32,7 +32,7 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   training seed (``models/policies`` and ``models/seed1``; ``--seed N`` for one).
 
 ``quick`` runs a small version of each (``QUICK``: few objects, trials and steps; any
-training a few hundred steps, into ``out/runs``) that checks the whole path in minutes;
+training a few hundred steps, into ``OUT/runs``) that checks the whole path in minutes;
 its numbers mean nothing. See ``docs/reproduce.md``.
 """
 

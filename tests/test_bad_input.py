@@ -68,15 +68,15 @@ def test_an_object_larger_than_the_workspace_is_rejected(tmp_path, capsys):
     path = _box_with(tmp_path, ".obj", None)
     assert main(["view", "--object", str(path), "--size", "5", "--html", str(tmp_path / "x.html")]) == 2
     err = capsys.readouterr().err
-    assert "user_mesh_size = 5.0 m" in err and f"<= {MAX_OBJECT_SIZE} m" in err
+    assert "--size 5 is out of range" in err and f"<= {MAX_OBJECT_SIZE} m" in err
     with pytest.raises(ConfigError, match="user_mesh_size = 5"):
         load_config(f"object: user\nuser_mesh: {path}\nuser_mesh_size: 5\n", from_string=True)
     # By scale: the fitted size is checked (the station fits user meshes with this bound).
     with pytest.raises(MeshError, match=r"1 m across at scale 10.*at most 0.2 m"):
         fit_user_mesh(load_mesh_file(path), scale=10.0, max_size=MAX_OBJECT_SIZE)
     # --size on a library object would be ignored: said so instead.
-    assert main(["view", "--object", "box", "--size", "5"]) == 2
-    assert "--size 5 is for a mesh path" in capsys.readouterr().err
+    assert main(["view", "--object", "box", "--size", "0.1"]) == 2
+    assert "--size 0.1 is for a mesh path" in capsys.readouterr().err
 
 
 def test_an_open_mesh_loads_with_a_warning(tmp_path):
@@ -265,6 +265,8 @@ def test_every_committed_weights_directory_records_checksums_that_match():
         (["demo", "--steps", "0"], "argument --steps: '0': give an integer >= 1"),
         (["demo", "--steps", "-5"], "argument --steps: '-5': give an integer >= 1"),
         (["demo", "--scripted", "--grid", "0"], "argument --grid: '0': give an integer >= 1"),
+        (["evaluate", "--episode-steps", "0"], "argument --episode-steps: '0': give an integer >= 1"),
+        (["evaluate", "--workers", "0"], "argument --workers: '0': give an integer >= 1"),
     ],
 )
 def test_out_of_range_arguments_are_usage_errors(argv, message, capsys):
@@ -272,6 +274,28 @@ def test_out_of_range_arguments_are_usage_errors(argv, message, capsys):
         main(argv)
     assert exited.value.code == 2
     assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (
+            ["view", "--object", "m.stl", "--size", "0.3"],
+            "--size 0.3 is out of range; valid values are > 0 and <= 0.2 m",
+        ),
+        (["demo", "--object", "m.stl", "--size", "nan"], "--size nan is out of range"),
+        (["view", "--object", "m.stl", "--scale", "0"], "--scale 0 is out of range; valid values are > 0"),
+        (
+            ["train-policy", "--config", "configs/train/dr.yaml", "--steps", "150", "--out", "OUT"],
+            "--steps 150 must be above 100000, where the config's stage before its last ends",
+        ),
+    ],
+)
+def test_bad_flags_are_named_by_the_flag(argv, message, capsys, tmp_path):
+    argv = [str(tmp_path / a) if a in ("m.stl", "OUT") else a for a in argv]
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "OUT").exists()  # refused before anything is written
 
 
 def test_view_on_a_port_in_use_is_a_clear_error(capsys):
