@@ -16,14 +16,10 @@ def _station_config(args, default: StationConfig | None = None) -> StationConfig
     """The station of ``--config`` (else ``default``, else the defaults) with ``--object``."""
     from pathlib import Path
 
-    from drake_tactile.objects import MAX_OBJECT_SIZE, MESH_SUFFIXES, check_object_name
+    from drake_tactile.objects import MESH_SUFFIXES, check_mesh_size, check_object_name
     from drake_tactile.viz import station_config_for
 
     base = load_config(args.config) if args.config else default
-    for flag, value in (("--size", args.size), ("--scale", args.scale)):
-        if value is not None and not (value > 0 and (flag == "--scale" or value <= MAX_OBJECT_SIZE)):
-            valid = "> 0" if flag == "--scale" else f"> 0 and <= {MAX_OBJECT_SIZE} m (the encoder's workspace)"
-            raise InputError(f"{flag} {value:g} is out of range; valid values are {valid}")
     if Path(args.object).suffix.lower() not in MESH_SUFFIXES:
         check_object_name(args.object)
         for flag, value in (("--size", args.size), ("--scale", args.scale)):
@@ -32,6 +28,13 @@ def _station_config(args, default: StationConfig | None = None) -> StationConfig
                     f"{flag} {value:g} is for a mesh path (--object FILE.obj); the library object "
                     f"{args.object!r} has its own size"
                 )
+    if args.size is not None:
+        try:
+            check_mesh_size(args.size)
+        except ValueError as e:
+            raise InputError(f"--size: {e}") from None
+    if args.scale is not None and not args.scale > 0:
+        raise InputError(f"--scale {args.scale:g} must be > 0")
     return station_config_for(args.object, base, size=args.size, scale=args.scale)
 
 
@@ -94,6 +97,9 @@ def cmd_demo(args) -> int:
     config = _station_config(args, None if args.scripted else trained_station(args.policy))
     if args.scripted:
         from drake_tactile.viz import record_layered_exploration
+
+        if args.encoder is not None:
+            raise InputError(f"--encoder {args.encoder!r} is for a policy demo; the scripted grid has no policy")
 
         path = record_layered_exploration(config, args.html, n=args.grid)
         print(f"wrote {path} (open it in a browser)")
@@ -211,7 +217,10 @@ def cmd_evaluate(args) -> int:
         check_mesh_size(args.size)
     except ValueError as e:
         raise ValueError(f"--size: {e}") from None
-    settings = ev.evaluation_settings(args.trials, args.seed, args.episode_steps, args.stochastic, args.size)
+    with_meshes = any(o.row.startswith(ev.mesh_row("")) for o in ev.resolve_objects(args.objects, args.size))
+    settings = ev.evaluation_settings(
+        args.trials, args.seed, args.episode_steps, args.stochastic, args.size if with_meshes else None
+    )
     done = Path(args.out) / "results.json"
     if done.is_file() and not (args.update or args.overwrite):
         raise FileExistsError(
@@ -219,6 +228,8 @@ def cmd_evaluate(args) -> int:
             "--overwrite to replace it, or another --out"
         )
     old = ev.load_results_for_update(args.out, args.objects, args.trials, args.size, settings) if args.update else {}
+    # Settings are recorded only for columns that were all checked against them.
+    record_settings = not old or (Path(args.out) / ev.SETTINGS_FILE).is_file()
     parts = Path(args.out) / "parts"  # finished cells, kept until the table is written
     if args.no_resume and parts.is_dir():
         shutil.rmtree(parts)
@@ -238,12 +249,9 @@ def cmd_evaluate(args) -> int:
     )
     if old:
         results = ev.merge_results(old, results)
-    paths = ev.write_table3(results, args.out)
-    paths["settings"] = ev.write_settings(args.out, settings)
-    shutil.rmtree(parts, ignore_errors=True)
-    summary = ev.summarize(results)
+    belief = None  # before the table: a stopped plot leaves the cells to resume from, not a written table
     if "sdp" in args.policies and args.belief_plot and "box" in args.objects:
-        paths["belief"] = ev.belief_plot(
+        belief = ev.belief_plot(
             "sdp",
             "box",
             args.seed,
@@ -252,6 +260,13 @@ def cmd_evaluate(args) -> int:
             args.policies_dir,
             stochastic=args.stochastic,
         )
+    paths = ev.write_table3(results, args.out)
+    if record_settings:
+        paths["settings"] = ev.write_settings(args.out, settings)
+    if belief is not None:
+        paths["belief"] = belief
+    shutil.rmtree(parts, ignore_errors=True)
+    summary = ev.summarize(results)
     if args.json:
         means = {
             m: {o: {p: round(v[0], 3) for p, v in row.items()} for o, row in t.items()} for m, t in summary.items()
@@ -293,6 +308,8 @@ def _count(text: str) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``drake-tactile`` argument parser: one sub-command per task, each with its ``func``."""
+    from drake_tactile.demo import DEMO_POLICY
+
     parser = argparse.ArgumentParser(prog="drake-tactile", description="Active tactile exploration in Drake.")
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -310,7 +327,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("--grid", type=_count, default=3, help="touches per side of the scripted poke grid")
     demo.add_argument("--scripted", action="store_true", help="scripted poke grid instead of a trained policy")
-    demo.add_argument("--policy", default=None, help="policy directory, or a name under models/policies (default sdp)")
+    demo.add_argument(
+        "--policy", default=None, help=f"policy directory, or a name under models/policies (default {DEMO_POLICY})"
+    )
     demo.add_argument(
         "--steps",
         type=_count,
@@ -473,13 +492,14 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_false",
         help="skip the Fig. 11 belief plot (an SDP episode on the box)",
     )
-    ev.add_argument(
+    existing = ev.add_mutually_exclusive_group()
+    existing.add_argument(
         "--update",
         action="store_true",
         help="merge into the results.json in --out: these policies' columns are replaced, "
         "the others kept (same objects, --trials, --seed, --episode-steps, --stochastic and --size required)",
     )
-    ev.add_argument(
+    existing.add_argument(
         "--overwrite",
         action="store_true",
         help="replace the results already in --out (without it, an --out holding results is refused)",

@@ -9,6 +9,9 @@ from pathlib import Path
 from drake_tactile.config import EPISODE_STEPS, StationConfig
 from drake_tactile.resources import general_encoder_dir
 
+DEMO_POLICY = "sdp"
+"""The policy the demo runs by default: the committed SDP, a name under ``models/policies``."""
+
 DEMO_SPEED = 4.0
 """The replay starts at this multiple of real time (a 120 s episode in 30 s)."""
 
@@ -64,7 +67,7 @@ def trained_station(policy_dir: str | Path | None = None) -> StationConfig:
     from drake_tactile.rl.policy_io import load_policy
 
     try:
-        policy_dir = policy_directory(policy_dir if policy_dir is not None else "sdp")
+        policy_dir = policy_directory(policy_dir if policy_dir is not None else DEMO_POLICY)
     except FileNotFoundError:
         return StationConfig()
     return recorded_scenario(load_policy(policy_dir).config)[0]
@@ -103,12 +106,12 @@ def run_policy_demo(
     from drake_tactile.meshcat_layers import shape_code
     from drake_tactile.objects import load_object_mesh
     from drake_tactile.replay_page import EpisodeLog, episode_page, slim_replay
-    from drake_tactile.rl.evaluate import policy_directory, recorded_scenario
+    from drake_tactile.rl.evaluate import mesh_row, policy_directory, recorded_scenario
     from drake_tactile.rl.policy_io import load_policy
     from drake_tactile.viz import start_meshcat
 
     try:
-        policy_dir = policy_directory(policy_dir if policy_dir is not None else "sdp")
+        policy_dir = policy_directory(policy_dir if policy_dir is not None else DEMO_POLICY)
     except FileNotFoundError as e:
         raise FileNotFoundError(
             f"{e}; train one with `drake-tactile train-policy` or run `drake-tactile demo --scripted`"
@@ -131,8 +134,8 @@ def run_policy_demo(
     else:
         config = dataclasses.replace(config, objects=[object_name], object=object_name)
     config.validate()
-    # A mesh file's row name, as evaluate's (mesh:STEM); "user" is the station's slot.
-    label = f"mesh:{Path(config.user_mesh).stem}" if object_name == "user" else object_name
+    # A mesh file goes by evaluate's row name; "user" is only the station's slot for it.
+    label = mesh_row(Path(config.user_mesh).stem) if object_name == "user" else object_name
     drake_log = logging.getLogger("drake")
     level = drake_log.level
     drake_log.setLevel(logging.WARNING)  # no "Meshcat listening..." line: the page is the output

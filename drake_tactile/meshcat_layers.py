@@ -471,9 +471,8 @@ def shape_code(shape_model) -> str:
     """The code whose decoding the predicted-shape layer draws: "z_completed" (z') for an
     encoder whose Hopfield memory holds whole objects, which z' completes a touched one
     to; "z" for an encoder with a completion memory (the general encoders, trained on the
-    shape corpus), whose z from touches is the closer shape on unseen objects (Chamfer
-    x1000 from 20 touches of 100 test-split shapes, general_pointnet: 17.4 from z, 44.1 from
-    z'; ``docs/general_encoder.md``)."""
+    shape corpus), whose z from touches is the closer shape on unseen objects (the corpus
+    table's "CD 20 touches" against "CD 20 touches, z'", ``docs/general_encoder.md``)."""
     return "z" if getattr(shape_model, "completion_memory", None) is not None else "z_completed"
 
 

@@ -68,7 +68,7 @@ def test_an_object_larger_than_the_workspace_is_rejected(tmp_path, capsys):
     path = _box_with(tmp_path, ".obj", None)
     assert main(["view", "--object", str(path), "--size", "5", "--html", str(tmp_path / "x.html")]) == 2
     err = capsys.readouterr().err
-    assert "--size 5 is out of range" in err and f"<= {MAX_OBJECT_SIZE} m" in err
+    assert "--size: mesh size 5.0 m is out of range" in err and f"<= {MAX_OBJECT_SIZE} m" in err
     with pytest.raises(ConfigError, match="user_mesh_size = 5"):
         load_config(f"object: user\nuser_mesh: {path}\nuser_mesh_size: 5\n", from_string=True)
     # By scale: the fitted size is checked (the station fits user meshes with this bound).
@@ -281,10 +281,10 @@ def test_out_of_range_arguments_are_usage_errors(argv, message, capsys):
     [
         (
             ["view", "--object", "m.stl", "--size", "0.3"],
-            "--size 0.3 is out of range; valid values are > 0 and <= 0.2 m",
+            "--size: mesh size 0.3 m is out of range: valid sizes are > 0 and <= 0.2 m",
         ),
-        (["demo", "--object", "m.stl", "--size", "nan"], "--size nan is out of range"),
-        (["view", "--object", "m.stl", "--scale", "0"], "--scale 0 is out of range; valid values are > 0"),
+        (["demo", "--object", "m.stl", "--size", "nan"], "--size: mesh size nan m is out of range"),
+        (["view", "--object", "m.stl", "--scale", "0"], "--scale 0 must be > 0"),
         (
             ["train-policy", "--config", "configs/train/dr.yaml", "--steps", "150", "--out", "OUT"],
             "--steps 150 must be above 100000, where the config's stage before its last ends",

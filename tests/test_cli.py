@@ -105,3 +105,32 @@ def test_demo_takes_a_policy_name_and_names_the_available_ones(tmp_path, capsys)
     assert main(["demo", "--policy", "dr_gen_tuoch", "--steps", "1", "--html", str(tmp_path / "x.html")]) == 2
     err = capsys.readouterr().err
     assert "no policy 'dr_gen_tuoch'" in err and "dr_gen_touch" in err and "train-policy" in err
+
+
+def test_demo_on_a_mesh_names_it_and_takes_an_encoder_through_the_cli(tmp_path, capsys, monkeypatch):
+    import trimesh
+
+    from drake_tactile.resources import station_encoder_dir
+
+    mesh = tmp_path / "ring.stl"
+    trimesh.creation.annulus(0.02, 0.05, 0.03).export(mesh)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "dr_gen_touch").mkdir()  # a stray folder of the policy's name is not the policy
+    args = ["demo", "--policy", "dr_gen_touch", "--object", str(mesh), "--steps", "1", "--html", "d.html"]
+    assert main(args + ["--encoder", str(station_encoder_dir())]) == 0
+    out = capsys.readouterr().out
+    assert "mesh:ring" in out and str(station_encoder_dir().resolve()) in out
+    assert "the object explored: mesh:ring" in (tmp_path / "d.html").read_text()
+    assert main(["demo", "--scripted", "--encoder", "x", "--html", "s.html"]) == 2
+    assert "--encoder 'x' is for a policy demo" in capsys.readouterr().err
+
+
+def test_an_interrupted_command_says_what_is_kept(monkeypatch, capsys):
+    import drake_tactile.cli as cli
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "cmd_view", interrupted)
+    assert main(["view", "--object", "box"]) == 130
+    assert "interrupted; what was saved is kept" in capsys.readouterr().err

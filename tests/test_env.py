@@ -330,8 +330,9 @@ def test_train_resume_save_load_and_evaluate(tmp_path, capsys):
     assert merged["contact_points"]["ball"]["random"] == results["contact_points"]["ball"]["random"]
     assert merged["contact_points"]["ball"]["sdp"] == results["contact_points"]["ball"]["sdp"]
     assert set(merged["belief_top1"]["ball"]) == {"sdp"}
-    # The update recorded its settings; columns run otherwise are refused, naming the setting.
-    assert json.loads((tmp_path / "eval" / "settings.json").read_text())["episode_steps"] == 3
+    # Columns run with other settings than the folder's settings.json are refused, naming the setting.
+    assert not (tmp_path / "eval" / "settings.json").exists()  # written by the Python API: none recorded
+    ev.write_settings(tmp_path / "eval", ev.evaluation_settings(2, 0, 3, False, None))
     steps_at = base.index("--episode-steps") + 1
     assert main(base[:steps_at] + ["4"] + base[steps_at + 1 :] + ["--trials", "2"]) == 2
     assert "episode_steps 4 (its columns: 3)" in capsys.readouterr().err
@@ -732,3 +733,22 @@ def test_compare_policies_tells_a_real_difference_from_noise(tmp_path):
     }
     md = ev.write_table3(full, tmp_path)["md"].read_text()
     assert "### SDP − DR" in md and "| box | +1.2 |" in md
+
+
+def test_evaluate_update_checks_only_the_settings_its_columns_have(tmp_path, capsys):
+    from drake_tactile.cli import main
+
+    out = tmp_path / "eval"
+    args = ["evaluate", "--policies", "random", "--objects", "ball", "--trials", "1", "--episode-steps", "2"]
+    args += ["--no-belief-plot", "--out", str(out)]
+    assert main(args) == 0
+    # Library objects keep their own size, so --size is no setting of these columns.
+    assert json.loads((out / "settings.json").read_text())["size"] is None
+    assert main(args + ["--update", "--size", "0.1"]) == 0
+    with pytest.raises(SystemExit):  # one or the other
+        main(args + ["--update", "--overwrite"])
+    # A folder from before settings.json was written: merged as before, and no settings
+    # are recorded for columns that were never checked against them.
+    (out / "settings.json").unlink()
+    assert main(args + ["--update", "--seed", "5"]) == 0
+    assert not (out / "settings.json").exists()

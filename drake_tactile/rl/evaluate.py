@@ -106,14 +106,14 @@ def recorded_scenario(policy_config: dict) -> tuple[StationConfig, PerceptionCon
 
 
 def policy_directory(name: str | Path, policies_dir: str | Path | None = None, also: str = "") -> Path:
-    """The directory of policy ``name``: a path to a policy directory, or a directory's name
-    under ``policies_dir`` (default the committed ``models/policies``). FileNotFoundError
+    """The directory of policy ``name``: a path to a directory holding a policy.json, else a
+    directory's name under ``policies_dir`` (default the committed ``models/policies``). FileNotFoundError
     naming the available ones (and ``also``, a name the caller accepts besides) if none."""
-    if policies_dir is None and not Path(name).is_dir():
-        policies_dir = models_dir("policies")
-    directory = Path(name) if Path(name).is_dir() else Path(policies_dir) / name
+    if (Path(name) / "policy.json").is_file():
+        return Path(name)
+    listed = Path(policies_dir) if policies_dir is not None else models_dir("policies")
+    directory = listed / name  # an absolute path stays itself
     if not (directory / "policy.json").is_file():
-        listed = Path(policies_dir) if policies_dir is not None else directory.parent
         available = sorted(p.name for p in listed.glob("*") if (p / "policy.json").is_file()) + ([also] if also else [])
         raise FileNotFoundError(
             f"no policy {str(name)!r} (looked for {directory}/policy.json); available: {', '.join(available) or 'none'}"
@@ -182,6 +182,11 @@ def _mesh_fingerprint(mesh) -> str:
     return digest.hexdigest()
 
 
+def mesh_row(stem: str) -> str:
+    """The row name of a mesh file (``mesh:STEM``), never a library object's."""
+    return "mesh:" + stem
+
+
 def resolve_objects(objects: Sequence, size: float = DEFAULT_MESH_SIZE) -> list[EvalObject]:
     """The rows of an evaluation of ``objects``: library names, mesh files (OBJ, STL, PLY,
     OFF), folders of them (their mesh files, recursively), corpus specs
@@ -216,11 +221,11 @@ def resolve_objects(objects: Sequence, size: float = DEFAULT_MESH_SIZE) -> list[
         elif Path(obj).is_dir():
             root = Path(obj)
             for path in mesh_files(root):
-                add_file(path, "mesh:" + path.relative_to(root).with_suffix("").as_posix())
+                add_file(path, mesh_row(path.relative_to(root).with_suffix("").as_posix()))
         elif Path(obj).suffix.lower() in MESH_SUFFIXES:
             if not Path(obj).is_file():
                 raise FileNotFoundError(f"object mesh {str(obj)!r} does not exist")
-            add_file(Path(obj), "mesh:" + Path(obj).stem)
+            add_file(Path(obj), mesh_row(Path(obj).stem))
         else:
             raise ValueError(
                 f"unknown object {obj!r}; valid are {', '.join(LIBRARY_OBJECTS)}, a mesh path "
@@ -467,14 +472,16 @@ SETTINGS_FILE = "settings.json"
 """Beside an ``evaluate`` command's results.json: the settings its columns were run with."""
 
 
-def evaluation_settings(trials: int, seed: int, episode_steps: int, stochastic: bool, size: float) -> dict:
-    """The settings that make two evaluations' columns comparable (the objects aside)."""
+def evaluation_settings(trials: int, seed: int, episode_steps: int, stochastic: bool, size: float | None) -> dict:
+    """The settings that make two evaluations' columns comparable (the objects aside);
+    ``size``: the mesh files' largest extent, None when no object is a mesh file (library
+    objects and corpus shapes keep their own sizes)."""
     return {
         "trials": int(trials),
         "seed": int(seed),
         "episode_steps": int(episode_steps),
         "stochastic": bool(stochastic),
-        "size": float(size),
+        "size": None if size is None else float(size),
     }
 
 
