@@ -107,8 +107,9 @@ def recorded_scenario(policy_config: dict) -> tuple[StationConfig, PerceptionCon
 
 def policy_directory(name: str | Path, policies_dir: str | Path | None = None, also: str = "") -> Path:
     """The directory of policy ``name``: a path to a directory holding a policy.json, else a
-    directory's name under ``policies_dir`` (default the committed ``models/policies``). FileNotFoundError
-    naming the available ones (and ``also``, a name the caller accepts besides) if none."""
+    directory's name under ``policies_dir`` (default the committed ``models/policies``).
+    FileNotFoundError naming the available ones (and ``also``, a name the caller accepts
+    besides) if none."""
     if (Path(name) / "policy.json").is_file():
         return Path(name)
     listed = Path(policies_dir) if policies_dir is not None else models_dir("policies")
