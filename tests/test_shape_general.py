@@ -44,13 +44,19 @@ def test_masked_chamfer_ignores_padding_and_matches_a_hand_computed_value():
     assert masked_chamfer_x1000(a, b, None).item() > 1000.0  # the padding point counts without the mask
 
 
-def test_elbo_is_the_papers_terms_of_one_seeded_draw():
-    # Each term computed by hand from the same draws: z, then the GMM samples of the Chamfer term.
+def _tiny_vae_and_box_clouds(n: int):
+    """A seeded untrained tiny VAE and ``n`` padded clouds (and their mask) of the box."""
     cfg = EncoderConfig(**TINY)
     sampler = CloudSampler(shape_pools(station_shapes(["box"]), 256, cfg), 64, 0.5, 0.0, seed=0)
     torch.manual_seed(0)
     vae = ShapeVAE.from_config(cfg)
-    pts, mask, _ = sampler.batch(3)
+    pts, mask, _ = sampler.batch(n)
+    return vae, pts, mask
+
+
+def test_elbo_is_the_papers_terms_of_one_seeded_draw():
+    # Each term computed by hand from the same draws: z, then the GMM samples of the Chamfer term.
+    vae, pts, mask = _tiny_vae_and_box_clouds(3)
     torch.manual_seed(7)
     terms = vae.elbo(pts, mask, 0.01, chamfer_weight=0.5, chamfer_points=16)
     torch.manual_seed(7)
@@ -66,11 +72,7 @@ def test_elbo_is_the_papers_terms_of_one_seeded_draw():
 
 
 def test_chamfer_term_enters_the_loss_with_gradients_to_the_decoder():
-    cfg = EncoderConfig(**TINY)
-    sampler = CloudSampler(shape_pools(station_shapes(["box"]), 256, cfg), 64, 0.5, 0.0, seed=0)
-    torch.manual_seed(0)
-    vae = ShapeVAE.from_config(cfg)
-    pts, mask, _ = sampler.batch(4)
+    vae, pts, mask = _tiny_vae_and_box_clouds(4)
     plain = vae.elbo(pts, mask, 0.0)
     assert plain.chamfer is None
     torch.manual_seed(0)
