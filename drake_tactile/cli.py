@@ -217,7 +217,8 @@ def cmd_evaluate(args) -> int:
         check_mesh_size(args.size)
     except ValueError as e:
         raise ValueError(f"--size: {e}") from None
-    with_meshes = any(o.row.startswith(ev.mesh_row("")) for o in ev.resolve_objects(args.objects, args.size))
+    objects = ev.resolve_objects(args.objects, args.size)  # once: meshes loaded, corpus shapes made
+    with_meshes = any(o.row.startswith(ev.mesh_row("")) for o in objects)
     settings = ev.evaluation_settings(
         args.trials, args.seed, args.episode_steps, args.stochastic, args.size if with_meshes else None
     )
@@ -227,7 +228,7 @@ def cmd_evaluate(args) -> int:
             f"{done} already holds an evaluation; pass --update to merge these policies' columns into it, "
             "--overwrite to replace it, or another --out"
         )
-    old = ev.load_results_for_update(args.out, args.objects, args.trials, args.size, settings) if args.update else {}
+    old = ev.load_results_for_update(args.out, objects, args.trials, args.size, settings) if args.update else {}
     # Settings are recorded only for columns that were all checked against them.
     record_settings = not old or (Path(args.out) / ev.SETTINGS_FILE).is_file()
     parts = Path(args.out) / "parts"  # finished cells, kept until the table is written
@@ -237,7 +238,7 @@ def cmd_evaluate(args) -> int:
         print(f"resuming: reusing the finished cells in {parts} that match these settings", file=sys.stderr)
     results = ev.evaluate(
         args.policies,
-        args.objects,
+        objects,
         args.trials,
         args.seed,
         args.episode_steps,

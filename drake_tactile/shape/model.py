@@ -213,13 +213,14 @@ class ShapeBeliefModel:
         prepared = [prepare_cloud(c, self.cfg) for c in clouds]
         return [p.points for p in prepared], [p.n_dropped for p in prepared]
 
+    def _padded(self, clouds: Sequence[np.ndarray]) -> tuple[torch.Tensor, torch.Tensor]:
+        """The clouds prepared as the encoder takes them, padded: (B, N, 3) and the mask (B, N)."""
+        return pad_clouds(self._normalised(clouds)[0])
+
     @torch.inference_mode()
     def encode_codes(self, clouds: Sequence[np.ndarray]) -> np.ndarray:
         """mu_z of several clouds (workspace frame, m) -> (B, D)."""
-        pts, _ = self._normalised(clouds)
-        p, m = pad_clouds(pts)
-        mu, _ = self.vae.encode(p, m)
-        return mu.numpy()
+        return self.vae.encode(*self._padded(clouds))[0].numpy()
 
     def refine_codes(
         self,
@@ -243,11 +244,10 @@ class ShapeBeliefModel:
         lr = c.refine_lr if lr is None else lr
         if z is not None and len(z) != len(clouds):
             raise ValueError(f"{len(z)} codes for {len(clouds)} clouds; give one code per cloud")
-        pts, _ = self._normalised(clouds)
-        target, mask = pad_clouds(pts)
+        target, mask = self._padded(clouds)
         if z is None:
             with torch.inference_mode():
-                z = self.vae.encode(target, mask)[0].numpy()  # encode_codes's, of the same prepared clouds
+                z = self.vae.encode(target, mask)[0].numpy()  # encode_codes's, of the same padded clouds
 
         def loss(code: torch.Tensor, points: torch.Tensor, points_mask: torch.Tensor, g: torch.Generator):
             nll, chamfer = reconstruction_terms(
