@@ -108,6 +108,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     r.add_argument("--out", type=Path, required=True, help="output folder")
     r.set_defaults(func=cmd_refinement_table)
 
+    f = subparsers.add_parser(
+        "encoder-gmm-fit-table",
+        help="the general encoder's GMMs fitted to each cloud directly: how close its decoder could come, whatever the code",
+    )
+    f.add_argument("--weights", type=Path, help="encoder folder (default models/encoder/general)")
+    f.add_argument("--test", default="corpus:test:100", help="corpus spec of the shapes (default corpus:test:100)")
+    f.add_argument("--out", type=Path, required=True, help="output folder")
+    f.set_defaults(func=cmd_gmm_fit_table)
+
 
 def _train_command(args: argparse.Namespace) -> str:
     """The canonical command line that reproduces a training run."""
@@ -257,5 +266,17 @@ def cmd_refinement_table(args: argparse.Namespace) -> int:
         model=args.model,
         baseline_weights=args.baseline_weights,
     )
+    print(json.dumps({"out": str(args.out), "rows": rows}))
+    return 0
+
+
+def cmd_gmm_fit_table(args: argparse.Namespace) -> int:
+    """``encoder-gmm-fit-table``: the decoder's GMMs fitted to each cloud, each of ``GMM_FITS``."""
+    import torch
+
+    from drake_tactile.shape.general import gmm_fit_table
+
+    torch.set_num_threads(1)
+    rows = gmm_fit_table(args.weights or models_dir("encoder", "general"), args.out, test_spec=args.test)
     print(json.dumps({"out": str(args.out), "rows": rows}))
     return 0

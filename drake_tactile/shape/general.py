@@ -239,6 +239,87 @@ def refinement_table(
     return rows
 
 
+GMM_FITS: tuple[tuple[int, float], ...] = ((100, 0.01), (300, 0.01))
+"""The (steps, lr) fits of ``gmm_fit_table``."""
+
+
+def gmm_fit_table(
+    encoder_dir: str | Path,
+    out: str | Path,
+    test_spec: str = "corpus:test:100",
+    fits: Sequence[tuple[int, float]] = GMM_FITS,
+) -> list[dict]:
+    """How close the encoder's GMM decoder could come to unseen shapes whatever the code:
+    Chamfer x1000 and F-score@0.01 on full clouds of ``test_spec`` of the GMMs fitted to
+    each cloud directly (``ShapeBeliefModel.fit_gmms``, from the decoder's GMM of the
+    refined code, for each (steps, lr) of ``fits``), beside the encoder's reconstruction
+    (fit steps 0: ``encoder_predictions``'s, the same codes and draws as the corpus table)
+    and the oracle (a true 1,024-point sample). Drawn with the weights' decoding.
+    ``OUT/gmm_fit.{json,md}``."""
+    from drake_tactile.shape.train import corpus_shapes
+
+    out = Path(out)
+    model = ShapeBeliefModel.from_pretrained(encoder_dir)
+    shapes = corpus_shapes(test_spec)
+    clouds = evaluation_clouds(shapes)
+    n = len(clouds["full"])
+    batches = [clouds["full"][j : j + 32] for j in range(0, n, 32)]
+    codes = [model.refine_codes(b) for b in batches]
+    oracle = [sample_surface(s.mesh, PRED_POINTS, seed=5000 + i) for i, s in enumerate(shapes)]
+    cds, fs = score(oracle, clouds["truth"])
+    rows = [
+        {
+            "fit": "oracle",
+            "fit_steps": None,
+            "fit_lr": None,
+            "chamfer_full": float(np.mean(cds)),
+            "fscore_full": float(np.mean(fs)),
+            "cpu_seconds_per_cloud": None,
+        }
+    ]
+    for steps, lr in [(0, 0.0), *fits]:
+        cpu0 = time.process_time()
+        preds = []
+        for b, z in zip(batches, codes):
+            if steps:
+                gmm = model.fit_gmms(b, z, steps, lr)
+            else:
+                with torch.inference_mode():
+                    gmm = model.vae.decode(torch.as_tensor(z))
+            preds += list(model.sample_from_gmm(gmm, PRED_POINTS, seed=1))
+        cds, fs = score(preds, clouds["truth"])
+        rows.append(
+            {
+                "fit": "fitted to the cloud" if steps else "encoder (refined code)",
+                "fit_steps": steps,
+                "fit_lr": lr,
+                "chamfer_full": float(np.mean(cds)),
+                "fscore_full": float(np.mean(fs)),
+                "cpu_seconds_per_cloud": (time.process_time() - cpu0) / n if steps else None,
+            }
+        )
+    _write_choice_table(
+        out / "gmm_fit",
+        {"encoder": str(encoder_dir), "test_spec": test_spec, "n_test": n, "decoding": decoding_of(model.cfg)},
+        rows,
+        f"`{encoder_dir}`'s {model.cfg.n_components}-component GMM decoder on full clouds of {n} shapes "
+        f"(`{test_spec}`): its reconstruction, and its GMMs fitted to each cloud directly (Adam steps on the "
+        "decoder's last-layer outputs, from the reconstruction's GMM).",
+        [
+            ("GMM", lambda r: r["fit"]),
+            ("fit steps", lambda r: "" if r["fit_steps"] is None else str(r["fit_steps"])),
+            ("fit lr", lambda r: f"{r['fit_lr']:g}" if r["fit_steps"] else ""),
+            ("CD full", lambda r: f"{r['chamfer_full']:.2f}"),
+            ("F@0.01 x100 full", lambda r: f"{100 * r['fscore_full']:.2f}"),
+            (
+                "fit CPU s per cloud",
+                lambda r: "" if r["cpu_seconds_per_cloud"] is None else f"{r['cpu_seconds_per_cloud']:.3f}",
+            ),
+        ],
+    )
+    return rows
+
+
 def train_baseline(name: str, cfg: EncoderConfig, pools: np.ndarray, budget_s: float, progress: bool = True):
     """Trains baseline ``name`` for ``budget_s`` CPU seconds on ``pools`` (normalised)
     with the encoder's input distribution (``cfg``); returns (network, info)."""

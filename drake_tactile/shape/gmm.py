@@ -136,10 +136,18 @@ class GMMDecoder(nn.Module):
 
     def forward(self, z: torch.Tensor) -> GMM:
         """The GMM of codes ``z`` (B, latent_dim): weights, means in the unit cube, eigenvalues and rotations."""
-        out = self.net(z).view(z.shape[0], self.K, 10)
-        log_pi = F.log_softmax(out[..., 0], dim=-1)
-        mu = torch.tanh(out[..., 1:4])
-        eig = self.eig_floor + F.softplus(out[..., 4:7])
-        ang = math.pi * torch.tanh(out[..., 7:10])
-        rot = rpy_to_matrix(ang[..., 0], ang[..., 1], ang[..., 2])
-        return GMM(log_pi=log_pi, mu=mu, eig=eig, rot=rot)
+        return gmm_from_raw(self.net(z), self.eig_floor)
+
+
+def gmm_from_raw(raw: torch.Tensor, eig_floor: float) -> GMM:
+    """The GMM of the decoder's last-layer outputs ``raw`` (B, K * 10): per component a
+    weight logit, a mean (tanh), three eigenvalues (``eig_floor + softplus``) and
+    roll-pitch-yaw angles (``pi * tanh``). Every GMM that the decoder can give is one of
+    these, so fitting ``raw`` to a cloud bounds what any code could reconstruct."""
+    out = raw.view(raw.shape[0], -1, 10)
+    log_pi = F.log_softmax(out[..., 0], dim=-1)
+    mu = torch.tanh(out[..., 1:4])
+    eig = eig_floor + F.softplus(out[..., 4:7])
+    ang = math.pi * torch.tanh(out[..., 7:10])
+    rot = rpy_to_matrix(ang[..., 0], ang[..., 1], ang[..., 2])
+    return GMM(log_pi=log_pi, mu=mu, eig=eig, rot=rot)

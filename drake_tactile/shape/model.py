@@ -31,6 +31,7 @@ from drake_tactile.shape.baselines import POINTNET_CODE
 from drake_tactile.shape.config import EncoderConfig
 from drake_tactile.shape.data import pad_clouds
 from drake_tactile.shape.encoder import ShapeVAE, reconstruction_terms
+from drake_tactile.shape.gmm import GMM, gmm_from_raw
 from drake_tactile.shape.hopfield import HopfieldMemory, auto_beta
 from drake_tactile.shape.projection import denormalize_points, prepare_cloud
 from drake_tactile.shape.refine import refine
@@ -250,21 +251,49 @@ class ShapeBeliefModel:
                 z = self.vae.encode(target, mask)[0].numpy()  # encode_codes's, of the same padded clouds
 
         def loss(code: torch.Tensor, points: torch.Tensor, points_mask: torch.Tensor, g: torch.Generator):
-            nll, chamfer = reconstruction_terms(
-                self.vae.decode(code),
-                points,
-                points_mask,
-                c.chamfer_weight,
-                c.chamfer_points,
-                generator=g,
-                truncate=c.sample_truncation or None,
-                in_plane=c.sample_in_plane,
-            )
-            total = nll + c.kl_weight * 0.5 * code.pow(2).sum(-1).mean()
-            return total if chamfer is None else total + c.chamfer_weight * chamfer
+            prior = c.kl_weight * 0.5 * code.pow(2).sum(-1).mean()
+            return self._reconstruction_loss(self.vae.decode(code), points, points_mask, g) + prior
 
         z = torch.as_tensor(np.asarray(z, dtype=np.float32))
         return refine(z, target, mask, loss, steps, lr, c.points_per_cloud, seed).numpy()
+
+    def _reconstruction_loss(
+        self, gmm: GMM, points: torch.Tensor, points_mask: torch.Tensor, g: torch.Generator
+    ) -> torch.Tensor:
+        """The training loss's reconstruction part: mean NLL plus ``chamfer_weight`` times
+        the Chamfer term of samples drawn with the weights' decoding."""
+        c = self.cfg
+        nll, chamfer = reconstruction_terms(
+            gmm,
+            points,
+            points_mask,
+            c.chamfer_weight,
+            c.chamfer_points,
+            generator=g,
+            truncate=c.sample_truncation or None,
+            in_plane=c.sample_in_plane,
+        )
+        return nll if chamfer is None else nll + c.chamfer_weight * chamfer
+
+    def fit_gmms(self, clouds: Sequence[np.ndarray], z: np.ndarray, steps: int, lr: float, seed: int = 0) -> GMM:
+        """The decoder's GMMs of codes ``z`` (B, D), then fitted to their clouds (workspace
+        frame, m) directly: ``steps`` Adam steps of learning rate ``lr`` on the decoder's
+        last-layer outputs (``gmm_from_raw``: every GMM the decoder can give), by
+        ``refine_codes``'s loss without its prior term. A diagnostic, not a reconstruction
+        the product uses: how close the decoder's output family comes to each cloud,
+        whatever code the encoder gave."""
+        if len(z) != len(clouds):
+            raise ValueError(f"{len(z)} codes for {len(clouds)} clouds; give one code per cloud")
+        floor = self.vae.decoder.eig_floor
+        target, mask = self._padded(clouds)
+        with torch.inference_mode():
+            raw = self.vae.decoder.net(torch.as_tensor(np.asarray(z, dtype=np.float32)))
+
+        def loss(r: torch.Tensor, points: torch.Tensor, points_mask: torch.Tensor, g: torch.Generator):
+            return self._reconstruction_loss(gmm_from_raw(r, floor), points, points_mask, g)
+
+        raw = refine(raw, target, mask, loss, steps, lr, self.cfg.points_per_cloud, seed)
+        return gmm_from_raw(raw, floor)
 
     @torch.inference_mode()
     def encode(self, points: np.ndarray | torch.Tensor) -> BeliefOutput:
@@ -343,12 +372,20 @@ class ShapeBeliefModel:
         (None: the config's ``sample_truncation``; 0: untruncated). ``in_plane``: each
         point in its component's principal plane (None: the config's ``sample_in_plane``).
         0 and False: the plain GMM."""
+        gmm = self.vae.decode(torch.as_tensor(np.asarray(z, dtype=np.float32)))
+        return self.sample_from_gmm(gmm, n, seed, truncate, in_plane)
+
+    @torch.inference_mode()
+    def sample_from_gmm(
+        self, gmm: GMM, n: int = 2048, seed: int = 0, truncate: float | None = None, in_plane: bool | None = None
+    ) -> np.ndarray:
+        """Samples n points per GMM of a batch in normalised coordinates -> (B, n, 3) in the
+        workspace frame (m); ``truncate`` and ``in_plane`` as ``sample_from_codes``."""
         if truncate is None:
             truncate = self.cfg.sample_truncation
         if in_plane is None:
             in_plane = self.cfg.sample_in_plane
         g = torch.Generator().manual_seed(seed)
-        gmm = self.vae.decode(torch.as_tensor(np.asarray(z, dtype=np.float32)))
         x = gmm.sample(n, generator=g, truncate=truncate or None, in_plane=in_plane).numpy()
         return denormalize_points(x, self.cfg)
 
