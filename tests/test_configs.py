@@ -202,6 +202,15 @@ def test_the_wider_decoder_recipes_are_general_pointnet_with_the_width_and_steps
     assert recipe["steps"] < base["steps"]  # a wider step costs more CPU; the budget is the same
 
 
+def test_the_256_number_code_recipe_is_general_pointnet_with_the_code_size_changed():
+    from drake_tactile.shape.config import EncoderConfig
+
+    base = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet.yaml").to_dict()
+    recipe = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet_z256.yaml").to_dict()
+    assert {k for k in base if base[k] != recipe[k]} == {"latent_dim"}
+    assert (base["latent_dim"], recipe["latent_dim"]) == (32, 256)
+
+
 def test_station_config_is_the_default():
     assert dump_config(load_config(CONFIGS / "station" / "default.yaml")) == dump_config(StationConfig())
 
