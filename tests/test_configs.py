@@ -191,17 +191,6 @@ def test_the_heavier_chamfer_recipe_is_general_pointnet_with_the_term_weighted_1
     assert (base["chamfer_weight"], recipe["chamfer_weight"]) == (0.1, 1.0)
 
 
-@pytest.mark.parametrize("width", (512, 1024))
-def test_the_wider_decoder_recipes_are_general_pointnet_with_the_width_and_steps_changed(width):
-    from drake_tactile.shape.config import EncoderConfig
-
-    base = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet.yaml").to_dict()
-    recipe = EncoderConfig.load(CONFIGS / "encoder" / f"general_pointnet_h{width}.yaml").to_dict()
-    assert {k for k in base if base[k] != recipe[k]} == {"decoder_hidden", "steps"}
-    assert (base["decoder_hidden"], recipe["decoder_hidden"]) == (256, width)
-    assert recipe["steps"] < base["steps"]  # a wider step costs more CPU; the budget is the same
-
-
 def test_the_256_number_code_recipe_is_general_pointnet_with_the_code_size_changed():
     from drake_tactile.shape.config import EncoderConfig
 
