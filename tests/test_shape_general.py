@@ -273,14 +273,14 @@ def test_a_part_of_ours_is_keyed_by_its_decoding(general_tiny, tmp_path):
         corpus_table(plain, decoded, "corpus:test:2", models=["Ours"], budget_s=1.0, station_dir=plain)
 
 
-def _cloud_nll(model: ShapeBeliefModel, clouds: list, z: np.ndarray) -> np.ndarray:
-    """Each cloud's mean negative log-likelihood under the GMM of its code."""
+def _cloud_nll(model: ShapeBeliefModel, clouds: list, z: np.ndarray | None = None, gmm=None) -> np.ndarray:
+    """Each cloud's mean negative log-likelihood under the GMM of its code (or under ``gmm``)."""
     from drake_tactile.shape.data import pad_clouds
 
     pts, _ = model._normalised(clouds)
     target, mask = pad_clouds(pts)
     with torch.no_grad():
-        lp = model.vae.decode(torch.as_tensor(z)).log_prob(target)
+        lp = (model.vae.decode(torch.as_tensor(z)) if gmm is None else gmm).log_prob(target)
     return -((lp * mask).sum(-1) / mask.sum(-1)).numpy()
 
 
@@ -300,46 +300,51 @@ def test_refined_codes_fit_their_clouds_better_and_leave_the_weights_alone(gener
     np.testing.assert_array_equal(m.refine_codes(clouds), z0)
 
 
-def test_gmms_fitted_to_their_clouds_fit_them_better_than_any_code_and_leave_the_weights_alone(general_tiny):
-    from drake_tactile.shape.data import pad_clouds
-
+def test_gmms_fitted_to_their_clouds_fit_them_better_than_their_codes_gmms_and_leave_the_weights_alone(
+    general_tiny,
+):
     m = general_tiny
-    clouds = [sample_surface(s.mesh, 600, seed=i) for i, s in enumerate(station_shapes(("box", "cone", "bell")))]
+    shapes = station_shapes(("box", "cone", "bell"))
+    clouds = [sample_surface(s.mesh, 600, seed=i) for i, s in enumerate(shapes)] + [np.zeros((0, 3))]
     z = m.refine_codes(clouds, steps=30, lr=0.03)
     before = {k: v.clone() for k, v in m.vae.state_dict().items()}
     fitted = m.fit_gmms(clouds, z, steps=30, lr=0.03)
     assert all(torch.equal(v, m.vae.state_dict()[k]) for k, v in before.items())
-    target, mask = pad_clouds(m._normalised(clouds)[0])
+    assert np.all(_cloud_nll(m, clouds, gmm=fitted)[:3] < _cloud_nll(m, clouds, z)[:3])  # the 4th has no points
     with torch.no_grad():
         decoded = m.vae.decode(torch.as_tensor(z))
-    nll_decoded, nll_fitted = (-((g.log_prob(target) * mask).sum(-1) / mask.sum(-1)).numpy() for g in (decoded, fitted))
-    assert np.all(nll_fitted < nll_decoded)  # the same family, fitted where a code cannot reach
-    assert fitted.mu.shape == (3, m.cfg.n_components, 3) and bool((fitted.mu.abs() < 1).all())
-    with pytest.raises(ValueError, match="2 codes for 3 clouds"):
-        m.fit_gmms(clouds, z[:2], steps=1, lr=0.01)
+    assert torch.equal(fitted.mu[3], decoded.mu[3])  # no points: nothing to fit, the decoder's GMM
+    assert not torch.equal(fitted.mu[0], decoded.mu[0])
+    with torch.inference_mode():  # seeded, and the same under a caller's inference mode
+        again = m.fit_gmms(clouds, z, steps=30, lr=0.03)
+    assert torch.equal(again.mu, fitted.mu) and torch.equal(again.eig, fitted.eig)
+    with pytest.raises(ValueError, match="3 codes for 4 clouds"):
+        m.fit_gmms(clouds, z[:3], steps=1, lr=0.01)
 
 
 def test_gmm_fit_table_starts_from_the_encoders_reconstruction(general_tiny, tmp_path):
-    from drake_tactile.shape.evaluate import PRED_POINTS
     from drake_tactile.shape.general import encoder_predictions, evaluation_clouds, gmm_fit_table, score
     from drake_tactile.shape.train import corpus_shapes
 
     weights = general_tiny.save_pretrained(tmp_path / "general")
-    rows = gmm_fit_table(weights, tmp_path / "fit", test_spec="corpus:val:2", fits=((20, 0.03),))
+    spec = "corpus:val:33"  # two batches of the tables' 32
+    rows = gmm_fit_table(weights, tmp_path / "fit", test_spec=spec, fits=((20, 0.03),))
     assert [(r["fit"], r["fit_steps"]) for r in rows] == [
         ("oracle", None),
         ("encoder (refined code)", 0),
         ("fitted to the cloud", 20),
     ]
     oracle, encoder, fitted = (r["chamfer_full"] for r in rows)
-    clouds = evaluation_clouds(corpus_shapes("corpus:val:2"))
+    clouds = evaluation_clouds(corpus_shapes(spec))
     model = ShapeBeliefModel.from_pretrained(weights)
-    assert len(encoder_predictions(model, clouds["full"])[0]) == PRED_POINTS
     assert encoder == float(np.mean(score(encoder_predictions(model, clouds["full"]), clouds["truth"])[0]))
     assert oracle < fitted < encoder  # a tiny decoder's GMMs, fitted, come closer; the truth is closer still
     md = (tmp_path / "fit" / "gmm_fit.md").read_text()
-    assert md.count("\n| ") == 3 + 1 and "corpus:val:2" in md
+    assert md.count("\n| ") == 3 + 1 and spec in md and "sample_truncation 0.0" in md
     assert json.loads((tmp_path / "fit" / "gmm_fit.json").read_text())["rows"] == rows
+    with pytest.raises(ValueError, match=r"GMM fits \[\(0, 0.01\)\] must each be \(steps >= 1"):
+        gmm_fit_table(weights, tmp_path / "bad", test_spec="corpus:val:1", fits=((0, 0.01),))
+    assert not (tmp_path / "bad").exists()
 
 
 def test_reconstructions_refine_by_the_config_and_the_codes_the_policies_read_do_not(general_tiny):

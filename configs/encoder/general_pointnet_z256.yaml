@@ -1,7 +1,7 @@
 # general_pointnet's recipe (configs/encoder/general_pointnet.yaml) with a 256-number code z
 # (latent_dim, TopNet's code size) instead of 32, and nothing else changed: a 300-step probe
 # beside general_pointnet's recipe costs the same CPU per step, so 28,000 steps keep the
-# baselines' 2,411 CPU s. A 64-component GMM fitted to each cloud directly comes close to
+# baselines' 2,410.87 CPU s. A 64-component GMM fitted to each cloud directly comes close to
 # the sampling floor and a wider decoder did not help, so what is left between the code
 # and the Gaussians is how much the code holds. Rule, fixed before it was trained: adopted
 # if its mean Chamfer distance on full clouds of corpus:val:200 is more than 0.1 below

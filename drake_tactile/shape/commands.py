@@ -113,7 +113,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the general encoder's GMMs fitted to each cloud directly: how close its decoder could come, whatever the code",
     )
     f.add_argument("--weights", type=Path, help="encoder folder (default models/encoder/general)")
-    f.add_argument("--test", default="corpus:test:100", help="corpus spec of the shapes (default corpus:test:100)")
+    f.add_argument("--test", default="corpus:val:200", help="corpus spec of the shapes (default corpus:val:200)")
     f.add_argument("--out", type=Path, required=True, help="output folder")
     f.set_defaults(func=cmd_gmm_fit_table)
 

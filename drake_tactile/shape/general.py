@@ -63,11 +63,16 @@ def encoder_predictions(
     weights' ``refine_steps``), or from z' with ``completed``, drawn with the weights'
     decoding (``sample_truncation``, ``sample_in_plane``)."""
     out = []
-    for j in range(0, len(clouds), 32):
-        batch = list(clouds[j : j + 32])
+    for batch in batches_of(clouds):
         z = np.stack([model.encode(c).z_completed for c in batch]) if completed else model.refine_codes(batch)
         out += list(model.sample_from_codes(z, PRED_POINTS, seed=seed))
     return out
+
+
+def batches_of(clouds: Sequence[np.ndarray], size: int = 32) -> list[list[np.ndarray]]:
+    """The clouds in batches of ``size``, as the encoder's tables encode and draw them (a
+    batch's draws come from one generator, so the batching is part of a table's numbers)."""
+    return [list(clouds[j : j + size]) for j in range(0, len(clouds), size)]
 
 
 PLAIN_DECODING = {"sample_truncation": 0.0, "sample_in_plane": False}
@@ -105,7 +110,7 @@ def decoding_table(
     out = Path(out)
     model = ShapeBeliefModel.from_pretrained(encoder_dir)
     clouds = evaluation_clouds(corpus_shapes(test_spec))
-    z = np.concatenate([model.encode_codes(clouds["full"][j : j + 32]) for j in range(0, len(clouds["full"]), 32)])
+    z = np.concatenate([model.encode_codes(b) for b in batches_of(clouds["full"])])
     rows = []
     for truncate, in_plane in decodings:
         preds = list(model.sample_from_codes(z, PRED_POINTS, seed=1, truncate=truncate, in_plane=in_plane))
@@ -183,7 +188,7 @@ def refinement_table(
     clouds = evaluation_clouds(corpus_shapes(test_spec))
     n = len(clouds["full"])
     if model == "Ours":
-        batches = {kind: [clouds[kind][j : j + 32] for j in range(0, n, 32)] for kind in ("full", "touches")}
+        batches = {kind: batches_of(clouds[kind]) for kind in ("full", "touches")}
         codes = {kind: [ours.encode_codes(b) for b in bs] for kind, bs in batches.items()}
 
         def predict(kind: str, steps: int, lr: float) -> list[np.ndarray]:
@@ -246,7 +251,7 @@ GMM_FITS: tuple[tuple[int, float], ...] = ((100, 0.01), (300, 0.01))
 def gmm_fit_table(
     encoder_dir: str | Path,
     out: str | Path,
-    test_spec: str = "corpus:test:100",
+    test_spec: str = "corpus:val:200",
     fits: Sequence[tuple[int, float]] = GMM_FITS,
 ) -> list[dict]:
     """How close the encoder's GMM decoder could come to unseen shapes whatever the code:
@@ -255,15 +260,18 @@ def gmm_fit_table(
     refined code, for each (steps, lr) of ``fits``), beside the encoder's reconstruction
     (fit steps 0: ``encoder_predictions``'s, the same codes and draws as the corpus table)
     and the oracle (a true 1,024-point sample). Drawn with the weights' decoding.
-    ``OUT/gmm_fit.{json,md}``."""
+    The fit sees the cloud that it is scored against a sample of, so its rows show that
+    the family can come this close, not what a code can. ``OUT/gmm_fit.{json,md}``."""
     from drake_tactile.shape.train import corpus_shapes
 
+    if any(not (isinstance(steps, int) and steps >= 1 and lr > 0) for steps, lr in fits):
+        raise ValueError(f"GMM fits {list(fits)!r} must each be (steps >= 1, lr > 0); steps 0 is the encoder's row")
     out = Path(out)
     model = ShapeBeliefModel.from_pretrained(encoder_dir)
     shapes = corpus_shapes(test_spec)
     clouds = evaluation_clouds(shapes)
     n = len(clouds["full"])
-    batches = [clouds["full"][j : j + 32] for j in range(0, n, 32)]
+    batches = batches_of(clouds["full"])
     codes = [model.refine_codes(b) for b in batches]
     oracle = [sample_surface(s.mesh, PRED_POINTS, seed=5000 + i) for i, s in enumerate(shapes)]
     cds, fs = score(oracle, clouds["truth"])
@@ -278,11 +286,13 @@ def gmm_fit_table(
         }
     ]
     for steps, lr in [(0, 0.0), *fits]:
-        cpu0 = time.process_time()
+        cpu = 0.0
         preds = []
         for b, z in zip(batches, codes):
             if steps:
+                cpu0 = time.process_time()
                 gmm = model.fit_gmms(b, z, steps, lr)
+                cpu += time.process_time() - cpu0
             else:
                 with torch.inference_mode():
                     gmm = model.vae.decode(torch.as_tensor(z))
@@ -295,7 +305,7 @@ def gmm_fit_table(
                 "fit_lr": lr,
                 "chamfer_full": float(np.mean(cds)),
                 "fscore_full": float(np.mean(fs)),
-                "cpu_seconds_per_cloud": (time.process_time() - cpu0) / n if steps else None,
+                "cpu_seconds_per_cloud": cpu / n if steps else None,
             }
         )
     _write_choice_table(
@@ -304,7 +314,8 @@ def gmm_fit_table(
         rows,
         f"`{encoder_dir}`'s {model.cfg.n_components}-component GMM decoder on full clouds of {n} shapes "
         f"(`{test_spec}`): its reconstruction, and its GMMs fitted to each cloud directly (Adam steps on the "
-        "decoder's last-layer outputs, from the reconstruction's GMM).",
+        "decoder's last-layer outputs, from the reconstruction's GMM), each drawn with the weights' decoding "
+        f"({', '.join(f'{k} {v}' for k, v in (decoding_of(model.cfg) or PLAIN_DECODING).items())}).",
         [
             ("GMM", lambda r: r["fit"]),
             ("fit steps", lambda r: "" if r["fit_steps"] is None else str(r["fit_steps"])),

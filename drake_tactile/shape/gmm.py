@@ -143,7 +143,7 @@ def gmm_from_raw(raw: torch.Tensor, eig_floor: float) -> GMM:
     """The GMM of the decoder's last-layer outputs ``raw`` (B, K * 10): per component a
     weight logit, a mean (tanh), three eigenvalues (``eig_floor + softplus``) and
     roll-pitch-yaw angles (``pi * tanh``). Every GMM that the decoder can give is one of
-    these, so fitting ``raw`` to a cloud bounds what any code could reconstruct."""
+    these, so fitting ``raw`` to a cloud shows what its output family can reach."""
     out = raw.view(raw.shape[0], -1, 10)
     log_pi = F.log_softmax(out[..., 0], dim=-1)
     mu = torch.tanh(out[..., 1:4])
