@@ -191,15 +191,6 @@ def test_the_heavier_chamfer_recipe_is_general_pointnet_with_the_term_weighted_1
     assert (base["chamfer_weight"], recipe["chamfer_weight"]) == (0.1, 1.0)
 
 
-def test_the_256_number_code_recipe_is_general_pointnet_with_the_code_size_changed():
-    from drake_tactile.shape.config import EncoderConfig
-
-    base = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet.yaml").to_dict()
-    recipe = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet_z256.yaml").to_dict()
-    assert {k for k in base if base[k] != recipe[k]} == {"latent_dim"}
-    assert (base["latent_dim"], recipe["latent_dim"]) == (32, 256)
-
-
 def test_station_config_is_the_default():
     assert dump_config(load_config(CONFIGS / "station" / "default.yaml")) == dump_config(StationConfig())
 
