@@ -84,38 +84,40 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     t.add_argument("--out", type=Path, default=Path("docs/results/general-encoder"), help="output folder")
     t.set_defaults(func=cmd_corpus_table)
 
-    d = subparsers.add_parser(
+    _encoder_table_parser(
+        subparsers,
         "encoder-decoding-table",
-        help="the general encoder's reconstructions with each GMM decoding (truncation, in-plane), to choose one",
-    )
-    d.add_argument("--weights", type=Path, help="encoder folder (default models/encoder/general)")
-    d.add_argument("--test", default="corpus:val:200", help="corpus spec of the shapes (default corpus:val:200)")
-    d.add_argument("--out", type=Path, required=True, help="output folder")
-    d.set_defaults(func=cmd_decoding_table)
+        "the general encoder's reconstructions with each GMM decoding (truncation, in-plane), to choose one",
+    ).set_defaults(func=cmd_decoding_table)
 
-    r = subparsers.add_parser(
+    r = _encoder_table_parser(
+        subparsers,
         "encoder-refinement-table",
-        help="the general encoder's reconstructions with its codes refined to each cloud (Adam steps on z), to choose a setting",
+        "the general encoder's reconstructions with its codes refined to each cloud (Adam steps on z), to choose a setting",
     )
-    r.add_argument("--weights", type=Path, help="encoder folder (default models/encoder/general)")
-    r.add_argument("--test", default="corpus:val:200", help="corpus spec of the shapes (default corpus:val:200)")
     r.add_argument("--model", default="Ours", help="whose codes: Ours (default) or a baseline, e.g. TopNet")
     r.add_argument(
         "--baseline-weights",
         type=Path,
         help="a baseline's weights, parts/NAME.safetensors of the encoder's corpus table (needed with a baseline --model)",
     )
-    r.add_argument("--out", type=Path, required=True, help="output folder")
     r.set_defaults(func=cmd_refinement_table)
 
-    f = subparsers.add_parser(
+    _encoder_table_parser(
+        subparsers,
         "encoder-gmm-fit-table",
-        help="the general encoder's GMMs fitted to each cloud directly: how close its decoder could come, whatever the code",
-    )
-    f.add_argument("--weights", type=Path, help="encoder folder (default models/encoder/general)")
-    f.add_argument("--test", default="corpus:val:200", help="corpus spec of the shapes (default corpus:val:200)")
-    f.add_argument("--out", type=Path, required=True, help="output folder")
-    f.set_defaults(func=cmd_gmm_fit_table)
+        "the general encoder's GMMs fitted to each cloud directly: how close its decoder could come, whatever the code",
+    ).set_defaults(func=cmd_gmm_fit_table)
+
+
+def _encoder_table_parser(subparsers: argparse._SubParsersAction, name: str, help: str) -> argparse.ArgumentParser:
+    """A sub-command of a table of the general encoder's reconstructions: ``--weights``,
+    ``--test`` (default the validation shapes the encoder's choices are made on), ``--out``."""
+    parser = subparsers.add_parser(name, help=help)
+    parser.add_argument("--weights", type=Path, help="encoder folder (default models/encoder/general)")
+    parser.add_argument("--test", default="corpus:val:200", help="corpus spec of the shapes (default corpus:val:200)")
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    return parser
 
 
 def _train_command(args: argparse.Namespace) -> str:
