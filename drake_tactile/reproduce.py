@@ -17,8 +17,9 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
   and its adoption rule (``CHEAPER_TABLE3``, ``docs/learner.md``);
 * ``encoder-recognition``: the station encoder's belief over the Hopfield beta and from
   touches (``drake_tactile.shape.recognition``);
-* ``general-encoder``, ``general-encoder-long``, ``general-encoder-pointnet`` and
-  ``general-encoder-pointnet-cd1`` (``GENERAL_ENCODERS``): an encoder trained on the shape
+* ``general-encoder``, ``general-encoder-long``, ``general-encoder-pointnet``,
+  ``general-encoder-pointnet-cd1`` and ``general-encoder-pointnet-2x``
+  (``GENERAL_ENCODERS``): an encoder trained on the shape
   corpus, on unseen corpus shapes,
   against the point-set baselines at equal CPU time, and its completion memory's ablation;
 * ``fig11``: the Fig. 11 analogue, SDP's belief over one episode on the box;
@@ -523,6 +524,11 @@ GENERAL_ENCODERS: dict[str, GeneralEncoderRecipe] = {
         baseline_refinements=(("TopNet", 100, 0.01), ("PCN", 100, 0.01), ("FoldingNet", 100, 0.01)),
     ),
     "general-encoder-pointnet-cd1": GeneralEncoderRecipe("general_pointnet_cd1", baselines_of="general_long"),
+    "general-encoder-pointnet-2x": GeneralEncoderRecipe(
+        "general_pointnet_2x",
+        baselines_of="general_long",
+        baseline_refinements=(("TopNet", 100, 0.01), ("PCN", 100, 0.01), ("FoldingNet", 100, 0.01)),
+    ),
 }
 """Each general-encoder artefact and its encoder's recipe."""
 

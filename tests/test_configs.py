@@ -165,7 +165,16 @@ def test_the_60k_recipe_is_the_committed_one_stopped_at_60000_steps(variant):
 
 
 @pytest.mark.parametrize(
-    "name", ("station", "full_only", "general", "general_long", "general_pointnet", "general_pointnet_cd1")
+    "name",
+    (
+        "station",
+        "full_only",
+        "general",
+        "general_long",
+        "general_pointnet",
+        "general_pointnet_cd1",
+        "general_pointnet_2x",
+    ),
 )
 def test_committed_encoders_were_made_by_their_recipe(name):
     from drake_tactile.shape.config import EncoderConfig
