@@ -200,17 +200,13 @@ def test_the_heavier_chamfer_recipe_is_general_pointnet_with_the_term_weighted_1
     assert (base["chamfer_weight"], recipe["chamfer_weight"]) == (0.1, 1.0)
 
 
-@pytest.mark.parametrize(
-    "name, changed", [("general_pointnet_2x", {"steps"}), ("general_pointnet_2x_h512", {"steps", "decoder_hidden"})]
-)
-def test_the_twice_as_long_recipes_are_general_pointnet_with_twice_the_steps(name, changed):
+def test_the_twice_as_long_recipe_is_general_pointnet_with_twice_the_steps():
     from drake_tactile.shape.config import EncoderConfig
 
     base = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet.yaml").to_dict()
-    recipe = EncoderConfig.load(CONFIGS / "encoder" / f"{name}.yaml").to_dict()
-    assert {k for k in base if base[k] != recipe[k]} == changed
+    recipe = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet_2x.yaml").to_dict()
+    assert {k for k in base if base[k] != recipe[k]} == {"steps"}
     assert recipe["steps"] == 2 * base["steps"]
-    assert recipe["decoder_hidden"] == (512 if "decoder_hidden" in changed else base["decoder_hidden"])
 
 
 def test_station_config_is_the_default():

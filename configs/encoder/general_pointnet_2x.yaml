@@ -5,7 +5,8 @@
 # and its loss was still falling when its cosine schedule ended. Rule, fixed before it was
 # trained: adopted if its mean Chamfer distance on full clouds of corpus:val:200 is more than
 # 0.1 below general_pointnet's 10.965; of the two twice-as-long recipes the lower
-# (docs/general_encoder.md, "Twice the training").
+# (docs/general_encoder.md, "Twice the training"). Result: 10.22, adopted (the product's
+# general encoder, models/encoder/general_pointnet_2x).
 #   drake-tactile train-encoder --config configs/encoder/general_pointnet_2x.yaml --out models/encoder/general_pointnet_2x
 seed: 0
 steps: 56000
