@@ -515,19 +515,28 @@ class GeneralEncoderRecipe:
         return float(shared["meta"]["loop_cpu_seconds"])
 
 
+BASELINE_REFINEMENTS: tuple[tuple[str, int, float], ...] = (
+    ("TopNet", 100, 0.01),
+    ("PCN", 100, 0.01),
+    ("FoldingNet", 100, 0.01),
+)
+"""Each baseline's code refinement (Adam steps, learning rate): the lowest of its
+``drake-tactile encoder-refinement-table --model NAME`` on validation shapes."""
+
+
 GENERAL_ENCODERS: dict[str, GeneralEncoderRecipe] = {
     "general-encoder": GeneralEncoderRecipe("general"),
     "general-encoder-long": GeneralEncoderRecipe("general_long"),
     "general-encoder-pointnet": GeneralEncoderRecipe(
         "general_pointnet",
         baselines_of="general_long",
-        baseline_refinements=(("TopNet", 100, 0.01), ("PCN", 100, 0.01), ("FoldingNet", 100, 0.01)),
+        baseline_refinements=BASELINE_REFINEMENTS,
     ),
     "general-encoder-pointnet-cd1": GeneralEncoderRecipe("general_pointnet_cd1", baselines_of="general_long"),
     "general-encoder-pointnet-2x": GeneralEncoderRecipe(
         "general_pointnet_2x",
         baselines_of="general_long",
-        baseline_refinements=(("TopNet", 100, 0.01), ("PCN", 100, 0.01), ("FoldingNet", 100, 0.01)),
+        baseline_refinements=BASELINE_REFINEMENTS,
     ),
 }
 """Each general-encoder artefact and its encoder's recipe."""
