@@ -209,6 +209,15 @@ def test_the_twice_as_long_recipe_is_general_pointnet_with_twice_the_steps():
     assert recipe["steps"] == 2 * base["steps"]
 
 
+def test_the_four_times_as_long_recipe_is_general_pointnet_with_four_times_the_steps():
+    from drake_tactile.shape.config import EncoderConfig
+
+    base = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet.yaml").to_dict()
+    recipe = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet_4x.yaml").to_dict()
+    assert {k for k in base if base[k] != recipe[k]} == {"steps"}
+    assert recipe["steps"] == 4 * base["steps"]
+
+
 def test_station_config_is_the_default():
     assert dump_config(load_config(CONFIGS / "station" / "default.yaml")) == dump_config(StationConfig())
 
