@@ -177,6 +177,16 @@ def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, 
     assert {r["touches"] for r in res["memory_ablation"]} == {5, 20, 60}
     md = (out / "corpus_table.md").read_text()
     assert "TopNet" in md and "Memory ablation" in md and "z' completion memory" in md
+    from drake_tactile.shape.general import plot_corpus_table
+    from drake_tactile.shape.train import corpus_shapes
+
+    shapes = corpus_shapes("corpus:test:2")
+    assert res["shapes"] == [s.name for s in shapes]
+    assert {k: len(v) for k, v in res["per_shape_chamfer_full"].items()} == {"Ours": 2, "TopNet": 2}
+    assert np.mean(res["per_shape_chamfer_full"]["Ours"]) == pytest.approx(res["table"][1]["chamfer_full"])
+    assert (out / "corpus_table.png").stat().st_size > 10_000
+    with pytest.raises(ValueError, match="the table's test shapes, in its order"):
+        plot_corpus_table(res, shapes[::-1], [np.zeros((4, 3))] * 2, tmp_path / "x.png")
     # The baseline's weights are kept beside its part, so its codes can be refined later.
     topnet = out / "parts" / "TopNet.npz"
     stamp_topnet = topnet.stat().st_mtime_ns

@@ -576,9 +576,10 @@ def corpus_table(
     for name, (preds, info) in parts.items():
         table.append({"model": name, **_scores(preds, clouds["truth"]), **info})
     families = sorted({s.category for s in test})
-    per_family = {}
+    per_family, per_shape = {}, {}
     for name, (preds, _) in parts.items():
         cds, _ = score(list(preds["full"]), clouds["truth"])
+        per_shape[name] = [float(c) for c in cds]
         per_family[name] = {f: float(np.mean([c for c, s in zip(cds, test) if s.category == f])) for f in families}
     station = ShapeBeliefModel.from_pretrained(station_dir or station_encoder_dir())
     training = station_shapes(cfg.memory_objects)
@@ -593,6 +594,8 @@ def corpus_table(
         "budget_cpu_seconds": budget_s,
         "table": table,
         "per_family_chamfer_full": per_family,
+        "shapes": [s.name for s in test],
+        "per_shape_chamfer_full": per_shape,
         "memory_ablation": memory_ablation(model, test),
         "training_objects_chamfer_full": library,
     }
@@ -601,7 +604,65 @@ def corpus_table(
     out.mkdir(parents=True, exist_ok=True)
     (out / "corpus_table.json").write_text(json.dumps(result, indent=2) + "\n")
     write_markdown(out / "corpus_table.md", result)
+    if "Ours" in parts:
+        plot_corpus_table(result, test, parts["Ours"][0]["full"], out / "corpus_table.png")
     return result
+
+
+GALLERY_SHAPES = 4
+"""Shapes at each end of the corpus table's gallery."""
+
+
+def plot_corpus_table(
+    result: dict,
+    shapes: Sequence[Shape],
+    reconstructions: Sequence[np.ndarray],
+    path: str | Path,
+    n: int = GALLERY_SHAPES,
+) -> Path:
+    """Ours' Chamfer distance on full clouds per test shape as sorted bars (each baseline
+    as trained a mark on the same shape), and below them a gallery of the ``n`` shapes Ours
+    reconstructs worst and the ``n`` it reconstructs best: each shape above the points Ours
+    draws from its full cloud (``reconstructions``, object frame, in ``shapes``' order)."""
+    from matplotlib.figure import Figure
+
+    from drake_tactile.figures import save_figure
+    from drake_tactile.shapes.gallery import draw_points, draw_shape
+
+    if [s.name for s in shapes] != result["shapes"] or len(reconstructions) != len(shapes):
+        raise ValueError("the shapes and reconstructions must be the table's test shapes, in its order")
+    per_shape = result["per_shape_chamfer_full"]
+    ours = np.asarray(per_shape["Ours"])
+    order = np.argsort(ours, kind="stable")  # best first
+    k = min(n, max(1, len(order) // 2))
+    worst = [int(i) for i in order[::-1][:k]]
+    ends = worst + [int(i) for i in order[:k] if i not in worst]
+    extent = 1.05 * max(shapes[i].mesh.extents.max() for i in ends)
+    fig = Figure(figsize=(max(12, 1.7 * len(ends)), 8.5))
+    bars = fig.add_subplot(fig.add_gridspec(1, 1, left=0.06, right=0.99, top=0.96, bottom=0.6)[0])
+    gallery = fig.add_gridspec(2, len(ends), left=0.0, right=1.0, top=0.47, bottom=0.0, hspace=0.0, wspace=0.0)
+    x = np.arange(len(order))
+    bars.bar(x, ours[order], color="tab:purple", label=f"Ours (mean {ours.mean():.1f})")
+    for name, marker in zip(BASELINES, "v^s"):
+        if name in per_shape:
+            values = np.asarray(per_shape[name])
+            bars.plot(x, values[order], marker, ms=3, ls="none", label=f"{name} as trained (mean {values.mean():.1f})")
+    floor = result["table"][0]["chamfer_full"]
+    bars.axhline(floor, color="k", ls=":", lw=0.8, label=f"a true 1,024-point sample (mean {floor:.1f})")
+    names = result["shapes"]
+    bars.set_xticks(x, [names[i] for i in order] if len(order) <= 120 else [], rotation=90, fontsize=4.5)
+    bars.set_xlim(-0.6, len(order) - 0.4)
+    bars.set_ylabel("Chamfer x1000, full cloud")
+    bars.set_title(f"{result['n_test']} unseen shapes ({result['test_spec']}), sorted by Ours' Chamfer distance")
+    bars.grid(axis="y", alpha=0.3)
+    bars.legend(fontsize=7, loc="upper left")
+    for column, i in enumerate(ends):
+        side = "worst" if column < len(worst) else "best"
+        shape = fig.add_subplot(gallery[0, column], projection="3d")
+        draw_shape(shape, shapes[i].mesh, f"{side}\n{names[i]}", extent)
+        drawn = fig.add_subplot(gallery[1, column], projection="3d")
+        draw_points(drawn, reconstructions[i], f"Ours: {ours[i]:.1f}", extent)
+    return save_figure(fig, path, dpi=100, tight_layout=False)
 
 
 def _scores(preds: dict, truths: list[np.ndarray]) -> dict:

@@ -55,7 +55,23 @@ def draw_shape(ax, mesh, title: str, extent: float | None = 0.16, fontsize: floa
     rgb = shade[:, None] * base + (1 - shade[:, None]) * 0.08
     # Edges drawn in the face colour hide the seams that antialiasing leaves between triangles.
     ax.add_collection3d(Poly3DCollection(mesh.triangles, facecolors=rgb, edgecolors=rgb, linewidths=0.2))
-    half = extent / 2 if extent is not None else mesh.extents.max() / 2
+    _frame(ax, extent if extent is not None else mesh.extents.max(), title, fontsize)
+
+
+def draw_points(ax, p_OP: np.ndarray, title: str, extent: float = 0.16, fontsize: float = 7) -> None:
+    """Draws the points ``p_OP`` (N, 3; object frame, m) into the 3-D axes ``ax`` as
+    ``draw_shape`` draws a mesh, at the same scale and view, shaded by height."""
+    p_OP = np.asarray(p_OP, float)
+    if p_OP.ndim != 2 or p_OP.shape[1] != 3:
+        raise ValueError(f"points of shape {p_OP.shape} must be (N, 3)")
+    ax.scatter(*p_OP.T, s=1.5, c=p_OP[:, 2], cmap="viridis", vmin=0, vmax=extent, linewidths=0, depthshade=True)
+    _frame(ax, extent, title, fontsize)
+
+
+def _frame(ax, extent: float, title: str, fontsize: float) -> None:
+    """The gallery's axes: a cube of side ``extent`` (m) standing on the table, centred in
+    x and y, seen from the upper left, with ``title`` at the top."""
+    half = extent / 2
     ax.set_xlim(-half, half)
     ax.set_ylim(-half, half)
     ax.set_zlim(0, 2 * half)
