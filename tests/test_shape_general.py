@@ -168,6 +168,7 @@ def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, 
     )
     first = table(models=["Ours"])
     assert "table" in first and (out / "parts" / "Ours.npz").is_file()
+    (out / "corpus_table.png").unlink()  # the second table must draw it again
     stamp = (out / "parts" / "Ours.npz").stat().st_mtime_ns
     res = table(models=["Ours", "TopNet"])
     assert (out / "parts" / "Ours.npz").stat().st_mtime_ns == stamp  # reused, not recomputed
@@ -185,8 +186,10 @@ def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, 
     assert {k: len(v) for k, v in res["per_shape_chamfer_full"].items()} == {"Ours": 2, "TopNet": 2}
     assert np.mean(res["per_shape_chamfer_full"]["Ours"]) == pytest.approx(res["table"][1]["chamfer_full"])
     assert (out / "corpus_table.png").stat().st_size > 10_000
-    with pytest.raises(ValueError, match="the table's test shapes, in its order"):
+    with pytest.raises(ValueError, match="the table's 2 test shapes, in its order"):
         plot_corpus_table(res, shapes[::-1], [np.zeros((4, 3))] * 2, tmp_path / "x.png")
+    with pytest.raises(ValueError, match="1 reconstructions given"):
+        plot_corpus_table(res, shapes, [np.zeros((4, 3))], tmp_path / "x.png")
     # The baseline's weights are kept beside its part, so its codes can be refined later.
     topnet = out / "parts" / "TopNet.npz"
     stamp_topnet = topnet.stat().st_mtime_ns
@@ -209,6 +212,19 @@ def test_corpus_table_writes_its_tables_and_reuses_finished_parts(general_tiny, 
     with pytest.raises(ValueError, match=r"Ours.npz was made with other budget_cpu_seconds .*move it away"):
         table(models=["Ours"], budget_s=2.0)
     assert (out / "parts" / "Ours.npz").stat().st_mtime_ns == stamp
+
+
+def test_the_gallery_takes_the_worst_first_and_the_best_last():
+    from drake_tactile.shape.general import worst_and_best
+
+    assert worst_and_best([5.0, 1.0, 9.0, 3.0, 7.0], n=2) == ([2, 4], [3, 1])
+    assert worst_and_best([5.0, 1.0, 9.0, 3.0, 7.0], n=9) == ([2, 4], [3, 1])  # at most half at each end
+    assert worst_and_best([2.0, 4.0], n=4) == ([1], [0])
+    assert worst_and_best([2.0], n=4) == ([0], [])
+    with pytest.raises(ValueError, match="n = 0 shapes at each end"):
+        worst_and_best([1.0, 2.0], n=0)
+    with pytest.raises(ValueError, match="no Chamfer distances"):
+        worst_and_best([], n=1)
 
 
 def test_corpus_table_names_a_missing_budget(general_tiny, tmp_path):

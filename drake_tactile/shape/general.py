@@ -613,6 +613,20 @@ GALLERY_SHAPES = 4
 """Shapes at each end of the corpus table's gallery."""
 
 
+def worst_and_best(chamfer: Sequence[float], n: int = GALLERY_SHAPES) -> tuple[list[int], list[int]]:
+    """The indices of the ``n`` highest Chamfer distances (worst first) and of the ``n``
+    lowest (best last): fewer when there are under 2n values, and no index twice (one
+    value: it is the worst, and there is no best)."""
+    if isinstance(n, bool) or int(n) != n or n < 1:
+        raise ValueError(f"n = {n!r} shapes at each end must be an integer >= 1")
+    if len(chamfer) == 0:
+        raise ValueError("no Chamfer distances to rank")
+    order = [int(i) for i in np.argsort(-np.asarray(chamfer, float), kind="stable")]
+    k = min(int(n), max(1, len(order) // 2))
+    worst = order[:k]
+    return worst, [i for i in order[-k:] if i not in worst]
+
+
 def plot_corpus_table(
     result: dict,
     shapes: Sequence[Shape],
@@ -620,23 +634,29 @@ def plot_corpus_table(
     path: str | Path,
     n: int = GALLERY_SHAPES,
 ) -> Path:
-    """Ours' Chamfer distance on full clouds per test shape as sorted bars (each baseline
-    as trained a mark on the same shape), and below them a gallery of the ``n`` shapes Ours
-    reconstructs worst and the ``n`` it reconstructs best: each shape above the points Ours
-    draws from its full cloud (``reconstructions``, object frame, in ``shapes``' order)."""
+    """Writes ``corpus_table``'s figure to ``path`` and returns it: Ours' Chamfer distance
+    on full clouds per test shape as bars, worst first (each baseline as trained, when the
+    table has it, a mark on the same shape), and below them a gallery of the ``n`` shapes
+    Ours reconstructs worst and the ``n`` it reconstructs best (``worst_and_best``), each
+    shape above the points Ours draws from its full cloud. ``shapes`` and
+    ``reconstructions`` (object frame, m) are the table's test shapes, in its order;
+    anything else is a ValueError."""
     from matplotlib.figure import Figure
 
     from drake_tactile.figures import save_figure
     from drake_tactile.shapes.gallery import draw_points, draw_shape
 
-    if [s.name for s in shapes] != result["shapes"] or len(reconstructions) != len(shapes):
-        raise ValueError("the shapes and reconstructions must be the table's test shapes, in its order")
+    names = result["shapes"]
+    if [s.name for s in shapes] != names or len(reconstructions) != len(names):
+        raise ValueError(
+            f"{len(shapes)} shapes and {len(reconstructions)} reconstructions given; they must be the "
+            f"table's {len(names)} test shapes, in its order"
+        )
     per_shape = result["per_shape_chamfer_full"]
     ours = np.asarray(per_shape["Ours"])
-    order = np.argsort(ours, kind="stable")  # best first
-    k = min(n, max(1, len(order) // 2))
-    worst = [int(i) for i in order[::-1][:k]]
-    ends = worst + [int(i) for i in order[:k] if i not in worst]
+    worst, best = worst_and_best(ours, n)
+    ends = worst + best
+    order = np.argsort(-ours, kind="stable")
     extent = 1.05 * max(shapes[i].mesh.extents.max() for i in ends)
     fig = Figure(figsize=(max(12, 1.7 * len(ends)), 8.5))
     bars = fig.add_subplot(fig.add_gridspec(1, 1, left=0.06, right=0.99, top=0.96, bottom=0.6)[0])
@@ -647,21 +667,20 @@ def plot_corpus_table(
         if name in per_shape:
             values = np.asarray(per_shape[name])
             bars.plot(x, values[order], marker, ms=3, ls="none", label=f"{name} as trained (mean {values.mean():.1f})")
-    floor = result["table"][0]["chamfer_full"]
-    bars.axhline(floor, color="k", ls=":", lw=0.8, label=f"a true 1,024-point sample (mean {floor:.1f})")
-    names = result["shapes"]
+    oracle = next(r for r in result["table"] if r["model"].startswith("oracle"))["chamfer_full"]
+    bars.axhline(oracle, color="k", ls=":", lw=0.8, label=f"a true 1,024-point sample (mean {oracle:.1f})")
     bars.set_xticks(x, [names[i] for i in order] if len(order) <= 120 else [], rotation=90, fontsize=4.5)
     bars.set_xlim(-0.6, len(order) - 0.4)
     bars.set_ylabel("Chamfer x1000, full cloud")
     bars.set_title(f"{result['n_test']} unseen shapes ({result['test_spec']}), sorted by Ours' Chamfer distance")
     bars.grid(axis="y", alpha=0.3)
-    bars.legend(fontsize=7, loc="upper left")
+    bars.legend(fontsize=7, loc="upper right")
     for column, i in enumerate(ends):
         side = "worst" if column < len(worst) else "best"
-        shape = fig.add_subplot(gallery[0, column], projection="3d")
-        draw_shape(shape, shapes[i].mesh, f"{side}\n{names[i]}", extent)
-        drawn = fig.add_subplot(gallery[1, column], projection="3d")
-        draw_points(drawn, reconstructions[i], f"Ours: {ours[i]:.1f}", extent)
+        ax_mesh = fig.add_subplot(gallery[0, column], projection="3d")
+        draw_shape(ax_mesh, shapes[i].mesh, f"{side}\n{names[i]}", extent)
+        ax_points = fig.add_subplot(gallery[1, column], projection="3d")
+        draw_points(ax_points, reconstructions[i], f"Ours: {ours[i]:.1f}", extent)
     return save_figure(fig, path, dpi=100, tight_layout=False)
 
 
