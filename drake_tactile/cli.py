@@ -343,7 +343,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--encoder",
         default=None,
         help="encoder weights of the belief and predicted shape for a policy without a shape input "
-        "(default models/encoder/general_pointnet_2x; a shape policy uses its own)",
+        "(default models/encoder/general_pointnet_4x; a shape policy uses its own)",
     )
     demo.set_defaults(func=cmd_demo)
 

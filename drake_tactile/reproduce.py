@@ -18,7 +18,8 @@ tables and figures, with a ``reproduce.json`` of the settings and the wall time,
 * ``encoder-recognition``: the station encoder's belief over the Hopfield beta and from
   touches (``drake_tactile.shape.recognition``);
 * ``general-encoder``, ``general-encoder-long``, ``general-encoder-pointnet``,
-  ``general-encoder-pointnet-cd1`` and ``general-encoder-pointnet-2x``
+  ``general-encoder-pointnet-cd1``, ``general-encoder-pointnet-2x`` and
+  ``general-encoder-pointnet-4x``
   (``GENERAL_ENCODERS``): an encoder trained on the shape
   corpus, on unseen corpus shapes,
   against the point-set baselines at equal CPU time, and its completion memory's ablation;
@@ -535,6 +536,11 @@ GENERAL_ENCODERS: dict[str, GeneralEncoderRecipe] = {
     "general-encoder-pointnet-cd1": GeneralEncoderRecipe("general_pointnet_cd1", baselines_of="general_long"),
     "general-encoder-pointnet-2x": GeneralEncoderRecipe(
         "general_pointnet_2x",
+        baselines_of="general_long",
+        baseline_refinements=BASELINE_REFINEMENTS,
+    ),
+    "general-encoder-pointnet-4x": GeneralEncoderRecipe(
+        "general_pointnet_4x",
         baselines_of="general_long",
         baseline_refinements=BASELINE_REFINEMENTS,
     ),

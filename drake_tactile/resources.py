@@ -65,9 +65,9 @@ def station_encoder_dir() -> Path:
 
 def general_encoder_dir() -> Path:
     """The committed encoder trained on the shape corpus with the lowest Chamfer distance on
-    its unseen test shapes (``general_pointnet_2x``; ``docs/general_encoder.md``): the shape
+    its unseen test shapes (``general_pointnet_4x``; ``docs/general_encoder.md``): the shape
     layer and belief of a demo whose policy has no shape input."""
-    return models_dir("encoder", "general_pointnet_2x")
+    return models_dir("encoder", "general_pointnet_4x")
 
 
 def configs_dir(*parts: str) -> Path:

@@ -174,6 +174,7 @@ def test_the_60k_recipe_is_the_committed_one_stopped_at_60000_steps(variant):
         "general_pointnet",
         "general_pointnet_cd1",
         "general_pointnet_2x",
+        "general_pointnet_4x",
     ),
 )
 def test_committed_encoders_were_made_by_their_recipe(name):

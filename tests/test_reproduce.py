@@ -49,7 +49,7 @@ def test_quick_recipe_keeps_the_stages():
 def test_unknown_artefact_is_named(capsys):
     assert main(["reproduce", "table4", "--quick"]) == 2
     assert (
-        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, general-encoder-long, general-encoder-pointnet, general-encoder-pointnet-cd1, general-encoder-pointnet-2x, encoder-recognition, table3, table3-60k, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, corpus-policies-scaled, corpus-policies-long, all"
+        "unknown artefact 'table4'; valid are encoder-tables, general-encoder, general-encoder-long, general-encoder-pointnet, general-encoder-pointnet-cd1, general-encoder-pointnet-2x, general-encoder-pointnet-4x, encoder-recognition, table3, table3-60k, fig11, seeds, corpus-policies, corpus-policies-warm, corpus-policies-touch, corpus-policies-scaled, corpus-policies-long, all"
         in capsys.readouterr().err
     )
 
