@@ -10,7 +10,23 @@ from __future__ import annotations
 from pathlib import Path
 from typing import IO
 
+import numpy as np
 from matplotlib.figure import Figure
+
+
+def ranked_ends(values, n: int, what: str = "values") -> tuple[list[int], list[int]]:
+    """The indices of the ``n`` lowest ``values`` (lowest first) and of the ``n`` highest
+    (highest last), as a gallery of the worst and best shows them: fewer when there are
+    under 2n values, and no index twice (one value: it is the lowest, and there is no
+    highest). Ties keep the values' order. ``what`` names the values in the error for none."""
+    if isinstance(n, bool) or int(n) != n or n < 1:
+        raise ValueError(f"n = {n!r} shapes at each end must be an integer >= 1")
+    if len(values) == 0:
+        raise ValueError(f"no {what} to rank")
+    order = [int(i) for i in np.argsort(np.asarray(values, float), kind="stable")]
+    k = min(int(n), max(1, len(order) // 2))
+    lowest = order[:k]
+    return lowest, [i for i in order[-k:] if i not in lowest]
 
 
 def subplots(

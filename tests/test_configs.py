@@ -201,22 +201,14 @@ def test_the_heavier_chamfer_recipe_is_general_pointnet_with_the_term_weighted_1
     assert (base["chamfer_weight"], recipe["chamfer_weight"]) == (0.1, 1.0)
 
 
-def test_the_twice_as_long_recipe_is_general_pointnet_with_twice_the_steps():
+@pytest.mark.parametrize("name, factor", [("general_pointnet_2x", 2), ("general_pointnet_4x", 4)])
+def test_the_longer_recipes_are_general_pointnet_with_more_steps(name, factor):
     from drake_tactile.shape.config import EncoderConfig
 
     base = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet.yaml").to_dict()
-    recipe = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet_2x.yaml").to_dict()
+    recipe = EncoderConfig.load(CONFIGS / "encoder" / f"{name}.yaml").to_dict()
     assert {k for k in base if base[k] != recipe[k]} == {"steps"}
-    assert recipe["steps"] == 2 * base["steps"]
-
-
-def test_the_four_times_as_long_recipe_is_general_pointnet_with_four_times_the_steps():
-    from drake_tactile.shape.config import EncoderConfig
-
-    base = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet.yaml").to_dict()
-    recipe = EncoderConfig.load(CONFIGS / "encoder" / "general_pointnet_4x.yaml").to_dict()
-    assert {k for k in base if base[k] != recipe[k]} == {"steps"}
-    assert recipe["steps"] == 4 * base["steps"]
+    assert recipe["steps"] == factor * base["steps"]
 
 
 def test_station_config_is_the_default():

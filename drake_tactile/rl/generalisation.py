@@ -176,14 +176,11 @@ def extremes(v: Verdict, n: int = 4) -> tuple[list[int], list[int]]:
     """The rows of ``v.shapes`` where ``a`` does worst against ``b`` (``relative_gaps``,
     lowest first) and best (highest last): ``n`` each, fewer when there are under 2n
     shapes, and no row twice (one shape: it is the worst, and there is no best)."""
-    if int(n) != n or n < 1:
-        raise ValueError(f"n = {n!r} shapes at each end must be an integer >= 1")
+    from drake_tactile.figures import ranked_ends
+
     if not v.shapes:
         raise ValueError("the verdict has no corpus shapes to rank")
-    order = [int(i) for i in np.argsort(relative_gaps(v), kind="stable")]
-    k = min(int(n), max(1, len(order) // 2))
-    worst = order[:k]
-    return worst, [i for i in order[-k:] if i not in worst]
+    return ranked_ends(relative_gaps(v), n)
 
 
 def plot_shapes(v: Verdict, shapes, path: str | Path, n: int = 4) -> Path:

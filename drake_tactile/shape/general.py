@@ -617,14 +617,9 @@ def worst_and_best(chamfer: Sequence[float], n: int = GALLERY_SHAPES) -> tuple[l
     """The indices of the ``n`` highest Chamfer distances (worst first) and of the ``n``
     lowest (best last): fewer when there are under 2n values, and no index twice (one
     value: it is the worst, and there is no best)."""
-    if isinstance(n, bool) or int(n) != n or n < 1:
-        raise ValueError(f"n = {n!r} shapes at each end must be an integer >= 1")
-    if len(chamfer) == 0:
-        raise ValueError("no Chamfer distances to rank")
-    order = [int(i) for i in np.argsort(-np.asarray(chamfer, float), kind="stable")]
-    k = min(int(n), max(1, len(order) // 2))
-    worst = order[:k]
-    return worst, [i for i in order[-k:] if i not in worst]
+    from drake_tactile.figures import ranked_ends
+
+    return ranked_ends(-np.asarray(chamfer, float), n, what="Chamfer distances")
 
 
 def plot_corpus_table(
